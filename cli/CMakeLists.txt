@@ -1,0 +1,11 @@
+# The `skysep` program: parses the command line and wires the components together.
+skysep_library(NAME cli
+  SRCS validate.cc app.cc
+  DEPS skysep::common skysep::sim skysep::actor skysep::replay skysep::learner skysep::dds
+       skysep::torch_runtime CLI11::CLI11)
+target_compile_definitions(skysep_cli PRIVATE
+  TORCH_VERSION_STRING="${Torch_VERSION}")
+
+add_executable(skysep main.cc)
+target_link_libraries(skysep PRIVATE skysep::cli)
+set_target_properties(skysep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,14 @@
+// Whole-config validation: each section's rules plus the rules that span sections.
+#pragma once
+
+#include "common/config.h"
+
+namespace skysep::cli {
+
+// Throws Error(kInvalidArgument) listing every violated rule.
+void ValidateConfig(const pb::Config& config);
+
+// Defaults, then the file (when not empty), then each `--set` in order; not yet validated.
+pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides);
+
+}  // namespace skysep::cli

@@ -1,0 +1,62 @@
+// Loading, overriding, validating and saving the system configuration (proto/config.proto).
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "proto/config.pb.h"
+
+namespace google::protobuf {
+class Message;
+}
+
+namespace skysep {
+
+// Collects every violated rule of a config so that one start-up error names all of them, each
+// as "<field> = <value>: <rule>".
+class ConfigErrors {
+ public:
+  template <class T>
+  void Require(bool ok, std::string_view field, const T& value, std::string_view rule) {
+    if (!ok) errors_.push_back(fmt::format("{} = {}: {}", field, value, rule));
+  }
+  void Add(std::string message) { errors_.push_back(std::move(message)); }
+  bool empty() const { return errors_.empty(); }
+  const std::vector<std::string>& errors() const { return errors_; }
+  // Throws Error(kInvalidArgument) listing every violation; returns when there is none.
+  void ThrowIfAny() const;
+
+ private:
+  std::vector<std::string> errors_;
+};
+
+// Every field at its default value, all of them present (so printing shows each one).
+pb::Config DefaultConfig();
+
+// Sets every unset field of `msg` (recursively) to its default, so it is printed.
+void MaterializeDefaults(google::protobuf::Message* msg);
+
+// Parses protobuf text format on top of the defaults. Throws Error(kNotFound) for a missing
+// file and Error(kParse) naming file, line and column for unknown fields or type errors.
+pb::Config LoadConfigFile(const std::string& path);
+pb::Config ParseConfigText(const std::string& text, const std::string& source_name);
+
+// Applies one `section.field=value` override, type-checked against the schema. Throws
+// Error(kInvalidArgument) naming the assignment and what is wrong with it.
+void ApplyOverride(google::protobuf::Message* config, const std::string& assignment);
+
+// Protobuf text format of the config, every field shown.
+std::string ConfigToText(const pb::Config& config);
+
+// Writes ConfigToText to `path`; throws Error(kIo) on failure.
+void SaveConfig(const pb::Config& config, const std::string& path);
+
+// Rules of the sections common/ owns.
+void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors);
+void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors);
+void ValidateTransportConfig(const pb::TransportConfig& c, ConfigErrors* errors);
+
+}  // namespace skysep

@@ -1,0 +1,276 @@
+#include "common/dds.h"
+
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <dds/dds.h>
+#include <google/protobuf/message_lite.h>
+
+#include "common/dds_loopback_xml.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "envelope.h"
+
+namespace skysep::dds {
+namespace {
+
+[[noreturn]] void Fail(const std::string& what, dds_return_t rc) {
+  throw Error(ErrorCode::kUnavailable, "DDS: " + what + ": " + dds_strretcode(rc));
+}
+
+int32_t Checked(int32_t entity, const std::string& what) {
+  if (entity < 0) Fail(what, entity);
+  return entity;
+}
+
+// The QoS of each topic kind; the one place QoS is chosen.
+dds_qos_t* MakeQos(TopicKind kind) {
+  dds_qos_t* qos = dds_create_qos();
+  switch (kind) {
+    case TopicKind::kData:
+      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+      break;
+    case TopicKind::kLatest:
+      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
+      break;
+    case TopicKind::kStatus:
+      dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+      dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+      break;
+  }
+  return qos;
+}
+
+int32_t MakeTopic(const Participant& p, const std::string& name, TopicKind kind) {
+  dds_qos_t* qos = MakeQos(kind);
+  const int32_t topic =
+      dds_create_topic(p.handle(), &skysep_wire_Envelope_desc, name.c_str(), qos, nullptr);
+  dds_delete_qos(qos);
+  return Checked(topic, "create topic '" + name + "'");
+}
+
+dds_qos_t* PartitionQos(const std::string& run_id) {
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_partition1(qos, run_id.c_str());
+  return qos;
+}
+
+bool WaitMatched(int32_t entity, bool publication, int n, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    int count = 0;
+    if (publication) {
+      dds_publication_matched_status_t st;
+      if (dds_get_publication_matched_status(entity, &st) == DDS_RETCODE_OK) {
+        count = static_cast<int>(st.current_count);
+      }
+    } else {
+      dds_subscription_matched_status_t st;
+      if (dds_get_subscription_matched_status(entity, &st) == DDS_RETCODE_OK) {
+        count = static_cast<int>(st.current_count);
+      }
+    }
+    if (count >= n) return true;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+std::string ReadConfigFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorCode::kNotFound, "transport.dds_config_file = '" + path +
+                                                 "': cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Domains are process-wide in Cyclone: the first participant on a domain id creates it with
+// its configuration, later ones share it, the last one deletes it.
+struct DomainEntry {
+  int32_t entity = 0;
+  int users = 0;
+  std::string config_file;
+};
+std::mutex g_domains_mu;
+std::map<int, DomainEntry>& Domains() {
+  static auto* domains = new std::map<int, DomainEntry>();
+  return *domains;
+}
+
+void AcquireDomain(int domain_id, const std::string& config_file) {
+  std::lock_guard<std::mutex> lock(g_domains_mu);
+  DomainEntry& entry = Domains()[domain_id];
+  if (entry.users == 0) {
+    const std::string xml =
+        config_file.empty() ? std::string(kLoopbackXml) : ReadConfigFile(config_file);
+    const int32_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
+    if (d < 0) {
+      Domains().erase(domain_id);
+      Fail("create domain " + std::to_string(domain_id) +
+               (config_file.empty() ? " (loopback)" : " with " + config_file),
+           d);
+    }
+    entry.entity = d;
+    entry.config_file = config_file;
+  } else if (entry.config_file != config_file) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "DDS domain " + std::to_string(domain_id) + " is already open in this process " +
+                    "with another configuration ('" + entry.config_file + "')");
+  }
+  ++entry.users;
+}
+
+void ReleaseDomain(int domain_id) {
+  std::lock_guard<std::mutex> lock(g_domains_mu);
+  auto it = Domains().find(domain_id);
+  if (it == Domains().end()) return;
+  if (--it->second.users == 0) {
+    dds_delete(it->second.entity);
+    Domains().erase(it);
+  }
+}
+
+}  // namespace
+
+const std::string& LoopbackConfigXml() {
+  static const std::string xml(kLoopbackXml);
+  return xml;
+}
+
+const char* TopicQosDescription(TopicKind kind) {
+  switch (kind) {
+    case TopicKind::kData: return "reliable, keep-all, volatile";
+    case TopicKind::kLatest: return "reliable, transient-local, keep-last 1";
+    case TopicKind::kStatus: return "best-effort, keep-last 16, volatile";
+  }
+  return "";
+}
+
+Participant::Participant(int domain_id, const std::string& config_file) : domain_id_(domain_id) {
+  auto logger = log::Get("dds");
+  if (std::getenv("CYCLONEDDS_URI") != nullptr) {
+    logger->warn("CYCLONEDDS_URI is set but not used: skysep applies {} (set "
+                 "transport.dds_config_file to choose a configuration)",
+                 config_file.empty() ? "its loopback configuration" : config_file);
+  }
+  AcquireDomain(domain_id, config_file);
+  participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr);
+  if (participant_ < 0) {
+    const dds_return_t rc = participant_;
+    ReleaseDomain(domain_id);
+    Fail("create participant on domain " + std::to_string(domain_id), rc);
+  }
+  logger->debug("participant on domain {} ({})", domain_id,
+                config_file.empty() ? "loopback" : config_file);
+}
+
+Participant::~Participant() {
+  if (participant_ > 0) dds_delete(participant_);
+  ReleaseDomain(domain_id_);
+}
+
+EnvelopeWriter::EnvelopeWriter(const Participant& participant, const std::string& topic,
+                               TopicKind kind, const std::string& run_id,
+                               const std::string& sender)
+    : run_id_(run_id), sender_(sender) {
+  const int32_t t = MakeTopic(participant, topic, kind);
+  dds_qos_t* pqos = PartitionQos(run_id);
+  publisher_ = dds_create_publisher(participant.handle(), pqos, nullptr);
+  dds_delete_qos(pqos);
+  Checked(publisher_, "create publisher");
+  dds_qos_t* qos = MakeQos(kind);
+  writer_ = dds_create_writer(publisher_, t, qos, nullptr);
+  dds_delete_qos(qos);
+  Checked(writer_, "create writer on '" + topic + "'");
+}
+
+EnvelopeWriter::~EnvelopeWriter() {
+  if (publisher_ > 0) dds_delete(publisher_);
+}
+
+void EnvelopeWriter::Write(const google::protobuf::MessageLite& message,
+                           uint32_t schema_version) {
+  std::string bytes;
+  if (!message.SerializeToString(&bytes)) {
+    throw Error(ErrorCode::kInternal, "cannot serialise " + message.GetTypeName());
+  }
+  WriteBytes(bytes, schema_version);
+}
+
+void EnvelopeWriter::WriteBytes(const std::string& payload, uint32_t schema_version) {
+  skysep_wire_Envelope sample{};
+  sample.run_id = const_cast<char*>(run_id_.c_str());
+  sample.sender = const_cast<char*>(sender_.c_str());
+  sample.seq = ++seq_;
+  sample.schema_version = schema_version;
+  sample.payload._length = static_cast<uint32_t>(payload.size());
+  sample.payload._maximum = sample.payload._length;
+  sample.payload._buffer =
+      reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
+  sample.payload._release = false;
+  const dds_return_t rc = dds_write(writer_, &sample);
+  if (rc != DDS_RETCODE_OK) Fail("write", rc);
+}
+
+bool EnvelopeWriter::WaitForReaders(int n, std::chrono::milliseconds timeout) const {
+  return WaitMatched(writer_, true, n, timeout);
+}
+
+EnvelopeReader::EnvelopeReader(const Participant& participant, const std::string& topic,
+                               TopicKind kind, const std::string& run_id) {
+  const int32_t t = MakeTopic(participant, topic, kind);
+  dds_qos_t* sqos = PartitionQos(run_id);
+  subscriber_ = dds_create_subscriber(participant.handle(), sqos, nullptr);
+  dds_delete_qos(sqos);
+  Checked(subscriber_, "create subscriber");
+  dds_qos_t* qos = MakeQos(kind);
+  reader_ = dds_create_reader(subscriber_, t, qos, nullptr);
+  dds_delete_qos(qos);
+  Checked(reader_, "create reader on '" + topic + "'");
+  waitset_ = Checked(dds_create_waitset(participant.handle()), "create waitset");
+  readcond_ = Checked(dds_create_readcondition(reader_, DDS_ANY_STATE), "create readcondition");
+  Checked(dds_waitset_attach(waitset_, readcond_, reader_), "attach readcondition");
+}
+
+EnvelopeReader::~EnvelopeReader() {
+  if (waitset_ > 0) dds_delete(waitset_);
+  if (subscriber_ > 0) dds_delete(subscriber_);
+}
+
+std::vector<Envelope> EnvelopeReader::Take(std::chrono::milliseconds timeout, int max) {
+  std::vector<Envelope> out;
+  dds_waitset_wait(waitset_, nullptr, 0, DDS_MSECS(timeout.count()));
+  std::vector<void*> samples(static_cast<size_t>(max), nullptr);
+  std::vector<dds_sample_info_t> infos(static_cast<size_t>(max));
+  const dds_return_t n = dds_take(reader_, samples.data(), infos.data(),
+                                  static_cast<size_t>(max), static_cast<uint32_t>(max));
+  if (n < 0) Fail("take", n);
+  for (int i = 0; i < n; ++i) {
+    if (!infos[static_cast<size_t>(i)].valid_data) continue;
+    const auto* s = static_cast<const skysep_wire_Envelope*>(samples[static_cast<size_t>(i)]);
+    Envelope e;
+    e.run_id = s->run_id ? s->run_id : "";
+    e.sender = s->sender ? s->sender : "";
+    e.seq = s->seq;
+    e.schema_version = s->schema_version;
+    e.payload.assign(reinterpret_cast<const char*>(s->payload._buffer), s->payload._length);
+    out.push_back(std::move(e));
+  }
+  if (n > 0) dds_return_loan(reader_, samples.data(), n);
+  return out;
+}
+
+bool EnvelopeReader::WaitForWriters(int n, std::chrono::milliseconds timeout) const {
+  return WaitMatched(reader_, false, n, timeout);
+}
+
+}  // namespace skysep::dds

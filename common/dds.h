@@ -1,0 +1,100 @@
+// Cyclone DDS adapter: domains pinned to loopback unless a config file says otherwise, QoS per
+// topic kind in one place, and the envelope (proto/envelope.idl) around protobuf payloads.
+// DDS return codes become skysep::Error(kUnavailable) here. Nothing else includes dds/dds.h.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace google::protobuf {
+class MessageLite;
+}
+
+namespace skysep::dds {
+
+// The built-in configuration: deploy/dds/loopback.xml, compiled in.
+const std::string& LoopbackConfigXml();
+
+// Kinds of topic; each maps to one QoS (see TopicQosDescription).
+enum class TopicKind {
+  kData,    // reliable, keep-all, volatile: never silently dropped
+  kLatest,  // reliable, transient-local, keep-last 1: a late reader gets the newest at once
+  kStatus,  // best-effort, keep-last 16, volatile: cheap periodic status
+};
+const char* TopicQosDescription(TopicKind kind);
+
+// One DDS domain and a participant in it. `config_file` empty = the loopback configuration;
+// otherwise a Cyclone XML file the user chose on purpose. Not thread-safe to construct;
+// writers and readers made from it may be used from one thread each.
+class Participant {
+ public:
+  Participant(int domain_id, const std::string& config_file);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+  int32_t handle() const { return participant_; }
+  int domain_id() const { return domain_id_; }
+
+ private:
+  int domain_id_;
+  int32_t participant_ = 0;
+};
+
+// A sample as received: the envelope fields and the still-serialised payload.
+struct Envelope {
+  std::string run_id;
+  std::string sender;
+  uint64_t seq = 0;
+  uint32_t schema_version = 0;
+  std::string payload;
+};
+
+// Writes envelopes on one topic in the partition `run_id`. Sequence numbers start at 1.
+class EnvelopeWriter {
+ public:
+  EnvelopeWriter(const Participant& participant, const std::string& topic, TopicKind kind,
+                 const std::string& run_id, const std::string& sender);
+  ~EnvelopeWriter();
+  EnvelopeWriter(const EnvelopeWriter&) = delete;
+  EnvelopeWriter& operator=(const EnvelopeWriter&) = delete;
+
+  // Serialises and writes `message`; throws Error(kUnavailable) when DDS refuses.
+  void Write(const google::protobuf::MessageLite& message, uint32_t schema_version);
+  // Writes raw payload bytes (tests send malformed payloads this way).
+  void WriteBytes(const std::string& payload, uint32_t schema_version);
+  // Waits until at least `n` readers match; false on timeout.
+  bool WaitForReaders(int n, std::chrono::milliseconds timeout) const;
+
+ private:
+  int32_t publisher_ = 0;
+  int32_t writer_ = 0;
+  std::string run_id_;
+  std::string sender_;
+  uint64_t seq_ = 0;
+};
+
+// Reads envelopes from one topic in the partition `run_id`.
+class EnvelopeReader {
+ public:
+  EnvelopeReader(const Participant& participant, const std::string& topic, TopicKind kind,
+                 const std::string& run_id);
+  ~EnvelopeReader();
+  EnvelopeReader(const EnvelopeReader&) = delete;
+  EnvelopeReader& operator=(const EnvelopeReader&) = delete;
+
+  // Waits up to `timeout` for data, then takes at most `max` samples (possibly none).
+  std::vector<Envelope> Take(std::chrono::milliseconds timeout, int max = 256);
+  // Waits until at least `n` writers match; false on timeout.
+  bool WaitForWriters(int n, std::chrono::milliseconds timeout) const;
+
+ private:
+  int32_t subscriber_ = 0;
+  int32_t reader_ = 0;
+  int32_t waitset_ = 0;
+  int32_t readcond_ = 0;
+};
+
+}  // namespace skysep::dds

@@ -1,0 +1,77 @@
+// Simulator parameters resolved from the env config and its profile.
+//
+// Profiles: every difference between `paper` (the paper's text) and `atcenv` (the authors'
+// published code, ../shared/spec/atcenv-reference.md) is a field of ProfileDefaults and is set
+// in one place, ProfileDefaultsFor():
+//
+// | field                | paper                 | atcenv                            |
+// |----------------------|-----------------------|-----------------------------------|
+// | separation_m         | 9,260 (5 NM)          | 10,000                            |
+// | area_margin          | 0.10                  | 0.25                              |
+// | intrusion            | -1 if any intruder    | -1 per intruder                   |
+// | spawn_distance_m     | = separation (9,260)  | 10,000                            |
+// | abs_obs              | Table I, 19 values    | BasicAbs, 18 values               |
+// | abs_obs scaling      | z-score of 19 values  | the code's overlapping divisions  |
+// | rel_obs scaling      | z-score, estimated    | published LocalNoTrack constants  |
+//
+// Shared: 5 s step, 150 steps, +-25 deg / +-50 m/s per step, speeds in [200, 250] m/s, drift
+// weight -0.1 per radian, spawn budget of 250 rejections per airspace and 50 airspaces.
+#pragma once
+
+#include "common/config.h"
+
+namespace skysep::sim {
+
+enum class IntrusionPenalty {
+  kBoolean,      // -1 when at least one aircraft is closer than the separation
+  kPerIntruder,  // -1 for each aircraft closer than the separation
+};
+
+enum class AbsObsLayout {
+  kPaper19,   // [x, y, vx, vy, v, sin d, cos d, 3 x (x, y, vx, vy)]
+  kAtcenv18,  // [sin d, cos d, X(4), Y(4), VX(4), VY(4)], self first in each block
+};
+
+struct ProfileDefaults {
+  double separation_m;
+  double area_margin;
+  IntrusionPenalty intrusion;
+  double spawn_distance_m;
+  AbsObsLayout abs_obs;
+};
+
+ProfileDefaults ProfileDefaultsFor(pb::Profile profile);
+const char* ProfileName(pb::Profile profile);
+
+// Everything the simulator needs, in SI units (metres, seconds, radians, m/s).
+struct EnvParams {
+  pb::Profile profile = pb::PAPER;
+  int num_aircraft = 20;
+  int episode_steps = 150;
+  double dt_s = 5.0;
+  double area_m2 = 1e10;
+  double area_margin = 0.10;
+  double separation_m = 9260.0;
+  double spawn_distance_m = 9260.0;
+  double max_heading_change_rad = 0.4363323129985824;
+  double max_speed_change_mps = 50.0;
+  double min_speed_mps = 200.0;
+  double max_speed_mps = 250.0;
+  double drift_weight = -0.1;
+  double intrusion_weight = -1.0;
+  IntrusionPenalty intrusion = IntrusionPenalty::kBoolean;
+  AbsObsLayout abs_obs = AbsObsLayout::kPaper19;
+  int spawn_rejections_per_airspace = 250;
+  int spawn_airspace_attempts = 50;
+  // Target = a boundary point scaled by this about the origin (the published code: 10).
+  double target_scale = 10.0;
+};
+
+// Rules of the env section.
+void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors);
+
+// Validates `c` (throws Error(kInvalidArgument) naming each bad field) and resolves the
+// profile's values for fields left at 0.
+EnvParams ResolveEnvParams(const pb::EnvConfig& c);
+
+}  // namespace skysep::sim

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages skysep builds and runs with (idempotent), then reports which
+# BLAS LibTorch will use. Run as root or with sudo available.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config
+  libtorch-dev libopenblas0-openmp
+  cyclonedds-dev cyclonedds-tools
+  libprotobuf-dev protobuf-compiler
+  libspdlog-dev libeigen3-dev libcli11-dev
+  libgtest-dev libbenchmark-dev
+  libcairo2-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${#missing[@]} package(s): ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+fi
+
+blas=$(readlink -f /usr/lib/x86_64-linux-gnu/libblas.so.3 2>/dev/null || echo "none")
+echo "install-deps: libblas.so.3 -> $blas"
+case "$blas" in
+  *openblas*) ;;
+  *) echo "install-deps: WARNING: LibTorch will use the slow reference BLAS (~40x slower updates);" \
+          "select OpenBLAS: update-alternatives --config libblas.so.3-x86_64-linux-gnu" ;;
+esac

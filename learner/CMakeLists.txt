@@ -1,0 +1,2 @@
+# The SAC learner.
+skysep_library(NAME learner SRCS learner_config.cc DEPS skysep::common)

@@ -1,0 +1,6 @@
+# Unit tests mirror the source tree; integration tests use real DDS on loopback; benchmarks are
+# built here but never run by ctest.
+add_subdirectory(common)
+add_subdirectory(cli)
+add_subdirectory(integration)
+add_subdirectory(benchmarks)

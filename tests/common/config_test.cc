@@ -1,0 +1,138 @@
+#include "common/config.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+
+namespace skysep {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f, ErrorCode expected) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), expected) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error thrown";
+  return "";
+}
+
+TEST(ConfigTest, DefaultsArePresentAndMatchTheSchema) {
+  const pb::Config c = DefaultConfig();
+  EXPECT_TRUE(c.learner().has_batch_size());
+  EXPECT_EQ(c.learner().batch_size(), 2048);
+  EXPECT_EQ(c.replay().capacity_transitions(), 20000000);
+  EXPECT_EQ(c.env().num_aircraft(), 20);
+  EXPECT_EQ(c.transport().kind(), pb::DDS);
+  EXPECT_NE(ConfigToText(c).find("batch_size: 2048"), std::string::npos);
+}
+
+TEST(ConfigTest, UnknownFieldNamesFileLineAndColumn) {
+  const std::string msg = ErrorOf(
+      [] { ParseConfigText("learner {\n  batch_size: 64\n  bogus_field: 3\n}\n", "run.txtpb"); },
+      ErrorCode::kParse);
+  EXPECT_NE(msg.find("run.txtpb:3:"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("bogus_field"), std::string::npos) << msg;
+}
+
+TEST(ConfigTest, WrongTypeNamesFileLineAndColumn) {
+  const std::string msg =
+      ErrorOf([] { ParseConfigText("env {\n  num_aircraft: \"many\"\n}\n", "a.txtpb"); },
+              ErrorCode::kParse);
+  EXPECT_NE(msg.find("a.txtpb:2:17"), std::string::npos) << msg;
+}
+
+TEST(ConfigTest, FileValuesOverrideDefaultsAndKeepTheRest) {
+  const pb::Config c = ParseConfigText("learner { batch_size: 64 }", "x");
+  EXPECT_EQ(c.learner().batch_size(), 64);
+  EXPECT_EQ(c.learner().gamma(), 1.0);
+  EXPECT_TRUE(c.env().has_num_aircraft());
+}
+
+TEST(ConfigTest, MissingFileIsNotFound) {
+  const std::string msg =
+      ErrorOf([] { LoadConfigFile("/nonexistent/run.txtpb"); }, ErrorCode::kNotFound);
+  EXPECT_NE(msg.find("/nonexistent/run.txtpb"), std::string::npos);
+}
+
+TEST(ConfigTest, SetOverridesEachScalarType) {
+  pb::Config c = DefaultConfig();
+  ApplyOverride(&c, "learner.batch_size=512");
+  ApplyOverride(&c, "learner.tau=0.01");
+  ApplyOverride(&c, "env.profile=atcenv");
+  ApplyOverride(&c, "learner.architecture=rel-transformer");
+  ApplyOverride(&c, "run.run_id=abc");
+  ApplyOverride(&c, "run.seed=7");
+  ApplyOverride(&c, "replay.capacity_transitions=123456789012");
+  EXPECT_EQ(c.learner().batch_size(), 512);
+  EXPECT_DOUBLE_EQ(c.learner().tau(), 0.01);
+  EXPECT_EQ(c.env().profile(), pb::ATCENV);
+  EXPECT_EQ(c.learner().architecture(), pb::REL_TRANSFORMER);
+  EXPECT_EQ(c.run().run_id(), "abc");
+  EXPECT_EQ(c.run().seed(), 7u);
+  EXPECT_EQ(c.replay().capacity_transitions(), 123456789012);
+}
+
+TEST(ConfigTest, SetRejectsBadInputWithTheReason) {
+  pb::Config c = DefaultConfig();
+  auto set = [&](const char* a) { return ErrorOf([&] { ApplyOverride(&c, a); },
+                                                 ErrorCode::kInvalidArgument); };
+  EXPECT_NE(set("learner.batch_size=abc").find("'abc' is not a 32-bit integer"),
+            std::string::npos);
+  EXPECT_NE(set("learner.batch_size=99999999999").find("32-bit"), std::string::npos);
+  EXPECT_NE(set("learner.tau=nan").find("not a finite number"), std::string::npos);
+  EXPECT_NE(set("learner.batchsize=5").find("'learner' has no field 'batchsize'"),
+            std::string::npos);
+  EXPECT_NE(set("nosuch.x=5").find("the config has no field 'nosuch'"), std::string::npos);
+  EXPECT_NE(set("env.profile=bogus").find("is not one of PAPER, ATCENV"), std::string::npos);
+  EXPECT_NE(set("learner=5").find("is a section"), std::string::npos);
+  EXPECT_NE(set("learner.batch_size.x=5").find("is a value, not a section"),
+            std::string::npos);
+  EXPECT_NE(set("learner.batch_size").find("expected section.field=value"), std::string::npos);
+  EXPECT_EQ(c.learner().batch_size(), 2048) << "a rejected override must change nothing";
+}
+
+TEST(ConfigTest, SavedConfigRoundTrips) {
+  pb::Config c = DefaultConfig();
+  ApplyOverride(&c, "learner.batch_size=100");
+  ApplyOverride(&c, "run.run_id=round-trip");
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("skysep_config_test_" + std::to_string(::getpid()) + ".txtpb");
+  SaveConfig(c, path.string());
+  const pb::Config back = LoadConfigFile(path.string());
+  std::filesystem::remove(path);
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(c, back));
+}
+
+TEST(ConfigTest, ValidationNamesFieldValueAndLimit) {
+  pb::Config c = DefaultConfig();
+  c.mutable_runtime()->set_torch_threads(-1);
+  c.mutable_transport()->set_domain_id(500);
+  ConfigErrors errors;
+  ValidateRuntimeConfig(c.runtime(), &errors);
+  ValidateTransportConfig(c.transport(), &errors);
+  ValidateRunConfig(c.run(), &errors);
+  ASSERT_EQ(errors.errors().size(), 2u);
+  EXPECT_EQ(errors.errors()[0], "runtime.torch_threads = -1: must be in [0, 256] (0 = one per core)");
+  EXPECT_EQ(errors.errors()[1], "transport.domain_id = 500: must be in [0, 230]");
+  const std::string msg = ErrorOf([&] { errors.ThrowIfAny(); }, ErrorCode::kInvalidArgument);
+  EXPECT_NE(msg.find("transport.domain_id = 500"), std::string::npos);
+}
+
+TEST(ConfigTest, RunIdMustBeAPlainName) {
+  pb::Config c = DefaultConfig();
+  c.mutable_run()->set_run_id("../etc");
+  ConfigErrors errors;
+  ValidateRunConfig(c.run(), &errors);
+  ASSERT_EQ(errors.errors().size(), 1u);
+  EXPECT_NE(errors.errors()[0].find("run.run_id = '../etc'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace skysep

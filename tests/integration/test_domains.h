@@ -1,0 +1,13 @@
+// Test-only DDS domain ids: one per test case, so parallel ctest processes never see each
+// other. Production runs default to domain 0; tests use 100 and up.
+#pragma once
+
+namespace skysep::testing {
+
+enum TestDomain : int {
+  kDomainDdsSmoke = 100,
+  kDomainDdsLateJoiner = 101,
+  kDomainDdsPartition = 102,
+};
+
+}  // namespace skysep::testing
