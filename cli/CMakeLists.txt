@@ -1,7 +1,7 @@
 # The `skysep` program: parses the command line and wires the components together.
 skysep_library(NAME cli
-  SRCS validate.cc app.cc
-  DEPS skysep::common skysep::sim skysep::actor skysep::replay skysep::learner skysep::dds
+  SRCS validate.cc app.cc sim_commands.cc
+  DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
        skysep::torch_runtime CLI11::CLI11)
 target_compile_definitions(skysep_cli PRIVATE
   TORCH_VERSION_STRING="${Torch_VERSION}")

@@ -36,6 +36,7 @@ void ValidateConfig(const pb::Config& c) {
 pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides) {
   pb::Config config = file.empty() ? DefaultConfig() : LoadConfigFile(file);
   for (const auto& o : overrides) ApplyOverride(&config, o);
+  sim::FillProfileDefaults(config.mutable_env());
   return config;
 }
 

@@ -8,7 +8,8 @@ namespace skysep::cli {
 // Throws Error(kInvalidArgument) listing every violated rule.
 void ValidateConfig(const pb::Config& config);
 
-// Defaults, then the file (when not empty), then each `--set` in order; not yet validated.
+// Defaults, then the file (when not empty), then each `--set` in order, then the profile's
+// values for env fields still unset; not yet validated.
 pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides);
 
 }  // namespace skysep::cli

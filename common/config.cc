@@ -30,6 +30,8 @@ void MaterializeDefaults(gp::Message* msg) {
   for (int i = 0; i < d->field_count(); ++i) {
     const gp::FieldDescriptor* f = d->field(i);
     if (f->is_repeated()) continue;
+    // A scalar without an explicit default has a context-dependent one (e.g. the profile's).
+    if (f->cpp_type() != gp::FieldDescriptor::CPPTYPE_MESSAGE && !f->has_default_value()) continue;
     switch (f->cpp_type()) {
       case gp::FieldDescriptor::CPPTYPE_MESSAGE:
         MaterializeDefaults(r->MutableMessage(msg, f));

@@ -36,7 +36,8 @@ class ConfigErrors {
 // Every field at its default value, all of them present (so printing shows each one).
 pb::Config DefaultConfig();
 
-// Sets every unset field of `msg` (recursively) to its default, so it is printed.
+// Sets every unset field of `msg` (recursively) that has an explicit default to that default,
+// so it is printed. Fields without one (defaults that depend on other fields) stay unset.
 void MaterializeDefaults(google::protobuf::Message* msg);
 
 // Parses protobuf text format on top of the defaults. Throws Error(kNotFound) for a missing

@@ -7,10 +7,10 @@ namespace skysep::sim {
 ProfileDefaults ProfileDefaultsFor(pb::Profile profile) {
   switch (profile) {
     case pb::ATCENV:
-      return {10000.0, 0.25, IntrusionPenalty::kPerIntruder, 10000.0, AbsObsLayout::kAtcenv18};
+      return {10000.0, 0.25, IntrusionPenalty::kPerIntruder, 10000.0, ObsLayout::kAtcenv};
     case pb::PAPER:
     default:
-      return {9260.0, 0.10, IntrusionPenalty::kBoolean, 9260.0, AbsObsLayout::kPaper19};
+      return {9260.0, 0.10, IntrusionPenalty::kBoolean, 9260.0, ObsLayout::kPaper};
   }
 }
 
@@ -27,10 +27,14 @@ void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
                   "must be in (0, 3600] seconds");
   errors->Require(c.airspace_area_m2() > 0 && c.airspace_area_m2() <= 1e14,
                   "env.airspace_area_m2", c.airspace_area_m2(), "must be in (0, 1e14] m^2");
-  errors->Require(c.area_margin() >= 0 && c.area_margin() < 10, "env.area_margin",
-                  c.area_margin(), "must be in [0, 10) (0 = the profile's value)");
-  errors->Require(c.separation_m() >= 0 && c.separation_m() <= 1e6, "env.separation_m",
-                  c.separation_m(), "must be in [0, 1e6] m (0 = the profile's value)");
+  if (c.has_area_margin()) {
+    errors->Require(c.area_margin() >= 0 && c.area_margin() < 10, "env.area_margin",
+                    c.area_margin(), "must be in [0, 10)");
+  }
+  if (c.has_separation_m()) {
+    errors->Require(c.separation_m() > 0 && c.separation_m() <= 1e6, "env.separation_m",
+                    c.separation_m(), "must be in (0, 1e6] m");
+  }
   errors->Require(c.max_heading_change_deg() > 0 && c.max_heading_change_deg() <= 180,
                   "env.max_heading_change_deg", c.max_heading_change_deg(),
                   "must be in (0, 180]");
@@ -46,6 +50,12 @@ void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
                   "must be <= 0 (the reward is a cost)");
 }
 
+void FillProfileDefaults(pb::EnvConfig* c) {
+  const ProfileDefaults d = ProfileDefaultsFor(c->profile());
+  if (!c->has_area_margin()) c->set_area_margin(d.area_margin);
+  if (!c->has_separation_m()) c->set_separation_m(d.separation_m);
+}
+
 EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
   ConfigErrors errors;
   ValidateEnvConfig(c, &errors);
@@ -57,10 +67,10 @@ EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
   p.episode_steps = c.episode_steps();
   p.dt_s = c.dt_s();
   p.area_m2 = c.airspace_area_m2();
-  p.area_margin = c.area_margin() > 0 ? c.area_margin() : d.area_margin;
-  p.separation_m = c.separation_m() > 0 ? c.separation_m() : d.separation_m;
+  p.area_margin = c.has_area_margin() ? c.area_margin() : d.area_margin;
+  p.separation_m = c.has_separation_m() ? c.separation_m() : d.separation_m;
   // A user-set separation also sets the spawn distance, so starts stay intrusion-free.
-  p.spawn_distance_m = c.separation_m() > 0 ? c.separation_m() : d.spawn_distance_m;
+  p.spawn_distance_m = c.has_separation_m() ? c.separation_m() : d.spawn_distance_m;
   p.max_heading_change_rad = c.max_heading_change_deg() * M_PI / 180.0;
   p.max_speed_change_mps = c.max_speed_change_mps();
   p.min_speed_mps = c.min_speed_mps();
@@ -68,7 +78,7 @@ EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
   p.drift_weight = c.drift_weight();
   p.intrusion_weight = c.intrusion_weight();
   p.intrusion = d.intrusion;
-  p.abs_obs = d.abs_obs;
+  p.obs_layout = d.obs_layout;
   return p;
 }
 

@@ -10,9 +10,9 @@
 // | area_margin          | 0.10                  | 0.25                              |
 // | intrusion            | -1 if any intruder    | -1 per intruder                   |
 // | spawn_distance_m     | = separation (9,260)  | 10,000                            |
-// | abs_obs              | Table I, 19 values    | BasicAbs, 18 values               |
-// | abs_obs scaling      | z-score of 19 values  | the code's overlapping divisions  |
-// | rel_obs scaling      | z-score, estimated    | published LocalNoTrack constants  |
+// | obs_layout           | Tables I/II (19, 18)  | BasicAbs/LocalNoTrack (18, 18)    |
+// | abs_fnn scaling      | z-score of 19 values  | the code's overlapping divisions  |
+// | rel_fnn scaling      | z-score, estimated    | published LocalNoTrack constants  |
 //
 // Shared: 5 s step, 150 steps, +-25 deg / +-50 m/s per step, speeds in [200, 250] m/s, drift
 // weight -0.1 per radian, spawn budget of 250 rejections per airspace and 50 airspaces.
@@ -27,9 +27,10 @@ enum class IntrusionPenalty {
   kPerIntruder,  // -1 for each aircraft closer than the separation
 };
 
-enum class AbsObsLayout {
-  kPaper19,   // [x, y, vx, vy, v, sin d, cos d, 3 x (x, y, vx, vy)]
-  kAtcenv18,  // [sin d, cos d, X(4), Y(4), VX(4), VY(4)], self first in each block
+// Observation conventions (layouts, frames, widths); see common/sim/observation.h.
+enum class ObsLayout {
+  kPaper,   // the paper's Tables I and II
+  kAtcenv,  // the published code's BasicAbs and LocalNoTrack
 };
 
 struct ProfileDefaults {
@@ -37,7 +38,7 @@ struct ProfileDefaults {
   double area_margin;
   IntrusionPenalty intrusion;
   double spawn_distance_m;
-  AbsObsLayout abs_obs;
+  ObsLayout obs_layout;
 };
 
 ProfileDefaults ProfileDefaultsFor(pb::Profile profile);
@@ -60,7 +61,7 @@ struct EnvParams {
   double drift_weight = -0.1;
   double intrusion_weight = -1.0;
   IntrusionPenalty intrusion = IntrusionPenalty::kBoolean;
-  AbsObsLayout abs_obs = AbsObsLayout::kPaper19;
+  ObsLayout obs_layout = ObsLayout::kPaper;
   int spawn_rejections_per_airspace = 250;
   int spawn_airspace_attempts = 50;
   // Target = a boundary point scaled by this about the origin (the published code: 10).
@@ -70,8 +71,11 @@ struct EnvParams {
 // Rules of the env section.
 void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors);
 
+// Sets the fields whose defaults depend on the profile (area_margin, separation_m) when unset.
+void FillProfileDefaults(pb::EnvConfig* c);
+
 // Validates `c` (throws Error(kInvalidArgument) naming each bad field) and resolves the
-// profile's values for fields left at 0.
+// profile's values for unset fields.
 EnvParams ResolveEnvParams(const pb::EnvConfig& c);
 
 }  // namespace skysep::sim

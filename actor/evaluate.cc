@@ -1,0 +1,39 @@
+#include "actor/evaluate.h"
+
+#include <chrono>
+
+#include "common/sim/env.h"
+
+namespace skysep::actor {
+
+EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy, int episodes,
+                    uint64_t env_seed, const EvalProgress& progress) {
+  using Clock = std::chrono::steady_clock;
+  sim::Env env(params, env_seed);
+  std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
+  EvalResult result;
+  const auto start = Clock::now();
+  auto last_report = start;
+  int64_t agent_steps = 0;
+  const auto rate = [&] {
+    const double s = std::chrono::duration<double>(Clock::now() - start).count();
+    return s > 0 ? agent_steps / s : 0.0;
+  };
+  for (int e = 0; e < episodes; ++e) {
+    env.Reset();
+    while (!env.done()) {
+      policy->Act(env.scene(), env.kinematics(), actions);
+      env.Step(actions);
+      agent_steps += params.num_aircraft;
+    }
+    result.episodes.push_back(env.episode_metrics());
+    if (progress && Clock::now() - last_report >= std::chrono::seconds(1)) {
+      last_report = Clock::now();
+      progress(e + 1, episodes, rate());
+    }
+  }
+  result.agent_steps_per_s = rate();
+  return result;
+}
+
+}  // namespace skysep::actor

@@ -1,0 +1,45 @@
+// Subcommand registration. Each Add*Command adds one CLI11 subcommand whose callback stores the
+// work to run in `ctx->action`; Main runs it after parsing.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "proto/config.pb.h"
+
+namespace skysep::cli {
+
+struct CommandContext {
+  std::function<int()> action;
+};
+
+// Options every subcommand accepts.
+struct CommonOptions {
+  std::string config_file;
+  std::vector<std::string> overrides;
+  std::string log_level = "info";
+  std::string log_file;
+};
+
+// Adds --config, --set, --log-level, --log-file to `cmd`; the returned options live as long
+// as the app.
+std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd);
+
+// Sets up logging, builds the config (defaults, file, --set, then `extra` overrides from
+// command-specific flags), validates it and, when `uses_torch`, applies LibTorch settings.
+pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
+                   bool uses_torch);
+
+void AddConfigCommand(CLI::App* app, CommandContext* ctx);
+void AddEvalCommand(CLI::App* app, CommandContext* ctx);
+void AddRenderCommand(CLI::App* app, CommandContext* ctx);
+void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
+// A subcommand that is not built yet: it says so and exits with status 3.
+void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
+                       const char* description, const char* arrives_with);
+
+}  // namespace skysep::cli

@@ -1,0 +1,27 @@
+#include "common/sim/env.h"
+
+#include "common/error.h"
+#include "common/sim/scenario.h"
+
+namespace skysep::sim {
+
+Env::Env(const EnvParams& params, uint64_t seed)
+    : params_(params), rng_(seed), rewards_(static_cast<size_t>(params.num_aircraft)) {}
+
+void Env::Reset() {
+  scene_ = GenerateScenario(params_, &rng_);
+  ComputeKinematics(scene_, &kin_);
+  acc_.Reset();
+  step_ = 0;
+}
+
+const StepOutcome& Env::Step(std::span<const double> actions) {
+  SKYSEP_CHECK(step_ >= 0 && !done(), "Env::Step needs Reset first and not after done()");
+  StepDynamics(params_, actions, &scene_, &kin_);
+  last_ = ComputeRewards(params_, kin_, rewards_);
+  acc_.Add(last_, params_.num_aircraft);
+  ++step_;
+  return last_;
+}
+
+}  // namespace skysep::sim

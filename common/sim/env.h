@@ -1,0 +1,49 @@
+// One airspace environment: a thin wrapper of episode bookkeeping around the pure step.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/sim/dynamics.h"
+#include "common/sim/metrics.h"
+#include "common/sim/params.h"
+#include "common/sim/rng.h"
+#include "common/sim/scene.h"
+
+namespace skysep::sim {
+
+// Scenarios come from the env's own RNG (seeded once), so one seed gives one sequence of
+// scenarios whatever the policy does. Not thread-safe; one per thread.
+class Env {
+ public:
+  Env(const EnvParams& params, uint64_t seed);
+
+  // Draws the next scenario. Throws Error(kInvalidArgument) when none fits the params.
+  void Reset();
+  // Applies 2 actions per aircraft (see StepDynamics), then computes rewards and metrics of
+  // the new state. Must not be called before Reset or once done().
+  const StepOutcome& Step(std::span<const double> actions);
+
+  bool done() const { return step_ >= params_.episode_steps; }
+  int step_index() const { return step_; }
+  const EnvParams& params() const { return params_; }
+  const Scene& scene() const { return scene_; }
+  const Kinematics& kinematics() const { return kin_; }
+  // r_i of the last step, one per aircraft.
+  std::span<const float> rewards() const { return rewards_; }
+  // The current episode's measures so far (complete once done()).
+  EpisodeMetrics episode_metrics() const { return acc_.Result(); }
+
+ private:
+  EnvParams params_;
+  Rng rng_;
+  Scene scene_;
+  Kinematics kin_;
+  std::vector<float> rewards_;
+  StepOutcome last_;
+  EpisodeAccumulator acc_;
+  int step_ = -1;
+};
+
+}  // namespace skysep::sim

@@ -1,0 +1,197 @@
+#include "common/sim/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <cairo-svg.h>
+#include <cairo.h>
+#include <fmt/format.h>
+
+#include "common/error.h"
+
+namespace skysep::sim {
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// Earth metres to picture units, north up.
+struct View {
+  double min_x, max_y, scale, margin;
+  double X(double x) const { return margin + (x - min_x) * scale; }
+  double Y(double y) const { return margin + (max_y - y) * scale; }
+};
+
+void HsvColour(cairo_t* cr, int i, int n, double alpha) {
+  const double h = std::fmod(i * 0.61803398875, 1.0) * 6.0;
+  const double c = 0.75, x = c * (1 - std::abs(std::fmod(h, 2.0) - 1));
+  double r = 0, g = 0, b = 0;
+  if (h < 1) { r = c; g = x; } else if (h < 2) { r = x; g = c; } else if (h < 3) { g = c; b = x; }
+  else if (h < 4) { g = x; b = c; } else if (h < 5) { r = x; b = c; } else { r = c; b = x; }
+  (void)n;
+  cairo_set_source_rgba(cr, r + 0.1, g + 0.1, b + 0.1, alpha);
+}
+
+void Draw(cairo_t* cr, const EnvParams& p, const Scene& s, const std::vector<Scene>& traj,
+          const RenderOptions& o) {
+  const int n = s.num_aircraft();
+  const double size = o.size_px;
+  const double heading_len_m = 12000.0;
+  const double target_len_m = 25000.0;
+
+  // Extent: airspace, aircraft, trajectories, and the drawn lines.
+  double min_x = INFINITY, max_x = -INFINITY, min_y = INFINITY, max_y = -INFINITY;
+  const auto extend = [&](double x, double y) {
+    min_x = std::min(min_x, x); max_x = std::max(max_x, x);
+    min_y = std::min(min_y, y); max_y = std::max(max_y, y);
+  };
+  for (const Vec2& v : s.airspace.vertices) extend(v.x(), v.y());
+  const double pad = std::max(p.separation_m / 2, target_len_m);
+  for (int i = 0; i < n; ++i) {
+    extend(s.x[i] - pad, s.y[i] - pad);
+    extend(s.x[i] + pad, s.y[i] + pad);
+  }
+  for (const Scene& t : traj) {
+    for (int i = 0; i < t.num_aircraft(); ++i) extend(t.x[i], t.y[i]);
+  }
+  const double margin = 40;
+  const double span = std::max(max_x - min_x, max_y - min_y);
+  View view{min_x - (span - (max_x - min_x)) / 2, max_y + (span - (max_y - min_y)) / 2,
+            (size - 2 * margin) / span, margin};
+
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+
+  // Airspace.
+  if (!s.airspace.vertices.empty()) {
+    cairo_new_path(cr);
+    for (const Vec2& v : s.airspace.vertices) cairo_line_to(cr, view.X(v.x()), view.Y(v.y()));
+    cairo_close_path(cr);
+    cairo_set_source_rgb(cr, 0.93, 0.95, 0.98);
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0.35, 0.4, 0.5);
+    cairo_set_line_width(cr, 1.5);
+    cairo_stroke(cr);
+  }
+
+  // Trajectories.
+  if (!traj.empty()) {
+    cairo_set_line_width(cr, 1.2);
+    for (int i = 0; i < n; ++i) {
+      HsvColour(cr, i, n, 0.8);
+      cairo_move_to(cr, view.X(s.x[i]), view.Y(s.y[i]));
+      for (const Scene& t : traj) cairo_line_to(cr, view.X(t.x[i]), view.Y(t.y[i]));
+      cairo_stroke(cr);
+      const Scene& last = traj.back();
+      cairo_arc(cr, view.X(last.x[i]), view.Y(last.y[i]), 2.5, 0, 2 * M_PI);
+      cairo_fill(cr);
+    }
+  }
+
+  // Aircraft: protected zone, target direction (dotted), heading (thick).
+  for (int i = 0; i < n; ++i) {
+    bool conflict = false;
+    for (int j = 0; j < n && !conflict; ++j) {
+      conflict = j != i && std::hypot(s.x[i] - s.x[j], s.y[i] - s.y[j]) < p.separation_m;
+    }
+    const double cx = view.X(s.x[i]), cy = view.Y(s.y[i]);
+    cairo_new_path(cr);
+    cairo_arc(cr, cx, cy, p.separation_m / 2 * view.scale, 0, 2 * M_PI);
+    if (conflict) {
+      cairo_set_source_rgba(cr, 0.85, 0.1, 0.1, 0.18);
+    } else {
+      cairo_set_source_rgba(cr, 0.1, 0.3, 0.8, 0.10);
+    }
+    cairo_fill_preserve(cr);
+    cairo_set_line_width(cr, 1.0);
+    if (conflict) {
+      cairo_set_source_rgb(cr, 0.8, 0.1, 0.1);
+    } else {
+      cairo_set_source_rgb(cr, 0.15, 0.3, 0.7);
+    }
+    cairo_stroke(cr);
+
+    const double bearing = Bearing(s.x[i], s.y[i], s.target_x[i], s.target_y[i]);
+    const double dashes[] = {2.0, 3.0};
+    cairo_set_dash(cr, dashes, 2, 0);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    cairo_set_line_width(cr, 1.0);
+    cairo_move_to(cr, cx, cy);
+    cairo_line_to(cr, view.X(s.x[i] + target_len_m * std::sin(bearing)),
+                  view.Y(s.y[i] + target_len_m * std::cos(bearing)));
+    cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0);
+
+    cairo_set_source_rgb(cr, 0.05, 0.05, 0.1);
+    cairo_set_line_width(cr, 2.5);
+    cairo_move_to(cr, cx, cy);
+    cairo_line_to(cr, view.X(s.x[i] + heading_len_m * std::sin(s.track[i])),
+                  view.Y(s.y[i] + heading_len_m * std::cos(s.track[i])));
+    cairo_stroke(cr);
+    cairo_arc(cr, cx, cy, 3.0, 0, 2 * M_PI);
+    cairo_fill(cr);
+  }
+
+  // Title and a 20 km scale bar.
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 16);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_move_to(cr, margin, 26);
+  cairo_show_text(cr, o.title.c_str());
+  cairo_set_font_size(cr, 12);
+  cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+  cairo_move_to(cr, margin, size - 14);
+  const std::string legend = fmt::format(
+      "circles: protected zone (radius {:.2f} km, red = in conflict); thick: heading; dotted: "
+      "direction to target{}",
+      p.separation_m / 2000.0, traj.empty() ? "" : "; thin: trajectories");
+  cairo_show_text(cr, legend.c_str());
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  const double bar = 20000.0 * view.scale;
+  cairo_set_line_width(cr, 3);
+  cairo_move_to(cr, size - margin - bar, size - 18);
+  cairo_line_to(cr, size - margin, size - 18);
+  cairo_stroke(cr);
+  cairo_set_font_size(cr, 13);
+  cairo_move_to(cr, size - margin - bar, size - 24);
+  cairo_show_text(cr, "20 km");
+}
+
+}  // namespace
+
+void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<Scene>& trajectory,
+                 const RenderOptions& options, const std::string& path) {
+  const bool png = EndsWith(path, ".png");
+  const bool svg = EndsWith(path, ".svg");
+  if (!png && !svg) {
+    throw Error(ErrorCode::kInvalidArgument, "--out = '" + path + "': must end in .png or .svg");
+  }
+  const double size = options.size_px;
+  cairo_surface_t* surface =
+      png ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, options.size_px, options.size_px)
+          : cairo_svg_surface_create(path.c_str(), size, size);
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> guard(surface,
+                                                                           cairo_surface_destroy);
+  if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
+    throw Error(ErrorCode::kIo, "cannot create '" + path + "': " +
+                                    cairo_status_to_string(cairo_surface_status(surface)));
+  }
+  cairo_t* cr = cairo_create(surface);
+  Draw(cr, params, scene, trajectory, options);
+  cairo_destroy(cr);
+  cairo_surface_flush(surface);
+  cairo_status_t st = CAIRO_STATUS_SUCCESS;
+  if (png) {
+    st = cairo_surface_write_to_png(surface, path.c_str());
+  } else {
+    cairo_surface_finish(surface);
+    st = cairo_surface_status(surface);
+  }
+  if (st != CAIRO_STATUS_SUCCESS) {
+    throw Error(ErrorCode::kIo, "cannot write '" + path + "': " + cairo_status_to_string(st));
+  }
+}
+
+}  // namespace skysep::sim

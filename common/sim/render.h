@@ -1,0 +1,25 @@
+// Pictures of scenarios, like the paper's Figure 4, drawn with cairo.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/sim/params.h"
+#include "common/sim/scene.h"
+
+namespace skysep::sim {
+
+struct RenderOptions {
+  std::string title;        // drawn at the top
+  int size_px = 1000;       // width and height of a PNG; SVG uses the same units
+};
+
+// Draws the airspace, each aircraft of `scene` with its protected zone (radius separation/2,
+// red when in conflict), heading line and a dotted line towards its target, plus, when
+// `trajectory` is not empty, each aircraft's path through those later states. The format
+// follows the extension of `path` (.png or .svg). Throws Error(kInvalidArgument) for another
+// extension and Error(kIo) when the file cannot be written.
+void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<Scene>& trajectory,
+                 const RenderOptions& options, const std::string& path);
+
+}  // namespace skysep::sim

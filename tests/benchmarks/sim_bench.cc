@@ -1,0 +1,112 @@
+// Simulator speed: one env step with reward, each observation builder, and the actor's hot
+// path (step + reward + relative observation, normalised), at N = 10, 20, 40 aircraft.
+// Run: build/bench/sim_bench   (agent_steps/s = aircraft x steps per second, one core)
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "common/sim/dynamics.h"
+#include "common/sim/normalization.h"
+#include "common/sim/observation.h"
+#include "common/sim/rng.h"
+#include "common/sim/scenario.h"
+
+namespace skysep::sim {
+namespace {
+
+EnvParams Params(int n) {
+  pb::EnvConfig c;
+  c.set_num_aircraft(n);
+  // Keep the density of 20 aircraft in 10,000 km^2 so that N = 40 still spawns.
+  c.set_airspace_area_m2(1e10 * n / 20.0);
+  return ResolveEnvParams(c);
+}
+
+struct Fixture {
+  explicit Fixture(int n) : params(Params(n)) {
+    Rng rng(1);
+    scene = GenerateScenario(params, &rng);
+    ComputeKinematics(scene, &kin);
+    actions.resize(static_cast<size_t>(2 * n * 64));
+    for (double& a : actions) a = 0.33 * rng.Normal();
+    rewards.resize(static_cast<size_t>(n));
+  }
+  std::span<const double> Actions(int64_t k) const {
+    const size_t w = static_cast<size_t>(2 * params.num_aircraft);
+    return std::span<const double>(actions).subspan((static_cast<size_t>(k) % 64) * w, w);
+  }
+  EnvParams params;
+  Scene scene;
+  Kinematics kin;
+  std::vector<double> actions;
+  std::vector<float> rewards;
+};
+
+void SetRate(benchmark::State& state, int n) {
+  state.counters["agent_steps/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * n, benchmark::Counter::kIsRate);
+}
+
+void BM_StepWithReward(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture f(n);
+  int64_t k = 0;
+  for (auto _ : state) {
+    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
+  }
+  SetRate(state, n);
+}
+
+void BM_StepRewardRelObs(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture f(n);
+  pb::EnvConfig env;
+  const Normalizer norm = LoadNormalizer(env, f.params);
+  std::vector<float> obs(static_cast<size_t>(n * ObsWidth(ObsView::kRelFnn, f.params)));
+  int64_t k = 0;
+  for (auto _ : state) {
+    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
+    BuildObservation(ObsView::kRelFnn, f.params, f.scene, f.kin, obs);
+    norm.For(ObsView::kRelFnn).Apply(obs);
+    benchmark::DoNotOptimize(obs.data());
+  }
+  SetRate(state, n);
+}
+
+void BM_Kinematics(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture f(n);
+  for (auto _ : state) {
+    ComputeKinematics(f.scene, &f.kin);
+    benchmark::DoNotOptimize(f.kin.dist.data());
+  }
+  SetRate(state, n);
+}
+
+template <ObsView kView>
+void BM_Observation(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture f(n);
+  std::vector<float> obs(static_cast<size_t>(n * ObsWidth(kView, f.params)));
+  for (auto _ : state) {
+    BuildObservation(kView, f.params, f.scene, f.kin, obs);
+    benchmark::DoNotOptimize(obs.data());
+  }
+  SetRate(state, n);
+}
+
+#define SKYSEP_SIZES ->Arg(10)->Arg(20)->Arg(40)
+BENCHMARK(BM_StepWithReward) SKYSEP_SIZES;
+BENCHMARK(BM_StepRewardRelObs) SKYSEP_SIZES;
+BENCHMARK(BM_Kinematics) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsFnn) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelFnn) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsTokens) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelTokens) SKYSEP_SIZES;
+
+}  // namespace
+}  // namespace skysep::sim
+
+BENCHMARK_MAIN();

@@ -1,0 +1,107 @@
+#include "common/sim/scenario.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "tests/common/sim/sim_test_util.h"
+
+namespace skysep::sim {
+namespace {
+
+using testing::Params;
+
+class ScenarioTest : public ::testing::TestWithParam<pb::Profile> {};
+
+TEST_P(ScenarioTest, AirspaceAreaLiesInTheMarginBand) {
+  const EnvParams p = Params(GetParam());
+  Rng rng(3);
+  for (int k = 0; k < 200; ++k) {
+    const double a = Area(RandomAirspace(p, &rng));
+    EXPECT_GE(a, p.area_m2 / (1 + p.area_margin));
+    EXPECT_LT(a, p.area_m2 * (1 + p.area_margin));
+  }
+}
+
+TEST_P(ScenarioTest, SpawnsRespectSeparationTargetsSpeedsAndTracks) {
+  const EnvParams p = Params(GetParam());
+  Rng rng(11);
+  for (int k = 0; k < 100; ++k) {
+    const Scene s = GenerateScenario(p, &rng);
+    ASSERT_EQ(s.num_aircraft(), 20);
+    for (int i = 0; i < s.num_aircraft(); ++i) {
+      EXPECT_TRUE(StrictlyContains(s.airspace, {s.x[i], s.y[i]}));
+      for (int j = i + 1; j < s.num_aircraft(); ++j) {
+        EXPECT_GE(std::hypot(s.x[i] - s.x[j], s.y[i] - s.y[j]), p.spawn_distance_m);
+      }
+      // The target is a boundary point scaled by 10 about the origin.
+      const Vec2 on_boundary(s.target_x[i] / 10.0, s.target_y[i] / 10.0);
+      EXPECT_LT(DistanceToBoundary(s.airspace, on_boundary), 1e-6);
+      EXPECT_GE(s.speed[i], 200.0);
+      EXPECT_LE(s.speed[i], 250.0);
+      EXPECT_DOUBLE_EQ(s.track[i], Bearing(s.x[i], s.y[i], s.target_x[i], s.target_y[i]));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, ScenarioTest, ::testing::Values(pb::PAPER, pb::ATCENV),
+                         [](const auto& info) { return std::string(ProfileName(info.param)); });
+
+TEST(ScenarioErrorTest, TooManyAircraftGiveAClearError) {
+  EnvParams p = Params(pb::PAPER, 400);
+  Rng rng(1);
+  try {
+    GenerateScenario(p, &rng);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("400 aircraft at least 9260 m apart"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ScenarioErrorTest, SeparationIsTheProfilesUnlessSet) {
+  EXPECT_DOUBLE_EQ(Params(pb::PAPER).separation_m, 9260.0);
+  EXPECT_DOUBLE_EQ(Params(pb::ATCENV).separation_m, 10000.0);
+  EXPECT_DOUBLE_EQ(Params(pb::PAPER).area_margin, 0.10);
+  EXPECT_DOUBLE_EQ(Params(pb::ATCENV).area_margin, 0.25);
+  pb::EnvConfig c;
+  c.set_separation_m(5000);
+  const EnvParams p = ResolveEnvParams(c);
+  EXPECT_DOUBLE_EQ(p.separation_m, 5000.0);
+  EXPECT_DOUBLE_EQ(p.spawn_distance_m, 5000.0);
+}
+
+std::string EnvConfigError(const pb::EnvConfig& c) {
+  try {
+    ResolveEnvParams(c);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ScenarioErrorTest, InvalidParametersNameTheField) {
+  pb::EnvConfig c;
+  c.set_num_aircraft(0);
+  EXPECT_NE(EnvConfigError(c).find("env.num_aircraft = 0: must be in [1, 1000]"),
+            std::string::npos);
+  c = pb::EnvConfig();
+  c.set_airspace_area_m2(0);
+  EXPECT_NE(EnvConfigError(c).find("env.airspace_area_m2 = 0"), std::string::npos);
+  c = pb::EnvConfig();
+  c.set_separation_m(0);
+  EXPECT_NE(EnvConfigError(c).find("env.separation_m = 0: must be in (0, 1e6] m"),
+            std::string::npos);
+  c = pb::EnvConfig();
+  c.set_separation_m(-5);
+  EXPECT_NE(EnvConfigError(c).find("env.separation_m = -5"), std::string::npos);
+  c = pb::EnvConfig();
+  c.set_episode_steps(0);
+  EXPECT_NE(EnvConfigError(c).find("env.episode_steps = 0"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace skysep::sim
