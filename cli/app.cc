@@ -44,11 +44,11 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd) {
 }
 
 pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch) {
+                   bool uses_torch, const pb::Config* base) {
   log::SetupLogging(log::ParseLevel(o.log_level), o.log_file);
   std::vector<std::string> overrides = o.overrides;
   overrides.insert(overrides.end(), extra.begin(), extra.end());
-  pb::Config config = BuildConfig(o.config_file, overrides);
+  pb::Config config = BuildConfig(o.config_file, overrides, base);
   ValidateConfig(config);
   if (uses_torch) {
     const int threads = SetTorchThreads(config.runtime().torch_threads());
@@ -80,7 +80,7 @@ void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
     ctx->action = [name, arrives_with]() -> int {
       throw Error(ErrorCode::kNotImplemented,
                   fmt::format("'skysep {}' is not built yet (it arrives with {}); built so far: "
-                              "config, eval, render, normstats",
+                              "config, train --transport inproc, eval, render, normstats",
                               name, arrives_with));
     };
   });
@@ -95,9 +95,7 @@ int Main(int argc, char** argv) {
 
   CommandContext ctx;
   AddConfigCommand(&app, &ctx);
-  AddPlannedCommand(&app, &ctx, "train",
-                    "Train a policy: all components in one process or over DDS",
-                    "issues #4 and #5");
+  AddTrainCommand(&app, &ctx);
   AddPlannedCommand(&app, &ctx, "actor", "Run an actor process: step scenarios, publish "
                     "transitions", "issue #5");
   AddPlannedCommand(&app, &ctx, "replay", "Run the replay-buffer service", "issue #5");

@@ -29,15 +29,29 @@ struct CommonOptions {
 // as the app.
 std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd);
 
-// Sets up logging, builds the config (defaults, file, --set, then `extra` overrides from
-// command-specific flags), validates it and, when `uses_torch`, applies LibTorch settings.
+// Sets up logging, builds the config (`base` or the defaults, then the file, --set, then
+// `extra` overrides from command-specific flags), validates it and, when `uses_torch`,
+// applies LibTorch settings.
 pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch);
+                   bool uses_torch, const pb::Config* base = nullptr);
+
+// Shortcut flags of the simulator commands; each becomes an env/run override.
+struct SimFlags {
+  std::string profile;
+  int aircraft = 0;
+  int64_t seed = -1;
+  std::vector<std::string> Overrides() const;
+};
+void AddSimFlags(CLI::App* cmd, SimFlags* f);
+
+// A separate RNG stream for a policy's draws, so that scenarios do not depend on the policy.
+uint64_t PolicySeed(uint64_t seed);
 
 void AddConfigCommand(CLI::App* app, CommandContext* ctx);
 void AddEvalCommand(CLI::App* app, CommandContext* ctx);
 void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
+void AddTrainCommand(CLI::App* app, CommandContext* ctx);
 // A subcommand that is not built yet: it says so and exits with status 3.
 void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
                        const char* description, const char* arrives_with);

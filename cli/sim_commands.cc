@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <iostream>
 
-#include "actor/evaluate.h"
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -14,21 +13,14 @@
 #include "common/sim/rng.h"
 
 namespace skysep::cli {
-namespace {
 
-// Shortcut flags shared by the simulator commands; each becomes an env/run override.
-struct SimFlags {
-  std::string profile;
-  int aircraft = 0;
-  int64_t seed = -1;
-  std::vector<std::string> Overrides() const {
-    std::vector<std::string> o;
-    if (!profile.empty()) o.push_back("env.profile=" + profile);
-    if (aircraft != 0) o.push_back("env.num_aircraft=" + std::to_string(aircraft));
-    if (seed >= 0) o.push_back("run.seed=" + std::to_string(seed));
-    return o;
-  }
-};
+std::vector<std::string> SimFlags::Overrides() const {
+  std::vector<std::string> o;
+  if (!profile.empty()) o.push_back("env.profile=" + profile);
+  if (aircraft != 0) o.push_back("env.num_aircraft=" + std::to_string(aircraft));
+  if (seed >= 0) o.push_back("run.seed=" + std::to_string(seed));
+  return o;
+}
 
 void AddSimFlags(CLI::App* cmd, SimFlags* f) {
   cmd->add_option("--profile", f->profile, "paper or atcenv (= --set env.profile=...)")
@@ -39,86 +31,7 @@ void AddSimFlags(CLI::App* cmd, SimFlags* f) {
       ->check(CLI::NonNegativeNumber);
 }
 
-// A separate stream for a policy's draws, so that scenarios do not depend on the policy.
 uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
-
-std::string JsonNumberOrNull(const sim::RollingBest& b) {
-  return b.valid ? fmt::format("{:.10g}", b.value) : "null";
-}
-
-std::string FormatBest(const sim::RollingBest& b) {
-  return b.valid ? fmt::format("{:10.4f} ({:>5})", b.value, b.episode) : fmt::format("{:>18}", "n/a");
-}
-
-}  // namespace
-
-void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
-  CLI::App* cmd = app->add_subcommand("eval", "Evaluate a policy over episodes");
-  auto common = AddCommonOptions(cmd);
-  struct Flags : SimFlags {
-    std::string policy = "no-drift";
-    int episodes = 100;
-    bool json = false;
-  };
-  auto f = std::make_shared<Flags>();
-  cmd->add_option("--policy", f->policy, "no-drift or random")->capture_default_str();
-  cmd->add_option("--episodes", f->episodes, "Episodes to run")
-      ->check(CLI::Range(1, 100000000))
-      ->capture_default_str();
-  AddSimFlags(cmd, f.get());
-  cmd->add_flag("--json", f->json, "Print one JSON object instead of a table");
-  cmd->callback([ctx, common, f] {
-    ctx->action = [common, f] {
-      const pb::Config config = Prepare(*common, f->Overrides(), /*uses_torch=*/false);
-      const sim::EnvParams params = sim::ResolveEnvParams(config.env());
-      const uint64_t seed = config.run().seed();
-      auto policy = sim::MakeReferencePolicy(f->policy, PolicySeed(seed));
-      auto logger = log::Get("eval");
-      const auto started = std::chrono::steady_clock::now();
-      const actor::EvalResult r = actor::Evaluate(
-          params, policy.get(), f->episodes, sim::EnvSeed(seed, 0, 0),
-          [&](int done, int total, double rate) {
-            const double elapsed =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-            logger->info("episode {}/{} ({:.0f}%), {:.0f} agent-steps/s, ETA {:.0f} s", done,
-                         total, 100.0 * done / total, rate, elapsed / done * (total - done));
-          });
-      std::vector<double> reward, intrusions, drift;
-      for (const auto& e : r.episodes) {
-        reward.push_back(e.reward);
-        intrusions.push_back(e.intrusions);
-        drift.push_back(e.drift_deg);
-      }
-      const auto sr = sim::Summarize(reward, 100, /*maximize=*/true);
-      const auto si = sim::Summarize(intrusions, 100, false);
-      const auto sd = sim::Summarize(drift, 100, false);
-      if (f->json) {
-        std::cout << fmt::format(
-            "{{\"policy\": \"{}\", \"profile\": \"{}\", \"aircraft\": {}, \"seed\": {}, "
-            "\"episodes\": {}, \"reward\": {:.10g}, \"reward_sem\": {:.10g}, "
-            "\"intrusions\": {:.10g}, \"intrusions_sem\": {:.10g}, \"drift_deg\": {:.10g}, "
-            "\"drift_deg_sem\": {:.10g}, \"reward_best100\": {}, \"intrusions_best100\": {}, "
-            "\"drift_deg_best100\": {}, \"agent_steps_per_s\": {:.1f}}}\n",
-            f->policy, sim::ProfileName(params.profile), params.num_aircraft, seed,
-            r.episodes.size(), sr.mean, sr.sem, si.mean, si.sem, sd.mean, sd.sem,
-            JsonNumberOrNull(sr.best), JsonNumberOrNull(si.best), JsonNumberOrNull(sd.best),
-            r.agent_steps_per_s);
-      } else {
-        std::cout << fmt::format(
-            "policy {}, profile {}, {} aircraft, {} episodes, seed {}\n"
-            "{:<12}{:>10} {:>9}  {:>18}\n"
-            "{:<12}{:10.4f} {:9.4f}  {}\n{:<12}{:10.4f} {:9.4f}  {}\n{:<12}{:10.4f} {:9.4f}  {}\n"
-            "{:.0f} agent-steps/s\n",
-            f->policy, sim::ProfileName(params.profile), params.num_aircraft, r.episodes.size(),
-            seed, "", "mean", "s.e.", "best100 (episode)", "reward", sr.mean, sr.sem,
-            FormatBest(sr.best), "intrusions", si.mean, si.sem, FormatBest(si.best),
-            "drift_deg", sd.mean, sd.sem, FormatBest(sd.best), r.agent_steps_per_s);
-        if (!sr.best.valid) std::cout << "(best100 needs at least 100 episodes)\n";
-      }
-      return 0;
-    };
-  });
-}
 
 void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand("render", "Draw a scenario (PNG or SVG)");

@@ -33,8 +33,10 @@ void ValidateConfig(const pb::Config& c) {
   errors.ThrowIfAny();
 }
 
-pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides) {
-  pb::Config config = file.empty() ? DefaultConfig() : LoadConfigFile(file);
+pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides,
+                       const pb::Config* base) {
+  pb::Config config = base ? *base : DefaultConfig();
+  if (!file.empty()) config.MergeFrom(LoadConfigFile(file, /*with_defaults=*/false));
   for (const auto& o : overrides) ApplyOverride(&config, o);
   sim::FillProfileDefaults(config.mutable_env());
   return config;

@@ -10,6 +10,8 @@ void ValidateConfig(const pb::Config& config);
 
 // Defaults, then the file (when not empty), then each `--set` in order, then the profile's
 // values for env fields still unset; not yet validated.
-pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides);
+// `base` replaces the defaults when given (e.g. a checkpoint's config).
+pb::Config BuildConfig(const std::string& file, const std::vector<std::string>& overrides,
+                       const pb::Config* base = nullptr);
 
 }  // namespace skysep::cli

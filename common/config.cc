@@ -110,7 +110,8 @@ bool EqualsIgnoreCase(const std::string& a, const std::string& b) {
 
 }  // namespace
 
-pb::Config ParseConfigText(const std::string& text, const std::string& source_name) {
+pb::Config ParseConfigText(const std::string& text, const std::string& source_name,
+                           bool with_defaults) {
   pb::Config config;
   CollectErrors errors(source_name);
   gp::TextFormat::Parser parser;
@@ -119,16 +120,16 @@ pb::Config ParseConfigText(const std::string& text, const std::string& source_na
     throw Error(ErrorCode::kParse, errors.text().empty() ? source_name + ": cannot parse"
                                                          : errors.text());
   }
-  MaterializeDefaults(&config);
+  if (with_defaults) MaterializeDefaults(&config);
   return config;
 }
 
-pb::Config LoadConfigFile(const std::string& path) {
+pb::Config LoadConfigFile(const std::string& path, bool with_defaults) {
   std::ifstream in(path);
   if (!in) throw Error(ErrorCode::kNotFound, "config file '" + path + "': cannot open");
   std::stringstream ss;
   ss << in.rdbuf();
-  return ParseConfigText(ss.str(), path);
+  return ParseConfigText(ss.str(), path, with_defaults);
 }
 
 void ApplyOverride(gp::Message* config, const std::string& assignment) {
@@ -264,6 +265,7 @@ void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors) {
   errors->Require(id_ok, "run.run_id", "'" + c.run_id() + "'",
                   "must be 1-64 characters of letters, digits, '-' and '_'");
   errors->Require(!c.out_dir().empty(), "run.out_dir", "''", "must not be empty");
+  errors->Require(c.episodes() >= 1, "run.episodes", c.episodes(), "must be >= 1");
 }
 
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors) {

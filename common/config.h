@@ -42,8 +42,10 @@ void MaterializeDefaults(google::protobuf::Message* msg);
 
 // Parses protobuf text format on top of the defaults. Throws Error(kNotFound) for a missing
 // file and Error(kParse) naming file, line and column for unknown fields or type errors.
-pb::Config LoadConfigFile(const std::string& path);
-pb::Config ParseConfigText(const std::string& text, const std::string& source_name);
+// With `with_defaults` false, only the fields the file sets are present.
+pb::Config LoadConfigFile(const std::string& path, bool with_defaults = true);
+pb::Config ParseConfigText(const std::string& text, const std::string& source_name,
+                           bool with_defaults = true);
 
 // Applies one `section.field=value` override, type-checked against the schema. Throws
 // Error(kInvalidArgument) naming the assignment and what is wrong with it.

@@ -32,6 +32,9 @@ class Env {
   const Kinematics& kinematics() const { return kin_; }
   // r_i of the last step, one per aircraft.
   std::span<const float> rewards() const { return rewards_; }
+  // The scenario RNG, saved in checkpoints so that a resumed run draws the same scenarios.
+  Rng::State rng_state() const { return rng_.GetState(); }
+  void set_rng_state(const Rng::State& s) { rng_.SetState(s); }
   // The current episode's measures so far (complete once done()).
   EpisodeMetrics episode_metrics() const { return acc_.Result(); }
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "common/error.h"
 
 namespace skysep::sim {
@@ -28,7 +30,7 @@ int ObsWidth(ObsView view, const EnvParams& p) {
 
 std::vector<std::string> ObsFeatureNames(ObsView view, const EnvParams& p) {
   std::vector<std::string> f;
-  const auto nb = [](int k, const char* what) { return "n" + std::to_string(k) + "." + what; };
+  const auto nb = [](int k, const char* what) { return fmt::format("n{}.{}", k, what); };
   switch (view) {
     case ObsView::kAbsFnn:
       if (p.obs_layout == ObsLayout::kPaper) {

@@ -29,6 +29,19 @@ class Rng {
     return result;
   }
 
+  // The full state, to save and restore (checkpoints).
+  struct State {
+    uint64_t s[4];
+    double spare;
+    bool has_spare;
+  };
+  State GetState() const { return {{s_[0], s_[1], s_[2], s_[3]}, spare_, has_spare_}; }
+  void SetState(const State& st) {
+    for (int i = 0; i < 4; ++i) s_[i] = st.s[i];
+    spare_ = st.spare;
+    has_spare_ = st.has_spare;
+  }
+
   // Uniform in [0, 1), 53 random bits.
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }

@@ -1,0 +1,108 @@
+#include "common/checkpoint_file.h"
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common/error.h"
+
+namespace skysep {
+
+uint64_t Fnv1a64(const void* data, size_t size, uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) {
+    h ^= p[i];
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+namespace {
+template <class T>
+void Put(std::string* out, T v) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+}  // namespace
+
+std::string PackSections(const std::string& magic, uint32_t version, const Sections& sections) {
+  std::string out = magic;
+  Put<uint32_t>(&out, version);
+  Put<uint32_t>(&out, static_cast<uint32_t>(sections.size()));
+  for (const auto& [name, data] : sections) {
+    Put<uint32_t>(&out, static_cast<uint32_t>(name.size()));
+    out += name;
+    Put<uint64_t>(&out, data.size());
+    out += data;
+  }
+  Put<uint64_t>(&out, Fnv1a64(out.data(), out.size()));
+  return out;
+}
+
+Sections UnpackSections(const std::string& bytes, const std::string& magic, uint32_t version,
+                        const std::string& source) {
+  const auto corrupt = [&](const std::string& why) {
+    throw Error(ErrorCode::kCorrupt, "'" + source + "': " + why);
+  };
+  if (bytes.size() < magic.size() + 16 || bytes.compare(0, magic.size(), magic) != 0) {
+    corrupt("not a skysep file of this kind (bad magic)");
+  }
+  uint64_t stored;
+  std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
+  if (stored != Fnv1a64(bytes.data(), bytes.size() - 8)) {
+    corrupt("checksum mismatch: the file is damaged or truncated");
+  }
+  size_t pos = magic.size();
+  const size_t end = bytes.size() - 8;
+  const auto get = [&](void* dst, size_t n) {
+    if (pos + n > end) corrupt("truncated section table");
+    std::memcpy(dst, bytes.data() + pos, n);
+    pos += n;
+  };
+  uint32_t v, count;
+  get(&v, 4);
+  if (v != version) corrupt(fmt::format("format version {}: this build reads {}", v, version));
+  get(&count, 4);
+  Sections sections;
+  for (uint32_t i = 0; i < count; ++i) {
+    uint32_t name_len;
+    get(&name_len, 4);
+    if (pos + name_len > end) corrupt("truncated section name");
+    std::string name = bytes.substr(pos, name_len);
+    pos += name_len;
+    uint64_t data_len;
+    get(&data_len, 8);
+    if (data_len > end - pos) corrupt("truncated section '" + name + "'");
+    sections[name] = bytes.substr(pos, data_len);
+    pos += data_len;
+  }
+  if (pos != end) corrupt("trailing bytes after the last section");
+  return sections;
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& bytes) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) throw Error(ErrorCode::kIo, "cannot write '" + tmp + "'");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error(ErrorCode::kIo, "cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::kNotFound, "'" + path + "': cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw Error(ErrorCode::kIo, "'" + path + "': read failed");
+  return ss.str();
+}
+
+}  // namespace skysep

@@ -1,0 +1,38 @@
+// Network inputs from scenes: the one place that turns simulator state into tensors, shared by
+// actor inference and the learner.
+#pragma once
+
+#include <span>
+
+#include "common/nets/networks.h"
+#include "common/sim/normalization.h"
+#include "common/sim/scene.h"
+
+namespace skysep::nets {
+
+// The observation view an architecture reads.
+sim::ObsView ViewOf(pb::Architecture a);
+
+class Featurizer {
+ public:
+  // `normalizer` must outlive the Featurizer.
+  Featurizer(pb::Architecture architecture, const sim::EnvParams& params,
+             const sim::Normalizer& normalizer);
+
+  // The NetSpec of networks that read this featurizer's inputs.
+  NetSpec Spec(int64_t hidden) const;
+  // One output row per aircraft of every scene, scene by scene (joint steps, inference).
+  NetInput AllAircraft(std::span<const sim::Scene> scenes) const;
+  // One output row per scene, for aircraft agents[b] of scene b (agent rows).
+  NetInput OneAircraft(std::span<const sim::Scene> scenes, std::span<const int> agents) const;
+
+ private:
+  NetInput Build(std::span<const sim::Scene> scenes, std::span<const int> agents) const;
+  pb::Architecture architecture_;
+  sim::EnvParams params_;
+  const sim::Normalizer* normalizer_;
+  sim::ObsView view_;
+  int64_t width_;
+};
+
+}  // namespace skysep::nets

@@ -1,0 +1,108 @@
+// The four policy architectures of the paper as SAC actors and critics (LibTorch).
+//
+// Inputs (NetInput): FNNs take normalised observation rows; transformers take the raw
+// per-aircraft tokens of every scene [x, y, vx, vy, v, sin d, cos d, track] (m, m/s, rad)
+// with a padding mask, plus the (scene, aircraft) pair of each output row, and normalise
+// inside (their statistics are buffers, saved with the weights).
+//
+// 1. ABS_FNN / 2. REL_FNN: obs -> 256 -> ReLU -> 256 -> ReLU -> heads.
+// 3. ABS_TRANSFORMER: one block of scaled dot-product attention, h = 3 heads, bias-free
+//    projections, query from the ownship's 7 normalised values (d_q = 7), keys and values from
+//    the other aircraft's normalised (x, y, vx, vy) (d_k = d_v = 4), no output projection;
+//    heads (12) concatenated with the ownship's 7 values = 19 into the MLP.
+// 4. REL_TRANSFORMER: keys and values are pair tokens in the query aircraft's own frame
+//    (x forward, y left): relative position / 26,479 m, relative velocity / 50 m/s, and the
+//    distance map f(r) = 1 / (1 + exp(-1 + 5 (r - 0.2))), r = distance / 26,479 m (eq. 5 in
+//    its logistic form); d_k = d_v = 5; query = normalised [v, sin d, cos d] (d_q = 3); h = 3;
+//    15 + 3 = 18 into the MLP. The (R, N, 5) pair tokens are flattened to (R * N, 5) for the
+//    projections, the paper's factor N - 1 in attention work.
+// Critics Q(s, a) append the action to the query (transformers) or the observation (FNNs)
+// and to the MLP input. Attention masks padding and the query aircraft itself.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "proto/config.pb.h"
+
+namespace skysep::nets {
+
+inline constexpr int64_t kTokenDim = 8;  // x, y, vx, vy, v, sin d, cos d, track
+inline constexpr int64_t kActionDim = 2;
+inline constexpr int64_t kHeads = 3;
+inline constexpr double kRelDistanceUnitM = 26479.0;  // the published code's unit (~26.5 km)
+inline constexpr double kRelSpeedUnitMps = 50.0;
+
+struct NetInput {
+  torch::Tensor x;      // FNN: (R, D). Transformer: (B, N, kTokenDim) raw tokens.
+  torch::Tensor mask;   // Transformer: (B, N) bool, true for a real aircraft.
+  torch::Tensor query;  // Transformer: (R, 2) int64, (scene, aircraft) of each output row.
+  int64_t rows() const { return query.defined() ? query.size(0) : x.size(0); }
+};
+
+// What a network needs to be built; also checked when weights are loaded.
+struct NetSpec {
+  pb::Architecture architecture = pb::REL_FNN;
+  int64_t obs_dim = 18;  // FNN input width (ignored by transformers)
+  int64_t hidden = 256;
+  // Normalisation of the transformers' inputs: abs_tokens mean/std (7 values each).
+  std::vector<float> token_mean = std::vector<float>(7, 0.f);
+  std::vector<float> token_std = std::vector<float>(7, 1.f);
+};
+
+bool IsTransformer(pb::Architecture a);
+const char* ArchitectureName(pb::Architecture a);
+
+// Maps an input (and, for critics, actions (R, 2)) to feature rows (R, out_dim()).
+class EncoderImpl : public torch::nn::Module {
+ public:
+  virtual torch::Tensor forward(const NetInput& in, const torch::Tensor& action) = 0;
+  virtual int64_t out_dim() const = 0;
+};
+
+// Builds the encoder of `spec`; with_action for critics.
+std::shared_ptr<EncoderImpl> MakeEncoder(const NetSpec& spec, bool with_action);
+
+// Squashed-Gaussian policy. Heads as the published code: mu = tanh(mu_layer(h)),
+// log sigma = -20 + 11 (tanh(log_std_layer(h)) + 1) in (-20, 2), both initialised U(+-3e-3).
+class ActorImpl : public torch::nn::Module {
+ public:
+  explicit ActorImpl(const NetSpec& spec);
+  struct Output {
+    torch::Tensor action;    // (R, 2) in (-1, 1)
+    torch::Tensor log_prob;  // (R, 1)
+    torch::Tensor mean;      // (R, 2) tanh(mu): the deterministic action
+  };
+  // Samples with the reparameterisation trick (deterministic: action = tanh(mu)).
+  Output forward(const NetInput& in, bool deterministic = false);
+  const NetSpec& spec() const { return spec_; }
+
+ private:
+  NetSpec spec_;
+  std::shared_ptr<EncoderImpl> encoder_;
+  torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, mu_{nullptr}, log_std_{nullptr};
+};
+TORCH_MODULE(Actor);
+
+class CriticImpl : public torch::nn::Module {
+ public:
+  explicit CriticImpl(const NetSpec& spec);
+  torch::Tensor forward(const NetInput& in, const torch::Tensor& action);  // (R, 1)
+
+ private:
+  std::shared_ptr<EncoderImpl> encoder_;
+  torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};
+};
+TORCH_MODULE(Critic);
+
+// log density of a = tanh(z), z ~ N(mu, sigma^2), summed over the last dimension: (R, 1).
+torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,
+                                  const torch::Tensor& log_std);
+
+// Sum of the parameter sizes in bytes (float32).
+int64_t ParameterBytes(const torch::nn::Module& m);
+
+}  // namespace skysep::nets

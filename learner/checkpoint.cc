@@ -1,0 +1,126 @@
+#include "learner/checkpoint.h"
+
+#include <cstring>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <google/protobuf/text_format.h>
+
+#include "common/checkpoint_file.h"
+#include "common/error.h"
+
+namespace skysep::learner {
+namespace {
+
+constexpr const char* kMagic = "SKYSEPCK";
+constexpr uint32_t kFormat = 1;
+
+std::string SpecText(const nets::NetSpec& s) {
+  return fmt::format("architecture={} obs_dim={} hidden={}", nets::ArchitectureName(s.architecture),
+                     s.obs_dim, s.hidden);
+}
+
+template <class T>
+std::string Bytes(const T& v) {
+  return std::string(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+Sections ReadSections(const std::string& path) {
+  Sections s = UnpackSections(ReadFile(path), kMagic, kFormat, path);
+  for (const char* key : {"config", "normstats", "counters", "spec", "model", "env_rng",
+                          "sample_rng", "torch_rng"}) {
+    if (!s.count(key)) {
+      throw Error(ErrorCode::kCorrupt, "'" + path + "': no '" + key + "' section");
+    }
+  }
+  return s;
+}
+
+void CheckSpec(const Sections& s, const nets::NetSpec& spec, const std::string& path) {
+  if (s.at("spec") != SpecText(spec)) {
+    throw Error(ErrorCode::kInvalidArgument, "checkpoint '" + path + "' holds networks " +
+                                                 s.at("spec") + ", this run needs " +
+                                                 SpecText(spec));
+  }
+}
+
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac) {
+  Sections s;
+  google::protobuf::TextFormat::PrintToString(meta.config, &s["config"]);
+  google::protobuf::TextFormat::PrintToString(meta.normstats, &s["normstats"]);
+  s["counters"] = fmt::format("episodes={}\nenv_steps={}\nupdates={}\n", meta.counters.episodes,
+                              meta.counters.env_steps, meta.counters.updates);
+  s["spec"] = SpecText(sac.spec());
+  std::string rng;
+  for (const auto& st : meta.env_rng) rng += Bytes(st);
+  s["env_rng"] = rng;
+  s["sample_rng"] = Bytes(meta.sample_rng);
+  s["torch_rng"] = meta.torch_rng;
+  std::ostringstream os;
+  torch::serialize::OutputArchive archive;
+  sac.Save(&archive);
+  archive.save_to(os);
+  s["model"] = os.str();
+  WriteFileAtomic(path, PackSections(kMagic, kFormat, s));
+}
+
+CheckpointMeta ReadCheckpointMeta(const std::string& path) {
+  const Sections s = ReadSections(path);
+  CheckpointMeta m;
+  if (!google::protobuf::TextFormat::ParseFromString(s.at("config"), &m.config) ||
+      !google::protobuf::TextFormat::ParseFromString(s.at("normstats"), &m.normstats)) {
+    throw Error(ErrorCode::kCorrupt, "'" + path + "': config or normstats section does not parse");
+  }
+  std::istringstream counters(s.at("counters"));
+  std::string line;
+  while (std::getline(counters, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const int64_t v = std::stoll(line.substr(eq + 1));
+    const std::string k = line.substr(0, eq);
+    if (k == "episodes") m.counters.episodes = v;
+    if (k == "env_steps") m.counters.env_steps = v;
+    if (k == "updates") m.counters.updates = v;
+  }
+  const std::string& rng = s.at("env_rng");
+  if (rng.size() % sizeof(sim::Rng::State) != 0 ||
+      s.at("sample_rng").size() != sizeof(sim::Rng::State)) {
+    throw Error(ErrorCode::kCorrupt, "'" + path + "': RNG sections have the wrong size");
+  }
+  m.env_rng.resize(rng.size() / sizeof(sim::Rng::State));
+  std::memcpy(m.env_rng.data(), rng.data(), rng.size());
+  std::memcpy(&m.sample_rng, s.at("sample_rng").data(), sizeof(sim::Rng::State));
+  m.torch_rng = s.at("torch_rng");
+  return m;
+}
+
+void LoadCheckpointModel(const std::string& path, Sac* sac) {
+  const Sections s = ReadSections(path);
+  CheckSpec(s, sac->spec(), path);
+  std::istringstream is(s.at("model"));
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(is);
+    sac->Load(&archive);
+  } catch (const c10::Error& e) {
+    throw Error(ErrorCode::kCorrupt, "'" + path + "': model does not load: " + e.what_without_backtrace());
+  }
+}
+
+void LoadCheckpointActor(const std::string& path, nets::Actor* actor) {
+  const Sections s = ReadSections(path);
+  CheckSpec(s, (*actor)->spec(), path);
+  std::istringstream is(s.at("model"));
+  try {
+    torch::serialize::InputArchive archive, sub;
+    archive.load_from(is);
+    archive.read("actor", sub);
+    (*actor)->load(sub);
+  } catch (const c10::Error& e) {
+    throw Error(ErrorCode::kCorrupt, "'" + path + "': actor does not load: " + e.what_without_backtrace());
+  }
+}
+
+}  // namespace skysep::learner

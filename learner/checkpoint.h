@@ -1,0 +1,46 @@
+// Checkpoints: networks, optimiser states, alpha, counters, RNG states, the normalisation and
+// the config, in one checksummed file (common/checkpoint_file.h).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/sim/rng.h"
+#include "learner/sac.h"
+#include "proto/config.pb.h"
+#include "proto/normstats.pb.h"
+
+namespace skysep::learner {
+
+inline constexpr const char* kCheckpointFile = "checkpoint.skyckpt";
+
+struct TrainCounters {
+  int64_t episodes = 0;   // finished episodes, all envs
+  int64_t env_steps = 0;  // joint steps, all envs
+  int64_t updates = 0;
+};
+
+struct CheckpointMeta {
+  pb::Config config;
+  pb::NormStats normstats;
+  TrainCounters counters;
+  std::vector<sim::Rng::State> env_rng;
+  sim::Rng::State sample_rng{};
+  std::string torch_rng;  // serialised CPU generator state
+};
+
+void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac);
+
+// Reads and verifies the file (checksum, format); throws Error(kNotFound / kCorrupt).
+CheckpointMeta ReadCheckpointMeta(const std::string& path);
+
+// Loads the networks and optimiser states into `sac`; throws Error(kInvalidArgument) when the
+// checkpoint's networks differ from `sac`'s (architecture, sizes) and Error(kCorrupt) when the
+// model section does not load.
+void LoadCheckpointModel(const std::string& path, Sac* sac);
+
+// Loads only the actor (for evaluation).
+void LoadCheckpointActor(const std::string& path, nets::Actor* actor);
+
+}  // namespace skysep::learner

@@ -1,0 +1,209 @@
+#include "learner/sac.h"
+
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common/checkpoint_file.h"
+#include "common/error.h"
+
+namespace skysep::learner {
+namespace {
+
+double GradNorm(const std::vector<torch::Tensor>& params) {
+  double sq = 0;
+  for (const auto& p : params) {
+    if (p.grad().defined()) sq += p.grad().pow(2).sum().item<double>();
+  }
+  return std::sqrt(sq);
+}
+
+std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a, const std::vector<torch::Tensor>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+}  // namespace
+
+void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source) {
+  torch::NoGradGuard g;
+  auto t = target.named_parameters();
+  for (const auto& p : source.named_parameters()) t[p.key()].copy_(p.value());
+  auto tb = target.named_buffers();
+  for (const auto& b : source.named_buffers()) tb[b.key()].copy_(b.value());
+}
+
+void PolyakUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau) {
+  torch::NoGradGuard g;
+  auto t = target.named_parameters();
+  for (const auto& p : source.named_parameters()) t[p.key()].mul_(1.0 - tau).add_(p.value(), tau);
+}
+
+Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec)
+    : config_(config), spec_(spec) {
+  actor_ = nets::Actor(spec);
+  q1_ = nets::Critic(spec);
+  q2_ = nets::Critic(spec);
+  q1_target_ = nets::Critic(spec);
+  q2_target_ = nets::Critic(spec);
+  HardUpdate(*q1_target_, *q1_);
+  HardUpdate(*q2_target_, *q2_);
+  for (auto& p : q1_target_->parameters()) p.set_requires_grad(false);
+  for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
+  log_alpha_ = torch::zeros({1}, torch::requires_grad());
+  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
+                                                    torch::optim::AdamOptions(config.actor_lr()));
+  critic_opt_ = std::make_unique<torch::optim::Adam>(
+      Concat(q1_->parameters(), q2_->parameters()), torch::optim::AdamOptions(config.critic_lr()));
+  alpha_opt_ = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_alpha_},
+                                                    torch::optim::AdamOptions(config.alpha_lr()));
+}
+
+double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
+
+UpdateMetrics Sac::Update(const Batch& b) {
+  UpdateMetrics m;
+  const auto alpha = log_alpha_.exp().detach();
+
+  // Critics: y = r + gamma * not_done * (min Q_target(s', a') - alpha log pi(a'|s')).
+  torch::Tensor y;
+  {
+    torch::NoGradGuard g;
+    const auto next = actor_->forward(b.next_obs);
+    const auto q_next = torch::min(q1_target_->forward(b.next_obs, next.action),
+                                   q2_target_->forward(b.next_obs, next.action)) -
+                        alpha * next.log_prob;
+    y = b.reward + config_.gamma() * b.not_done * q_next;
+  }
+  const auto q1 = q1_->forward(b.obs, b.action);
+  const auto q2 = q2_->forward(b.obs, b.action);
+  const auto critic_loss = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
+  critic_opt_->zero_grad();
+  critic_loss.backward();
+  m.critic_grad_norm = GradNorm(Concat(q1_->parameters(), q2_->parameters()));
+  critic_opt_->step();
+
+  // Actor: minimise alpha log pi - min Q(s, a~pi).
+  const auto fresh = actor_->forward(b.obs);
+  const auto q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
+  const auto actor_loss = (alpha * fresh.log_prob - q_pi).mean();
+  actor_opt_->zero_grad();
+  actor_loss.backward();
+  m.actor_grad_norm = GradNorm(actor_->parameters());
+  actor_opt_->step();
+
+  // Temperature: towards the target entropy.
+  const auto log_pi = fresh.log_prob.detach();
+  const auto alpha_loss = -(log_alpha_ * (log_pi + config_.target_entropy())).mean();
+  alpha_opt_->zero_grad();
+  alpha_loss.backward();
+  alpha_opt_->step();
+
+  PolyakUpdate(*q1_target_, *q1_, config_.tau());
+  PolyakUpdate(*q2_target_, *q2_, config_.tau());
+  ++updates_;
+
+  m.critic_loss = critic_loss.item<double>() / 2;
+  m.actor_loss = actor_loss.item<double>();
+  m.alpha_loss = alpha_loss.item<double>();
+  m.alpha = this->alpha();
+  m.entropy = -log_pi.mean().item<double>();
+  m.q_mean = q1.mean().item<double>();
+  return m;
+}
+
+void Sac::Save(torch::serialize::OutputArchive* a) const {
+  const auto save_module = [&](const char* name, const torch::nn::Module& mod) {
+    torch::serialize::OutputArchive sub;
+    mod.save(sub);
+    a->write(name, sub);
+  };
+  save_module("actor", *actor_);
+  save_module("q1", *q1_);
+  save_module("q2", *q2_);
+  save_module("q1_target", *q1_target_);
+  save_module("q2_target", *q2_target_);
+  a->write("log_alpha", log_alpha_.detach());
+  a->write("updates", torch::tensor(updates_));
+  const auto save_opt = [&](const char* name, const torch::optim::Optimizer& o) {
+    torch::serialize::OutputArchive sub;
+    o.save(sub);
+    a->write(name, sub);
+  };
+  save_opt("actor_opt", *actor_opt_);
+  save_opt("critic_opt", *critic_opt_);
+  save_opt("alpha_opt", *alpha_opt_);
+}
+
+void Sac::Load(torch::serialize::InputArchive* a) {
+  const auto load_module = [&](const char* name, torch::nn::Module& mod) {
+    torch::serialize::InputArchive sub;
+    a->read(name, sub);
+    mod.load(sub);
+  };
+  load_module("actor", *actor_);
+  load_module("q1", *q1_);
+  load_module("q2", *q2_);
+  load_module("q1_target", *q1_target_);
+  load_module("q2_target", *q2_target_);
+  torch::Tensor la, upd;
+  a->read("log_alpha", la);
+  a->read("updates", upd);
+  {
+    torch::NoGradGuard g;
+    log_alpha_.copy_(la);
+  }
+  updates_ = upd.item<int64_t>();
+  const auto load_opt = [&](const char* name, torch::optim::Optimizer& o) {
+    torch::serialize::InputArchive sub;
+    a->read(name, sub);
+    o.load(sub);
+  };
+  load_opt("actor_opt", *actor_opt_);
+  load_opt("critic_opt", *critic_opt_);
+  load_opt("alpha_opt", *alpha_opt_);
+}
+
+namespace {
+constexpr const char* kWeightsMagic = "SKYSEPWT";
+constexpr uint32_t kWeightsFormat = 1;
+
+std::string SpecText(const nets::NetSpec& s) {
+  return fmt::format("architecture={} obs_dim={} hidden={}", nets::ArchitectureName(s.architecture),
+                     s.obs_dim, s.hidden);
+}
+}  // namespace
+
+std::string ExportActorWeights(const nets::Actor& actor, uint64_t version) {
+  std::ostringstream os;
+  torch::serialize::OutputArchive archive;
+  actor->save(archive);
+  archive.save_to(os);
+  return PackSections(kWeightsMagic, kWeightsFormat,
+                      {{"spec", SpecText(actor->spec())},
+                       {"version", std::to_string(version)},
+                       {"actor", os.str()}});
+}
+
+uint64_t ImportActorWeights(const std::string& blob, nets::Actor* actor) {
+  const Sections s = UnpackSections(blob, kWeightsMagic, kWeightsFormat, "weights");
+  for (const char* key : {"spec", "version", "actor"}) {
+    if (!s.count(key)) throw Error(ErrorCode::kCorrupt, std::string("weights: no '") + key + "' section");
+  }
+  const std::string want = SpecText((*actor)->spec());
+  if (s.at("spec") != want) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "weights are for " + s.at("spec") + ", this policy is " + want);
+  }
+  std::istringstream is(s.at("actor"));
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(is);
+    (*actor)->load(archive);
+  } catch (const c10::Error& e) {
+    throw Error(ErrorCode::kCorrupt, std::string("weights: cannot load the actor: ") + e.what_without_backtrace());
+  }
+  return std::stoull(s.at("version"));
+}
+
+}  // namespace skysep::learner

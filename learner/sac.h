@@ -1,0 +1,72 @@
+// Soft Actor-Critic with automatic entropy tuning, twin Q critics and Polyak-averaged target
+// critics. Data (networks, optimiser states, log alpha, counters) and one operation, Update.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <torch/torch.h>
+
+#include "common/nets/networks.h"
+#include "proto/config.pb.h"
+
+namespace skysep::learner {
+
+// A batch of R transitions. Actions are the actor's [-1, 1] outputs.
+struct Batch {
+  nets::NetInput obs, next_obs;
+  torch::Tensor action;    // (R, 2)
+  torch::Tensor reward;    // (R, 1)
+  torch::Tensor not_done;  // (R, 1): 0 only for a true terminal state (never in this MDP)
+};
+
+struct UpdateMetrics {
+  double critic_loss = 0;   // mean of the two Q losses
+  double actor_loss = 0;
+  double alpha_loss = 0;
+  double alpha = 0;         // after the update
+  double entropy = 0;       // -mean log pi of the batch's fresh actions
+  double q_mean = 0;        // mean Q1(s, a) of the batch
+  double actor_grad_norm = 0;
+  double critic_grad_norm = 0;
+};
+
+// Not thread-safe.
+class Sac {
+ public:
+  Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec);
+
+  // One gradient step of the critics, the actor and alpha, then one Polyak update.
+  UpdateMetrics Update(const Batch& batch);
+
+  nets::Actor actor() const { return actor_; }
+  const nets::NetSpec& spec() const { return spec_; }
+  int64_t updates() const { return updates_; }
+  double alpha() const;
+
+  // Everything learnable and every optimiser state, for checkpoints.
+  void Save(torch::serialize::OutputArchive* archive) const;
+  void Load(torch::serialize::InputArchive* archive);
+
+ private:
+  pb::LearnerConfig config_;
+  nets::NetSpec spec_;
+  nets::Actor actor_{nullptr};
+  nets::Critic q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
+  torch::Tensor log_alpha_;
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_;
+  int64_t updates_ = 0;
+};
+
+// Copies `source`'s parameters and buffers into `target` (same architecture).
+void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source);
+// target <- tau * source + (1 - tau) * target, parameters only.
+void PolyakUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau);
+
+// The actor's weights as a versioned, checksummed blob (what the learner broadcasts), and back.
+// Import refuses a blob of another architecture or size with Error(kInvalidArgument) and a
+// damaged one with Error(kCorrupt).
+std::string ExportActorWeights(const nets::Actor& actor, uint64_t version);
+uint64_t ImportActorWeights(const std::string& blob, nets::Actor* actor);
+
+}  // namespace skysep::learner

@@ -1,0 +1,99 @@
+// The replay table: each joint step's scene stored once, transitions linked to the next
+// record of the same stream, so next states are not stored twice. Torch-free.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/sim/rng.h"
+#include "common/sim/scene.h"
+
+namespace skysep::replay {
+
+// Per aircraft, float32: x, y (m), track (rad), speed (m/s), target x, target y (m).
+inline constexpr int kStateFloats = 6;
+
+// One step record as it arrives: the scene state after `step_index` steps of an episode and,
+// unless it is the episode's last state, the actions taken from it and the rewards they got.
+struct StepRecordView {
+  uint64_t stream = 0;   // actor and env, unique per run
+  uint64_t episode = 0;  // per stream
+  int32_t step_index = 0;
+  int32_t num_aircraft = 0;
+  std::span<const float> state;   // num_aircraft * kStateFloats
+  std::span<const float> action;  // num_aircraft * 2 in [-1, 1], or empty for a final state
+  std::span<const float> reward;  // num_aircraft, or empty
+  uint64_t policy_version = 0;
+};
+
+// A sampled transition: (record, aircraft), aircraft = -1 for a whole joint step.
+struct SampleRef {
+  int64_t slot;
+  int32_t agent;
+};
+
+// Not thread-safe: the replay service guards it with its own lock.
+class SceneBuffer {
+ public:
+  // Capacity in agent transitions; records hold num_aircraft aircraft each. Memory is
+  // allocated in chunks as the buffer fills.
+  SceneBuffer(int64_t capacity_transitions, int num_aircraft);
+
+  // Stores a record and links it as the next state of the stream's previous record when that
+  // is step_index - 1 of the same episode. Returns false (storing nothing) when the record's
+  // shape does not match the buffer.
+  bool Insert(const StepRecordView& record);
+
+  // Uniform over stored transitions (records with actions whose next state is still held).
+  // Empty until a transition exists.
+  std::vector<SampleRef> SampleJointSteps(int count, sim::Rng* rng) const;
+  std::vector<SampleRef> SampleAgentRows(int count, sim::Rng* rng) const;
+
+  // The scene of a record and of its next state.
+  void ReadScene(int64_t slot, sim::Scene* out) const;
+  void ReadNextScene(int64_t slot, sim::Scene* out) const;
+  std::span<const float> Action(int64_t slot) const;
+  std::span<const float> Reward(int64_t slot) const;
+  uint64_t PolicyVersion(int64_t slot) const;
+
+  int num_aircraft() const { return n_; }
+  int64_t capacity_records() const { return capacity_; }
+  int64_t records() const { return std::min(inserted_, capacity_); }
+  int64_t inserted_records() const { return inserted_; }
+  // Agent transitions currently sampleable (records with a held next state, times N).
+  int64_t transitions() const;
+  // Bytes allocated for records.
+  int64_t allocated_bytes() const;
+
+ private:
+  struct Meta {
+    int64_t id = -1;       // insertion number; slot = id % capacity
+    int64_t next_id = -1;  // id of the next state's record, -1 until it arrives
+    uint64_t stream = 0, episode = 0, policy_version = 0;
+    int32_t step = 0;
+    bool has_action = false;
+  };
+  float* Floats(int64_t slot) const;
+  bool IsTransition(int64_t slot) const;
+  int64_t Pick(sim::Rng* rng) const;
+
+  int n_;
+  int64_t capacity_;
+  int64_t floats_per_record_;
+  int64_t inserted_ = 0;
+  int64_t linked_ = 0;  // records with a linked next state (some may be overwritten)
+  static constexpr int64_t kChunk = 4096;
+  std::vector<std::unique_ptr<float[]>> chunks_;
+  std::vector<Meta> meta_;
+  struct StreamTail {
+    uint64_t stream, episode;
+    int32_t step;
+    int64_t id;
+  };
+  std::vector<StreamTail> tails_;
+};
+
+}  // namespace skysep::replay

@@ -1,0 +1,196 @@
+#include "common/nets/networks.h"
+
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "tests/common/nets/nets_test_util.h"
+#include "tests/common/sim/sim_test_util.h"
+
+namespace skysep::nets {
+namespace {
+
+using testing::NetFixture;
+
+std::map<std::string, std::vector<int64_t>> Shapes(const torch::nn::Module& m) {
+  std::map<std::string, std::vector<int64_t>> out;
+  for (const auto& p : m.named_parameters()) out[p.key()] = p.value().sizes().vec();
+  return out;
+}
+
+TEST(NetworksTest, NamedParametersOfEachActor) {
+  using S = std::map<std::string, std::vector<int64_t>>;
+  const S mlp18 = {{"fc1.weight", {256, 18}}, {"fc1.bias", {256}}, {"fc2.weight", {256, 256}},
+                   {"fc2.bias", {256}},       {"mu.weight", {2, 256}}, {"mu.bias", {2}},
+                   {"log_std.weight", {2, 256}}, {"log_std.bias", {2}}};
+  S abs_fnn = mlp18;
+  abs_fnn["fc1.weight"] = {256, 19};
+  EXPECT_EQ(Shapes(*Actor(NetFixture(pb::ABS_FNN).spec)), abs_fnn);
+  EXPECT_EQ(Shapes(*Actor(NetFixture(pb::REL_FNN).spec)), mlp18);
+  S abs_tr = abs_fnn;
+  abs_tr["encoder.w_q.weight"] = {12, 7};
+  abs_tr["encoder.w_k.weight"] = {12, 4};
+  abs_tr["encoder.w_v.weight"] = {12, 4};
+  EXPECT_EQ(Shapes(*Actor(NetFixture(pb::ABS_TRANSFORMER).spec)), abs_tr);
+  S rel_tr = mlp18;
+  rel_tr["encoder.w_q.weight"] = {15, 3};
+  rel_tr["encoder.w_k.weight"] = {15, 5};
+  rel_tr["encoder.w_v.weight"] = {15, 5};
+  EXPECT_EQ(Shapes(*Actor(NetFixture(pb::REL_TRANSFORMER).spec)), rel_tr);
+}
+
+TEST(NetworksTest, CriticsTakeTheActionInQueryAndMlp) {
+  const auto shapes = Shapes(*Critic(NetFixture(pb::REL_TRANSFORMER).spec));
+  EXPECT_EQ(shapes.at("encoder.w_q.weight"), (std::vector<int64_t>{15, 5}));
+  EXPECT_EQ(shapes.at("fc1.weight"), (std::vector<int64_t>{256, 20}));
+  EXPECT_EQ(shapes.at("out.weight"), (std::vector<int64_t>{1, 256}));
+  EXPECT_EQ(Shapes(*Critic(NetFixture(pb::REL_FNN).spec)).at("fc1.weight"),
+            (std::vector<int64_t>{256, 20}));
+  // Buffers (normalisation) are registered and therefore saved.
+  Critic c(NetFixture(pb::ABS_TRANSFORMER).spec);
+  EXPECT_EQ(c->named_buffers().size(), 2u);
+}
+
+TEST(NetworksTest, ParameterBytesWithinThreePercentOfTableV) {
+  // Table V, kB = 1000 bytes: evaluation (actor) and training (actor + two critics + their
+  // two targets) sizes.
+  const struct {
+    pb::Architecture a;
+    double eval_kb, train_kb;
+  } table[] = {{pb::ABS_FNN, 289, 1436}, {pb::REL_FNN, 289, 1436},
+               {pb::ABS_TRANSFORMER, 291, 1447}, {pb::REL_TRANSFORMER, 296, 1471}};
+  for (const auto& row : table) {
+    const NetSpec spec = NetFixture(row.a).spec;
+    const double actor = ParameterBytes(*Actor(spec)) / 1000.0;
+    const double train = actor + 4 * ParameterBytes(*Critic(spec)) / 1000.0;
+    EXPECT_NEAR(actor / row.eval_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << actor;
+    EXPECT_NEAR(train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << train;
+  }
+}
+
+// Deterministic actor outputs and critic values for every aircraft of one scene.
+std::pair<torch::Tensor, torch::Tensor> Outputs(const NetFixture& s, Actor& actor, Critic& critic,
+                                                const sim::Scene& scene) {
+  torch::NoGradGuard g;
+  const NetInput in = s.featurizer->AllAircraft(std::span<const sim::Scene>(&scene, 1));
+  const auto a = actor->forward(in, true).action;
+  return {a, critic->forward(in, a)};
+}
+
+class TransformerTest : public ::testing::TestWithParam<pb::Architecture> {};
+
+TEST_P(TransformerTest, ShufflingOtherAircraftChangesNothing) {
+  const NetFixture s(GetParam());
+  torch::manual_seed(3);
+  Actor actor(s.spec);
+  Critic critic(s.spec);
+  const sim::Scene scene = s.Scene(4);
+  std::vector<int> perm(20);
+  for (int i = 0; i < 20; ++i) perm[i] = (7 * i + 3) % 20;
+  sim::Scene shuffled = scene;
+  for (int i = 0; i < 20; ++i) {
+    for (auto [dst, src] : {std::pair{&shuffled.x, &scene.x}, {&shuffled.y, &scene.y},
+                            {&shuffled.track, &scene.track}, {&shuffled.speed, &scene.speed},
+                            {&shuffled.target_x, &scene.target_x},
+                            {&shuffled.target_y, &scene.target_y}}) {
+      (*dst)[i] = (*src)[perm[i]];
+    }
+  }
+  const auto [a, q] = Outputs(s, actor, critic, scene);
+  const auto [a2, q2] = Outputs(s, actor, critic, shuffled);
+  const auto idx = torch::tensor(std::vector<int64_t>(perm.begin(), perm.end()));
+  EXPECT_TRUE(torch::allclose(a2, a.index_select(0, idx), 0, 1e-5));
+  EXPECT_TRUE(torch::allclose(q2, q.index_select(0, idx), 0, 1e-5));
+}
+
+TEST_P(TransformerTest, RotatingTheSceneLeavesOnlyTheRelativeTransformerUnchanged) {
+  const NetFixture s(GetParam());
+  torch::manual_seed(5);
+  Actor actor(s.spec);
+  Critic critic(s.spec);
+  // Larger weights than the init so that differences show.
+  {
+    torch::NoGradGuard g;
+    for (auto& p : actor->parameters()) p.normal_(0, 0.5);
+  }
+  const sim::Scene scene = s.Scene(6);
+  const sim::Scene moved = sim::testing::RotateTranslate(scene, 130.0, 20000.0, -35000.0);
+  const auto [a, q] = Outputs(s, actor, critic, scene);
+  const auto [a2, q2] = Outputs(s, actor, critic, moved);
+  const double diff = (a - a2).abs().max().item<double>();
+  if (GetParam() == pb::REL_TRANSFORMER) {
+    EXPECT_LT(diff, 1e-4);
+    EXPECT_TRUE(torch::allclose(q, q2, 1e-4, 1e-5));
+  } else {
+    EXPECT_GT(diff, 1e-2);
+  }
+}
+
+TEST_P(TransformerTest, SameNetworkRunsAtTenTwentyAndFortyAircraft) {
+  const NetFixture trained(GetParam(), 20);
+  Actor actor(trained.spec);
+  for (int n : {10, 20, 40}) {
+    const NetFixture s(GetParam(), n);
+    const sim::Scene scene = s.Scene(8);
+    torch::NoGradGuard g;
+    const auto out = actor->forward(s.featurizer->AllAircraft(std::span<const sim::Scene>(&scene, 1)), true);
+    EXPECT_EQ(out.action.size(0), n);
+    EXPECT_TRUE(torch::isfinite(out.action).all().item<bool>());
+  }
+}
+
+TEST_P(TransformerTest, PaddingMasksMissingAircraft) {
+  const NetFixture s10(GetParam(), 10);
+  const NetFixture s20(GetParam(), 20);
+  torch::manual_seed(9);
+  Actor actor(s20.spec);
+  const std::vector<sim::Scene> mixed = {s10.Scene(1), s20.Scene(2)};
+  torch::NoGradGuard g;
+  const auto together = actor->forward(s20.featurizer->AllAircraft(mixed), true).action;
+  const auto alone = actor->forward(s10.featurizer->AllAircraft(std::span(mixed).subspan(0, 1)), true).action;
+  ASSERT_EQ(together.size(0), 30);
+  EXPECT_TRUE(torch::allclose(together.slice(0, 0, 10), alone, 0, 1e-6));
+}
+
+INSTANTIATE_TEST_SUITE_P(Both, TransformerTest,
+                         ::testing::Values(pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER),
+                         [](const auto& info) {
+                           return info.param == pb::ABS_TRANSFORMER ? std::string("Absolute")
+                                                                    : std::string("Relative");
+                         });
+
+TEST(NetworksTest, OneAircraftRowsEqualTheirRowsInAllAircraft) {
+  for (pb::Architecture a : {pb::REL_FNN, pb::REL_TRANSFORMER}) {
+    const NetFixture s(a);
+    Actor actor(s.spec);
+    const std::vector<sim::Scene> scenes = {s.Scene(1), s.Scene(2)};
+    torch::NoGradGuard g;
+    const auto all = actor->forward(s.featurizer->AllAircraft(scenes), true).action;
+    const std::vector<int> agents = {3, 17};
+    const auto rows = actor->forward(s.featurizer->OneAircraft(scenes, agents), true).action;
+    EXPECT_TRUE(torch::allclose(rows[0], all[3], 0, 1e-6));
+    EXPECT_TRUE(torch::allclose(rows[1], all[20 + 17], 0, 1e-6));
+  }
+}
+
+TEST(TanhGaussianTest, LogProbIsANormalisedDensityMatchingSamples) {
+  const double mu = 0.4, log_std = -0.3;
+  // Integrate the one-dimensional density over a fine grid of a in (-1, 1).
+  const int64_t n = 400000;
+  const auto a = -1 + (torch::arange(n, torch::kFloat64) + 0.5) * (2.0 / n);
+  const auto z = torch::atanh(a).view({n, 1});
+  const auto density = torch::exp(TanhGaussianLogProb(z, torch::full({n, 1}, mu, torch::kFloat64),
+                                                      torch::full({n, 1}, log_std, torch::kFloat64)))
+                           .view({n}) * (2.0 / n);
+  const double integral = density.sum().item<double>();
+  const double bin_mass = (density * ((a > 0.2) & (a < 0.5)).to(torch::kFloat64)).sum().item<double>();
+  EXPECT_NEAR(integral, 1.0, 2e-3);
+  torch::manual_seed(1);
+  const auto samples = torch::tanh(mu + std::exp(log_std) * torch::randn({400000}, torch::kFloat64));
+  const double frac = ((samples > 0.2) & (samples < 0.5)).to(torch::kFloat64).mean().item<double>();
+  EXPECT_NEAR(frac, bin_mass, 3e-3);
+}
+
+}  // namespace
+}  // namespace skysep::nets

@@ -1,0 +1,143 @@
+#include "learner/trainer.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "common/checkpoint_file.h"
+#include "common/config.h"
+#include "common/error.h"
+#include "common/torch_runtime.h"
+
+namespace skysep::learner {
+namespace {
+
+// A tiny but complete run: 6 aircraft, 20-step episodes, small batches and networks.
+pb::Config TinyConfig(const std::string& dir, pb::Architecture arch) {
+  pb::Config c = DefaultConfig();
+  c.mutable_run()->set_out_dir(dir);
+  c.mutable_run()->set_run_id("tiny");
+  c.mutable_run()->set_episodes(4);
+  c.mutable_env()->set_num_aircraft(6);
+  c.mutable_env()->set_episode_steps(20);
+  c.mutable_actor()->set_num_envs(2);
+  c.mutable_learner()->set_architecture(arch);
+  c.mutable_learner()->set_batch_mode(pb::AGENT_ROWS);
+  c.mutable_learner()->set_batch_size(32);
+  c.mutable_learner()->set_hidden(32);
+  c.mutable_learner()->set_update_every_env_steps(2);
+  c.mutable_replay()->set_min_size_transitions(60);
+  return c;
+}
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    SetTorchThreads(1);
+    dir_ = std::filesystem::temp_directory_path() /
+           ("skysep_trainer_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string Csv(const std::string& run) const {
+    std::ifstream in(dir_ / run / "episodes.csv");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+  std::filesystem::path dir_;
+};
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
+  const pb::Config c = TinyConfig(dir_.string(), pb::REL_TRANSFORMER);
+  InprocTrainer t(c, (dir_ / "tiny").string(), false);
+  t.Run(nullptr);
+  EXPECT_EQ(t.counters().episodes, 4);
+  EXPECT_EQ(t.counters().env_steps, 80);
+  EXPECT_GT(t.counters().updates, 0);
+  EXPECT_EQ(Lines(Csv("tiny")), 5);  // header + 4 episodes
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "tiny" / "config.txtpb"));
+  const CheckpointMeta meta = ReadCheckpointMeta((dir_ / "tiny" / kCheckpointFile).string());
+  EXPECT_EQ(meta.counters.episodes, 4);
+  EXPECT_EQ(meta.config.learner().architecture(), pb::REL_TRANSFORMER);
+}
+
+TEST_F(TrainerTest, SameSeedGivesTheSameRun) {
+  pb::Config a = TinyConfig(dir_.string(), pb::REL_FNN);
+  pb::Config b = a;
+  b.mutable_run()->set_run_id("tiny2");
+  InprocTrainer(a, (dir_ / "tiny").string(), false).Run(nullptr);
+  InprocTrainer(b, (dir_ / "tiny2").string(), false).Run(nullptr);
+  auto strip_wall = [](std::string s) {
+    std::string out;
+    std::stringstream ss(s);
+    std::string line;
+    while (std::getline(ss, line)) out += line.substr(0, line.rfind(',')) + "\n";
+    return out;
+  };
+  EXPECT_EQ(strip_wall(Csv("tiny")), strip_wall(Csv("tiny2")));
+}
+
+TEST_F(TrainerTest, ResumeContinuesCountersAndNetworks) {
+  pb::Config c = TinyConfig(dir_.string(), pb::REL_FNN);
+  c.mutable_run()->set_episodes(2);
+  const std::string run = (dir_ / "tiny").string();
+  int64_t updates = 0;
+  {
+    InprocTrainer t(c, run, false);
+    t.Run(nullptr);
+    updates = t.counters().updates;
+  }
+  c.mutable_run()->set_episodes(4);
+  InprocTrainer resumed(c, run, true);
+  EXPECT_EQ(resumed.counters().episodes, 2);
+  EXPECT_EQ(resumed.sac().updates(), updates);
+  resumed.Run(nullptr);
+  EXPECT_EQ(resumed.counters().episodes, 4);
+  EXPECT_EQ(Lines(Csv("tiny")), 5);
+}
+
+TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {
+  pb::Config c = TinyConfig(dir_.string(), pb::REL_FNN);
+  c.mutable_run()->set_episodes(2);
+  const std::string run = (dir_ / "tiny").string();
+  InprocTrainer(c, run, false).Run(nullptr);
+  const std::string path = run + "/" + kCheckpointFile;
+
+  pb::Config other = c;
+  other.mutable_learner()->set_architecture(pb::ABS_FNN);
+  try {
+    InprocTrainer t(other, run, true);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("trained with rel-fnn"), std::string::npos) << e.what();
+  }
+
+  std::string bytes = ReadFile(path);
+  bytes[bytes.size() / 3] ^= 0x01;
+  WriteFileAtomic(path, bytes);
+  try {
+    InprocTrainer t(c, run, true);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos);
+  }
+  WriteFileAtomic(path, bytes.substr(0, 100));
+  EXPECT_THROW(InprocTrainer(c, run, true), Error);
+  std::filesystem::remove(path);
+  try {
+    InprocTrainer t(c, run, true);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
+  }
+}
+
+}  // namespace
+}  // namespace skysep::learner
