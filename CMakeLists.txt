@@ -41,6 +41,10 @@ endif()
 if(NOT Protobuf_PROTOC_EXECUTABLE)
   message(FATAL_ERROR "protoc not found: install the Debian package 'protobuf-compiler'.")
 endif()
+find_library(SKYSEP_JEMALLOC NAMES jemalloc)
+if(NOT SKYSEP_JEMALLOC)
+  message(FATAL_ERROR "jemalloc not found: install the Debian package 'libjemalloc-dev'.")
+endif()
 find_program(SKYSEP_IDLC idlc)
 if(NOT SKYSEP_IDLC)
   message(FATAL_ERROR "idlc not found: install the Debian package 'cyclonedds-tools'.")
@@ -56,20 +60,30 @@ function(skysep_library)
   target_link_libraries(skysep_${A_NAME} PUBLIC ${A_DEPS} PRIVATE ${A_PRIVATE_DEPS})
 endfunction()
 
-# skysep_test(NAME <n> SRCS ... DEPS ... [LABELS ...]): a GoogleTest binary, cases registered
-# with ctest one by one.
+# skysep_executable(<target>): links the allocator settings every skysep program uses.
+function(skysep_executable target)
+  target_link_libraries(${target} PRIVATE skysep_allocator)
+endfunction()
+
+# skysep_test(NAME <n> SRCS ... DEPS ... [LABELS ...] [TIMEOUT s]): a GoogleTest binary, cases
+# registered with ctest one by one (label `unit` unless given; default timeout 300 s).
 function(skysep_test)
   if(NOT SKYSEP_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(A "" "NAME" "SRCS;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
   add_executable(${A_NAME} ${A_SRCS})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
+  skysep_executable(${A_NAME})
   set(labels unit)
   if(A_LABELS)
     set(labels ${A_LABELS})
   endif()
-  gtest_discover_tests(${A_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  set(timeout 300)
+  if(A_TIMEOUT)
+    set(timeout ${A_TIMEOUT})
+  endif()
+  gtest_discover_tests(${A_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}" TIMEOUT ${timeout})
 endfunction()
 
 # skysep_benchmark(NAME <n> SRCS ... DEPS ...): a Google Benchmark binary; ctest never runs it.
@@ -80,6 +94,7 @@ function(skysep_benchmark)
   cmake_parse_arguments(A "" "NAME" "SRCS;DEPS" ${ARGN})
   add_executable(${A_NAME} ${A_SRCS})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} benchmark::benchmark)
+  skysep_executable(${A_NAME})
   set_target_properties(${A_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endfunction()
 

@@ -8,4 +8,5 @@ target_compile_definitions(skysep_cli PRIVATE
 
 add_executable(skysep main.cc)
 target_link_libraries(skysep PRIVATE skysep::cli)
+skysep_executable(skysep)
 set_target_properties(skysep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -15,3 +15,7 @@ skysep_library(NAME torch_runtime
   DEPS ${TORCH_LIBRARIES})
 add_subdirectory(sim)
 add_subdirectory(nets)
+
+# The heap every program runs on (see allocator.cc).
+add_library(skysep_allocator OBJECT allocator.cc)
+target_link_libraries(skysep_allocator INTERFACE ${SKYSEP_JEMALLOC})

@@ -10,7 +10,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libeigen3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
-  libcairo2-dev
+  libcairo2-dev libjemalloc-dev
 )
 
 missing=()

@@ -1,21 +1,24 @@
 #!/usr/bin/env bash
-# Sets skysep up on a fresh Debian 12 machine and runs the main job. Works from any directory.
+# Sets skysep up on a fresh Debian 12 machine and runs the main job: a short single-process
+# training of the relative-state FNN (paper profile, 20 aircraft), then an evaluation of the
+# trained policy against the no-drift reference on the same scenarios. About 5 minutes on 2
+# cores. Works from any directory; extra arguments go to `skysep train`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install-deps.sh"
 "$root/deploy/build.sh"
 skysep="$root/build/skysep"
-out="$root/runs/quickstart"
-mkdir -p "$out"
+out="$root/runs"
+run="quickstart-$(date +%Y%m%d-%H%M%S)"
 "$skysep" --version
 echo
-echo "quickstart: training is not built yet ('skysep train' arrives with issues #4 and #5)."
-echo "quickstart: meanwhile, the paper's two reference policies on 100 episodes of 20 aircraft:"
-for policy in no-drift random; do
-  "$skysep" eval --policy "$policy" --episodes 100 --seed 1 | tee "$out/eval-$policy.txt"
-  echo
-done
-"$skysep" render --seed 1 --out "$out/scenario-seed1.png"
-"$skysep" render --seed 1 --steps 150 --policy random --out "$out/random-seed1.png"
-"$skysep" config > "$out/config.txtpb"
-echo "quickstart: results, pictures and the config used are in $out"
+echo "quickstart: training rel-fnn for 200 episodes into $out/$run (Ctrl-C stops cleanly)"
+"$skysep" train --transport inproc --run-id "$run" --episodes 200 --architecture rel-fnn \
+  --set run.out_dir="$out" --set learner.batch_mode=agent_rows \
+  --set replay.min_size_transitions=8192 "$@"
+echo
+echo "quickstart: the trained policy and the no-drift reference on 100 new scenarios (seed 7):"
+"$skysep" eval --policy "checkpoint:$out/$run" --episodes 100 --seed 7 | tee "$out/$run/eval-trained.txt"
+"$skysep" eval --policy no-drift --episodes 100 --seed 7 | tee "$out/$run/eval-no-drift.txt"
+"$skysep" render --seed 1 --out "$out/$run/scenario-seed1.png"
+echo "quickstart: outputs in $out/$run (episodes.csv, checkpoint, evaluations, a scenario picture)"

@@ -18,6 +18,10 @@ double GradNorm(const std::vector<torch::Tensor>& params) {
   return std::sqrt(sq);
 }
 
+void SetRequiresGrad(torch::nn::Module& m, bool on) {
+  for (auto& p : m.parameters()) p.set_requires_grad(on);
+}
+
 std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a, const std::vector<torch::Tensor>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
@@ -83,12 +87,17 @@ UpdateMetrics Sac::Update(const Batch& b) {
   m.critic_grad_norm = GradNorm(Concat(q1_->parameters(), q2_->parameters()));
   critic_opt_->step();
 
-  // Actor: minimise alpha log pi - min Q(s, a~pi).
+  // Actor: minimise alpha log pi - min Q(s, a~pi). The critics' weights are frozen for this
+  // backward pass: only the gradient through their inputs is needed.
   const auto fresh = actor_->forward(b.obs);
+  SetRequiresGrad(*q1_, false);
+  SetRequiresGrad(*q2_, false);
   const auto q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
   const auto actor_loss = (alpha * fresh.log_prob - q_pi).mean();
   actor_opt_->zero_grad();
   actor_loss.backward();
+  SetRequiresGrad(*q1_, true);
+  SetRequiresGrad(*q2_, true);
   m.actor_grad_norm = GradNorm(actor_->parameters());
   actor_opt_->step();
 

@@ -1,2 +1,4 @@
 # The replay-buffer service.
-skysep_library(NAME replay SRCS replay_config.cc scene_buffer.cc DEPS skysep::common skysep::sim)
+skysep_library(NAME replay
+  SRCS replay_config.cc scene_buffer.cc validate.cc rate_limiter.cc
+  DEPS skysep::common skysep::sim)
