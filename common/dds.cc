@@ -180,8 +180,8 @@ Participant::~Participant() {
 
 EnvelopeWriter::EnvelopeWriter(const Participant& participant, const std::string& topic,
                                TopicKind kind, const std::string& run_id,
-                               const std::string& sender)
-    : run_id_(run_id), sender_(sender) {
+                               const std::string& sender, const std::string& envelope_run_id)
+    : run_id_(envelope_run_id.empty() ? run_id : envelope_run_id), sender_(sender) {
   const int32_t t = MakeTopic(participant, topic, kind);
   dds_qos_t* pqos = PartitionQos(run_id);
   publisher_ = dds_create_publisher(participant.handle(), pqos, nullptr);

@@ -53,10 +53,12 @@ struct Envelope {
 };
 
 // Writes envelopes on one topic in the partition `run_id`. Sequence numbers start at 1.
+// `envelope_run_id`, when not empty, is written instead of `run_id` (tests of foreign runs).
 class EnvelopeWriter {
  public:
   EnvelopeWriter(const Participant& participant, const std::string& topic, TopicKind kind,
-                 const std::string& run_id, const std::string& sender);
+                 const std::string& run_id, const std::string& sender,
+                 const std::string& envelope_run_id = "");
   ~EnvelopeWriter();
   EnvelopeWriter(const EnvelopeWriter&) = delete;
   EnvelopeWriter& operator=(const EnvelopeWriter&) = delete;
@@ -67,6 +69,8 @@ class EnvelopeWriter {
   void WriteBytes(const std::string& payload, uint32_t schema_version);
   // Waits until at least `n` readers match; false on timeout.
   bool WaitForReaders(int n, std::chrono::milliseconds timeout) const;
+  // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting).
+  void AdvanceSequence(uint64_t n) { seq_ += n; }
 
  private:
   int32_t publisher_ = 0;

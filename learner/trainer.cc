@@ -10,6 +10,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/sim/render.h"
 #include "learner/batch.h"
 
 namespace skysep::learner {
@@ -99,7 +100,15 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     // Keep the CSV rows up to the checkpoint; later episodes are trained again.
     std::ifstream in(run_dir + "/episodes.csv");
     std::string line, kept;
-    for (int64_t k = 0; k <= counters_.episodes && std::getline(in, line); ++k) kept += line + "\n";
+    for (int64_t k = 0; k <= counters_.episodes && std::getline(in, line); ++k) {
+      kept += line + "\n";
+      if (k == 0) continue;  // header
+      std::stringstream row(line);
+      std::string cell;
+      std::vector<double> v;
+      while (std::getline(row, cell, ',')) v.push_back(std::atof(cell.c_str()));
+      if (v.size() >= 6) history_.push_back({v[3], v[4], v[5], params_.episode_steps});
+    }
     in.close();
     std::ofstream(run_dir + "/episodes.csv", std::ios::trunc) << kept;
     csv_.open(run_dir + "/episodes.csv", std::ios::app);
@@ -225,6 +234,14 @@ void InprocTrainer::WriteCheckpoint() {
   last_checkpoint_updates_ = counters_.updates;
   log::Get("train")->debug("checkpoint at episode {}, {} updates", counters_.episodes,
                            counters_.updates);
+  if (!history_.empty()) {
+    sim::RenderLearningCurves(
+        history_,
+        fmt::format("{} ({}), profile {}, {} episodes", config_.run().run_id(),
+                    nets::ArchitectureName(config_.learner().architecture()),
+                    sim::ProfileName(params_.profile), counters_.episodes),
+        100, run_dir_ + "/learning_curves.png");
+  }
 }
 
 void InprocTrainer::Report(bool final) {

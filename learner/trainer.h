@@ -27,8 +27,8 @@ namespace skysep::learner {
 
 class InprocTrainer {
  public:
-  // Creates (or, with `resume`, continues) the run in `run_dir`: writes config.txtpb and
-  // episodes.csv there. Throws Error(kNotFound) when resuming without a checkpoint and
+  // Creates (or, with `resume`, continues) the run in `run_dir`: writes config.txtpb,
+  // episodes.csv and, with each checkpoint, learning_curves.png there. Throws Error(kNotFound) when resuming without a checkpoint and
   // Error(kInvalidArgument) when the checkpoint's config differs in its networks.
   InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume);
 
@@ -57,7 +57,7 @@ class InprocTrainer {
   sim::Rng sample_rng_;
   TrainCounters counters_;
   UpdateMetrics last_update_;
-  std::vector<sim::EpisodeMetrics> history_;  // this session's episodes
+  std::vector<sim::EpisodeMetrics> history_;  // every episode of the run (from the CSV on resume)
   std::ofstream csv_;
   int64_t episodes_at_start_ = 0;
   int64_t updates_at_start_ = 0;

@@ -195,3 +195,99 @@ void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<
 }
 
 }  // namespace skysep::sim
+
+namespace skysep::sim {
+namespace {
+
+void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vector<double>& v,
+           int window, const char* label) {
+  const size_t n = v.size();
+  double lo = INFINITY, hi = -INFINITY;
+  for (double x : v) {
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  if (!(hi > lo)) {
+    lo -= 1;
+    hi += 1;
+  }
+  const double pad = 0.05 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  const auto X = [&](double i) { return x0 + (n > 1 ? i / static_cast<double>(n - 1) : 0.5) * w; };
+  const auto Y = [&](double y) { return y0 + h - (y - lo) / (hi - lo) * h; };
+  cairo_set_source_rgb(cr, 0.97, 0.97, 0.97);
+  cairo_rectangle(cr, x0, y0, w, h);
+  cairo_fill(cr);
+  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+  cairo_set_line_width(cr, 1);
+  cairo_rectangle(cr, x0, y0, w, h);
+  cairo_stroke(cr);
+  cairo_set_font_size(cr, 12);
+  for (int t = 0; t <= 4; ++t) {
+    const double y = lo + (hi - lo) * t / 4.0;
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    cairo_move_to(cr, x0 - 62, Y(y) + 4);
+    cairo_show_text(cr, fmt::format("{:8.2f}", y).c_str());
+  }
+  cairo_set_source_rgba(cr, 0.2, 0.4, 0.8, 0.35);
+  cairo_set_line_width(cr, 0.8);
+  for (size_t i = 0; i < n; ++i) {
+    if (i == 0) cairo_move_to(cr, X(0), Y(v[0]));
+    else cairo_line_to(cr, X(static_cast<double>(i)), Y(v[i]));
+  }
+  cairo_stroke(cr);
+  const std::vector<double> avg = RollingMean(v, std::min<int>(window, static_cast<int>(n)));
+  cairo_set_source_rgb(cr, 0.75, 0.1, 0.1);
+  cairo_set_line_width(cr, 2.2);
+  const double offset = static_cast<double>(n - avg.size());
+  for (size_t i = 0; i < avg.size(); ++i) {
+    const double xi = X(static_cast<double>(i) + offset);
+    if (i == 0) cairo_move_to(cr, xi, Y(avg[i]));
+    else cairo_line_to(cr, xi, Y(avg[i]));
+  }
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_set_font_size(cr, 14);
+  cairo_move_to(cr, x0 + 8, y0 + 18);
+  cairo_show_text(cr, label);
+}
+
+}  // namespace
+
+void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std::string& title,
+                          int window, const std::string& path) {
+  const int w = 1000, h = 900;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 16);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_move_to(cr, 80, 28);
+  cairo_show_text(cr, title.c_str());
+  std::vector<double> r, in, d;
+  for (const auto& e : episodes) {
+    r.push_back(e.reward);
+    in.push_back(e.intrusions);
+    d.push_back(e.drift_deg);
+  }
+  const double ph = 250;
+  Panel(cr, 80, 50, w - 110, ph, r, window, "reward per episode (sum of mean r_i)");
+  Panel(cr, 80, 50 + ph + 30, w - 110, ph, in, window, "intrusion time-steps per aircraft");
+  Panel(cr, 80, 50 + 2 * (ph + 30), w - 110, ph, d, window, "mean |drift|, degrees");
+  cairo_set_font_size(cr, 12);
+  cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+  cairo_move_to(cr, 80, h - 12);
+  cairo_show_text(cr, fmt::format("episode 1 .. {}; thin: per episode; thick: {}-episode rolling "
+                                  "mean", episodes.size(), window).c_str());
+  cairo_destroy(cr);
+  const cairo_status_t st = cairo_surface_write_to_png(surface, path.c_str());
+  cairo_surface_destroy(surface);
+  if (st != CAIRO_STATUS_SUCCESS) {
+    throw Error(ErrorCode::kIo, "cannot write '" + path + "': " + cairo_status_to_string(st));
+  }
+}
+
+}  // namespace skysep::sim

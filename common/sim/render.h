@@ -23,3 +23,14 @@ void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<
                  const RenderOptions& options, const std::string& path);
 
 }  // namespace skysep::sim
+
+#include "common/sim/metrics.h"
+
+namespace skysep::sim {
+
+// Learning curves as a PNG: reward, intrusions and drift per episode (thin) with their
+// `window`-episode rolling mean (thick), one panel each. Throws Error(kIo) on write failure.
+void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std::string& title,
+                          int window, const std::string& path);
+
+}  // namespace skysep::sim

@@ -8,6 +8,8 @@ enum TestDomain : int {
   kDomainDdsSmoke = 100,
   kDomainDdsLateJoiner = 101,
   kDomainDdsPartition = 102,
+  kDomainTransportRoundTrip = 103,
+  kDomainTransportDrops = 104,
 };
 
 }  // namespace skysep::testing

@@ -1,0 +1,114 @@
+// The DDS implementation of the transport seam: protobuf payloads in the envelope, validated on
+// arrival. Used only by wiring code.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/dds.h"
+#include "common/log.h"
+#include "common/transport.h"
+
+namespace skysep::dds {
+
+// The content check of a topic: "" when acceptable, else the reason.
+template <class M>
+using Validator = std::function<std::string(const M&)>;
+
+struct TopicLimits {
+  uint32_t schema_version = 1;   // the only version accepted
+  size_t max_payload_bytes = 64 << 20;
+};
+
+template <class M>
+class DdsPublisher : public Publisher<M> {
+ public:
+  DdsPublisher(const Participant& p, const std::string& topic, TopicKind kind,
+               const std::string& run_id, const std::string& sender, uint32_t schema_version = 1)
+      : writer_(p, topic, kind, run_id, sender), version_(schema_version) {}
+  void Publish(const M& message) override { writer_.Write(message, version_); }
+  EnvelopeWriter& writer() { return writer_; }
+
+ private:
+  EnvelopeWriter writer_;
+  uint32_t version_;
+};
+
+// Drops and counts what fails any check; logs the first drop of each reason once.
+template <class M>
+class DdsSubscriber : public Subscriber<M> {
+ public:
+  DdsSubscriber(const Participant& p, const std::string& topic, TopicKind kind,
+                const std::string& run_id, TopicLimits limits = {}, Validator<M> validator = {})
+      : reader_(p, topic, kind, run_id),
+        topic_(topic),
+        run_id_(run_id),
+        limits_(limits),
+        validator_(std::move(validator)) {}
+
+  std::vector<Received<M>> Take(std::chrono::milliseconds timeout) override {
+    std::vector<Received<M>> out;
+    for (Envelope& e : reader_.Take(timeout)) {
+      if (e.run_id != run_id_) {
+        Drop(&stats_.foreign_run, "foreign run id '" + e.run_id + "'", e);
+        continue;
+      }
+      if (e.schema_version != limits_.schema_version) {
+        Drop(&stats_.bad_version, "schema version " + std::to_string(e.schema_version), e);
+        continue;
+      }
+      if (e.payload.size() > limits_.max_payload_bytes) {
+        Drop(&stats_.oversized, std::to_string(e.payload.size()) + "-byte payload", e);
+        continue;
+      }
+      CountGaps(e);
+      Received<M> r;
+      if (!r.message.ParseFromString(e.payload)) {
+        Drop(&stats_.malformed, "payload that does not parse", e);
+        continue;
+      }
+      if (validator_) {
+        const std::string why = validator_(r.message);
+        if (!why.empty()) {
+          Drop(&stats_.invalid, why, e);
+          continue;
+        }
+      }
+      r.sender = std::move(e.sender);
+      r.seq = e.seq;
+      ++stats_.accepted;
+      out.push_back(std::move(r));
+    }
+    return out;
+  }
+
+  const ReceiveStats& stats() const { return stats_; }
+  EnvelopeReader& reader() { return reader_; }
+
+ private:
+  void Drop(int64_t* counter, const std::string& why, const Envelope& e) {
+    if ((*counter)++ == 0) {
+      log::Get("dds")->warn("{}: dropped a message from '{}' (seq {}): {}; further drops of this "
+                            "kind are only counted",
+                            topic_, e.sender, e.seq, why);
+    }
+  }
+  void CountGaps(const Envelope& e) {
+    auto [it, fresh] = last_seq_.emplace(e.sender, e.seq);
+    if (fresh) return;
+    if (e.seq > it->second + 1) stats_.gaps += static_cast<int64_t>(e.seq - it->second - 1);
+    it->second = e.seq;  // a restarted sender (seq back to 1) starts over
+  }
+
+  EnvelopeReader reader_;
+  std::string topic_;
+  std::string run_id_;
+  TopicLimits limits_;
+  Validator<M> validator_;
+  ReceiveStats stats_;
+  std::map<std::string, uint64_t> last_seq_;
+};
+
+}  // namespace skysep::dds
