@@ -69,9 +69,14 @@ def main():
         loss_c.backward()
         opt_c.step()
         an, lp = actor(s)
+        critic_params = list(q1.parameters()) + list(q2.parameters())
+        for p_ in critic_params:  # as learner/sac.cc: input gradients only
+            p_.requires_grad_(False)
         loss_a = (alpha * lp - torch.min(q1(s, an), q2(s, an))).mean()
         opt_a.zero_grad()
         loss_a.backward()
+        for p_ in critic_params:
+            p_.requires_grad_(True)
         opt_a.step()
         loss_al = -(log_alpha * (lp.detach() - 2.0)).mean()
         opt_al.zero_grad()
