@@ -15,10 +15,6 @@ namespace {
 constexpr const char* kMagic = "SKYSEPCK";
 constexpr uint32_t kFormat = 1;
 
-std::string SpecText(const nets::NetSpec& s) {
-  return fmt::format("architecture={} obs_dim={} hidden={}", nets::ArchitectureName(s.architecture),
-                     s.obs_dim, s.hidden);
-}
 
 template <class T>
 std::string Bytes(const T& v) {
@@ -37,10 +33,10 @@ Sections ReadSections(const std::string& path) {
 }
 
 void CheckSpec(const Sections& s, const nets::NetSpec& spec, const std::string& path) {
-  if (s.at("spec") != SpecText(spec)) {
+  if (s.at("spec") != nets::DescribeSpec(spec)) {
     throw Error(ErrorCode::kInvalidArgument, "checkpoint '" + path + "' holds networks " +
                                                  s.at("spec") + ", this run needs " +
-                                                 SpecText(spec));
+                                                 nets::DescribeSpec(spec));
   }
 }
 
@@ -52,7 +48,7 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
   google::protobuf::TextFormat::PrintToString(meta.normstats, &s["normstats"]);
   s["counters"] = fmt::format("episodes={}\nenv_steps={}\nupdates={}\n", meta.counters.episodes,
                               meta.counters.env_steps, meta.counters.updates);
-  s["spec"] = SpecText(sac.spec());
+  s["spec"] = nets::DescribeSpec(sac.spec());
   std::string rng;
   for (const auto& st : meta.env_rng) rng += Bytes(st);
   s["env_rng"] = rng;

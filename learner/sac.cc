@@ -177,10 +177,6 @@ namespace {
 constexpr const char* kWeightsMagic = "SKYSEPWT";
 constexpr uint32_t kWeightsFormat = 1;
 
-std::string SpecText(const nets::NetSpec& s) {
-  return fmt::format("architecture={} obs_dim={} hidden={}", nets::ArchitectureName(s.architecture),
-                     s.obs_dim, s.hidden);
-}
 }  // namespace
 
 std::string ExportActorWeights(const nets::Actor& actor, uint64_t version) {
@@ -189,7 +185,7 @@ std::string ExportActorWeights(const nets::Actor& actor, uint64_t version) {
   actor->save(archive);
   archive.save_to(os);
   return PackSections(kWeightsMagic, kWeightsFormat,
-                      {{"spec", SpecText(actor->spec())},
+                      {{"spec", nets::DescribeSpec(actor->spec())},
                        {"version", std::to_string(version)},
                        {"actor", os.str()}});
 }
@@ -199,7 +195,7 @@ uint64_t ImportActorWeights(const std::string& blob, nets::Actor* actor) {
   for (const char* key : {"spec", "version", "actor"}) {
     if (!s.count(key)) throw Error(ErrorCode::kCorrupt, std::string("weights: no '") + key + "' section");
   }
-  const std::string want = SpecText((*actor)->spec());
+  const std::string want = nets::DescribeSpec((*actor)->spec());
   if (s.at("spec") != want) {
     throw Error(ErrorCode::kInvalidArgument,
                 "weights are for " + s.at("spec") + ", this policy is " + want);

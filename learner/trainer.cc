@@ -155,17 +155,6 @@ void InprocTrainer::RunEpisodes() {
   std::vector<double> actions(e_count * 2 * static_cast<size_t>(n));
   std::vector<float> state(static_cast<size_t>(n * replay::kStateFloats));
   std::vector<float> act(static_cast<size_t>(2 * n));
-  const auto pack = [&](const sim::Scene& s) {
-    for (int i = 0; i < n; ++i) {
-      float* a = state.data() + i * replay::kStateFloats;
-      a[0] = static_cast<float>(s.x[i]);
-      a[1] = static_cast<float>(s.y[i]);
-      a[2] = static_cast<float>(s.track[i]);
-      a[3] = static_cast<float>(s.speed[i]);
-      a[4] = static_cast<float>(s.target_x[i]);
-      a[5] = static_cast<float>(s.target_y[i]);
-    }
-  };
   const int64_t first_episode = counters_.episodes;
   for (auto& env : envs_) env.Reset();
   const int update_every = config_.learner().update_every_env_steps();
@@ -178,7 +167,7 @@ void InprocTrainer::RunEpisodes() {
       const std::span<const double> a(actions.data() + e * 2 * n, static_cast<size_t>(2 * n));
       env.Step(a);
       for (size_t k = 0; k < act.size(); ++k) act[k] = static_cast<float>(std::clamp(a[k], -1.0, 1.0));
-      pack(scenes[e]);
+      replay::PackScene(scenes[e], state);
       replay::StepRecordView rec;
       rec.stream = e;
       rec.episode = static_cast<uint64_t>(first_episode + static_cast<int64_t>(e));
@@ -190,7 +179,7 @@ void InprocTrainer::RunEpisodes() {
       rec.policy_version = static_cast<uint64_t>(counters_.updates);
       buffer_->Insert(rec);
       if (env.done()) {
-        pack(env.scene());
+        replay::PackScene(env.scene(), state);
         rec.step_index = step + 1;
         rec.action = {};
         rec.reward = {};

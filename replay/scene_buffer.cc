@@ -6,6 +6,20 @@
 
 namespace skysep::replay {
 
+void PackScene(const sim::Scene& s, std::span<float> out) {
+  SKYSEP_CHECK(out.size() == static_cast<size_t>(s.num_aircraft() * kStateFloats),
+               "PackScene: wrong buffer size");
+  for (int i = 0; i < s.num_aircraft(); ++i) {
+    float* a = out.data() + i * kStateFloats;
+    a[0] = static_cast<float>(s.x[i]);
+    a[1] = static_cast<float>(s.y[i]);
+    a[2] = static_cast<float>(s.track[i]);
+    a[3] = static_cast<float>(s.speed[i]);
+    a[4] = static_cast<float>(s.target_x[i]);
+    a[5] = static_cast<float>(s.target_y[i]);
+  }
+}
+
 SceneBuffer::SceneBuffer(int64_t capacity_transitions, int num_aircraft)
     : n_(num_aircraft),
       capacity_(std::max<int64_t>(2, capacity_transitions / std::max(1, num_aircraft))),

@@ -140,6 +140,11 @@ void UniformInit(torch::nn::Linear& l, double bound) {
 
 }  // namespace
 
+std::string DescribeSpec(const NetSpec& s) {
+  return "architecture=" + std::string(ArchitectureName(s.architecture)) +
+         " obs_dim=" + std::to_string(s.obs_dim) + " hidden=" + std::to_string(s.hidden);
+}
+
 bool IsTransformer(pb::Architecture a) {
   return a == pb::ABS_TRANSFORMER || a == pb::REL_TRANSFORMER;
 }

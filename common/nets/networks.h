@@ -53,6 +53,9 @@ struct NetSpec {
   std::vector<float> token_std = std::vector<float>(7, 1.f);
 };
 
+// "architecture=rel-fnn obs_dim=18 hidden=256": what weights and checkpoints must match.
+std::string DescribeSpec(const NetSpec& spec);
+
 bool IsTransformer(pb::Architecture a);
 const char* ArchitectureName(pb::Architecture a);
 

@@ -114,17 +114,22 @@ void NearestOthers(const Kinematics& k, int i, int count, int* out) {
 
 namespace {
 
+// [x, y, vx, vy, v, sin d, cos d] of aircraft i.
+inline void OwnState(const Scene& s, const Kinematics& k, int i, float* out) {
+  out[0] = static_cast<float>(s.x[i]);
+  out[1] = static_cast<float>(s.y[i]);
+  out[2] = static_cast<float>(k.vx[i]);
+  out[3] = static_cast<float>(k.vy[i]);
+  out[4] = static_cast<float>(s.speed[i]);
+  out[5] = static_cast<float>(k.sin_drift[i]);
+  out[6] = static_cast<float>(k.cos_drift[i]);
+}
+
 void AbsFnnPaper(const Scene& s, const Kinematics& k, float* out) {
   const int n = s.num_aircraft();
   int nb[kNeighbours];
   for (int i = 0; i < n; ++i, out += 19) {
-    out[0] = static_cast<float>(s.x[i]);
-    out[1] = static_cast<float>(s.y[i]);
-    out[2] = static_cast<float>(k.vx[i]);
-    out[3] = static_cast<float>(k.vy[i]);
-    out[4] = static_cast<float>(s.speed[i]);
-    out[5] = static_cast<float>(k.sin_drift[i]);
-    out[6] = static_cast<float>(k.cos_drift[i]);
+    OwnState(s, k, i, out);
     NearestOthers(k, i, kNeighbours, nb);
     for (int m = 0; m < kNeighbours; ++m) {
       float* o = out + 7 + 4 * m;
@@ -210,13 +215,7 @@ void Tokens(const Scene& s, const Kinematics& k, bool with_track, float* out) {
   const int n = s.num_aircraft();
   const int w = with_track ? 8 : 7;
   for (int i = 0; i < n; ++i, out += w) {
-    out[0] = static_cast<float>(s.x[i]);
-    out[1] = static_cast<float>(s.y[i]);
-    out[2] = static_cast<float>(k.vx[i]);
-    out[3] = static_cast<float>(k.vy[i]);
-    out[4] = static_cast<float>(s.speed[i]);
-    out[5] = static_cast<float>(k.sin_drift[i]);
-    out[6] = static_cast<float>(k.cos_drift[i]);
+    OwnState(s, k, i, out);
     if (with_track) out[7] = static_cast<float>(s.track[i]);
   }
 }
