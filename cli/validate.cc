@@ -30,6 +30,16 @@ void ValidateConfig(const pb::Config& c) {
   errors.Require(c.replay().min_size_transitions() >= batch_transitions,
                  "replay.min_size_transitions", c.replay().min_size_transitions(),
                  "must be >= " + batch_desc);
+  // With a rate limit, the allowed drift must hold a whole batch and one actor step of every
+  // env, or neither side could ever proceed.
+  if (c.replay().samples_per_insert() > 0) {
+    const double step = c.replay().samples_per_insert() * c.actor().num_envs() * c.env().num_aircraft();
+    const double need = std::max(static_cast<double>(batch_transitions), step);
+    errors.Require(c.replay().error_buffer() >= need, "replay.error_buffer",
+                   c.replay().error_buffer(),
+                   fmt::format("must be >= {} (one batch, and samples_per_insert x one actor step "
+                               "of actor.num_envs envs)", need));
+  }
   errors.ThrowIfAny();
 }
 

@@ -2,7 +2,59 @@
 
 #include <vector>
 
+#include "common/error.h"
+
 namespace skysep::learner {
+namespace {
+
+// Transitions as scenes plus per-aircraft actions and rewards, whichever source they come from.
+struct Transitions {
+  std::vector<sim::Scene> s, s2;
+  std::vector<int> agents;  // empty for joint steps
+  std::vector<float> action, reward;
+  double version = 0;
+};
+
+SampledBatch Assemble(const Transitions& t, const nets::Featurizer& f) {
+  const bool rows = !t.agents.empty();
+  const int64_t r = static_cast<int64_t>(t.reward.size());
+  SampledBatch out;
+  out.batch.action = torch::from_blob(const_cast<float*>(t.action.data()), {r, 2}).clone();
+  out.batch.reward = torch::from_blob(const_cast<float*>(t.reward.data()), {r, 1}).clone();
+  out.batch.not_done = torch::ones({r, 1});
+  out.batch.obs = rows ? f.OneAircraft(t.s, t.agents) : f.AllAircraft(t.s);
+  out.batch.next_obs = rows ? f.OneAircraft(t.s2, t.agents) : f.AllAircraft(t.s2);
+  out.mean_policy_version = t.s.empty() ? 0 : t.version / static_cast<double>(t.s.size());
+  return out;
+}
+
+void AddRewardsAndActions(std::span<const float> act, std::span<const float> rw, int agent,
+                          Transitions* t) {
+  if (agent >= 0) {
+    t->action.push_back(act[2 * agent]);
+    t->action.push_back(act[2 * agent + 1]);
+    t->reward.push_back(rw[agent]);
+  } else {
+    t->action.insert(t->action.end(), act.begin(), act.end());
+    t->reward.insert(t->reward.end(), rw.begin(), rw.end());
+  }
+}
+
+void Unpack(const pb::StepRecord& r, sim::Scene* s) {
+  const int n = r.num_aircraft();
+  s->Resize(n);
+  for (int i = 0; i < n; ++i) {
+    const float* a = r.state().data() + i * replay::kStateFloats;
+    s->x[i] = a[0];
+    s->y[i] = a[1];
+    s->track[i] = a[2];
+    s->speed[i] = a[3];
+    s->target_x[i] = a[4];
+    s->target_y[i] = a[5];
+  }
+}
+
+}  // namespace
 
 std::optional<SampledBatch> SampleBatch(const replay::SceneBuffer& buffer,
                                         const nets::Featurizer& featurizer, pb::BatchMode mode,
@@ -11,39 +63,48 @@ std::optional<SampledBatch> SampleBatch(const replay::SceneBuffer& buffer,
   const auto refs = rows ? buffer.SampleAgentRows(batch_size, rng)
                          : buffer.SampleJointSteps(batch_size, rng);
   if (refs.empty()) return std::nullopt;
-  const int n = buffer.num_aircraft();
-  std::vector<sim::Scene> s(refs.size()), s2(refs.size());
-  std::vector<int> agents;
-  const int64_t r = rows ? static_cast<int64_t>(refs.size()) : static_cast<int64_t>(refs.size()) * n;
-  SampledBatch out;
-  out.batch.action = torch::empty({r, 2});
-  out.batch.reward = torch::empty({r, 1});
-  out.batch.not_done = torch::ones({r, 1});
-  float* a = out.batch.action.data_ptr<float>();
-  float* rew = out.batch.reward.data_ptr<float>();
-  double version = 0;
+  Transitions t;
+  t.s.resize(refs.size());
+  t.s2.resize(refs.size());
   for (size_t k = 0; k < refs.size(); ++k) {
     const int64_t slot = refs[k].slot;
-    buffer.ReadScene(slot, &s[k]);
-    buffer.ReadNextScene(slot, &s2[k]);
-    version += static_cast<double>(buffer.PolicyVersion(slot));
-    const auto act = buffer.Action(slot);
-    const auto rw = buffer.Reward(slot);
-    if (rows) {
-      const int i = refs[k].agent;
-      agents.push_back(i);
-      *a++ = act[2 * i];
-      *a++ = act[2 * i + 1];
-      *rew++ = rw[i];
-    } else {
-      a = std::copy(act.begin(), act.end(), a);
-      rew = std::copy(rw.begin(), rw.end(), rew);
-    }
+    buffer.ReadScene(slot, &t.s[k]);
+    buffer.ReadNextScene(slot, &t.s2[k]);
+    t.version += static_cast<double>(buffer.PolicyVersion(slot));
+    if (rows) t.agents.push_back(refs[k].agent);
+    AddRewardsAndActions(buffer.Action(slot), buffer.Reward(slot), rows ? refs[k].agent : -1, &t);
   }
-  out.batch.obs = rows ? featurizer.OneAircraft(s, agents) : featurizer.AllAircraft(s);
-  out.batch.next_obs = rows ? featurizer.OneAircraft(s2, agents) : featurizer.AllAircraft(s2);
-  out.mean_policy_version = version / static_cast<double>(refs.size());
-  return out;
+  return Assemble(t, featurizer);
+}
+
+SampledBatch BatchFromWire(const pb::SampledBatch& w, const nets::Featurizer& featurizer) {
+  const bool rows = w.batch_mode() == pb::AGENT_ROWS;
+  const int count = w.states_size();
+  if (w.next_states_size() != count || (rows && w.agents_size() != count) || count == 0) {
+    throw Error(ErrorCode::kInvalidArgument, "sampled batch: inconsistent sizes");
+  }
+  Transitions t;
+  t.s.resize(static_cast<size_t>(count));
+  t.s2.resize(static_cast<size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    const pb::StepRecord& r = w.states(k);
+    const int n = r.num_aircraft();
+    if (r.state_size() != n * replay::kStateFloats || r.action_size() != 2 * n ||
+        r.reward_size() != n || w.next_states(k).state_size() != n * replay::kStateFloats) {
+      throw Error(ErrorCode::kInvalidArgument, "sampled batch: a record has the wrong shape");
+    }
+    const int agent = rows ? w.agents(k) : -1;
+    if (rows && (agent < 0 || agent >= n)) {
+      throw Error(ErrorCode::kInvalidArgument, "sampled batch: agent index out of range");
+    }
+    Unpack(r, &t.s[static_cast<size_t>(k)]);
+    Unpack(w.next_states(k), &t.s2[static_cast<size_t>(k)]);
+    t.version += static_cast<double>(r.policy_version());
+    if (rows) t.agents.push_back(agent);
+    AddRewardsAndActions({r.action().data(), static_cast<size_t>(r.action_size())},
+                         {r.reward().data(), static_cast<size_t>(r.reward_size())}, agent, &t);
+  }
+  return Assemble(t, featurizer);
 }
 
 }  // namespace skysep::learner

@@ -5,6 +5,7 @@
 
 #include "common/nets/featurize.h"
 #include "learner/sac.h"
+#include "proto/wire.pb.h"
 #include "replay/scene_buffer.h"
 
 namespace skysep::learner {
@@ -18,5 +19,9 @@ struct SampledBatch {
 std::optional<SampledBatch> SampleBatch(const replay::SceneBuffer& buffer,
                                         const nets::Featurizer& featurizer, pb::BatchMode mode,
                                         int batch_size, sim::Rng* rng);
+
+// The learner batch of a batch sampled by the replay service (proto/wire.proto). Throws
+// Error(kInvalidArgument) when its shape is inconsistent.
+SampledBatch BatchFromWire(const pb::SampledBatch& wire, const nets::Featurizer& featurizer);
 
 }  // namespace skysep::learner

@@ -61,6 +61,14 @@ TEST(ValidateConfigTest, EveryViolationIsReportedAtOnce) {
   EXPECT_NE(msg.find("learner.gamma = 2"), std::string::npos);
 }
 
+TEST(ValidateConfigTest, RateLimitWindowMustHoldABatch) {
+  pb::Config c = DefaultConfig();
+  c.mutable_replay()->set_samples_per_insert(0.5);
+  c.mutable_replay()->set_error_buffer(1000);
+  EXPECT_NE(ValidationError(c).find("replay.error_buffer = 1000: must be >= 40960"),
+            std::string::npos);
+}
+
 TEST(ValidateConfigTest, BuildConfigAppliesOverridesInOrder) {
   const pb::Config c = BuildConfig("", {"learner.batch_size=10", "learner.batch_size=20"});
   EXPECT_EQ(c.learner().batch_size(), 20);

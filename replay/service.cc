@@ -1,0 +1,104 @@
+#include "replay/service.h"
+
+#include "common/log.h"
+
+namespace skysep::replay {
+
+ReplayService::ReplayService(const pb::ReplayConfig& c, const RecordLimits& limits, uint64_t seed)
+    : limits_(limits),
+      limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
+      buffer_(c.capacity_transitions(), limits.num_aircraft),
+      rng_(seed) {}
+
+int ReplayService::Insert(const pb::StepBatch& batch, std::chrono::milliseconds timeout) {
+  // Transitions this batch adds: records with actions, N aircraft each.
+  int64_t transitions = 0;
+  for (const auto& r : batch.records()) transitions += r.action_size() > 0 ? r.num_aircraft() : 0;
+  if (!limiter_.AwaitInsert(transitions, timeout)) return -1;
+  std::lock_guard<std::mutex> lock(mu_);
+  int stored = 0;
+  for (const auto& r : batch.records()) {
+    const std::string why = CheckStepRecord(r, limits_);
+    if (!why.empty()) {
+      if (dropped_++ == 0) {
+        log::Get("replay")->warn("dropped a step record (actor {}, env {}): {}; further bad "
+                                 "records are only counted", r.actor_id(), r.env_id(), why);
+      }
+      continue;
+    }
+    StepRecordView v;
+    v.stream = (static_cast<uint64_t>(r.actor_id()) << 32) | r.env_id();
+    v.episode = r.episode();
+    v.step_index = r.step_index();
+    v.num_aircraft = r.num_aircraft();
+    v.state = {r.state().data(), static_cast<size_t>(r.state_size())};
+    v.action = {r.action().data(), static_cast<size_t>(r.action_size())};
+    v.reward = {r.reward().data(), static_cast<size_t>(r.reward_size())};
+    v.policy_version = r.policy_version();
+    stored += buffer_.Insert(v) ? 1 : 0;
+  }
+  return stored;
+}
+
+void ReplayService::Fill(int64_t slot, pb::StepRecord* s, pb::StepRecord* next) const {
+  sim::Scene scene;
+  const int n = buffer_.num_aircraft();
+  std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
+  buffer_.ReadScene(slot, &scene);
+  PackScene(scene, packed);
+  s->set_num_aircraft(n);
+  s->set_policy_version(buffer_.PolicyVersion(slot));
+  s->mutable_state()->Add(packed.begin(), packed.end());
+  const auto a = buffer_.Action(slot);
+  const auto r = buffer_.Reward(slot);
+  s->mutable_action()->Add(a.begin(), a.end());
+  s->mutable_reward()->Add(r.begin(), r.end());
+  buffer_.ReadNextScene(slot, &scene);
+  PackScene(scene, packed);
+  next->set_num_aircraft(n);
+  next->mutable_state()->Add(packed.begin(), packed.end());
+}
+
+std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int count,
+                                                      std::chrono::milliseconds timeout) {
+  const int64_t transitions =
+      mode == pb::JOINT_STEPS ? int64_t{count} * limits_.num_aircraft : int64_t{count};
+  if (!limiter_.AwaitSample(transitions, timeout)) return std::nullopt;
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto refs = mode == pb::JOINT_STEPS ? buffer_.SampleJointSteps(count, &rng_)
+                                            : buffer_.SampleAgentRows(count, &rng_);
+  if (refs.empty()) return std::nullopt;
+  pb::SampledBatch out;
+  out.set_schema_version(kWireSchemaVersion);
+  out.set_batch_mode(mode);
+  for (const auto& ref : refs) {
+    Fill(ref.slot, out.add_states(), out.add_next_states());
+    if (mode == pb::AGENT_ROWS) out.add_agents(ref.agent);
+  }
+  return out;
+}
+
+pb::ReplayStatus ReplayService::Status() const {
+  const RateLimiter::Stats ls = limiter_.stats();
+  std::lock_guard<std::mutex> lock(mu_);
+  pb::ReplayStatus s;
+  s.set_schema_version(kWireSchemaVersion);
+  s.set_transitions(buffer_.transitions());
+  s.set_capacity_transitions(buffer_.capacity_records() * buffer_.num_aircraft());
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::max(1e-9, std::chrono::duration<double>(now - last_status_).count());
+  s.set_inserts_per_s(static_cast<double>(ls.inserted - last_inserted_) / dt);
+  s.set_samples_per_s(static_cast<double>(ls.sampled - last_sampled_) / dt);
+  last_inserted_ = ls.inserted;
+  last_sampled_ = ls.sampled;
+  last_status_ = now;
+  s.set_insert_wait_s(ls.insert_wait_s);
+  s.set_sample_wait_s(ls.sample_wait_s);
+  s.set_insert_wait_count(ls.insert_waits);
+  s.set_sample_wait_count(ls.sample_waits);
+  s.set_dropped_records(dropped_);
+  s.set_resident_bytes(buffer_.allocated_bytes());
+  return s;
+}
+
+}  // namespace skysep::replay

@@ -1,0 +1,50 @@
+// The replay service's core, transport-free: validated inserts of step records, uniform
+// samples, a rate limiter between them, and its status. The `skysep replay` program wires it
+// to DDS; tests drive it directly. Thread-safe.
+#pragma once
+
+#include <chrono>
+#include <mutex>
+#include <optional>
+
+#include "common/sim/rng.h"
+#include "proto/config.pb.h"
+#include "proto/wire.pb.h"
+#include "replay/rate_limiter.h"
+#include "replay/scene_buffer.h"
+#include "replay/validate.h"
+
+namespace skysep::replay {
+
+class ReplayService {
+ public:
+  ReplayService(const pb::ReplayConfig& config, const RecordLimits& limits, uint64_t seed);
+
+  // Stores every valid record of `batch` (invalid ones are dropped and counted, never fatal).
+  // Waits up to `timeout` while the rate limiter holds the actors back; returns the number of
+  // records stored, or -1 when it timed out storing nothing.
+  int Insert(const pb::StepBatch& batch, std::chrono::milliseconds timeout);
+
+  // A uniform sample; waits up to `timeout` for min_size and for the rate limiter. nullopt on
+  // timeout (or before any transition exists).
+  std::optional<pb::SampledBatch> Sample(pb::BatchMode mode, int count,
+                                         std::chrono::milliseconds timeout);
+
+  pb::ReplayStatus Status() const;
+  // Releases every waiter (shutdown).
+  void Cancel() { limiter_.Cancel(); }
+
+ private:
+  void Fill(int64_t slot, pb::StepRecord* state, pb::StepRecord* next) const;
+
+  RecordLimits limits_;
+  RateLimiter limiter_;
+  mutable std::mutex mu_;
+  SceneBuffer buffer_;
+  sim::Rng rng_;
+  int64_t dropped_ = 0;
+  mutable int64_t last_inserted_ = 0, last_sampled_ = 0;
+  mutable std::chrono::steady_clock::time_point last_status_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace skysep::replay

@@ -1,0 +1,118 @@
+#include "replay/service.h"
+
+#include <gtest/gtest.h>
+
+#include "common/sim/env.h"
+#include "common/sim/reference_policies.h"
+
+namespace skysep::replay {
+namespace {
+
+using namespace std::chrono_literals;
+
+// One episode of a real env (4 aircraft, 10 steps) as step records.
+pb::StepBatch Episode(uint32_t actor, uint64_t episode, int n = 4, int steps = 10) {
+  pb::EnvConfig c;
+  c.set_num_aircraft(n);
+  c.set_episode_steps(steps);
+  const sim::EnvParams p = sim::ResolveEnvParams(c);
+  sim::Env env(p, 100 + episode);
+  sim::RandomPolicy policy(episode);
+  std::vector<double> a(static_cast<size_t>(2 * n));
+  std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
+  pb::StepBatch out;
+  out.set_schema_version(kWireSchemaVersion);
+  env.Reset();
+  while (true) {
+    pb::StepRecord* r = out.add_records();
+    r->set_actor_id(actor);
+    r->set_episode(episode);
+    r->set_step_index(env.step_index());
+    r->set_num_aircraft(n);
+    PackScene(env.scene(), packed);
+    r->mutable_state()->Add(packed.begin(), packed.end());
+    if (env.done()) break;
+    policy.Act(env.scene(), env.kinematics(), a);
+    env.Step(a);
+    for (double v : a) r->add_action(static_cast<float>(std::clamp(v, -1.0, 1.0)));
+    r->mutable_reward()->Add(env.rewards().begin(), env.rewards().end());
+  }
+  return out;
+}
+
+pb::ReplayConfig Config(int64_t min_size, double spi = 0, double error_buffer = 10) {
+  pb::ReplayConfig c;
+  c.set_capacity_transitions(100000);
+  c.set_min_size_transitions(min_size);
+  c.set_samples_per_insert(spi);
+  c.set_error_buffer(error_buffer);
+  return c;
+}
+
+RecordLimits Limits() {
+  RecordLimits l;
+  l.num_aircraft = 4;
+  l.episode_steps = 10;
+  return l;
+}
+
+TEST(ReplayServiceTest, StoresValidRecordsAndCountsBadOnes) {
+  ReplayService s(Config(4), Limits(), 1);
+  pb::StepBatch b = Episode(0, 0);
+  b.mutable_records(3)->set_action(0, 7.f);    // out of range
+  b.mutable_records(5)->set_num_aircraft(5);   // wrong shape
+  EXPECT_EQ(s.Insert(b, 0ms), 11 - 2);
+  const pb::ReplayStatus st = s.Status();
+  EXPECT_EQ(st.dropped_records(), 2);
+  EXPECT_GT(st.transitions(), 0);
+  EXPECT_GT(st.resident_bytes(), 0);
+}
+
+TEST(ReplayServiceTest, SamplesCarryStateActionRewardAndNextState) {
+  ReplayService s(Config(4), Limits(), 2);
+  const pb::StepBatch b = Episode(1, 0);
+  ASSERT_EQ(s.Insert(b, 0ms), 11);
+  const auto joint = s.Sample(pb::JOINT_STEPS, 8, 100ms);
+  ASSERT_TRUE(joint.has_value());
+  ASSERT_EQ(joint->states_size(), 8);
+  for (int k = 0; k < 8; ++k) {
+    const auto& st = joint->states(k);
+    // Find the inserted record with this state; its successor must be the next state.
+    bool found = false;
+    for (int t = 0; t + 1 < b.records_size(); ++t) {
+      if (b.records(t).state(0) != st.state(0)) continue;
+      found = true;
+      EXPECT_EQ(joint->next_states(k).state(0), b.records(t + 1).state(0));
+      EXPECT_EQ(st.action(1), b.records(t).action(1));
+      EXPECT_EQ(st.reward(2), b.records(t).reward(2));
+    }
+    EXPECT_TRUE(found);
+  }
+  const auto rows = s.Sample(pb::AGENT_ROWS, 16, 100ms);
+  ASSERT_TRUE(rows.has_value());
+  EXPECT_EQ(rows->agents_size(), 16);
+}
+
+TEST(ReplayServiceTest, ActorsWaitWhenAheadOfTheLearner) {
+  // One agent transition sampled per one inserted; 40 transitions form the minimum; the
+  // inserts-minus-samples difference may range over [40 - 50, 40 + 50]. An episode adds 40.
+  ReplayService s(Config(40, 1.0, 50), Limits(), 3);
+  EXPECT_EQ(s.Insert(Episode(0, 0), 0ms), 11);   // diff 40
+  EXPECT_EQ(s.Insert(Episode(0, 1), 0ms), 11);   // diff 80
+  EXPECT_EQ(s.Insert(Episode(0, 2), 10ms), -1);  // would reach 120 > 90: waits, times out
+  EXPECT_TRUE(s.Sample(pb::AGENT_ROWS, 40, 10ms).has_value());  // diff 40
+  EXPECT_EQ(s.Insert(Episode(0, 2), 10ms), 11);
+  const pb::ReplayStatus st = s.Status();
+  EXPECT_EQ(st.insert_wait_count(), 1);
+  EXPECT_GT(st.insert_wait_s(), 0.0);
+}
+
+TEST(ReplayServiceTest, LearnerWaitsForMinimumSize) {
+  ReplayService s(Config(1000), Limits(), 4);
+  s.Insert(Episode(0, 0), 0ms);
+  EXPECT_FALSE(s.Sample(pb::JOINT_STEPS, 1, 10ms).has_value());
+  EXPECT_EQ(s.Status().sample_wait_count(), 1);
+}
+
+}  // namespace
+}  // namespace skysep::replay
