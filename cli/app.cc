@@ -80,7 +80,7 @@ void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
     ctx->action = [name, arrives_with]() -> int {
       throw Error(ErrorCode::kNotImplemented,
                   fmt::format("'skysep {}' is not built yet (it arrives with {}); built so far: "
-                              "config, train --transport inproc, eval, render, normstats",
+                              "config, train, actor, replay, learner, eval, render, normstats",
                               name, arrives_with));
     };
   });
@@ -96,10 +96,7 @@ int Main(int argc, char** argv) {
   CommandContext ctx;
   AddConfigCommand(&app, &ctx);
   AddTrainCommand(&app, &ctx);
-  AddPlannedCommand(&app, &ctx, "actor", "Run an actor process: step scenarios, publish "
-                    "transitions", "issue #5");
-  AddPlannedCommand(&app, &ctx, "replay", "Run the replay-buffer service", "issue #5");
-  AddPlannedCommand(&app, &ctx, "learner", "Run the SAC learner process", "issue #5");
+  AddRuntimeCommands(&app, &ctx);
   AddPlannedCommand(&app, &ctx, "monitor", "Live view of every run on the DDS domain",
                     "issue #5");
   AddEvalCommand(&app, &ctx);

@@ -52,6 +52,10 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx);
 void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);
+// replay, learner and actor: the processes of the distributed runtime.
+void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
+// Starts replay, learner and `actors` actors on this machine and waits for the run to end.
+int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume);
 // A subcommand that is not built yet: it says so and exits with status 3.
 void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
                        const char* description, const char* arrives_with);

@@ -165,8 +165,12 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
     std::string run_id;
     std::string architecture;
     bool resume = false;
+    int actors = 1;
   };
   auto f = std::make_shared<Flags>();
+  cmd->add_option("--actors", f->actors, "Actor processes (DDS transport)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   cmd->add_option("--transport", f->transport, "inproc or dds (= --set transport.kind=...)")
       ->check(CLI::IsMember({"inproc", "dds"}, CLI::ignore_case));
   cmd->add_option("--episodes", f->episodes, "Episodes to train (= --set run.episodes=N)")
@@ -186,17 +190,13 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       if (!f->run_id.empty()) extra.push_back("run.run_id=" + f->run_id);
       if (!f->architecture.empty()) extra.push_back("learner.architecture=" + f->architecture);
       const pb::Config config = Prepare(*common, extra, /*uses_torch=*/true);
-      if (config.transport().kind() == pb::DDS) {
-        throw Error(ErrorCode::kNotImplemented,
-                    "'skysep train' over DDS is not built yet (it arrives with issue #5); use "
-                    "--transport inproc");
-      }
       const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
       if (!f->resume && std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile)) {
         throw Error(ErrorCode::kInvalidArgument,
                     "run '" + run_dir + "' already has a checkpoint: pass --resume to continue "
                     "it, or choose another --run-id");
       }
+      if (config.transport().kind() == pb::DDS) return TrainOverDds(config, *common, f->actors, f->resume);
       learner::InprocTrainer trainer(config, run_dir, f->resume);
       std::signal(SIGINT, OnSigint);
       std::signal(SIGTERM, OnSigint);

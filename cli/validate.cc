@@ -32,8 +32,8 @@ void ValidateConfig(const pb::Config& c) {
                  "must be >= " + batch_desc);
   // With a rate limit, the allowed drift must hold a whole batch and one actor step of every
   // env, or neither side could ever proceed.
-  if (c.replay().samples_per_insert() > 0) {
-    const double step = c.replay().samples_per_insert() * c.actor().num_envs() * c.env().num_aircraft();
+  if (replay::EffectiveSamplesPerInsert(c) > 0) {
+    const double step = replay::EffectiveSamplesPerInsert(c) * c.actor().num_envs() * c.env().num_aircraft();
     const double need = std::max(static_cast<double>(batch_transitions), step);
     errors.Require(c.replay().error_buffer() >= need, "replay.error_buffer",
                    c.replay().error_buffer(),

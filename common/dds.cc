@@ -31,7 +31,9 @@ dds_qos_t* MakeQos(TopicKind kind) {
   dds_qos_t* qos = dds_create_qos();
   switch (kind) {
     case TopicKind::kData:
-      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      // A full reader blocks the writer (that is how a throttled replay holds actors back);
+      // after 60 s the write fails and the caller retries.
+      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(60));
       dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
       dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
       break;

@@ -20,7 +20,9 @@ const std::string& LoopbackConfigXml();
 
 // Kinds of topic; each maps to one QoS (see TopicQosDescription).
 enum class TopicKind {
-  kData,    // reliable, keep-all, volatile: never silently dropped
+  kData,    // reliable, keep-all, volatile: never silently dropped. Readers must take promptly:
+            // a reader that stops taking would stall delivery to every reader of the process,
+            // so back-pressure goes through explicit messages (the replay's InsertPermit).
   kLatest,  // reliable, transient-local, keep-last 1: a late reader gets the newest at once
   kStatus,  // best-effort, keep-last 16, volatile: cheap periodic status
 };

@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "common/nets/networks.h"
+#include "common/nets/weights.h"
 #include "proto/config.pb.h"
 
 namespace skysep::learner {
@@ -62,11 +63,5 @@ class Sac {
 void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source);
 // target <- tau * source + (1 - tau) * target, parameters only.
 void PolyakUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau);
-
-// The actor's weights as a versioned, checksummed blob (what the learner broadcasts), and back.
-// Import refuses a blob of another architecture or size with Error(kInvalidArgument) and a
-// damaged one with Error(kCorrupt).
-std::string ExportActorWeights(const nets::Actor& actor, uint64_t version);
-uint64_t ImportActorWeights(const std::string& blob, nets::Actor* actor);
 
 }  // namespace skysep::learner

@@ -76,6 +76,14 @@ bool RateLimiter::AwaitSample(int64_t n, std::chrono::milliseconds timeout) {
   return ok;
 }
 
+void RateLimiter::ForceInsert(int64_t n) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.inserted += n;
+  }
+  cv_.notify_all();
+}
+
 void RateLimiter::Cancel() {
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -28,6 +28,10 @@ class RateLimiter {
   bool AwaitInsert(int64_t n, std::chrono::milliseconds timeout);
   bool AwaitSample(int64_t n, std::chrono::milliseconds timeout);
 
+  // Counts an insert that already happened (the actors were told to wait, but records sent
+  // before they heard it still arrive); never waits.
+  void ForceInsert(int64_t n);
+
   // Wakes every waiter with false (shutdown).
   void Cancel();
 

@@ -15,6 +15,17 @@ int ReplayService::Insert(const pb::StepBatch& batch, std::chrono::milliseconds 
   int64_t transitions = 0;
   for (const auto& r : batch.records()) transitions += r.action_size() > 0 ? r.num_aircraft() : 0;
   if (!limiter_.AwaitInsert(transitions, timeout)) return -1;
+  return Store(batch);
+}
+
+int ReplayService::InsertNow(const pb::StepBatch& batch) {
+  int64_t transitions = 0;
+  for (const auto& r : batch.records()) transitions += r.action_size() > 0 ? r.num_aircraft() : 0;
+  limiter_.ForceInsert(transitions);
+  return Store(batch);
+}
+
+int ReplayService::Store(const pb::StepBatch& batch) {
   std::lock_guard<std::mutex> lock(mu_);
   int stored = 0;
   for (const auto& r : batch.records()) {

@@ -24,6 +24,11 @@ class ReplayService {
   // Waits up to `timeout` while the rate limiter holds the actors back; returns the number of
   // records stored, or -1 when it timed out storing nothing.
   int Insert(const pb::StepBatch& batch, std::chrono::milliseconds timeout);
+  // Stores at once, whatever the rate limiter says (it still counts): for records that were
+  // already on their way when the actors were told to wait. Returns the number stored.
+  int InsertNow(const pb::StepBatch& batch);
+  // Whether the actors may send a step of `transitions` agent transitions now.
+  bool Accepting(int64_t transitions) const { return limiter_.CanInsert(transitions); }
 
   // A uniform sample; waits up to `timeout` for min_size and for the rate limiter. nullopt on
   // timeout (or before any transition exists).
@@ -35,6 +40,7 @@ class ReplayService {
   void Cancel() { limiter_.Cancel(); }
 
  private:
+  int Store(const pb::StepBatch& batch);
   void Fill(int64_t slot, pb::StepRecord* state, pb::StepRecord* next) const;
 
   RecordLimits limits_;

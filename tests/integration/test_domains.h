@@ -10,6 +10,7 @@ enum TestDomain : int {
   kDomainDdsPartition = 102,
   kDomainTransportRoundTrip = 103,
   kDomainTransportDrops = 104,
+  kDomainRuntimeAllInOne = 105,
 };
 
 }  // namespace skysep::testing

@@ -81,14 +81,14 @@ TEST(WeightsTest, ExportImportRoundTripsAndRefusesMismatches) {
   const NetFixture s(pb::REL_TRANSFORMER);
   torch::manual_seed(4);
   nets::Actor a(s.spec), b(s.spec);
-  const std::string blob = ExportActorWeights(a, 17);
-  EXPECT_EQ(ImportActorWeights(blob, &b), 17u);
+  const std::string blob = nets::ExportActorWeights(a, 17);
+  EXPECT_EQ(nets::ImportActorWeights(blob, &b), 17u);
   for (const auto& p : a->named_parameters()) {
     EXPECT_TRUE(torch::equal(p.value(), b->named_parameters()[p.key()])) << p.key();
   }
   nets::Actor other(NetFixture(pb::REL_FNN).spec);
   try {
-    ImportActorWeights(blob, &other);
+    nets::ImportActorWeights(blob, &other);
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
@@ -97,7 +97,7 @@ TEST(WeightsTest, ExportImportRoundTripsAndRefusesMismatches) {
   std::string damaged = blob;
   damaged[damaged.size() / 2] ^= 0x40;
   try {
-    ImportActorWeights(damaged, &b);
+    nets::ImportActorWeights(damaged, &b);
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kCorrupt);

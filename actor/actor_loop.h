@@ -1,0 +1,56 @@
+// One actor process's work: E scenarios stepped together, one batched policy inference over all
+// their aircraft, step records and episode reports published through the transport seam, new
+// weights picked up between steps. Not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "actor/torch_policy.h"
+#include "common/nets/featurize.h"
+#include "common/sim/env.h"
+#include "common/sim/normalization.h"
+#include "common/transport.h"
+#include "proto/config.pb.h"
+#include "proto/wire.pb.h"
+
+namespace skysep::actor {
+
+class ActorLoop {
+ public:
+  // Env e uses seed EnvSeed(run.seed, actor_id, e); the policy's sampling seed is derived too.
+  ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::StepBatch>* steps,
+            Publisher<pb::EpisodeReport>* episodes);
+
+  // Loads `w` when it is newer than the weights in use. Throws what nets::ImportActorWeights
+  // throws for a blob of another architecture or a damaged one.
+  void ApplyWeights(const pb::Weights& w);
+  bool has_weights() const { return has_weights_; }
+  uint64_t policy_version() const { return version_; }
+
+  // One step of every env; publishes their records (and, when the episodes end, the final
+  // states and the episode reports), then starts new episodes.
+  void Step();
+  int64_t env_steps() const { return env_steps_; }
+  int64_t episodes() const { return episodes_; }
+
+ private:
+  pb::Config config_;
+  uint32_t actor_id_;
+  sim::EnvParams params_;
+  std::unique_ptr<sim::Normalizer> normalizer_;
+  std::unique_ptr<nets::Featurizer> featurizer_;
+  nets::Actor actor_{nullptr};
+  std::unique_ptr<TorchPolicy> policy_;
+  std::vector<sim::Env> envs_;
+  std::vector<uint64_t> episode_ids_;
+  Publisher<pb::StepBatch>* steps_;
+  Publisher<pb::EpisodeReport>* episodes_out_;
+  bool has_weights_ = false;
+  uint64_t version_ = 0;
+  int64_t env_steps_ = 0;
+  int64_t episodes_ = 0;
+};
+
+}  // namespace skysep::actor

@@ -1,0 +1,408 @@
+// The distributed runtime's processes (replay, learner, actor) and `train --transport dds`,
+// which starts them all on this machine. The only place that wires components to DDS.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <deque>
+#include <filesystem>
+#include <thread>
+
+#include "actor/actor_loop.h"
+#include "cli/commands.h"
+#include "common/config.h"
+#include "common/dds_transport.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/topics.h"
+#include "common/torch_runtime.h"
+#include "learner/checkpoint.h"
+#include "learner/learner_loop.h"
+#include "replay/replay_config.h"
+#include "replay/service.h"
+
+namespace skysep::cli {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStopSignal(int) {
+  if (g_stop.exchange(true)) std::_Exit(130);
+}
+void InstallStopHandlers() {
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+}
+
+std::string RunDir(const pb::Config& c) { return c.run().out_dir() + "/" + c.run().run_id(); }
+
+std::unique_ptr<dds::Participant> Join(const pb::Config& c) {
+  return std::make_unique<dds::Participant>(c.transport().domain_id(),
+                                            c.transport().dds_config_file());
+}
+
+// True once the learner has said stop (or a signal came).
+bool Stopped(dds::DdsSubscriber<pb::RunControl>& control) {
+  for (const auto& m : control.Take(0ms)) {
+    if (m.message.stop()) g_stop = true;
+  }
+  return g_stop.load();
+}
+
+// Retries a publish the bus refused (a reader that stays full for 60 s) until it goes through
+// or the run stops, so that no record is dropped on the sending side.
+template <class M>
+class RetryingPublisher : public Publisher<M> {
+ public:
+  explicit RetryingPublisher(Publisher<M>* inner) : inner_(inner) {}
+  void Publish(const M& m) override {
+    while (true) {
+      try {
+        inner_->Publish(m);
+        return;
+      } catch (const Error& e) {
+        if (g_stop.load()) throw;
+        log::Get("actor")->warn("publish refused ({}); retrying", e.what());
+      }
+    }
+  }
+
+ private:
+  Publisher<M>* inner_;
+};
+
+// Batches from the replay service: requests published ahead (prefetch) and answers matched by
+// request id.
+class DdsBatchSource : public learner::BatchSource {
+ public:
+  DdsBatchSource(const dds::Participant& p, const pb::Config& c, int prefetch)
+      : requests_(p, topics::kBatchRequests, dds::TopicKind::kData, c.run().run_id(), "learner"),
+        batches_(p, topics::kBatches, dds::TopicKind::kData, c.run().run_id()),
+        config_(c),
+        prefetch_(prefetch) {}
+  std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) override {
+    // Requests are volatile: send none before the replay service is matched, and send again
+    // when answers stop coming (a request or a batch lost to a restart); surplus batches are
+    // simply used.
+    if (!requests_.writer().WaitForReaders(1, timeout)) return std::nullopt;
+    if (outstanding_ > 0 && Clock::now() - last_answer_ > 5s) {
+      log::Get("learner")->warn("no batch for 5 s; requesting again");
+      outstanding_ = 0;
+      last_answer_ = Clock::now();
+    }
+    while (outstanding_ < prefetch_) {
+      pb::BatchRequest r;
+      r.set_schema_version(1);
+      r.set_request_id(++next_id_);
+      r.set_batch_mode(config_.learner().batch_mode());
+      r.set_batch_size(config_.learner().batch_size());
+      requests_.Publish(r);
+      ++outstanding_;
+      log::Get("learner")->debug("requested batch {}", r.request_id());
+    }
+    const auto deadline = Clock::now() + timeout;
+    while (ready_.empty() && Clock::now() < deadline) {
+      for (auto& b : batches_.Take(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()))) {
+        ready_.push_back(std::move(b.message));
+        outstanding_ = std::max(0, outstanding_ - 1);
+        last_answer_ = Clock::now();
+      }
+    }
+    if (ready_.empty()) return std::nullopt;
+    pb::SampledBatch b = std::move(ready_.front());
+    ready_.pop_front();
+    return b;
+  }
+
+ private:
+  dds::DdsPublisher<pb::BatchRequest> requests_;
+  dds::DdsSubscriber<pb::SampledBatch> batches_;
+  pb::Config config_;
+  int prefetch_;
+  int outstanding_ = 0;
+  uint64_t next_id_ = 0;
+  Clock::time_point last_answer_ = Clock::now();
+  std::deque<pb::SampledBatch> ready_;
+};
+
+int RunReplay(const pb::Config& c) {
+  auto logger = log::Get("replay");
+  auto p = Join(c);
+  const std::string run = c.run().run_id();
+  dds::DdsSubscriber<pb::StepBatch> steps(*p, topics::kSteps, dds::TopicKind::kData, run);
+  dds::DdsSubscriber<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData, run);
+  dds::DdsPublisher<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run, "replay");
+  dds::DdsPublisher<pb::ReplayStatus> status(*p, topics::kReplayStatus, dds::TopicKind::kStatus, run, "replay");
+  dds::DdsSubscriber<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run);
+  dds::DdsPublisher<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run, "replay");
+  pb::ReplayConfig rc = c.replay();
+  rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
+  replay::RecordLimits limits;
+  limits.num_aircraft = c.env().num_aircraft();
+  limits.episode_steps = c.env().episode_steps();
+  replay::ReplayService service(rc, limits, c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+  logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
+               rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
+  std::thread server([&] {
+    while (!g_stop.load()) {
+      for (const auto& req : requests.Take(100ms)) {
+        logger->debug("batch request {} arrived", req.message.request_id());
+        std::optional<pb::SampledBatch> b;
+        while (!b && !g_stop.load()) {
+          b = service.Sample(static_cast<pb::BatchMode>(req.message.batch_mode()),
+                             req.message.batch_size(), 500ms);
+          if (!b) logger->debug("batch request {} waits for data", req.message.request_id());
+        }
+        if (!b) break;
+        b->set_request_id(req.message.request_id());
+        batches.writer().WaitForReaders(1, 2s);  // discovery of the requester may lag
+        batches.Publish(*b);
+        logger->debug("served batch request {} ({} transitions)", req.message.request_id(),
+                      b->states_size());
+      }
+    }
+  });
+  auto last_status = Clock::now(), last_permit = Clock::now();
+  // One actor step of every env: the unit the actors' permission is judged by.
+  const int64_t step_transitions = int64_t{c.actor().num_envs()} * c.env().num_aircraft();
+  bool accepting = true;
+  const auto send_permit = [&] {
+    pb::InsertPermit m;
+    m.set_schema_version(1);
+    m.set_accepting(accepting);
+    m.set_inserted_transitions(service.Status().transitions());
+    permit.Publish(m);
+    last_permit = Clock::now();
+  };
+  send_permit();
+  while (!Stopped(control)) {
+    for (const auto& b : steps.Take(20ms)) service.InsertNow(b.message);
+    const bool now = service.Accepting(step_transitions);
+    if (now != accepting || Clock::now() - last_permit >= 1s) {
+      accepting = now;
+      send_permit();
+    }
+    if (Clock::now() - last_status >= 1s) {
+      last_status = Clock::now();
+      pb::ReplayStatus s = service.Status();
+      s.set_dropped_records(s.dropped_records() + steps.stats().dropped());
+      status.Publish(s);
+      logger->debug("{} transitions, {:.0f} inserts/s, {:.0f} samples/s", s.transitions(),
+                    s.inserts_per_s(), s.samples_per_s());
+    }
+  }
+  service.Cancel();
+  server.join();
+  const pb::ReplayStatus s = service.Status();
+  logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
+               s.transitions(), s.dropped_records() + steps.stats().dropped(), steps.stats().gaps);
+  return 0;
+}
+
+int RunLearner(const pb::Config& c, bool resume) {
+  auto logger = log::Get("learner");
+  auto p = Join(c);
+  const std::string run = c.run().run_id();
+  dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
+  dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
+  dds::DdsPublisher<pb::LearnerStatus> status(*p, topics::kLearnerStatus, dds::TopicKind::kStatus, run, "learner");
+  dds::DdsSubscriber<pb::EpisodeReport> episodes(*p, topics::kEpisodes, dds::TopicKind::kData, run);
+  DdsBatchSource source(*p, c, /*prefetch=*/2);
+  learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights);
+  loop.PublishWeights();
+  logger->info("learner up: {} episodes to train, weights every {} updates",
+               c.run().episodes(), c.learner().publish_every_updates());
+  auto last_status = Clock::now(), last_log = Clock::now();
+  while (!loop.done() && !g_stop.load()) {
+    loop.Step(200ms);
+    for (const auto& e : episodes.Take(0ms)) loop.OnEpisode(e.message);
+    if (Clock::now() - last_status >= 1s) {
+      last_status = Clock::now();
+      const pb::LearnerStatus s = loop.Status();
+      status.Publish(s);
+      if (Clock::now() - last_log >= 5s) {
+        last_log = Clock::now();
+        const auto& h = loop.history();
+        const size_t w = std::min<size_t>(100, h.size());
+        double r = 0, in = 0;
+        for (size_t k = h.size() - w; k < h.size(); ++k) {
+          r += h[k].reward / static_cast<double>(w);
+          in += h[k].intrusions / static_cast<double>(w);
+        }
+        logger->info("episode {}/{} | last {}: reward {:.2f}, intrusions {:.2f} | {} updates, "
+                     "{:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%",
+                     loop.episodes(), c.run().episodes(), w, r, in, s.updates(),
+                     s.updates_per_s(), s.alpha(), s.policy_lag(), 100 * s.wait_fraction());
+      }
+    }
+  }
+  loop.Checkpoint();
+  pb::RunControl stop;
+  stop.set_schema_version(1);
+  stop.set_stop(true);
+  control.Publish(stop);
+  logger->info("learner done: {} episodes, {} updates; outputs in {}", loop.episodes(),
+               loop.updates(), RunDir(c));
+  std::this_thread::sleep_for(500ms);  // let the stop reach everyone before the writer goes
+  return g_stop.load() && !loop.done() ? 130 : 0;
+}
+
+int RunActor(const pb::Config& c, uint32_t actor_id) {
+  auto logger = log::Get("actor");
+  auto p = Join(c);
+  const std::string run = c.run().run_id();
+  const std::string me = "actor-" + std::to_string(actor_id);
+  dds::DdsPublisher<pb::StepBatch> steps_dds(*p, topics::kSteps, dds::TopicKind::kData, run, me);
+  dds::DdsPublisher<pb::EpisodeReport> episodes_dds(*p, topics::kEpisodes, dds::TopicKind::kData, run, me);
+  RetryingPublisher<pb::StepBatch> steps(&steps_dds);
+  RetryingPublisher<pb::EpisodeReport> episodes(&episodes_dds);
+  dds::DdsSubscriber<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run);
+  dds::DdsSubscriber<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run);
+  dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run);
+  actor::ActorLoop loop(c, actor_id, &steps, &episodes);
+  bool accepting = true;
+  double waited_s = 0;
+  const auto read_permit = [&](std::chrono::milliseconds timeout) {
+    for (const auto& m : permit.Take(timeout)) accepting = m.message.accepting();
+  };
+  const auto apply = [&](std::chrono::milliseconds timeout) {
+    for (const auto& w : weights.Take(timeout)) {
+      try {
+        loop.ApplyWeights(w.message);
+      } catch (const Error& e) {
+        logger->warn("ignored weights version {}: {}", w.message.version(), e.what());
+      }
+    }
+  };
+  logger->info("{} up: {} envs; waiting for the learner's weights", me, c.actor().num_envs());
+  while (!loop.has_weights() && !Stopped(control)) apply(200ms);
+  while (!Stopped(control)) {
+    apply(0ms);
+    read_permit(0ms);
+    // The replay holds the actors back while the learner lags (its rate limiter).
+    const auto t0 = Clock::now();
+    while (!accepting && !Stopped(control)) read_permit(50ms);
+    waited_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    if (g_stop.load()) break;
+    loop.Step();
+  }
+  logger->info("{} stopped: {} env steps, {} episodes, {:.1f} s held back by the replay", me,
+               loop.env_steps(), loop.episodes(), waited_s);
+  return 0;
+}
+
+// Starts `skysep <args>` as a child process.
+pid_t Spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid < 0) throw Error(ErrorCode::kUnavailable, "cannot start a process: fork failed");
+  if (pid == 0) {
+    std::vector<char*> argv;
+    static std::string self = "/proc/self/exe";
+    argv.push_back(self.data());
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv("/proc/self/exe", argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+struct ProcessFlags {
+  uint32_t actor_id = 0;
+  bool resume = false;
+};
+
+}  // namespace
+
+int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume) {
+  auto logger = log::Get("train");
+  const std::string run_dir = RunDir(config);
+  std::filesystem::create_directories(run_dir);
+  const std::string cfg = run_dir + "/config.txtpb";
+  SaveConfig(config, cfg);
+  const std::vector<std::string> base = {"--config", cfg, "--log-level", common.log_level};
+  std::vector<std::string> learner = {"learner"};
+  learner.insert(learner.end(), base.begin(), base.end());
+  if (resume) learner.push_back("--resume");
+  std::vector<std::string> replay = {"replay"};
+  replay.insert(replay.end(), base.begin(), base.end());
+  std::vector<pid_t> others;
+  others.push_back(Spawn(replay));
+  const pid_t learner_pid = Spawn(learner);
+  for (int i = 0; i < actors; ++i) {
+    std::vector<std::string> a = {"actor", "--actor-id", std::to_string(i)};
+    a.insert(a.end(), base.begin(), base.end());
+    others.push_back(Spawn(a));
+  }
+  logger->info("started replay, learner and {} actor(s) on DDS domain {} (run '{}')", actors,
+               config.transport().domain_id(), config.run().run_id());
+  std::signal(SIGINT, SIG_IGN);  // the children get Ctrl-C themselves (same process group)
+  int status = 0;
+  waitpid(learner_pid, &status, 0);
+  // The learner published stop; give the others time to see it, then make sure.
+  const auto deadline = Clock::now() + 10s;
+  for (pid_t pid : others) {
+    int st = 0;
+    while (waitpid(pid, &st, WNOHANG) == 0) {
+      if (Clock::now() > deadline) {
+        kill(pid, SIGTERM);
+        waitpid(pid, &st, 0);
+        break;
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+  }
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  logger->info("run '{}' finished (learner exit status {}); outputs in {}", config.run().run_id(),
+               code, run_dir);
+  return code;
+}
+
+void AddRuntimeCommands(CLI::App* app, CommandContext* ctx) {
+  {
+    CLI::App* cmd = app->add_subcommand("replay", "Run the replay-buffer service");
+    auto common = AddCommonOptions(cmd);
+    cmd->callback([ctx, common] {
+      ctx->action = [common] {
+        const pb::Config c = Prepare(*common, {}, false);
+        InstallStopHandlers();
+        return RunReplay(c);
+      };
+    });
+  }
+  {
+    CLI::App* cmd = app->add_subcommand("learner", "Run the SAC learner process");
+    auto common = AddCommonOptions(cmd);
+    auto f = std::make_shared<ProcessFlags>();
+    cmd->add_flag("--resume", f->resume, "Continue from the run's checkpoint");
+    cmd->callback([ctx, common, f] {
+      ctx->action = [common, f] {
+        const pb::Config c = Prepare(*common, {}, true);
+        InstallStopHandlers();
+        return RunLearner(c, f->resume);
+      };
+    });
+  }
+  {
+    CLI::App* cmd = app->add_subcommand("actor", "Run an actor process: step scenarios, publish transitions");
+    auto common = AddCommonOptions(cmd);
+    auto f = std::make_shared<ProcessFlags>();
+    cmd->add_option("--actor-id", f->actor_id, "This actor's id, unique in the run")
+        ->check(CLI::Range(0, 100000));
+    cmd->callback([ctx, common, f] {
+      ctx->action = [common, f] {
+        const pb::Config c = Prepare(*common, {}, false);
+        SetTorchThreads(1);
+        InstallStopHandlers();
+        return RunActor(c, f->actor_id);
+      };
+    });
+  }
+}
+
+}  // namespace skysep::cli

@@ -1,0 +1,29 @@
+// The run's DDS topics, each with its message and QoS kind (common/dds.h). Every topic lives in
+// the partition named by the run id, so runs sharing a domain do not see each other.
+//
+// | topic | message (proto/wire.proto) | QoS | from -> to |
+// |---|---|---|---|
+// | skysep/steps | StepBatch | data | actors -> replay |
+// | skysep/episodes | EpisodeReport | data | actors -> learner, monitor |
+// | skysep/weights | Weights | latest | learner -> actors |
+// | skysep/batch_requests | BatchRequest | data | learner -> replay |
+// | skysep/batches | SampledBatch | data | replay -> learner |
+// | skysep/control | RunControl | latest | learner -> everyone |
+// | skysep/permit | InsertPermit | latest | replay -> actors |
+// | skysep/status/replay | ReplayStatus | status | replay -> monitor |
+// | skysep/status/learner | LearnerStatus | status | learner -> monitor |
+#pragma once
+
+namespace skysep::topics {
+
+inline constexpr const char* kSteps = "skysep/steps";
+inline constexpr const char* kEpisodes = "skysep/episodes";
+inline constexpr const char* kWeights = "skysep/weights";
+inline constexpr const char* kBatchRequests = "skysep/batch_requests";
+inline constexpr const char* kBatches = "skysep/batches";
+inline constexpr const char* kControl = "skysep/control";
+inline constexpr const char* kPermit = "skysep/permit";
+inline constexpr const char* kReplayStatus = "skysep/status/replay";
+inline constexpr const char* kLearnerStatus = "skysep/status/learner";
+
+}  // namespace skysep::topics

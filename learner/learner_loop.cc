@@ -1,0 +1,120 @@
+#include "learner/learner_loop.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common/config.h"
+#include "common/nets/weights.h"
+#include "common/sim/render.h"
+#include "learner/batch.h"
+#include "learner/checkpoint.h"
+
+namespace skysep::learner {
+
+LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
+                         BatchSource* source, Publisher<pb::Weights>* weights)
+    : config_(config), run_dir_(run_dir), source_(source), weights_(weights) {
+  params_ = sim::ResolveEnvParams(config.env());
+  normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
+  featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
+                                                   *normalizer_);
+  torch::manual_seed(config.run().seed());
+  sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden()));
+  std::filesystem::create_directories(run_dir);
+  const std::string csv = run_dir + "/episodes.csv";
+  if (resume) {
+    const std::string ckpt = run_dir + "/" + kCheckpointFile;
+    const CheckpointMeta meta = ReadCheckpointMeta(ckpt);
+    LoadCheckpointModel(ckpt, sac_.get());
+    episodes_ = meta.counters.episodes;
+    std::ifstream in(csv);
+    std::string line, kept;
+    for (int64_t k = 0; k <= episodes_ && std::getline(in, line); ++k) kept += line + "\n";
+    in.close();
+    std::ofstream(csv, std::ios::trunc) << kept;
+    csv_.open(csv, std::ios::app);
+  } else {
+    csv_.open(csv, std::ios::trunc);
+    csv_ << "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha,"
+            "critic_loss,wall_s\n";
+  }
+  SaveConfig(config, run_dir + "/config.txtpb");
+  last_checkpoint_ = sac_->updates();
+}
+
+void LearnerLoop::PublishWeights() {
+  pb::Weights w;
+  w.set_schema_version(1);
+  w.set_version(static_cast<uint64_t>(sac_->updates()));
+  w.set_blob(nets::ExportActorWeights(sac_->actor(), w.version()));
+  weights_->Publish(w);
+}
+
+bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto wire = source_->Next(timeout);
+  wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!wire) return false;
+  const SampledBatch b = BatchFromWire(*wire, *featurizer_);
+  last_ = sac_->Update(b.batch);
+  lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
+  ++lag_count_;
+  if (sac_->updates() % config_.learner().publish_every_updates() == 0) PublishWeights();
+  if (sac_->updates() - last_checkpoint_ >= config_.learner().checkpoint_every_updates()) {
+    Checkpoint();
+  }
+  return true;
+}
+
+void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
+  ++episodes_;
+  history_.push_back({r.reward(), r.intrusions(), r.drift_deg(), params_.episode_steps});
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  csv_ << fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.2f}\n", episodes_,
+                      r.actor_id(), r.env_id(), r.policy_version(), sac_->updates(), r.reward(),
+                      r.intrusions(), r.drift_deg(), last_.alpha, last_.critic_loss, wall);
+  csv_.flush();
+}
+
+void LearnerLoop::Checkpoint() {
+  CheckpointMeta meta;
+  meta.config = config_;
+  meta.normstats = normalizer_->stats();
+  meta.counters.episodes = episodes_;
+  meta.counters.updates = sac_->updates();
+  SaveCheckpoint(run_dir_ + "/" + kCheckpointFile, meta, *sac_);
+  last_checkpoint_ = sac_->updates();
+  if (!history_.empty()) {
+    sim::RenderLearningCurves(history_,
+                              fmt::format("{} ({}), {} episodes", config_.run().run_id(),
+                                          nets::ArchitectureName(config_.learner().architecture()),
+                                          episodes_),
+                              100, run_dir_ + "/learning_curves.png");
+  }
+}
+
+pb::LearnerStatus LearnerLoop::Status() {
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::max(1e-9, std::chrono::duration<double>(now - status_time_).count());
+  pb::LearnerStatus s;
+  s.set_schema_version(1);
+  s.set_updates(sac_->updates());
+  s.set_updates_per_s(static_cast<double>(sac_->updates() - status_updates_) / dt);
+  s.set_critic_loss(last_.critic_loss);
+  s.set_actor_loss(last_.actor_loss);
+  s.set_alpha(last_.alpha);
+  s.set_entropy(last_.entropy);
+  s.set_policy_lag(lag_count_ > 0 ? lag_sum_ / static_cast<double>(lag_count_) : 0);
+  s.set_wait_fraction(std::min(1.0, wait_s_ / dt));
+  s.set_episodes(episodes_);
+  status_time_ = now;
+  status_updates_ = sac_->updates();
+  wait_s_ = 0;
+  lag_sum_ = 0;
+  lag_count_ = 0;
+  return s;
+}
+
+}  // namespace skysep::learner

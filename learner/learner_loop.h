@@ -1,0 +1,77 @@
+// The learner process's work, transport-free: batches from a BatchSource, SAC updates, weights
+// published every learner.publish_every_updates updates, checkpoints every
+// learner.checkpoint_every_updates, and the run's episode log from the actors' reports.
+// Not thread-safe.
+#pragma once
+
+#include <chrono>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/nets/featurize.h"
+#include "common/sim/metrics.h"
+#include "common/sim/normalization.h"
+#include "common/transport.h"
+#include "learner/sac.h"
+#include "proto/config.pb.h"
+#include "proto/wire.pb.h"
+
+namespace skysep::learner {
+
+// Where batches come from (the replay service over DDS, or a fake). Not thread-safe.
+class BatchSource {
+ public:
+  virtual ~BatchSource() = default;
+  // A batch, or nullopt when none came within `timeout`.
+  virtual std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) = 0;
+};
+
+class LearnerLoop {
+ public:
+  // Writes config.txtpb and episodes.csv in `run_dir`; with `resume`, loads the checkpoint
+  // there (networks, optimisers, counters) and keeps the CSV rows up to it.
+  LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
+              BatchSource* source, Publisher<pb::Weights>* weights);
+
+  // Publishes the current actor weights (version = updates).
+  void PublishWeights();
+  // Waits up to `timeout` for a batch and, when one comes, updates once. True when it updated.
+  bool Step(std::chrono::milliseconds timeout);
+  // Logs an actor's finished episode.
+  void OnEpisode(const pb::EpisodeReport& report);
+  // run.episodes episodes reported.
+  bool done() const { return episodes_ >= config_.run().episodes(); }
+  void Checkpoint();
+  // Rates since the previous call.
+  pb::LearnerStatus Status();
+
+  int64_t updates() const { return sac_->updates(); }
+  int64_t episodes() const { return episodes_; }
+  const std::vector<sim::EpisodeMetrics>& history() const { return history_; }
+
+ private:
+  pb::Config config_;
+  std::string run_dir_;
+  sim::EnvParams params_;
+  std::unique_ptr<sim::Normalizer> normalizer_;
+  std::unique_ptr<nets::Featurizer> featurizer_;
+  std::unique_ptr<Sac> sac_;
+  BatchSource* source_;
+  Publisher<pb::Weights>* weights_;
+  std::ofstream csv_;
+  std::vector<sim::EpisodeMetrics> history_;
+  UpdateMetrics last_;
+  int64_t episodes_ = 0;
+  int64_t last_checkpoint_ = 0;
+  double lag_sum_ = 0;
+  int64_t lag_count_ = 0;
+  double wait_s_ = 0;
+  std::chrono::steady_clock::time_point status_time_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  int64_t status_updates_ = 0;
+};
+
+}  // namespace skysep::learner
