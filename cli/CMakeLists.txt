@@ -1,6 +1,6 @@
 # The `skysep` program: parses the command line and wires the components together.
 skysep_library(NAME cli
-  SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc
+  SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc monitor_command.cc
   DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
        skysep::torch_runtime skysep::sac CLI11::CLI11)
 target_compile_definitions(skysep_cli PRIVATE

@@ -80,7 +80,7 @@ void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
     ctx->action = [name, arrives_with]() -> int {
       throw Error(ErrorCode::kNotImplemented,
                   fmt::format("'skysep {}' is not built yet (it arrives with {}); built so far: "
-                              "config, train, actor, replay, learner, eval, render, normstats",
+                              "config, train, actor, replay, learner, monitor, eval, render, normstats",
                               name, arrives_with));
     };
   });
@@ -97,8 +97,7 @@ int Main(int argc, char** argv) {
   AddConfigCommand(&app, &ctx);
   AddTrainCommand(&app, &ctx);
   AddRuntimeCommands(&app, &ctx);
-  AddPlannedCommand(&app, &ctx, "monitor", "Live view of every run on the DDS domain",
-                    "issue #5");
+  AddMonitorCommand(&app, &ctx);
   AddEvalCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);

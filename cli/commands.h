@@ -52,6 +52,7 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx);
 void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);
+void AddMonitorCommand(CLI::App* app, CommandContext* ctx);
 // replay, learner and actor: the processes of the distributed runtime.
 void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
 // Starts replay, learner and `actors` actors on this machine and waits for the run to end.

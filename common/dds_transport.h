@@ -36,7 +36,8 @@ class DdsPublisher : public Publisher<M> {
   uint32_t version_;
 };
 
-// Drops and counts what fails any check; logs the first drop of each reason once.
+// Drops and counts what fails any check; logs the first drop of each reason once. A run id of
+// "*" subscribes to every run on the domain (a wildcard partition; monitors).
 template <class M>
 class DdsSubscriber : public Subscriber<M> {
  public:
@@ -51,7 +52,7 @@ class DdsSubscriber : public Subscriber<M> {
   std::vector<Received<M>> Take(std::chrono::milliseconds timeout) override {
     std::vector<Received<M>> out;
     for (Envelope& e : reader_.Take(timeout)) {
-      if (e.run_id != run_id_) {
+      if (run_id_ != "*" && e.run_id != run_id_) {
         Drop(&stats_.foreign_run, "foreign run id '" + e.run_id + "'", e);
         continue;
       }
@@ -76,6 +77,7 @@ class DdsSubscriber : public Subscriber<M> {
           continue;
         }
       }
+      r.run_id = std::move(e.run_id);
       r.sender = std::move(e.sender);
       r.seq = e.seq;
       ++stats_.accepted;

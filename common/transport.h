@@ -13,6 +13,7 @@ namespace skysep {
 // A message as received, with its envelope's sender and sequence number.
 template <class M>
 struct Received {
+  std::string run_id;
   std::string sender;
   uint64_t seq = 0;
   M message;
