@@ -41,17 +41,7 @@ void AddRewardsAndActions(std::span<const float> act, std::span<const float> rw,
 }
 
 void Unpack(const pb::StepRecord& r, sim::Scene* s) {
-  const int n = r.num_aircraft();
-  s->Resize(n);
-  for (int i = 0; i < n; ++i) {
-    const float* a = r.state().data() + i * replay::kStateFloats;
-    s->x[i] = a[0];
-    s->y[i] = a[1];
-    s->track[i] = a[2];
-    s->speed[i] = a[3];
-    s->target_x[i] = a[4];
-    s->target_y[i] = a[5];
-  }
+  replay::UnpackScene({r.state().data(), static_cast<size_t>(r.state_size())}, s);
 }
 
 }  // namespace

@@ -20,6 +20,20 @@ void PackScene(const sim::Scene& s, std::span<float> out) {
   }
 }
 
+void UnpackScene(std::span<const float> packed, sim::Scene* s) {
+  const int n = static_cast<int>(packed.size() / kStateFloats);
+  s->Resize(n);
+  for (int i = 0; i < n; ++i) {
+    const float* a = packed.data() + i * kStateFloats;
+    s->x[i] = a[0];
+    s->y[i] = a[1];
+    s->track[i] = a[2];
+    s->speed[i] = a[3];
+    s->target_x[i] = a[4];
+    s->target_y[i] = a[5];
+  }
+}
+
 SceneBuffer::SceneBuffer(int64_t capacity_transitions, int num_aircraft)
     : n_(num_aircraft),
       capacity_(std::max<int64_t>(2, capacity_transitions / std::max(1, num_aircraft))),
@@ -117,17 +131,7 @@ std::vector<SampleRef> SceneBuffer::SampleAgentRows(int count, sim::Rng* rng) co
 }
 
 void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const {
-  const float* f = Floats(slot);
-  s->Resize(n_);
-  for (int i = 0; i < n_; ++i) {
-    const float* a = f + i * kStateFloats;
-    s->x[i] = a[0];
-    s->y[i] = a[1];
-    s->track[i] = a[2];
-    s->speed[i] = a[3];
-    s->target_x[i] = a[4];
-    s->target_y[i] = a[5];
-  }
+  UnpackScene({Floats(slot), static_cast<size_t>(n_ * kStateFloats)}, s);
 }
 
 void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {

@@ -16,8 +16,10 @@ namespace skysep::replay {
 // Per aircraft, float32: x, y (m), track (rad), speed (m/s), target x, target y (m).
 inline constexpr int kStateFloats = 6;
 
-// Writes `scene` as num_aircraft * kStateFloats floats (the layout of StepRecordView::state).
+// Writes `scene` as num_aircraft * kStateFloats floats (the layout of StepRecordView::state),
+// and reads it back.
 void PackScene(const sim::Scene& scene, std::span<float> out);
+void UnpackScene(std::span<const float> packed, sim::Scene* scene);
 
 // One step record as it arrives: the scene state after `step_index` steps of an episode and,
 // unless it is the episode's last state, the actions taken from it and the rewards they got.
