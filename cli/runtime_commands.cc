@@ -175,7 +175,7 @@ int RunReplay(const pb::Config& c) {
     pb::InsertPermit m;
     m.set_schema_version(1);
     m.set_accepting(accepting);
-    m.set_inserted_transitions(service.Status().transitions());
+    m.set_inserted_transitions(service.Transitions());
     permit.Publish(m);
     last_permit = Clock::now();
   };

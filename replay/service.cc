@@ -89,6 +89,11 @@ std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int co
   return out;
 }
 
+int64_t ReplayService::Transitions() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return buffer_.transitions();
+}
+
 pb::ReplayStatus ReplayService::Status() const {
   const RateLimiter::Stats ls = limiter_.stats();
   std::lock_guard<std::mutex> lock(mu_);

@@ -35,7 +35,10 @@ class ReplayService {
   std::optional<pb::SampledBatch> Sample(pb::BatchMode mode, int count,
                                          std::chrono::milliseconds timeout);
 
+  // Rates cover the time since the previous Status() call.
   pb::ReplayStatus Status() const;
+  // Agent transitions held and sampleable (does not touch the status rate window).
+  int64_t Transitions() const;
   // Releases every waiter (shutdown).
   void Cancel() { limiter_.Cancel(); }
 
