@@ -70,6 +70,8 @@ void ActorLoop::Step() {
     }
   }
   steps_->Publish(batch);
+  ++messages_published_;
+  records_published_ += batch.records_size();
   if (!ended) return;
   for (size_t e = 0; e < e_count; ++e) {
     sim::Env& env = envs_[e];

@@ -34,6 +34,9 @@ class ActorLoop {
   void Step();
   int64_t env_steps() const { return env_steps_; }
   int64_t episodes() const { return episodes_; }
+  // Step batches and step records handed to the publisher (which returned normally).
+  int64_t messages_published() const { return messages_published_; }
+  int64_t records_published() const { return records_published_; }
 
  private:
   pb::Config config_;
@@ -51,6 +54,8 @@ class ActorLoop {
   uint64_t version_ = 0;
   int64_t env_steps_ = 0;
   int64_t episodes_ = 0;
+  int64_t messages_published_ = 0;
+  int64_t records_published_ = 0;
 };
 
 }  // namespace skysep::actor

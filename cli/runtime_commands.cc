@@ -9,10 +9,14 @@
 #include <csignal>
 #include <deque>
 #include <filesystem>
+#include <map>
 #include <thread>
+
+#include <google/protobuf/text_format.h>
 
 #include "actor/actor_loop.h"
 #include "cli/commands.h"
+#include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
@@ -21,6 +25,7 @@
 #include "common/torch_runtime.h"
 #include "learner/checkpoint.h"
 #include "learner/learner_loop.h"
+#include "proto/status.pb.h"
 #include "replay/replay_config.h"
 #include "replay/service.h"
 
@@ -40,6 +45,14 @@ void InstallStopHandlers() {
 }
 
 std::string RunDir(const pb::Config& c) { return c.run().out_dir() + "/" + c.run().run_id(); }
+
+// Writes `m` as protobuf text to the run directory (the ledgers a run leaves for audits).
+void WriteLedger(const pb::Config& c, const std::string& name, const google::protobuf::Message& m) {
+  std::filesystem::create_directories(RunDir(c));
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(m, &text);
+  WriteFileAtomic(RunDir(c) + "/" + name, text);
+}
 
 std::unique_ptr<dds::Participant> Join(const pb::Config& c) {
   return std::make_unique<dds::Participant>(c.transport().domain_id(),
@@ -180,8 +193,19 @@ int RunReplay(const pb::Config& c) {
     last_permit = Clock::now();
   };
   send_permit();
+  std::map<std::string, pb::SenderLedger> ledger;
+  int64_t inserted_transitions = 0;
+  const auto insert = [&](const Received<pb::StepBatch>& b) {
+    const int stored = service.InsertNow(b.message);
+    pb::SenderLedger& l = ledger[b.sender];
+    l.set_records(l.records() + stored);
+    l.set_rejected_records(l.rejected_records() + b.message.records_size() - stored);
+    for (const auto& r : b.message.records()) {
+      if (r.action_size() > 0) inserted_transitions += r.num_aircraft();
+    }
+  };
   while (!Stopped(control)) {
-    for (const auto& b : steps.Take(20ms)) service.InsertNow(b.message);
+    for (const auto& b : steps.Take(20ms)) insert(b);
     const bool now = service.Accepting(step_transitions);
     if (now != accepting || Clock::now() - last_permit >= 1s) {
       accepting = now;
@@ -198,6 +222,27 @@ int RunReplay(const pb::Config& c) {
   }
   service.Cancel();
   server.join();
+  // Records still on their way when the stop came: take them until the topic is quiet for 1 s.
+  for (auto quiet_since = Clock::now(); Clock::now() - quiet_since < 1s;) {
+    const auto got = steps.Take(100ms);
+    for (const auto& b : got) insert(b);
+    if (!got.empty()) quiet_since = Clock::now();
+  }
+  pb::ReplayLedger out;
+  for (const auto& [sender, st] : steps.senders()) {
+    pb::SenderLedger& l = ledger[sender];
+    l.set_sender(sender);
+    l.set_messages(st.messages);
+    l.set_gaps(st.gaps);
+    l.set_duplicates(st.duplicates);
+  }
+  for (auto& [sender, l] : ledger) {
+    l.set_sender(sender);
+    *out.add_senders() = l;
+  }
+  out.set_transitions_inserted(inserted_transitions);
+  out.set_dropped_messages(steps.stats().dropped());
+  WriteLedger(c, "replay_ledger.txtpb", out);
   const pb::ReplayStatus s = service.Status();
   logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
                s.transitions(), s.dropped_records() + steps.stats().dropped(), steps.stats().gaps);
@@ -265,7 +310,9 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   dds::DdsSubscriber<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run);
   dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run);
   actor::ActorLoop loop(c, actor_id, &steps, &episodes);
-  bool accepting = true;
+  // Step records are volatile: none may be sent before the replay's reader is matched. The
+  // replay's first permit says it is up; the writer match says this actor's records reach it.
+  bool accepting = false;
   double waited_s = 0;
   const auto read_permit = [&](std::chrono::milliseconds timeout) {
     for (const auto& m : permit.Take(timeout)) accepting = m.message.accepting();
@@ -280,7 +327,18 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     }
   };
   logger->info("{} up: {} envs; waiting for the learner's weights", me, c.actor().num_envs());
+  const auto joined = Clock::now();
   while (!loop.has_weights() && !Stopped(control)) apply(200ms);
+  while (!steps_dds.writer().WaitForReaders(1, 200ms) && !Stopped(control)) {
+  }
+  pb::ActorLedger ledger;
+  ledger.set_actor_id(actor_id);
+  ledger.set_first_weights_version(static_cast<int64_t>(loop.policy_version()));
+  ledger.set_first_weights_after_s(std::chrono::duration<double>(Clock::now() - joined).count());
+  if (loop.has_weights()) {
+    logger->info("{} acting with policy version {} ({:.2f} s after joining)", me,
+                 ledger.first_weights_version(), ledger.first_weights_after_s());
+  }
   while (!Stopped(control)) {
     apply(0ms);
     read_permit(0ms);
@@ -291,8 +349,14 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     if (g_stop.load()) break;
     loop.Step();
   }
-  logger->info("{} stopped: {} env steps, {} episodes, {:.1f} s held back by the replay", me,
-               loop.env_steps(), loop.episodes(), waited_s);
+  ledger.set_messages(loop.messages_published());
+  ledger.set_records(loop.records_published());
+  ledger.set_env_steps(loop.env_steps());
+  ledger.set_episodes(loop.episodes());
+  WriteLedger(c, me + "_ledger.txtpb", ledger);
+  logger->info("{} stopped: {} env steps, {} episodes, {} step records sent, {:.1f} s held back "
+               "by the replay", me, loop.env_steps(), loop.episodes(), loop.records_published(),
+               waited_s);
   return 0;
 }
 

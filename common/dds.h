@@ -73,6 +73,8 @@ class EnvelopeWriter {
   bool WaitForReaders(int n, std::chrono::milliseconds timeout) const;
   // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting).
   void AdvanceSequence(uint64_t n) { seq_ += n; }
+  // Goes back `n` sequence numbers, as if samples were sent again (tests of duplicates).
+  void RewindSequence(uint64_t n) { seq_ -= n; }
 
  private:
   int32_t publisher_ = 0;

@@ -36,7 +36,7 @@ class DdsPublisher : public Publisher<M> {
   uint32_t version_;
 };
 
-// Drops and counts what fails any check; logs the first drop of each reason once. A run id of
+// Drops and counts what fails any check (a sequence number already seen from a sender too); logs the first drop of each reason once. A run id of
 // "*" subscribes to every run on the domain (a wildcard partition; monitors).
 template <class M>
 class DdsSubscriber : public Subscriber<M> {
@@ -64,7 +64,10 @@ class DdsSubscriber : public Subscriber<M> {
         Drop(&stats_.oversized, std::to_string(e.payload.size()) + "-byte payload", e);
         continue;
       }
-      CountGaps(e);
+      if (!CountSequence(e)) {
+        Drop(&stats_.duplicates, "sequence number seen before", e);
+        continue;
+      }
       Received<M> r;
       if (!r.message.ParseFromString(e.payload)) {
         Drop(&stats_.malformed, "payload that does not parse", e);
@@ -87,6 +90,8 @@ class DdsSubscriber : public Subscriber<M> {
   }
 
   const ReceiveStats& stats() const { return stats_; }
+  // Per sender name: messages that passed the envelope checks, gaps and duplicates.
+  const std::map<std::string, SenderStats>& senders() const { return senders_; }
   EnvelopeReader& reader() { return reader_; }
 
  private:
@@ -97,11 +102,23 @@ class DdsSubscriber : public Subscriber<M> {
                             topic_, e.sender, e.seq, why);
     }
   }
-  void CountGaps(const Envelope& e) {
-    auto [it, fresh] = last_seq_.emplace(e.sender, e.seq);
-    if (fresh) return;
-    if (e.seq > it->second + 1) stats_.gaps += static_cast<int64_t>(e.seq - it->second - 1);
-    it->second = e.seq;  // a restarted sender (seq back to 1) starts over
+  // Sequence numbers are per writer and start at 1, so seq 1 again is a restarted sender.
+  // False for a duplicate (counted by the caller).
+  bool CountSequence(const Envelope& e) {
+    auto [it, fresh] = senders_.emplace(e.sender, SenderStats{});
+    SenderStats& s = it->second;
+    if (!fresh && e.seq != 1 && e.seq <= s.last_seq) {
+      ++s.duplicates;
+      return false;
+    }
+    ++s.messages;
+    if (!fresh && e.seq > s.last_seq + 1) {
+      const auto skipped = static_cast<int64_t>(e.seq - s.last_seq - 1);
+      s.gaps += skipped;
+      stats_.gaps += skipped;
+    }
+    s.last_seq = e.seq;
+    return true;
   }
 
   EnvelopeReader reader_;
@@ -110,7 +127,7 @@ class DdsSubscriber : public Subscriber<M> {
   TopicLimits limits_;
   Validator<M> validator_;
   ReceiveStats stats_;
-  std::map<std::string, uint64_t> last_seq_;
+  std::map<std::string, SenderStats> senders_;
 };
 
 }  // namespace skysep::dds

@@ -47,7 +47,18 @@ struct ReceiveStats {
   int64_t malformed = 0;        // payload does not parse
   int64_t invalid = 0;          // parses, but fails the topic's content check
   int64_t gaps = 0;             // sequence numbers skipped (messages lost) across senders
-  int64_t dropped() const { return foreign_run + bad_version + oversized + malformed + invalid; }
+  int64_t duplicates = 0;       // sequence number seen before from the same sender (dropped)
+  int64_t dropped() const {
+    return foreign_run + bad_version + oversized + malformed + invalid + duplicates;
+  }
+};
+
+// What one subscriber saw of one sender.
+struct SenderStats {
+  int64_t messages = 0;  // accepted past the envelope checks (not duplicates)
+  uint64_t last_seq = 0;
+  int64_t gaps = 0;
+  int64_t duplicates = 0;
 };
 
 }  // namespace skysep

@@ -11,6 +11,8 @@ enum TestDomain : int {
   kDomainTransportRoundTrip = 103,
   kDomainTransportDrops = 104,
   kDomainRuntimeAllInOne = 105,
+  kDomainRuntimeFailover = 106,
+  kDomainMultiHost = 107,
 };
 
 }  // namespace skysep::testing

@@ -69,8 +69,12 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   good.Publish(m);                             // seq 2
   good.writer().AdvanceSequence(3);            // seq 3..5 "lost"
   good.Publish(m);                             // seq 6
-  const auto got = TakeUntil(sub, 2, 5);
-  EXPECT_EQ(got.size(), 2u);
+  good.writer().RewindSequence(2);
+  good.Publish(m);                             // seq 5 again: a duplicate
+  good.Publish(m);                             // seq 6 again
+  good.Publish(m);                             // seq 7
+  const auto got = TakeUntil(sub, 3, 7);
+  EXPECT_EQ(got.size(), 3u);
   const ReceiveStats& s = sub.stats();
   EXPECT_EQ(s.foreign_run, 1);
   EXPECT_EQ(s.malformed, 1);
@@ -78,7 +82,12 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   EXPECT_EQ(s.oversized, 1);
   EXPECT_EQ(s.invalid, 1);
   EXPECT_EQ(s.gaps, 3);
-  EXPECT_EQ(s.accepted, 2);
+  EXPECT_EQ(s.duplicates, 2);
+  EXPECT_EQ(s.accepted, 3);
+  const SenderStats& g = sub.senders().at("good");
+  EXPECT_EQ(g.messages, 4);  // seq 1 (invalid content), 2, 6, 7
+  EXPECT_EQ(g.gaps, 3);
+  EXPECT_EQ(g.duplicates, 2);
 }
 
 }  // namespace
