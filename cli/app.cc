@@ -71,21 +71,6 @@ void AddConfigCommand(CLI::App* app, CommandContext* ctx) {
   });
 }
 
-void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
-                       const char* description, const char* arrives_with) {
-  CLI::App* cmd = app->add_subcommand(name, description);
-  AddCommonOptions(cmd);
-  cmd->allow_extras();
-  cmd->callback([ctx, name, arrives_with] {
-    ctx->action = [name, arrives_with]() -> int {
-      throw Error(ErrorCode::kNotImplemented,
-                  fmt::format("'skysep {}' is not built yet (it arrives with {}); built so far: "
-                              "config, train, actor, replay, learner, monitor, eval, render, normstats",
-                              name, arrives_with));
-    };
-  });
-}
-
 int Main(int argc, char** argv) {
   CLI::App app{"skysep: multi-agent reinforcement learning for air-traffic conflict resolution"};
   app.require_subcommand(1);
@@ -101,8 +86,7 @@ int Main(int argc, char** argv) {
   AddEvalCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
-  AddPlannedCommand(&app, &ctx, "report", "Tables and figures from experiment directories",
-                    "issue #6");
+  AddExperimentCommands(&app, &ctx);
 
   app.preparse_callback([&](size_t) {
     for (int i = 1; i < argc; ++i) {

@@ -55,10 +55,9 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx);
 void AddMonitorCommand(CLI::App* app, CommandContext* ctx);
 // replay, learner and actor: the processes of the distributed runtime.
 void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
+// experiment and report (the paper's experiment, tables and figures).
+void AddExperimentCommands(CLI::App* app, CommandContext* ctx);
 // Starts replay, learner and `actors` actors on this machine and waits for the run to end.
 int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume);
-// A subcommand that is not built yet: it says so and exits with status 3.
-void AddPlannedCommand(CLI::App* app, CommandContext* ctx, const char* name,
-                       const char* description, const char* arrives_with);
 
 }  // namespace skysep::cli

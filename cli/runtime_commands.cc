@@ -291,7 +291,8 @@ int RunLearner(const pb::Config& c, bool resume) {
   stop.set_schema_version(1);
   stop.set_stop(true);
   control.Publish(stop);
-  logger->info("learner done: {} episodes, {} updates; outputs in {}", loop.episodes(),
+  logger->info("learner {}: {} episodes, {} updates; outputs in {}",
+               loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
                loop.updates(), RunDir(c));
   std::this_thread::sleep_for(500ms);  // let the stop reach everyone before the writer goes
   return g_stop.load() && !loop.done() ? 130 : 0;

@@ -246,29 +246,44 @@ EnvelopeReader::EnvelopeReader(const Participant& participant, const std::string
 EnvelopeReader::~EnvelopeReader() {
   if (waitset_ > 0) dds_delete(waitset_);
   if (subscriber_ > 0) dds_delete(subscriber_);
+  for (void* s : samples_) dds_sample_free(s, &skysep_wire_Envelope_desc, DDS_FREE_ALL);
 }
 
 std::vector<Envelope> EnvelopeReader::Take(std::chrono::milliseconds timeout, int max) {
   std::vector<Envelope> out;
+  TakeEach(timeout, [&](const EnvelopeView& v) {
+    out.push_back({std::string(v.run_id), std::string(v.sender), v.seq, v.schema_version,
+                   std::string(v.payload)});
+  }, max);
+  return out;
+}
+
+int EnvelopeReader::TakeEach(std::chrono::milliseconds timeout,
+                             const std::function<void(const EnvelopeView&)>& fn, int max) {
   dds_waitset_wait(waitset_, nullptr, 0, DDS_MSECS(timeout.count()));
-  std::vector<void*> samples(static_cast<size_t>(max), nullptr);
-  std::vector<dds_sample_info_t> infos(static_cast<size_t>(max));
-  const dds_return_t n = dds_take(reader_, samples.data(), infos.data(),
+  // Samples owned by this reader and reused: DDS deserialises into their buffers, growing them
+  // as needed, instead of allocating a loan per call.
+  while (samples_.size() < static_cast<size_t>(max)) {
+    samples_.push_back(dds_alloc(sizeof(skysep_wire_Envelope)));
+  }
+  infos_.resize(samples_.size());
+  const dds_return_t n = dds_take(reader_, samples_.data(), infos_.data(),
                                   static_cast<size_t>(max), static_cast<uint32_t>(max));
   if (n < 0) Fail("take", n);
+  int count = 0;
   for (int i = 0; i < n; ++i) {
-    if (!infos[static_cast<size_t>(i)].valid_data) continue;
-    const auto* s = static_cast<const skysep_wire_Envelope*>(samples[static_cast<size_t>(i)]);
-    Envelope e;
-    e.run_id = s->run_id ? s->run_id : "";
-    e.sender = s->sender ? s->sender : "";
-    e.seq = s->seq;
-    e.schema_version = s->schema_version;
-    e.payload.assign(reinterpret_cast<const char*>(s->payload._buffer), s->payload._length);
-    out.push_back(std::move(e));
+    if (!infos_[static_cast<size_t>(i)].valid_data) continue;
+    const auto* s = static_cast<const skysep_wire_Envelope*>(samples_[static_cast<size_t>(i)]);
+    EnvelopeView v;
+    v.run_id = s->run_id ? s->run_id : "";
+    v.sender = s->sender ? s->sender : "";
+    v.seq = s->seq;
+    v.schema_version = s->schema_version;
+    v.payload = {reinterpret_cast<const char*>(s->payload._buffer), s->payload._length};
+    fn(v);
+    ++count;
   }
-  if (n > 0) dds_return_loan(reader_, samples.data(), n);
-  return out;
+  return count;
 }
 
 bool EnvelopeReader::WaitForWriters(int n, std::chrono::milliseconds timeout) const {

@@ -5,9 +5,13 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
+
+struct dds_sample_info;  // Cyclone's, complete in dds.cc
 
 namespace google::protobuf {
 class MessageLite;
@@ -54,6 +58,15 @@ struct Envelope {
   std::string payload;
 };
 
+// A sample as loaned by DDS: valid only during the callback it is passed to.
+struct EnvelopeView {
+  std::string_view run_id;
+  std::string_view sender;
+  uint64_t seq = 0;
+  uint32_t schema_version = 0;
+  std::string_view payload;
+};
+
 // Writes envelopes on one topic in the partition `run_id`. Sequence numbers start at 1.
 // `envelope_run_id`, when not empty, is written instead of `run_id` (tests of foreign runs).
 class EnvelopeWriter {
@@ -95,6 +108,9 @@ class EnvelopeReader {
 
   // Waits up to `timeout` for data, then takes at most `max` samples (possibly none).
   std::vector<Envelope> Take(std::chrono::milliseconds timeout, int max = 256);
+  // The same without copying: `fn` sees each sample in DDS's loaned memory. Returns the count.
+  int TakeEach(std::chrono::milliseconds timeout, const std::function<void(const EnvelopeView&)>& fn,
+               int max = 256);
   // Waits until at least `n` writers match; false on timeout.
   bool WaitForWriters(int n, std::chrono::milliseconds timeout) const;
 
@@ -103,6 +119,8 @@ class EnvelopeReader {
   int32_t reader_ = 0;
   int32_t waitset_ = 0;
   int32_t readcond_ = 0;
+  std::vector<void*> samples_;
+  std::vector<dds_sample_info> infos_;  // complete in dds.cc
 };
 
 }  // namespace skysep::dds

@@ -51,51 +51,51 @@ class DdsSubscriber : public Subscriber<M> {
 
   std::vector<Received<M>> Take(std::chrono::milliseconds timeout) override {
     std::vector<Received<M>> out;
-    for (Envelope& e : reader_.Take(timeout)) {
+    reader_.TakeEach(timeout, [&](const EnvelopeView& e) {
       if (run_id_ != "*" && e.run_id != run_id_) {
-        Drop(&stats_.foreign_run, "foreign run id '" + e.run_id + "'", e);
-        continue;
+        Drop(&stats_.foreign_run, "foreign run id '" + std::string(e.run_id) + "'", e);
+        return;
       }
       if (e.schema_version != limits_.schema_version) {
         Drop(&stats_.bad_version, "schema version " + std::to_string(e.schema_version), e);
-        continue;
+        return;
       }
       if (e.payload.size() > limits_.max_payload_bytes) {
         Drop(&stats_.oversized, std::to_string(e.payload.size()) + "-byte payload", e);
-        continue;
+        return;
       }
       if (!CountSequence(e)) {
         Drop(&stats_.duplicates, "sequence number seen before", e);
-        continue;
+        return;
       }
       Received<M> r;
-      if (!r.message.ParseFromString(e.payload)) {
+      if (!r.message.ParseFromArray(e.payload.data(), static_cast<int>(e.payload.size()))) {
         Drop(&stats_.malformed, "payload that does not parse", e);
-        continue;
+        return;
       }
       if (validator_) {
         const std::string why = validator_(r.message);
         if (!why.empty()) {
           Drop(&stats_.invalid, why, e);
-          continue;
+          return;
         }
       }
-      r.run_id = std::move(e.run_id);
-      r.sender = std::move(e.sender);
+      r.run_id = e.run_id;
+      r.sender = e.sender;
       r.seq = e.seq;
       ++stats_.accepted;
       out.push_back(std::move(r));
-    }
+    });
     return out;
   }
 
   const ReceiveStats& stats() const { return stats_; }
   // Per sender name: messages that passed the envelope checks, gaps and duplicates.
-  const std::map<std::string, SenderStats>& senders() const { return senders_; }
+  const std::map<std::string, SenderStats, std::less<>>& senders() const { return senders_; }
   EnvelopeReader& reader() { return reader_; }
 
  private:
-  void Drop(int64_t* counter, const std::string& why, const Envelope& e) {
+  void Drop(int64_t* counter, const std::string& why, const EnvelopeView& e) {
     if ((*counter)++ == 0) {
       log::Get("dds")->warn("{}: dropped a message from '{}' (seq {}): {}; further drops of this "
                             "kind are only counted",
@@ -104,8 +104,10 @@ class DdsSubscriber : public Subscriber<M> {
   }
   // Sequence numbers are per writer and start at 1, so seq 1 again is a restarted sender.
   // False for a duplicate (counted by the caller).
-  bool CountSequence(const Envelope& e) {
-    auto [it, fresh] = senders_.emplace(e.sender, SenderStats{});
+  bool CountSequence(const EnvelopeView& e) {
+    auto it = senders_.find(e.sender);
+    const bool fresh = it == senders_.end();
+    if (fresh) it = senders_.emplace(std::string(e.sender), SenderStats{}).first;
     SenderStats& s = it->second;
     if (!fresh && e.seq != 1 && e.seq <= s.last_seq) {
       ++s.duplicates;
@@ -127,7 +129,7 @@ class DdsSubscriber : public Subscriber<M> {
   TopicLimits limits_;
   Validator<M> validator_;
   ReceiveStats stats_;
-  std::map<std::string, SenderStats> senders_;
+  std::map<std::string, SenderStats, std::less<>> senders_;
 };
 
 }  // namespace skysep::dds

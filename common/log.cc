@@ -17,6 +17,8 @@ struct State {
   spdlog::level::level_enum level = spdlog::level::info;
 };
 
+constexpr const char* kPattern = "%Y-%m-%d %H:%M:%S.%e %^%-5l%$ [%n] %v";
+
 State& GetState() {
   static State* state = new State();
   return *state;
@@ -31,7 +33,7 @@ std::shared_ptr<spdlog::logger> Get(const std::string& component) {
   if (s.sinks.empty()) s.sinks.push_back(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
   auto logger = std::make_shared<spdlog::logger>(component, s.sinks.begin(), s.sinks.end());
   logger->set_level(s.level);
-  logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%-5l%$ [%n] %v");
+  logger->set_pattern(kPattern);
   spdlog::register_logger(logger);
   return logger;
 }
@@ -52,9 +54,11 @@ void SetupLogging(spdlog::level::level_enum level, const std::string& file) {
   s.sinks.clear();
   s.sinks.push_back(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
   if (!file.empty()) s.sinks.push_back(std::make_shared<spdlog::sinks::basic_file_sink_mt>(file));
+  // Existing loggers get the new sinks, and the pattern again (it lives in the sinks).
   spdlog::apply_all([&](std::shared_ptr<spdlog::logger> l) {
     l->sinks() = s.sinks;
     l->set_level(level);
+    l->set_pattern(kPattern);
   });
 }
 

@@ -11,6 +11,7 @@ PACKAGES=(
   libspdlog-dev libeigen3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   libcairo2-dev libjemalloc-dev
+  python3-matplotlib   # skysep report: figures 6-8
 )
 
 missing=()

@@ -1,6 +1,7 @@
 <!-- Cyclone DDS configuration for a skysep run across several machines. Used only when chosen on
-     purpose: --set transport.dds_config_file=deploy/dds/multihost.xml (every process of the run,
-     on every machine). Before use, edit the two marked places:
+     purpose: --set transport.dds_config_file=FILE (every process of the run, on every machine).
+     deploy/dds/multihost-config.sh --self ADDR --peers A,B,... writes a filled-in copy; or edit
+     the two marked places by hand:
        1. NetworkInterface: the address (or interface name) of THIS machine on the network the
           run's machines share;
        2. Peers: the addresses of every machine of the run (this one included).

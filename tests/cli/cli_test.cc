@@ -31,7 +31,7 @@ TEST(CliTest, HelpListsEverySubcommand) {
   const Result r = RunSkysep("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* sub : {"config", "train", "actor", "replay", "learner", "monitor", "eval",
-                          "render", "report"}) {
+                          "render", "experiment", "report"}) {
     EXPECT_NE(r.output.find(std::string("\n  ") + sub), std::string::npos) << sub << r.output;
   }
 }
@@ -43,10 +43,16 @@ TEST(CliTest, VersionNamesTheStack) {
   EXPECT_NE(r.output.find("LibTorch 1.13"), std::string::npos) << r.output;
 }
 
-TEST(CliTest, UnbuiltSubcommandSaysSoAndFails) {
-  const Result r = RunSkysep("report");
-  EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("'skysep report' is not built yet"), std::string::npos) << r.output;
+TEST(CliTest, ReportOfADirectoryWithoutRunsIsAUsageError) {
+  const Result r = RunSkysep("report /tmp --out /tmp/skysep_cli_report_unused");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("'/tmp' holds no run"), std::string::npos) << r.output;
+}
+
+TEST(CliTest, ExperimentRefusesAnUnknownMethod) {
+  const Result r = RunSkysep("experiment --methods rel-fnn,big-cnn --out /tmp/skysep_cli_exp_unused");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("'big-cnn' is not one of"), std::string::npos) << r.output;
 }
 
 TEST(CliTest, ConfigPrintsEffectiveValues) {

@@ -18,3 +18,17 @@ skysep_test(NAME failover_integration_test
   TIMEOUT 240)
 target_compile_definitions(failover_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
 add_dependencies(failover_integration_test skysep)
+
+skysep_test(NAME learning_match_test
+  SRCS learning_match_test.cc
+  DEPS skysep::common
+  LABELS slow
+  TIMEOUT 1500)
+target_compile_definitions(learning_match_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
+add_dependencies(learning_match_test skysep)
+
+# Across hosts, as network namespaces (needs root; skipped with a message elsewhere).
+add_test(NAME multihost_integration_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} 107)
+set_tests_properties(multihost_integration_test PROPERTIES
+  LABELS "integration;multihost" TIMEOUT 300 SKIP_RETURN_CODE 77)

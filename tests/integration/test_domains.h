@@ -12,7 +12,8 @@ enum TestDomain : int {
   kDomainTransportDrops = 104,
   kDomainRuntimeAllInOne = 105,
   kDomainRuntimeFailover = 106,
-  kDomainMultiHost = 107,
+  kDomainMultiHost = 107,  // tests/integration/CMakeLists.txt passes it to multihost_test.sh
+  kDomainLearningMatch = 108,
 };
 
 }  // namespace skysep::testing

@@ -1,0 +1,253 @@
+// experiment and report: the paper's experiment (section III) as one resumable command, and its
+// tables and figures from the run directories.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "actor/evaluate.h"
+#include "cli/commands.h"
+#include "cli/report.h"
+#include "common/config.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/sim/reference_policies.h"
+#include "learner/checkpoint.h"
+#include "learner/trainer.h"
+
+namespace skysep::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnExperimentStop(int) {
+  if (g_stop.exchange(true)) std::_Exit(130);
+}
+
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+// Data rows of an episodes.csv (0 when there is none).
+int64_t EpisodesLogged(const fs::path& csv) {
+  std::ifstream in(csv);
+  if (!in) return 0;
+  std::string line;
+  int64_t n = -1;
+  while (std::getline(in, line)) {
+    if (!line.empty()) ++n;
+  }
+  return std::max<int64_t>(n, 0);
+}
+
+struct ExperimentFlags {
+  std::string methods = "abs-fnn,rel-fnn,abs-transformer,rel-transformer";
+  std::string references = "no-drift,random";
+  std::string profile;
+  int64_t episodes = 0;
+  std::vector<uint64_t> seeds = {1};
+  std::string out;
+  std::string transport = "dds";
+  int actors = 1;
+};
+
+// A reference policy's episodes, logged as a training run's are (episodes.csv, config.txtpb).
+void RunReference(const pb::Config& config, const std::string& policy_name, const fs::path& dir) {
+  fs::create_directories(dir);
+  const sim::EnvParams params = sim::ResolveEnvParams(config.env());
+  const uint64_t seed = config.run().seed();
+  auto policy = sim::MakeReferencePolicy(policy_name, PolicySeed(seed));
+  auto logger = log::Get("experiment");
+  const auto started = Clock::now();
+  const actor::EvalResult r = actor::Evaluate(
+      params, policy.get(), static_cast<int>(config.run().episodes()), sim::EnvSeed(seed, 0, 0),
+      [&](int done, int total, double rate) {
+        const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
+        logger->info("{}: episode {}/{}, {:.0f} agent-steps/s, ETA {:.0f} s", policy_name, done,
+                     total, rate, elapsed / done * (total - done));
+      });
+  std::ofstream csv(dir / "episodes.csv.tmp", std::ios::trunc);
+  csv << "episode,reward,intrusions,drift_deg\n";
+  for (size_t i = 0; i < r.episodes.size(); ++i) {
+    const auto& e = r.episodes[i];
+    csv << fmt::format("{},{:.6g},{:.6g},{:.6g}\n", i + 1, e.reward, e.intrusions, e.drift_deg);
+  }
+  csv.close();
+  if (!csv) throw Error(ErrorCode::kIo, "cannot write " + (dir / "episodes.csv").string());
+  SaveConfig(config, (dir / "config.txtpb").string());
+  std::ofstream(dir / "reference_policy.txt") << policy_name << "\n";
+  fs::rename(dir / "episodes.csv.tmp", dir / "episodes.csv");  // complete or absent
+}
+
+int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
+  auto logger = log::Get("experiment");
+  const std::vector<std::string> methods = SplitCommas(f.methods);
+  const std::vector<std::string> references = SplitCommas(f.references);
+  static const std::vector<std::string> kMethods = {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"};
+  static const std::vector<std::string> kReferences = {"no-drift", "random"};
+  for (const auto& m : methods) {
+    if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end()) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--methods: '" + m + "' is not one of abs-fnn, rel-fnn, abs-transformer, rel-transformer");
+    }
+  }
+  for (const auto& r : references) {
+    if (std::find(kReferences.begin(), kReferences.end(), r) == kReferences.end()) {
+      throw Error(ErrorCode::kInvalidArgument, "--references: '" + r + "' is not one of no-drift, random");
+    }
+  }
+  if (methods.empty() && references.empty()) {
+    throw Error(ErrorCode::kInvalidArgument, "--methods and --references are both empty: nothing to run");
+  }
+  fs::create_directories(f.out);
+  struct Item {
+    std::string name;
+    bool reference;
+    uint64_t seed;
+  };
+  std::vector<Item> plan;
+  for (uint64_t s : f.seeds) {
+    for (const auto& r : references) plan.push_back({r, true, s});
+    for (const auto& m : methods) plan.push_back({m, false, s});
+  }
+  std::signal(SIGINT, OnExperimentStop);
+  std::signal(SIGTERM, OnExperimentStop);
+  const auto started = Clock::now();
+  int done_now = 0;
+  for (size_t k = 0; k < plan.size(); ++k) {
+    const Item& it = plan[k];
+    const std::string run_id = it.name + "-s" + std::to_string(it.seed);
+    const fs::path dir = fs::path(f.out) / run_id;
+    std::vector<std::string> extra = {"run.out_dir=" + f.out, "run.run_id=" + run_id,
+                                      "run.seed=" + std::to_string(it.seed),
+                                      "transport.kind=" + f.transport};
+    if (f.episodes > 0) extra.push_back("run.episodes=" + std::to_string(f.episodes));
+    if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
+    if (!it.reference) extra.push_back("learner.architecture=" + it.name);
+    const pb::Config config = Prepare(common, extra, /*uses_torch=*/!it.reference);
+    const int64_t want = config.run().episodes();
+    const int64_t have = EpisodesLogged(dir / "episodes.csv");
+    const std::string head = fmt::format("[{}/{}] {}", k + 1, plan.size(), run_id);
+    if (have >= want) {
+      logger->info("{}: done ({} episodes), skipped", head, have);
+      continue;
+    }
+    const bool resume = !it.reference && fs::exists(dir / learner::kCheckpointFile);
+    logger->info("{}: {} {} episodes{}", head, it.reference ? "evaluating" : "training", want,
+                 resume ? fmt::format(" (resuming after {} logged)", have) : "");
+    if (it.reference) {
+      RunReference(config, it.name, dir);
+    } else if (config.transport().kind() == pb::DDS) {
+      const int code = TrainOverDds(config, common, f.actors, resume);
+      std::signal(SIGINT, OnExperimentStop);  // TrainOverDds leaves Ctrl-C to its children
+      if (code != 0) {
+        logger->warn("{}: stopped (exit status {}); run the same command again to resume", head, code);
+        return code;
+      }
+    } else {
+      learner::InprocTrainer trainer(config, dir.string(), resume);
+      trainer.Run(&g_stop);
+    }
+    if (g_stop.load()) {
+      logger->warn("{}: interrupted; run the same command again to resume", head);
+      return 130;
+    }
+    ++done_now;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
+    logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now, elapsed);
+  }
+  logger->info("experiment complete: {} runs in {}; tables and figures: skysep report {} --out "
+               "REPORT_DIR", plan.size(), f.out, f.out);
+  return 0;
+}
+
+int RunReport(const std::vector<std::string>& dirs, const std::string& out, int window) {
+  auto logger = log::Get("report");
+  const std::vector<RunSeries> runs = LoadRuns(dirs);
+  fs::create_directories(out);
+  std::string md = "# skysep report\n\nRuns:\n\n| method | seed | episodes | directory |\n|---|---|---|---|\n";
+  for (const auto& r : runs) {
+    md += fmt::format("| {} | {} | {} | `{}` |\n", r.method, r.seed, r.reward.size(), r.dir);
+  }
+  md += "\n" + MarkdownTables(runs, window);
+  const std::string tables = out + "/tables.md";
+  {
+    std::ofstream t(tables, std::ios::trunc);
+    t << MarkdownTables(runs, window);
+    if (!t) throw Error(ErrorCode::kIo, "cannot write '" + tables + "'");
+  }
+  const std::string curves = out + "/curves.csv";
+  WriteCurvesCsv(runs, curves);
+  logger->info("{} runs; tables in {}; plotting", runs.size(), tables);
+  PlotFigures(curves, out, window);
+  md += "![Figure 6: reward](fig6_reward.png)\n\n![Figure 7: intrusions](fig7_intrusions.png)\n\n"
+        "![Figure 8: drift](fig8_drift.png)\n";
+  const std::string report = out + "/report.md";
+  std::ofstream(report, std::ios::trunc) << md;
+  std::cout << MarkdownTables(runs, window);
+  logger->info("report in {}: report.md, tables.md, curves.csv, fig6_reward.png, "
+               "fig7_intrusions.png, fig8_drift.png", out);
+  return 0;
+}
+
+}  // namespace
+
+void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
+  {
+    CLI::App* cmd = app->add_subcommand(
+        "experiment", "Train each method and run the reference policies, resumable (the paper's experiment)");
+    auto common = AddCommonOptions(cmd);
+    auto f = std::make_shared<ExperimentFlags>();
+    cmd->add_option("--methods", f->methods, "Comma-separated architectures")->capture_default_str();
+    cmd->add_option("--references", f->references, "Comma-separated reference policies (may be empty)")
+        ->capture_default_str();
+    cmd->add_option("--profile", f->profile, "paper or atcenv (= --set env.profile=...)")
+        ->check(CLI::IsMember({"paper", "atcenv"}, CLI::ignore_case));
+    cmd->add_option("--episodes", f->episodes, "Episodes per run (= --set run.episodes=N)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--seeds", f->seeds, "Seeds; each method runs once per seed")
+        ->capture_default_str();
+    cmd->add_option("--out", f->out, "Experiment directory: one run directory per method and seed")
+        ->required();
+    cmd->add_option("--transport", f->transport, "dds (all-in-one runtime) or inproc")
+        ->check(CLI::IsMember({"inproc", "dds"}, CLI::ignore_case))
+        ->capture_default_str();
+    cmd->add_option("--actors", f->actors, "Actor processes per run (dds)")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    cmd->callback([ctx, common, f] {
+      ctx->action = [common, f] { return RunExperiment(*common, *f); };
+    });
+  }
+  {
+    CLI::App* cmd = app->add_subcommand("report", "Tables VI-VIII and figures 6-8 from run directories");
+    auto common = AddCommonOptions(cmd);
+    auto dirs = std::make_shared<std::vector<std::string>>();
+    auto out = std::make_shared<std::string>();
+    auto window = std::make_shared<int>(100);
+    cmd->add_option("dirs", *dirs, "Experiment or run directories")->required();
+    cmd->add_option("--out", *out, "Report directory")->required();
+    cmd->add_option("--window", *window, "Rolling-average window, episodes")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    cmd->callback([ctx, common, dirs, out, window] {
+      ctx->action = [common, dirs, out, window] {
+        log::SetupLogging(log::ParseLevel(common->log_level), common->log_file);
+        return RunReport(*dirs, *out, *window);
+      };
+    });
+  }
+}
+
+}  // namespace skysep::cli

@@ -1,0 +1,155 @@
+// The report's numbers against hand-computed series, and `skysep report` on a small synthetic
+// experiment directory (two seeds of one method and a reference policy).
+#include "cli/report.h"
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+
+namespace skysep::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A run directory: config.txtpb with `arch` and `seed`, episodes.csv of the given series (the
+// learner's columns, or the reference's when `reference` names a policy).
+void MakeRun(const fs::path& dir, const std::string& arch, int seed, const std::vector<double>& reward,
+             const std::vector<double>& intrusions, const std::vector<double>& drift,
+             const std::string& reference = "") {
+  fs::create_directories(dir);
+  std::ofstream(dir / "config.txtpb") << "run { seed: " << seed << " }\nlearner { architecture: " << arch << " }\n";
+  std::ofstream csv(dir / "episodes.csv");
+  if (reference.empty()) {
+    csv << "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha,critic_loss,wall_s\n";
+    for (size_t i = 0; i < reward.size(); ++i) {
+      csv << i + 1 << ",0,0,0,0," << reward[i] << "," << intrusions[i] << "," << drift[i] << ",0.2,1,0\n";
+    }
+  } else {
+    std::ofstream(dir / "reference_policy.txt") << reference << "\n";
+    csv << "episode,reward,intrusions,drift_deg\n";
+    for (size_t i = 0; i < reward.size(); ++i) {
+      csv << i + 1 << "," << reward[i] << "," << intrusions[i] << "," << drift[i] << "\n";
+    }
+  }
+}
+
+// `n` values of `base`, with `value` on [from, from + 100).
+std::vector<double> Plateau(int n, double base, double value, int from) {
+  std::vector<double> v(static_cast<size_t>(n), base);
+  for (int i = from; i < from + 100 && i < n; ++i) v[static_cast<size_t>(i)] = value;
+  return v;
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("skysep_report_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    // Seed 1: reward -2 on episodes 30..129 (0-based), else -10; intrusions 1 on 40..139, else 5.
+    MakeRun(dir_ / "exp" / "rel-fnn-s1", "REL_FNN", 1, Plateau(150, -10, -2, 30),
+            Plateau(150, 5, 1, 40), std::vector<double>(150, 3.0));
+    // Seed 2: reward -4 from episode 10, intrusions 3 from 0; 160 episodes.
+    MakeRun(dir_ / "exp" / "rel-fnn-s2", "REL_FNN", 2, Plateau(160, -10, -4, 10),
+            Plateau(160, 5, 3, 0), std::vector<double>(160, 5.0));
+    MakeRun(dir_ / "exp" / "no-drift-s1", "REL_FNN", 1, std::vector<double>(120, -17.5),
+            std::vector<double>(120, 17.5), std::vector<double>(120, 0.0), "no-drift");
+    // Too short for a 100-episode window.
+    MakeRun(dir_ / "exp" / "abs-fnn-s1", "ABS_FNN", 1, std::vector<double>(50, -9),
+            std::vector<double>(50, 9), std::vector<double>(50, 9));
+  }
+  void TearDown() override {
+    if (!HasFailure() && !std::getenv("SKYSEP_KEEP_TEST_DIR")) fs::remove_all(dir_);
+  }
+  fs::path dir_;
+};
+
+TEST_F(ReportTest, LoadsRunsInThePapersOrder) {
+  const auto runs = LoadRuns({(dir_ / "exp").string()});
+  ASSERT_EQ(runs.size(), 4u);
+  EXPECT_EQ(runs[0].method, "abs-fnn");
+  EXPECT_EQ(runs[1].method, "rel-fnn");
+  EXPECT_EQ(runs[1].seed, 1u);
+  EXPECT_EQ(runs[2].seed, 2u);
+  EXPECT_EQ(runs[3].method, "no-drift");
+  EXPECT_EQ(runs[2].reward.size(), 160u);
+}
+
+TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
+  const auto runs = LoadRuns({(dir_ / "exp").string()});
+  const auto reward = Table(runs, Measure::kReward, 100);
+  ASSERT_EQ(reward.size(), 3u);
+  EXPECT_EQ(reward[0].method, "abs-fnn");
+  EXPECT_EQ(reward[0].seeds, 0);  // 50 episodes: no 100-episode window
+  const TableEntry& rel = reward[1];
+  EXPECT_EQ(rel.seeds, 2);
+  EXPECT_EQ(rel.episodes, 150);
+  EXPECT_DOUBLE_EQ(rel.value_mean, -3.0);            // (-2 + -4) / 2
+  EXPECT_NEAR(rel.value_sd, std::sqrt(2.0), 1e-12);  // sample sd of {-2, -4}
+  EXPECT_DOUBLE_EQ(rel.episode_mean, 20.0);          // windows start at 30 and 10
+  EXPECT_NEAR(rel.episode_sd, std::sqrt(200.0), 1e-12);
+  const auto intrusions = Table(runs, Measure::kIntrusions, 100);
+  EXPECT_DOUBLE_EQ(intrusions[1].value_mean, 2.0);   // minima 1 (at 40) and 3 (at 0)
+  EXPECT_DOUBLE_EQ(intrusions[1].episode_mean, 20.0);
+  const auto drift = Table(runs, Measure::kDrift, 100);
+  EXPECT_DOUBLE_EQ(drift[1].value_mean, 4.0);        // constant 3 and 5: first window wins
+  EXPECT_DOUBLE_EQ(drift[1].episode_mean, 0.0);
+  EXPECT_DOUBLE_EQ(drift[2].value_mean, 0.0);
+  EXPECT_EQ(drift[2].method, "no-drift");
+}
+
+TEST_F(ReportTest, MalformedEpisodesNameFileLineAndColumn) {
+  std::ofstream(dir_ / "exp" / "rel-fnn-s1" / "episodes.csv", std::ios::app) << "151,0,0,0,0,oops,1,1,0,0,0\n";
+  try {
+    LoadRuns({(dir_ / "exp").string()});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("episodes.csv:152: column 'reward'"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
+  const fs::path out = dir_ / "report";
+  const std::string cmd = std::string(SKYSEP_BINARY) + " report " + (dir_ / "exp").string() +
+                          " --out " + out.string() + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
+  const int status = pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << output;
+  std::ifstream t(out / "tables.md");
+  std::stringstream ss;
+  ss << t.rdbuf();
+  const std::string tables = ss.str();
+  EXPECT_NE(tables.find("### Table VI: reward"), std::string::npos) << tables;
+  EXPECT_NE(tables.find("### Table VIII"), std::string::npos) << tables;
+  EXPECT_NE(tables.find("| rel-fnn | -3.0000 ± 1.4142 | 20 ± 14 | 2 | 150 |"), std::string::npos) << tables;
+  EXPECT_NE(tables.find("| no-drift | -17.5000 | 0 | 1 | 120 |"), std::string::npos) << tables;
+  EXPECT_NE(tables.find("| abs-fnn | n/a (fewer than 100 episodes)"), std::string::npos) << tables;
+  for (const char* png : {"fig6_reward.png", "fig7_intrusions.png", "fig8_drift.png"}) {
+    std::ifstream f(out / png, std::ios::binary);
+    ASSERT_TRUE(f.good()) << png << "\n" << output;
+    char sig[8] = {};
+    f.read(sig, 8);
+    EXPECT_EQ(std::string(sig + 1, 3), "PNG") << png;
+    EXPECT_GT(fs::file_size(out / png), 10000u) << png;
+  }
+  EXPECT_TRUE(fs::exists(out / "report.md"));
+  EXPECT_TRUE(fs::exists(out / "curves.csv"));
+}
+
+}  // namespace
+}  // namespace skysep::cli
