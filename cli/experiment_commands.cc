@@ -180,11 +180,12 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
   for (const auto& r : runs) {
     md += fmt::format("| {} | {} | {} | `{}` |\n", r.method, r.seed, r.reward.size(), r.dir);
   }
-  md += "\n" + MarkdownTables(runs, window);
+  const std::string table_md = MarkdownTables(runs, window);
+  md += "\n" + table_md;
   const std::string tables = out + "/tables.md";
   {
     std::ofstream t(tables, std::ios::trunc);
-    t << MarkdownTables(runs, window);
+    t << table_md;
     if (!t) throw Error(ErrorCode::kIo, "cannot write '" + tables + "'");
   }
   const std::string curves = out + "/curves.csv";
@@ -195,7 +196,7 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
         "![Figure 8: drift](fig8_drift.png)\n";
   const std::string report = out + "/report.md";
   std::ofstream(report, std::ios::trunc) << md;
-  std::cout << MarkdownTables(runs, window);
+  std::cout << table_md;
   logger->info("report in {}: report.md, tables.md, curves.csv, fig6_reward.png, "
                "fig7_intrusions.png, fig8_drift.png", out);
   return 0;

@@ -194,15 +194,11 @@ int RunReplay(const pb::Config& c) {
   };
   send_permit();
   std::map<std::string, pb::SenderLedger> ledger;
-  int64_t inserted_transitions = 0;
   const auto insert = [&](const Received<pb::StepBatch>& b) {
     const int stored = service.InsertNow(b.message);
     pb::SenderLedger& l = ledger[b.sender];
     l.set_records(l.records() + stored);
     l.set_rejected_records(l.rejected_records() + b.message.records_size() - stored);
-    for (const auto& r : b.message.records()) {
-      if (r.action_size() > 0) inserted_transitions += r.num_aircraft();
-    }
   };
   while (!Stopped(control)) {
     for (const auto& b : steps.Take(20ms)) insert(b);
@@ -231,7 +227,6 @@ int RunReplay(const pb::Config& c) {
   pb::ReplayLedger out;
   for (const auto& [sender, st] : steps.senders()) {
     pb::SenderLedger& l = ledger[sender];
-    l.set_sender(sender);
     l.set_messages(st.messages);
     l.set_gaps(st.gaps);
     l.set_duplicates(st.duplicates);
@@ -240,7 +235,7 @@ int RunReplay(const pb::Config& c) {
     l.set_sender(sender);
     *out.add_senders() = l;
   }
-  out.set_transitions_inserted(inserted_transitions);
+  out.set_transitions_inserted(service.InsertedTransitions());
   out.set_dropped_messages(steps.stats().dropped());
   WriteLedger(c, "replay_ledger.txtpb", out);
   const pb::ReplayStatus s = service.Status();
@@ -331,6 +326,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   const auto joined = Clock::now();
   while (!loop.has_weights() && !Stopped(control)) apply(200ms);
   while (!steps_dds.writer().WaitForReaders(1, 200ms) && !Stopped(control)) {
+    // waiting for the replay's step reader to match
   }
   pb::ActorLedger ledger;
   ledger.set_actor_id(actor_id);

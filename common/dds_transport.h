@@ -36,8 +36,9 @@ class DdsPublisher : public Publisher<M> {
   uint32_t version_;
 };
 
-// Drops and counts what fails any check (a sequence number already seen from a sender too); logs the first drop of each reason once. A run id of
-// "*" subscribes to every run on the domain (a wildcard partition; monitors).
+// Drops and counts what fails any check (a sequence number already seen from a sender too);
+// logs the first drop of each reason once. A run id of "*" subscribes to every run on the
+// domain (a wildcard partition; monitors).
 template <class M>
 class DdsSubscriber : public Subscriber<M> {
  public:

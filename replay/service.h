@@ -39,6 +39,8 @@ class ReplayService {
   pb::ReplayStatus Status() const;
   // Agent transitions held and sampleable (does not touch the status rate window).
   int64_t Transitions() const;
+  // Agent transitions ever inserted, as the rate limiter counts them.
+  int64_t InsertedTransitions() const { return limiter_.stats().inserted; }
   // Releases every waiter (shutdown).
   void Cancel() { limiter_.Cancel(); }
 
