@@ -1,0 +1,69 @@
+// The learner's footprint must stay flat over updates. Under jemalloc with page decay off and
+// its default extent-fit limit, the relative transformer's learner grew ~3 MB per update
+// (common/allocator.cc); this test takes batches the learner's way (replay table, SampleBatch)
+// and measures the resident set of its own process.
+#include <unistd.h>
+
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "learner/batch.h"
+#include "learner/sac.h"
+#include "tests/common/nets/nets_test_util.h"
+
+namespace skysep::learner {
+namespace {
+
+double ResidentMb() {
+  long pages_total = 0, pages_resident = 0;
+  FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return -1;
+  const int n = std::fscanf(f, "%ld %ld", &pages_total, &pages_resident);
+  std::fclose(f);
+  if (n != 2) return -1;
+  return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
+}
+
+TEST(LearnerMemoryTest, RelativeTransformerFootprintStaysFlatOverUpdates) {
+  const nets::testing::NetFixture s(pb::REL_TRANSFORMER);
+  constexpr int kN = 20, kSteps = 150;
+  replay::SceneBuffer buffer(1'000'000, kN);
+  std::vector<float> state(kN * replay::kStateFloats), action(2 * kN, 0.1f), reward(kN, -1.f);
+  for (uint64_t episode = 0; episode < 8; ++episode) {
+    for (int t = 0; t <= kSteps; ++t) {
+      replay::PackScene(s.Scene(episode * 1000 + static_cast<uint64_t>(t)), state);
+      replay::StepRecordView r;
+      r.episode = episode;
+      r.step_index = t;
+      r.num_aircraft = kN;
+      r.state = state;
+      if (t < kSteps) {
+        r.action = action;
+        r.reward = reward;
+      }
+      ASSERT_TRUE(buffer.Insert(r));
+    }
+  }
+  torch::manual_seed(1);
+  Sac sac(pb::LearnerConfig(), s.spec);
+  sim::Rng rng(7);
+  const auto update = [&] {
+    auto b = SampleBatch(buffer, *s.featurizer, pb::AGENT_ROWS, 2048, &rng);
+    ASSERT_TRUE(b.has_value());
+    sac.Update(b->batch);
+  };
+  for (int i = 0; i < 20; ++i) update();  // warm-up: Adam state, the allocator's caches
+  const double before = ResidentMb();
+  ASSERT_GT(before, 0);
+  constexpr int kUpdates = 100;
+  for (int i = 0; i < kUpdates; ++i) update();
+  const double growth = ResidentMb() - before;
+  std::printf("resident set: %.1f MB after warm-up, %+.1f MB over %d updates\n", before, growth,
+              kUpdates);
+  // Flat is a few MB; the fault this guards against grew ~300 MB over these updates.
+  EXPECT_LT(growth, 60.0) << "the learner's footprint grows with updates";
+}
+
+}  // namespace
+}  // namespace skysep::learner
