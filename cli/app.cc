@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <new>
 #include <string>
 
 #include <dds/version.h>
@@ -108,6 +109,12 @@ int Main(int argc, char** argv) {
   } catch (const Error& e) {
     std::fprintf(stderr, "skysep: %s: %s\n", ErrorCodeName(e.code()), e.what());
     return ExitCode(e.code());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "skysep: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {  // from a library (LibTorch, protobuf, the standard one)
+    std::fprintf(stderr, "skysep: internal error: %s\n", e.what());
+    return 1;
   }
 }
 

@@ -125,6 +125,7 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   std::signal(SIGTERM, OnExperimentStop);
   const auto started = Clock::now();
   int done_now = 0;
+  std::vector<std::string> failed;
   for (size_t k = 0; k < plan.size(); ++k) {
     const Item& it = plan[k];
     const std::string run_id = it.name + "-s" + std::to_string(it.seed);
@@ -151,9 +152,14 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     } else if (config.transport().kind() == pb::DDS) {
       const int code = TrainOverDds(config, common, f.actors, resume);
       std::signal(SIGINT, OnExperimentStop);  // TrainOverDds leaves Ctrl-C to its children
-      if (code != 0) {
-        logger->warn("{}: stopped (exit status {}); run the same command again to resume", head, code);
-        return code;
+      if (code == 130) {
+        logger->warn("{}: interrupted; run the same command again to resume", head);
+        return 130;
+      }
+      if (code != 0) {  // a crash of one run does not cost the others their night
+        logger->error("{}: failed (exit status {}); going on with the next run", head, code);
+        failed.push_back(run_id);
+        continue;
       }
     } else {
       learner::InprocTrainer trainer(config, dir.string(), resume);
@@ -166,6 +172,11 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     ++done_now;
     const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
     logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now, elapsed);
+  }
+  if (!failed.empty()) {
+    logger->error("{} of {} runs failed: {}; run the same command again to resume them",
+                  failed.size(), plan.size(), fmt::join(failed, ", "));
+    return 1;
   }
   logger->info("experiment complete: {} runs in {}; tables and figures: skysep report {} --out "
                "REPORT_DIR", plan.size(), f.out, f.out);

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -417,6 +418,14 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       }
       std::this_thread::sleep_for(50ms);
     }
+  }
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    logger->error("run '{}': the learner was killed by signal {} ({}){}; outputs in {}",
+                  config.run().run_id(), sig, strsignal(sig),
+                  sig == SIGKILL ? ", e.g. by the kernel's out-of-memory killer (see dmesg)" : "",
+                  run_dir);
+    return 1;
   }
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
   logger->info("run '{}' finished (learner exit status {}); outputs in {}", config.run().run_id(),

@@ -32,3 +32,11 @@ add_test(NAME multihost_integration_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} 107)
 set_tests_properties(multihost_integration_test PROPERTIES
   LABELS "integration;multihost" TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+skysep_test(NAME experiment_integration_test
+  SRCS experiment_test.cc
+  DEPS skysep::common
+  LABELS integration
+  TIMEOUT 240)
+target_compile_definitions(experiment_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
+add_dependencies(experiment_integration_test skysep)

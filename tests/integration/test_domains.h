@@ -14,6 +14,7 @@ enum TestDomain : int {
   kDomainRuntimeFailover = 106,
   kDomainMultiHost = 107,  // tests/integration/CMakeLists.txt passes it to multihost_test.sh
   kDomainLearningMatch = 108,
+  kDomainExperiment = 109,
 };
 
 }  // namespace skysep::testing
