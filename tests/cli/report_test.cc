@@ -2,19 +2,17 @@
 // experiment directory (two seeds of one method and a reference policy).
 #include "cli/report.h"
 
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "tests/testing/util.h"
 
 namespace skysep::cli {
 namespace {
@@ -120,20 +118,10 @@ TEST_F(ReportTest, MalformedEpisodesNameFileLineAndColumn) {
 TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   const fs::path out = dir_ / "report";
   const std::string cmd = std::string(SKYSEP_BINARY) + " report " + (dir_ / "exp").string() +
-                          " --out " + out.string() + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
-  const int status = pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(status));
-  ASSERT_EQ(WEXITSTATUS(status), 0) << output;
-  std::ifstream t(out / "tables.md");
-  std::stringstream ss;
-  ss << t.rdbuf();
-  const std::string tables = ss.str();
+                          " --out " + out.string();
+  const skysep::testing::CommandResult r = skysep::testing::RunCommand(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string tables = skysep::testing::ReadFile(out / "tables.md");
   EXPECT_NE(tables.find("### Table VI: reward"), std::string::npos) << tables;
   EXPECT_NE(tables.find("### Table VIII"), std::string::npos) << tables;
   EXPECT_NE(tables.find("| rel-fnn | -3.0000 ± 1.4142 | 20 ± 14 | 2 | 150 |"), std::string::npos) << tables;
@@ -141,7 +129,7 @@ TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   EXPECT_NE(tables.find("| abs-fnn | n/a (fewer than 100 episodes)"), std::string::npos) << tables;
   for (const char* png : {"fig6_reward.png", "fig7_intrusions.png", "fig8_drift.png"}) {
     std::ifstream f(out / png, std::ios::binary);
-    ASSERT_TRUE(f.good()) << png << "\n" << output;
+    ASSERT_TRUE(f.good()) << png << "\n" << r.output;
     char sig[8] = {};
     f.read(sig, 8);
     EXPECT_EQ(std::string(sig + 1, 3), "PNG") << png;

@@ -1,39 +1,24 @@
 // `skysep experiment` as a user runs it, over the all-in-one DDS runtime on a test domain: every
 // run and reference writes its log and config; a larger --episodes extends finished runs; a run
 // that fails (here: its checkpoint is damaged) is reported and the others go on.
-#include <sys/wait.h>
+#include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <string>
 
-#include <gtest/gtest.h>
-
 #include "tests/integration/test_domains.h"
+#include "tests/testing/util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using skysep::testing::CommandResult;
 
-Result RunSkysep(const std::string& args) {
-  const std::string cmd = std::string(SKYSEP_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  Result r{-1, ""};
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+CommandResult RunSkysep(const std::string& args) {
+  return skysep::testing::RunCommand(std::string(SKYSEP_BINARY) + " " + args);
 }
 
 // The episode column of a run's episodes.csv, each index once; -1 on a repeated index.
@@ -49,7 +34,8 @@ int DistinctEpisodes(const fs::path& csv) {
 }
 
 TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_experiment_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_experiment_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string base =
       "experiment --references no-drift --seeds 3 --out " + dir.string() +
@@ -57,9 +43,11 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
       " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
       " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
       " --set learner.checkpoint_every_updates=20"
-      " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainExperiment);
+      " --set transport.domain_id=" +
+      std::to_string(skysep::testing::kDomainExperiment);
 
-  const Result first = RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 6 --log-level warn");
+  const CommandResult first =
+      RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 6 --log-level warn");
   ASSERT_EQ(first.exit_code, 0) << first.output;
   for (const char* run : {"abs-fnn-s3", "rel-fnn-s3", "no-drift-s3"}) {
     EXPECT_EQ(DistinctEpisodes(dir / run / "episodes.csv"), 6) << run << "\n" << first.output;
@@ -70,14 +58,17 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   // Damage one run's checkpoint; extending the experiment must refuse that run, finish the
   // others and say which failed.
   {
-    std::fstream f(dir / "abs-fnn-s3" / "checkpoint.skyckpt", std::ios::in | std::ios::out | std::ios::binary);
+    std::fstream f(dir / "abs-fnn-s3" / "checkpoint.skyckpt",
+                   std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(100);
     f.write("garbage", 7);
   }
-  const Result second = RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --log-level warn");
+  const CommandResult second =
+      RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --log-level warn");
   EXPECT_EQ(second.exit_code, 1) << second.output;
   EXPECT_NE(second.output.find("abs-fnn-s3: failed"), std::string::npos) << second.output;
-  EXPECT_NE(second.output.find("1 of 3 runs failed: abs-fnn-s3"), std::string::npos) << second.output;
+  EXPECT_NE(second.output.find("1 of 3 runs failed: abs-fnn-s3"), std::string::npos)
+      << second.output;
   EXPECT_EQ(DistinctEpisodes(dir / "abs-fnn-s3" / "episodes.csv"), 6);
   EXPECT_EQ(DistinctEpisodes(dir / "rel-fnn-s3" / "episodes.csv"), 10) << second.output;
   EXPECT_EQ(DistinctEpisodes(dir / "no-drift-s3" / "episodes.csv"), 10);
@@ -85,7 +76,7 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   // Finished runs are skipped.
   fs::remove(dir / "abs-fnn-s3" / "checkpoint.skyckpt");
   fs::remove(dir / "abs-fnn-s3" / "episodes.csv");
-  const Result third = RunSkysep(base + " --methods rel-fnn --episodes 10");
+  const CommandResult third = RunSkysep(base + " --methods rel-fnn --episodes 10");
   EXPECT_EQ(third.exit_code, 0) << third.output;
   EXPECT_NE(third.output.find("rel-fnn-s3: done (10 episodes), skipped"), std::string::npos)
       << third.output;

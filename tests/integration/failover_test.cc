@@ -22,6 +22,7 @@
 
 #include "proto/status.pb.h"
 #include "tests/integration/test_domains.h"
+#include "tests/testing/util.h"
 
 extern char** environ;
 
@@ -47,26 +48,14 @@ pid_t Start(const std::vector<std::string>& args, const fs::path& log) {
   return rc == 0 ? pid : -1;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using skysep::testing::CountLines;
+using skysep::testing::ReadFile;
 
 template <class M>
 M ReadText(const fs::path& p) {
   M m;
-  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(Slurp(p), &m)) << p;
+  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(ReadFile(p), &m)) << p;
   return m;
-}
-
-int Lines(const fs::path& p) {
-  std::ifstream in(p);
-  int n = 0;
-  std::string line;
-  while (std::getline(in, line)) ++n;
-  return n;
 }
 
 // Rows of the learner's episode log (columns episode,actor,...) that come from `actor`.
@@ -130,14 +119,14 @@ TEST(FailoverTest, KilledActorLosesNothingAndANewActorGetsCurrentWeights) {
   ASSERT_GT(actor0, 0);
   ASSERT_GT(actor1, 0);
   const fs::path run = dir / "fo";
-  const auto episodes_logged = [&] { return fs::exists(run / "episodes.csv") ? Lines(run / "episodes.csv") - 1 : 0; };
+  const auto episodes_logged = [&] { return fs::exists(run / "episodes.csv") ? CountLines(run / "episodes.csv") - 1 : 0; };
   // Mid-run, once actor 1 has finished some episodes of its own, it dies without any chance to
   // clean up.
   auto deadline = std::chrono::steady_clock::now() + 90s;
   while (EpisodesOf(run / "episodes.csv", 1) < 10 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(100ms);
   }
-  ASSERT_GE(EpisodesOf(run / "episodes.csv", 1), 10) << Slurp(dir / "learner.log");
+  ASSERT_GE(EpisodesOf(run / "episodes.csv", 1), 10) << ReadFile(dir / "learner.log");
   ASSERT_LT(episodes_logged(), 100) << "the run is too far on to test a kill mid-run";
   ASSERT_EQ(kill(actor1, SIGKILL), 0);
   int st = 0;
@@ -146,10 +135,10 @@ TEST(FailoverTest, KilledActorLosesNothingAndANewActorGetsCurrentWeights) {
   const pid_t actor2 = Start(with({"actor", "--actor-id", "2"}), dir / "actor2.log");
   ASSERT_GT(actor2, 0);
 
-  EXPECT_EQ(WaitExit(learner, 120s), 0) << Slurp(dir / "learner.log");
-  EXPECT_EQ(WaitExit(actor0, 20s), 0) << Slurp(dir / "actor0.log");
-  EXPECT_EQ(WaitExit(actor2, 20s), 0) << Slurp(dir / "actor2.log");
-  EXPECT_EQ(WaitExit(replay, 20s), 0) << Slurp(dir / "replay.log");
+  EXPECT_EQ(WaitExit(learner, 120s), 0) << ReadFile(dir / "learner.log");
+  EXPECT_EQ(WaitExit(actor0, 20s), 0) << ReadFile(dir / "actor0.log");
+  EXPECT_EQ(WaitExit(actor2, 20s), 0) << ReadFile(dir / "actor2.log");
+  EXPECT_EQ(WaitExit(replay, 20s), 0) << ReadFile(dir / "replay.log");
   EXPECT_GT(episodes_logged(), at_kill);
   EXPECT_GE(episodes_logged(), 150);
 

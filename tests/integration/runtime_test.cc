@@ -11,16 +11,11 @@
 #include <gtest/gtest.h>
 
 #include "tests/integration/test_domains.h"
+#include "tests/testing/util.h"
 
 namespace {
 
-int Lines(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  int n = 0;
-  std::string line;
-  while (std::getline(in, line)) ++n;
-  return n;
-}
+using skysep::testing::CountLines;
 
 TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
   const auto dir = std::filesystem::temp_directory_path() / ("skysep_runtime_" + std::to_string(::getpid()));
@@ -41,18 +36,12 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
       " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
       " --set replay.error_buffer=5000"
       " --set transport.domain_id=" + domain +
-      " --set run.out_dir=" + dir.string() + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(status)) << out;
-  EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+      " --set run.out_dir=" + dir.string();
+  const skysep::testing::CommandResult r = skysep::testing::RunCommand(cmd);
+  const std::string& out = r.output;
+  EXPECT_EQ(r.exit_code, 0) << out;
   const auto run = dir / "rt";
-  EXPECT_GE(Lines(run / "episodes.csv"), 1 + 40) << out;
+  EXPECT_GE(CountLines(run / "episodes.csv"), 1 + 40) << out;
   EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt"));
   EXPECT_TRUE(std::filesystem::exists(run / "learning_curves.png"));
   // Updates happened: the last CSV row's `updates` column is positive.
@@ -66,6 +55,8 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
 
   // The monitor saw the run: its rows name run "rt" with learner updates.
   std::string monitor_out;
+  std::array<char, 4096> buf;
+  size_t n;
   while ((n = fread(buf.data(), 1, buf.size(), monitor)) > 0) monitor_out.append(buf.data(), n);
   pclose(monitor);
   std::ifstream mon(monitor_csv);

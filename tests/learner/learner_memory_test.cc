@@ -2,11 +2,10 @@
 // its default extent-fit limit, the relative transformer's learner grew ~3 MB per update
 // (common/allocator.cc); this test takes batches the learner's way (replay table, SampleBatch)
 // and measures the resident set of its own process.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
-
-#include <gtest/gtest.h>
 
 #include "learner/batch.h"
 #include "learner/sac.h"
