@@ -29,6 +29,7 @@
 #include "proto/status.pb.h"
 #include "replay/replay_config.h"
 #include "replay/service.h"
+#include "replay/table_file.h"
 
 namespace skysep::cli {
 namespace {
@@ -144,7 +145,7 @@ class DdsBatchSource : public learner::BatchSource {
   std::deque<pb::SampledBatch> ready_;
 };
 
-int RunReplay(const pb::Config& c) {
+int RunReplay(const pb::Config& c, bool resume) {
   auto logger = log::Get("replay");
   auto p = Join(c);
   const std::string run = c.run().run_id();
@@ -160,6 +161,17 @@ int RunReplay(const pb::Config& c) {
   limits.num_aircraft = c.env().num_aircraft();
   limits.episode_steps = c.env().episode_steps();
   replay::ReplayService service(rc, limits, c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+  // The table is saved when the service stops and restored by --resume.
+  const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
+  if (resume && std::filesystem::exists(table_path)) {
+    const auto t0 = Clock::now();
+    const int64_t restored = service.Restore(table_path);
+    logger->info("replay table restored: {} transitions from {} in {:.1f} s", restored, table_path,
+                 std::chrono::duration<double>(Clock::now() - t0).count());
+  } else if (resume) {
+    logger->warn("no replay table in {}; the learner waits until {} transitions arrive",
+                 RunDir(c), rc.min_size_transitions());
+  }
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
   std::thread server([&] {
@@ -239,6 +251,15 @@ int RunReplay(const pb::Config& c) {
   out.set_transitions_inserted(service.InsertedTransitions());
   out.set_dropped_messages(steps.stats().dropped());
   WriteLedger(c, "replay_ledger.txtpb", out);
+  try {
+    const auto t0 = Clock::now();
+    service.Save(table_path);
+    logger->info("replay table saved for a resume: {} ({:.0f} MB, {:.1f} s)", table_path,
+                 static_cast<double>(std::filesystem::file_size(table_path)) / 1e6,
+                 std::chrono::duration<double>(Clock::now() - t0).count());
+  } catch (const Error& e) {  // the table is a cache of the run: a resume without it refills
+    logger->error("replay table not saved ({}); a resume will refill the table", e.what());
+  }
   const pb::ReplayStatus s = service.Status();
   logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
                s.transitions(), s.dropped_records() + steps.stats().dropped(), steps.stats().gaps);
@@ -393,6 +414,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   if (resume) learner.push_back("--resume");
   std::vector<std::string> replay = {"replay"};
   replay.insert(replay.end(), base.begin(), base.end());
+  if (resume) replay.push_back("--resume");
   std::vector<pid_t> others;
   others.push_back(Spawn(replay));
   const pid_t learner_pid = Spawn(learner);
@@ -437,11 +459,15 @@ void AddRuntimeCommands(CLI::App* app, CommandContext* ctx) {
   {
     CLI::App* cmd = app->add_subcommand("replay", "Run the replay-buffer service");
     auto common = AddCommonOptions(cmd);
-    cmd->callback([ctx, common] {
-      ctx->action = [common] {
+    auto f = std::make_shared<ProcessFlags>();
+    cmd->add_flag("--resume", f->resume,
+                  std::string("Restore the run's replay table (") + replay::kTableFile +
+                      ", saved when the service stops)");
+    cmd->callback([ctx, common, f] {
+      ctx->action = [common, f] {
         const pb::Config c = Prepare(*common, {}, false);
         InstallStopHandlers();
-        return RunReplay(c);
+        return RunReplay(c, f->resume);
       };
     });
   }

@@ -8,7 +8,8 @@
 #   deploy/launch.sh stop  [--state DIR]             # SIGTERM: clean stop, final checkpoint
 #   deploy/launch.sh status [--state DIR]
 #
-# ROLE: replay | learner | learner+resume | actor:ID (ID = a number unique in the run).
+# ROLE: replay | replay+resume | learner | learner+resume | actor:ID (ID: a number unique in
+# the run). The +resume roles continue from the run directory's checkpoint and replay table.
 # --state DIR (default ./skysep-node) holds ROLE.log and ROLE.pid. --bin PATH picks the skysep
 # binary (default: build/skysep next to this script's repository, else skysep on PATH).
 set -euo pipefail
@@ -54,8 +55,9 @@ case "$cmd" in
         replay) args=(replay) ;;
         learner) args=(learner) ;;
         learner+resume) args=(learner --resume) ;;
+        replay+resume) args=(replay --resume) ;;
         actor:[0-9]*) args=(actor --actor-id "${role#actor:}") ;;
-        *) die "unknown role '$role' (replay, learner, learner+resume, actor:ID)" ;;
+        *) die "unknown role '$role' (replay, replay+resume, learner, learner+resume, actor:ID)" ;;
       esac
       name="${role%%+*}"; name="${name/:/-}"
       alive "$state/$name.pid" && die "$name is already running (pid $(cat "$state/$name.pid"))"

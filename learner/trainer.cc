@@ -12,6 +12,7 @@
 #include "common/log.h"
 #include "common/sim/render.h"
 #include "learner/batch.h"
+#include "replay/table_file.h"
 
 namespace skysep::learner {
 namespace {
@@ -112,8 +113,12 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     in.close();
     std::ofstream(run_dir + "/episodes.csv", std::ios::trunc) << kept;
     csv_.open(run_dir + "/episodes.csv", std::ios::app);
-    logger->info("resuming {} at episode {} ({} updates); the replay table refills first",
-                 run_dir, counters_.episodes, counters_.updates);
+    RestoreTable();
+    logger->info("resuming {} at episode {} ({} updates){}", run_dir, counters_.episodes,
+                 counters_.updates,
+                 buffer_->transitions() > 0
+                     ? fmt::format(", {} transitions in the replay table", buffer_->transitions())
+                     : std::string("; the replay table refills first"));
   } else {
     csv_.open(run_dir + "/episodes.csv", std::ios::trunc);
     csv_ << "episode,env_steps,updates,reward,intrusions,drift_deg,alpha,critic_loss,"
@@ -144,6 +149,7 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
     }
   }
   WriteCheckpoint();
+  SaveTable();
   Report(true);
   if (stop && stop->load()) logger->info("stopped on request after episode {}", counters_.episodes);
 }
@@ -209,6 +215,28 @@ void InprocTrainer::RunEpisodes() {
                         last_update_.actor_loss, last_update_.entropy, last_update_.q_mean, wall);
   }
   csv_.flush();
+}
+
+// The table is saved with the run's last checkpoint only (it may be large) and tagged with the
+// env step count, so a resume from a later periodic checkpoint does not take a stale table.
+void InprocTrainer::SaveTable() {
+  Sections extra;
+  extra["trainer.env_steps"] = std::to_string(counters_.env_steps);
+  replay::WriteTableFile(run_dir_ + "/" + replay::kTableFile, *buffer_, std::move(extra));
+}
+
+void InprocTrainer::RestoreTable() {
+  const std::string path = run_dir_ + "/" + replay::kTableFile;
+  if (!std::filesystem::exists(path)) return;
+  replay::SceneBuffer restored(config_.replay().capacity_transitions(), params_.num_aircraft);
+  const Sections extra = replay::ReadTableFile(path, &restored);
+  const auto it = extra.find("trainer.env_steps");
+  if (it == extra.end() || it->second != std::to_string(counters_.env_steps)) {
+    log::Get("train")->warn("replay table '{}' is not from the checkpoint's step ({}); not used",
+                            path, counters_.env_steps);
+    return;
+  }
+  *buffer_ = std::move(restored);
 }
 
 void InprocTrainer::WriteCheckpoint() {

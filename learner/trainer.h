@@ -5,8 +5,9 @@
 // joint step goes into the replay table, and one SAC update runs per
 // learner.update_every_env_steps joint steps once the table holds
 // replay.min_size_transitions. Episodes all end together (fixed length), so checkpoints are
-// taken between episodes: networks, optimisers, counters and RNG states. The replay table is not
-// checkpointed: a resumed run refills it before updating again.
+// taken between episodes: networks, optimisers, counters and RNG states. The replay table is
+// saved with the last checkpoint of a run (replay/table_file.h); a resume from that checkpoint
+// continues exactly as the uninterrupted run would, a resume from an earlier one refills the table.
 #pragma once
 
 #include <atomic>
@@ -28,12 +29,13 @@ namespace skysep::learner {
 class InprocTrainer {
  public:
   // Creates (or, with `resume`, continues) the run in `run_dir`: writes config.txtpb,
-  // episodes.csv and, with each checkpoint, learning_curves.png there. Throws Error(kNotFound) when resuming without a checkpoint and
-  // Error(kInvalidArgument) when the checkpoint's config differs in its networks.
+  // episodes.csv and, with each checkpoint, learning_curves.png there. Throws Error(kNotFound)
+  // when resuming without a checkpoint and Error(kInvalidArgument) when the checkpoint's config
+  // differs in its networks.
   InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume);
 
   // Trains until run.episodes episodes are done, or until *stop is set (it then finishes the
-  // episodes under way). Writes a final checkpoint.
+  // episodes under way). Writes a final checkpoint and the replay table.
   void Run(const std::atomic<bool>* stop);
 
   const TrainCounters& counters() const { return counters_; }
@@ -43,6 +45,8 @@ class InprocTrainer {
  private:
   void RunEpisodes();
   void WriteCheckpoint();
+  void SaveTable();
+  void RestoreTable();
   void Report(bool final);
 
   pb::Config config_;

@@ -97,4 +97,13 @@ RateLimiter::Stats RateLimiter::stats() const {
   return stats_;
 }
 
+void RateLimiter::Restore(int64_t inserted, int64_t sampled) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stats_.inserted = inserted;
+    stats_.sampled = sampled;
+  }
+  cv_.notify_all();
+}
+
 }  // namespace skysep::replay

@@ -32,6 +32,10 @@ class RateLimiter {
   // before they heard it still arrive); never waits.
   void ForceInsert(int64_t n);
 
+  // Continues from a saved table's counts (replay checkpoint), so that the ratio holds across a
+  // restart instead of letting the learner sample the restored table all at once.
+  void Restore(int64_t inserted, int64_t sampled);
+
   // Wakes every waiter with false (shutdown).
   void Cancel();
 

@@ -1,6 +1,9 @@
 #include "replay/scene_buffer.h"
 
 #include <algorithm>
+#include <cstring>
+
+#include <fmt/format.h>
 
 #include "common/error.h"
 
@@ -55,7 +58,7 @@ bool SceneBuffer::Insert(const StepRecordView& r) {
   const int64_t slot = id % capacity_;
   if (slot / kChunk >= static_cast<int64_t>(chunks_.size())) {
     const int64_t records = std::min(kChunk, capacity_ - static_cast<int64_t>(chunks_.size()) * kChunk);
-    chunks_.emplace_back(new float[static_cast<size_t>(records * floats_per_record_)]);
+    chunks_.emplace_back(new float[static_cast<size_t>(records * floats_per_record_)]());
     meta_.resize(static_cast<size_t>(std::min(capacity_, static_cast<int64_t>(chunks_.size()) * kChunk)));
   }
   Meta& m = meta_[static_cast<size_t>(slot)];
@@ -159,6 +162,152 @@ int64_t SceneBuffer::allocated_bytes() const {
   }
   return floats * static_cast<int64_t>(sizeof(float)) +
          static_cast<int64_t>(meta_.capacity() * sizeof(Meta));
+}
+
+namespace {
+
+template <class T>
+void Put(std::string* out, T v) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+// Reads fixed-size fields from one section; throws Error(kCorrupt) past its end.
+class Reader {
+ public:
+  Reader(const std::string& data, const char* name) : data_(data), name_(name) {}
+  template <class T>
+  T Get() {
+    T v;
+    if (pos_ + sizeof(T) > data_.size()) {
+      throw Error(ErrorCode::kCorrupt, fmt::format("replay table: section '{}' is truncated", name_));
+    }
+    std::memcpy(&v, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  bool at_end() const { return pos_ == data_.size(); }
+
+ private:
+  const std::string& data_;
+  const char* name_;
+  size_t pos_ = 0;
+};
+
+const std::string& Section(const std::map<std::string, std::string>& sections, const char* name) {
+  const auto it = sections.find(name);
+  if (it == sections.end()) {
+    throw Error(ErrorCode::kCorrupt, fmt::format("replay table: section '{}' is missing", name));
+  }
+  return it->second;
+}
+
+}  // namespace
+
+void SceneBuffer::Save(std::map<std::string, std::string>* out) const {
+  std::string shape;
+  Put<int64_t>(&shape, n_);
+  Put<int64_t>(&shape, capacity_);
+  Put<int64_t>(&shape, inserted_);
+  Put<int64_t>(&shape, linked_);
+  Put<int64_t>(&shape, static_cast<int64_t>(meta_.size()));
+  std::string meta;
+  meta.reserve(meta_.size() * 45);
+  for (const Meta& m : meta_) {
+    Put<int64_t>(&meta, m.id);
+    Put<int64_t>(&meta, m.next_id);
+    Put<uint64_t>(&meta, m.stream);
+    Put<uint64_t>(&meta, m.episode);
+    Put<uint64_t>(&meta, m.policy_version);
+    Put<int32_t>(&meta, m.step);
+    Put<uint8_t>(&meta, m.has_action ? 1 : 0);
+  }
+  std::string floats;
+  floats.reserve(meta_.size() * static_cast<size_t>(floats_per_record_) * sizeof(float));
+  for (size_t c = 0; c < chunks_.size(); ++c) {
+    const int64_t records =
+        std::min<int64_t>(kChunk, static_cast<int64_t>(meta_.size()) - static_cast<int64_t>(c) * kChunk);
+    floats.append(reinterpret_cast<const char*>(chunks_[c].get()),
+                  static_cast<size_t>(records * floats_per_record_) * sizeof(float));
+  }
+  std::string tails;
+  for (const StreamTail& t : tails_) {
+    Put<uint64_t>(&tails, t.stream);
+    Put<uint64_t>(&tails, t.episode);
+    Put<int32_t>(&tails, t.step);
+    Put<int64_t>(&tails, t.id);
+  }
+  (*out)["table.shape"] = std::move(shape);
+  (*out)["table.meta"] = std::move(meta);
+  (*out)["table.records"] = std::move(floats);
+  (*out)["table.tails"] = std::move(tails);
+}
+
+void SceneBuffer::Restore(const std::map<std::string, std::string>& sections) {
+  Reader shape(Section(sections, "table.shape"), "table.shape");
+  const auto n = shape.Get<int64_t>();
+  const auto capacity = shape.Get<int64_t>();
+  const auto inserted = shape.Get<int64_t>();
+  const auto linked = shape.Get<int64_t>();
+  const auto slots = shape.Get<int64_t>();
+  if (n != n_ || capacity != capacity_) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("replay table: saved with {} aircraft and {} records of capacity; this "
+                            "run has {} aircraft and {} records (env.num_aircraft, "
+                            "replay.capacity_transitions)",
+                            n, capacity, n_, capacity_));
+  }
+  // Chunks are allocated as records arrive, so the slot count follows from the insert count.
+  const int64_t held = inserted < 0 ? -1 : std::min(inserted, capacity_);
+  const int64_t expected_slots = std::min(capacity_, (held + kChunk - 1) / kChunk * kChunk);
+  if (inserted < 0 || slots != expected_slots || linked < 0 || linked > held) {
+    throw Error(ErrorCode::kCorrupt, "replay table: inconsistent shape");
+  }
+  const std::string& meta_bytes = Section(sections, "table.meta");
+  const std::string& floats = Section(sections, "table.records");
+  const size_t record_bytes = static_cast<size_t>(floats_per_record_) * sizeof(float);
+  if (meta_bytes.size() != static_cast<size_t>(slots) * 45 ||
+      floats.size() != static_cast<size_t>(slots) * record_bytes) {
+    throw Error(ErrorCode::kCorrupt, "replay table: record sections do not match its shape");
+  }
+  std::vector<Meta> meta(static_cast<size_t>(slots));
+  Reader mr(meta_bytes, "table.meta");
+  for (Meta& m : meta) {
+    m.id = mr.Get<int64_t>();
+    m.next_id = mr.Get<int64_t>();
+    m.stream = mr.Get<uint64_t>();
+    m.episode = mr.Get<uint64_t>();
+    m.policy_version = mr.Get<uint64_t>();
+    m.step = mr.Get<int32_t>();
+    m.has_action = mr.Get<uint8_t>() != 0;
+    if (m.id >= inserted || m.next_id >= inserted) {  // ids are insertion numbers
+      throw Error(ErrorCode::kCorrupt, "replay table: a record id beyond the inserted count");
+    }
+  }
+  std::vector<StreamTail> tails;
+  Reader tr(Section(sections, "table.tails"), "table.tails");
+  while (!tr.at_end()) {
+    StreamTail t{};
+    t.stream = tr.Get<uint64_t>();
+    t.episode = tr.Get<uint64_t>();
+    t.step = tr.Get<int32_t>();
+    t.id = tr.Get<int64_t>();
+    if (t.id < 0 || t.id >= inserted) {
+      throw Error(ErrorCode::kCorrupt, "replay table: a stream tail beyond the inserted count");
+    }
+    tails.push_back(t);
+  }
+  std::vector<std::unique_ptr<float[]>> chunks;
+  for (int64_t first = 0; first < slots; first += kChunk) {
+    const int64_t records = std::min(kChunk, capacity_ - first);
+    chunks.emplace_back(new float[static_cast<size_t>(records * floats_per_record_)]);
+    std::memcpy(chunks.back().get(), floats.data() + static_cast<size_t>(first) * record_bytes,
+                static_cast<size_t>(records) * record_bytes);
+  }
+  inserted_ = inserted;
+  linked_ = linked;
+  meta_ = std::move(meta);
+  chunks_ = std::move(chunks);
+  tails_ = std::move(tails);
 }
 
 }  // namespace skysep::replay

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -72,6 +73,12 @@ class SceneBuffer {
   int64_t transitions() const;
   // Bytes allocated for records.
   int64_t allocated_bytes() const;
+
+  // The whole table (records, links, stream tails) as named byte sections, and back. Restore
+  // throws Error(kInvalidArgument) when the saved table has another aircraft count or capacity,
+  // and Error(kCorrupt) when the sections are inconsistent; the buffer is unchanged then.
+  void Save(std::map<std::string, std::string>* sections) const;
+  void Restore(const std::map<std::string, std::string>& sections);
 
  private:
   struct Meta {

@@ -1,6 +1,10 @@
 #include "replay/service.h"
 
+#include <cstring>
+
+#include "common/error.h"
 #include "common/log.h"
+#include "replay/table_file.h"
 
 namespace skysep::replay {
 
@@ -115,6 +119,46 @@ pb::ReplayStatus ReplayService::Status() const {
   s.set_dropped_records(dropped_);
   s.set_resident_bytes(buffer_.allocated_bytes());
   return s;
+}
+
+void ReplayService::Save(const std::string& path) const {
+  Sections extra;
+  const RateLimiter::Stats st = limiter_.stats();
+  const int64_t counts[2] = {st.inserted, st.sampled};
+  extra["limiter"].assign(reinterpret_cast<const char*>(counts), sizeof counts);
+  std::lock_guard<std::mutex> lock(mu_);
+  const sim::Rng::State rs = rng_.GetState();
+  extra["rng"].assign(reinterpret_cast<const char*>(&rs), sizeof rs);
+  WriteTableFile(path, buffer_, std::move(extra));
+}
+
+int64_t ReplayService::Restore(const std::string& path) {
+  std::unique_lock<std::mutex> lock(mu_);
+  SceneBuffer restored(buffer_.capacity_records() * buffer_.num_aircraft(), buffer_.num_aircraft());
+  const Sections extra = ReadTableFile(path, &restored);
+  const auto fixed = [&](const char* name, size_t size) -> const std::string& {
+    const auto it = extra.find(name);
+    if (it == extra.end() || it->second.size() != size) {
+      throw Error(ErrorCode::kCorrupt, "'" + path + "': section '" + name + "' is missing or damaged");
+    }
+    return it->second;
+  };
+  int64_t counts[2];
+  std::memcpy(counts, fixed("limiter", sizeof counts).data(), sizeof counts);
+  if (counts[0] < 0 || counts[1] < 0) {
+    throw Error(ErrorCode::kCorrupt, "'" + path + "': negative rate-limiter counts");
+  }
+  sim::Rng::State rs;
+  std::memcpy(&rs, fixed("rng", sizeof rs).data(), sizeof rs);
+  buffer_ = std::move(restored);
+  rng_.SetState(rs);
+  restored_inserted_ = counts[0];
+  last_inserted_ = counts[0];
+  last_sampled_ = counts[1];
+  const int64_t transitions = buffer_.transitions();
+  lock.unlock();
+  limiter_.Restore(counts[0], counts[1]);
+  return transitions;
 }
 
 }  // namespace skysep::replay

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <mutex>
 #include <optional>
+#include <string>
 
 #include "common/sim/rng.h"
 #include "proto/config.pb.h"
@@ -39,8 +40,15 @@ class ReplayService {
   pb::ReplayStatus Status() const;
   // Agent transitions held and sampleable (does not touch the status rate window).
   int64_t Transitions() const;
-  // Agent transitions ever inserted, as the rate limiter counts them.
-  int64_t InsertedTransitions() const { return limiter_.stats().inserted; }
+  // Agent transitions inserted since this service started (a restored table's not counted), as
+  // the rate limiter counts them.
+  int64_t InsertedTransitions() const { return limiter_.stats().inserted - restored_inserted_; }
+  // Writes the table, the rate limiter's counts and the sampling RNG to `path` (atomically), and
+  // reads them back. Restore throws Error(kNotFound / kCorrupt / kInvalidArgument) naming the
+  // file and leaves the service unchanged; it returns the agent transitions restored. Restore
+  // before the first insert.
+  void Save(const std::string& path) const;
+  int64_t Restore(const std::string& path);
   // Releases every waiter (shutdown).
   void Cancel() { limiter_.Cancel(); }
 
@@ -54,6 +62,7 @@ class ReplayService {
   SceneBuffer buffer_;
   sim::Rng rng_;
   int64_t dropped_ = 0;
+  int64_t restored_inserted_ = 0;
   mutable int64_t last_inserted_ = 0, last_sampled_ = 0;
   mutable std::chrono::steady_clock::time_point last_status_ = std::chrono::steady_clock::now();
 };

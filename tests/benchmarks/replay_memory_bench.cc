@@ -4,10 +4,13 @@
 // batches as actors send them (4 envs, 150-step episodes, final states included), past capacity
 // so the table wraps, then samples a batch of each kind; prints the process's resident memory
 // (VmRSS, VmHWM) against the table's own count.
-//   replay_memory_bench [JOINT_STEPS_TO_INSERT]   (default 1,100,000)
+// With a path, it also times saving the table to it and restoring it into a second service
+// (the resume of a run).
+//   replay_memory_bench [JOINT_STEPS_TO_INSERT [TABLE_PATH]]   (default 1,100,000)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -97,5 +100,22 @@ int main(int argc, char** argv) {
               StatusBytes("VmHWM") <= 2e9 ? "met" : "MISSED");
   std::printf("samples: joint %s (%d states), rows %s (%d states)\n", joint ? "ok" : "none",
               joint ? joint->states_size() : 0, rows ? "ok" : "none", rows ? rows->states_size() : 0);
+  if (argc > 2) {
+    const std::string path = argv[2];
+    const auto t1 = std::chrono::steady_clock::now();
+    service.Save(path);
+    const auto t2 = std::chrono::steady_clock::now();
+    replay::ReplayService restored(rc, limits, 2);
+    const int64_t got = restored.Restore(path);
+    const auto t3 = std::chrono::steady_clock::now();
+    const double gb = static_cast<double>(std::filesystem::file_size(path)) / 1e9;
+    const double save_s = std::chrono::duration<double>(t2 - t1).count();
+    const double restore_s = std::chrono::duration<double>(t3 - t2).count();
+    std::printf("table file: %.3f GB; saved in %.2f s (%.2f GB/s), restored in %.2f s (%.2f GB/s), "
+                "%lld transitions back; peak VmHWM with both tables %.3f GB\n",
+                gb, save_s, gb / save_s, restore_s, gb / restore_s, static_cast<long long>(got),
+                StatusBytes("VmHWM") / 1e9);
+    std::filesystem::remove(path);
+  }
   return 0;
 }

@@ -54,6 +54,7 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
     EXPECT_TRUE(fs::exists(dir / run / "config.txtpb")) << run;
   }
   EXPECT_TRUE(fs::exists(dir / "rel-fnn-s3" / "checkpoint.skyckpt"));
+  EXPECT_TRUE(fs::exists(dir / "rel-fnn-s3" / "replay_table.skyrt"));
 
   // Damage one run's checkpoint; extending the experiment must refuse that run, finish the
   // others and say which failed.
@@ -64,9 +65,10 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
     f.write("garbage", 7);
   }
   const CommandResult second =
-      RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --log-level warn");
+      RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --log-level info");
   EXPECT_EQ(second.exit_code, 1) << second.output;
   EXPECT_NE(second.output.find("abs-fnn-s3: failed"), std::string::npos) << second.output;
+  EXPECT_NE(second.output.find("replay table restored"), std::string::npos) << second.output;
   EXPECT_NE(second.output.find("1 of 3 runs failed: abs-fnn-s3"), std::string::npos)
       << second.output;
   EXPECT_EQ(DistinctEpisodes(dir / "abs-fnn-s3" / "episodes.csv"), 6);

@@ -9,6 +9,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "common/torch_runtime.h"
+#include "replay/table_file.h"
 
 namespace skysep::learner {
 namespace {
@@ -66,20 +67,22 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
   EXPECT_EQ(meta.config.learner().architecture(), pb::REL_TRANSFORMER);
 }
 
+// Everything but the wall-clock column.
+std::string StripWall(const std::string& csv) {
+  std::string out;
+  std::stringstream ss(csv);
+  std::string line;
+  while (std::getline(ss, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
 TEST_F(TrainerTest, SameSeedGivesTheSameRun) {
   pb::Config a = TinyConfig(dir_.string(), pb::REL_FNN);
   pb::Config b = a;
   b.mutable_run()->set_run_id("tiny2");
   InprocTrainer(a, (dir_ / "tiny").string(), false).Run(nullptr);
   InprocTrainer(b, (dir_ / "tiny2").string(), false).Run(nullptr);
-  auto strip_wall = [](std::string s) {
-    std::string out;
-    std::stringstream ss(s);
-    std::string line;
-    while (std::getline(ss, line)) out += line.substr(0, line.rfind(',')) + "\n";
-    return out;
-  };
-  EXPECT_EQ(strip_wall(Csv("tiny")), strip_wall(Csv("tiny2")));
+  EXPECT_EQ(StripWall(Csv("tiny")), StripWall(Csv("tiny2")));
 }
 
 TEST_F(TrainerTest, ResumeContinuesCountersAndNetworks) {
@@ -99,6 +102,31 @@ TEST_F(TrainerTest, ResumeContinuesCountersAndNetworks) {
   resumed.Run(nullptr);
   EXPECT_EQ(resumed.counters().episodes, 4);
   EXPECT_EQ(Lines(Csv("tiny")), 5);
+}
+
+TEST_F(TrainerTest, ResumedRunEqualsTheUninterruptedOne) {
+  // Stopped after 2 of 4 episodes and resumed (with the saved replay table), the run must log
+  // exactly what the run trained in one go logs.
+  pb::Config c = TinyConfig(dir_.string(), pb::REL_FNN);
+  InprocTrainer(c, (dir_ / "tiny").string(), false).Run(nullptr);
+  pb::Config half = c;
+  half.mutable_run()->set_run_id("tiny2");
+  half.mutable_run()->set_episodes(2);
+  const std::string run = (dir_ / "tiny2").string();
+  InprocTrainer(half, run, false).Run(nullptr);
+  ASSERT_TRUE(std::filesystem::exists(run + "/" + replay::kTableFile));
+  pb::Config rest = c;
+  rest.mutable_run()->set_run_id("tiny2");
+  InprocTrainer(rest, run, true).Run(nullptr);
+  EXPECT_EQ(StripWall(Csv("tiny2")), StripWall(Csv("tiny")));
+
+  // Without the table the resumed run refills it and differs (the test can tell).
+  InprocTrainer(half, (dir_ / "tiny3").string(), false).Run(nullptr);
+  std::filesystem::remove(dir_ / "tiny3" / replay::kTableFile);
+  pb::Config rest3 = c;
+  rest3.mutable_run()->set_run_id("tiny3");
+  InprocTrainer(rest3, (dir_ / "tiny3").string(), true).Run(nullptr);
+  EXPECT_NE(StripWall(Csv("tiny3")), StripWall(Csv("tiny")));
 }
 
 TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {

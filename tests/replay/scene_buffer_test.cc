@@ -1,9 +1,15 @@
 #include "replay/scene_buffer.h"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "replay/table_file.h"
 
 namespace skysep::replay {
 namespace {
@@ -136,6 +142,95 @@ TEST(SceneBufferTest, MemoryPerJointStepAtTwentyAircraft) {
   EXPECT_GT(per_record, 720.0);
   // At full default capacity (1e6 joint steps) that is under 2 GB.
   EXPECT_LT(per_record * b.capacity_records(), 2e9);
+}
+
+TEST(SceneBufferTest, SavedTableRestoresRecordsLinksAndStreams) {
+  SceneBuffer a(10 * 2, 2);  // 10 records: wraps
+  for (uint64_t e = 0; e < 3; ++e) InsertEpisode(&a, 0, e, 4, 1000.f * e);
+  // An episode under way on a second stream: steps 0-2 stored, step 3 arrives after the restore.
+  std::vector<float> state(2 * kStateFloats, 7.f), action(4, 0.25f), reward(2, -2.f);
+  for (int t = 0; t < 3; ++t) {
+    ASSERT_TRUE(a.Insert({1, 5, t, 2, state, action, reward, 9}));
+  }
+  Sections saved;
+  a.Save(&saved);
+  SceneBuffer b(10 * 2, 2);
+  b.Restore(saved);
+  EXPECT_EQ(b.inserted_records(), a.inserted_records());
+  EXPECT_EQ(b.records(), a.records());
+  EXPECT_EQ(b.transitions(), a.transitions());
+  sim::Rng ra(5), rb(5);
+  const auto sa = a.SampleAgentRows(50, &ra), sb = b.SampleAgentRows(50, &rb);
+  ASSERT_EQ(sa.size(), sb.size());
+  for (size_t k = 0; k < sa.size(); ++k) {
+    EXPECT_EQ(sa[k].slot, sb[k].slot);
+    sim::Scene x, y;
+    a.ReadNextScene(sa[k].slot, &x);
+    b.ReadNextScene(sb[k].slot, &y);
+    EXPECT_TRUE((x.x == y.x).all());
+    EXPECT_EQ(a.PolicyVersion(sa[k].slot), b.PolicyVersion(sb[k].slot));
+  }
+  // The stream under way links on in both.
+  ASSERT_TRUE(a.Insert({1, 5, 3, 2, state, action, reward, 9}));
+  ASSERT_TRUE(b.Insert({1, 5, 3, 2, state, action, reward, 9}));
+  EXPECT_EQ(b.transitions(), a.transitions());
+}
+
+TEST(SceneBufferTest, RestoreRefusesAnotherShapeOrDamagedSections) {
+  SceneBuffer a(100, 2);
+  InsertEpisode(&a, 0, 0, 4, 0.f);
+  Sections saved;
+  a.Save(&saved);
+  SceneBuffer other_n(100, 4);
+  try {
+    other_n.Restore(saved);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("saved with 2 aircraft"), std::string::npos) << e.what();
+  }
+  SceneBuffer other_capacity(200, 2);
+  EXPECT_THROW(other_capacity.Restore(saved), Error);
+  Sections damaged = saved;
+  damaged["table.meta"].resize(damaged["table.meta"].size() - 3);
+  SceneBuffer b(100, 2);
+  InsertEpisode(&b, 0, 0, 2, 0.f);
+  try {
+    b.Restore(damaged);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
+  }
+  EXPECT_EQ(b.inserted_records(), 3) << "a refused restore leaves the buffer as it was";
+  damaged = saved;
+  damaged.erase("table.tails");
+  EXPECT_THROW(b.Restore(damaged), Error);
+}
+
+TEST(SceneBufferTest, TableFileRoundTripsAndRefusesADamagedFile) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("skysep_table_" + std::to_string(::getpid()) + ".skyrt"))
+                               .string();
+  SceneBuffer a(100, 2);
+  InsertEpisode(&a, 0, 0, 4, 0.f);
+  WriteTableFile(path, a, {{"owner.count", "42"}});
+  SceneBuffer b(100, 2);
+  const Sections extra = ReadTableFile(path, &b);
+  EXPECT_EQ(extra.size(), 1u);
+  EXPECT_EQ(extra.at("owner.count"), "42");
+  EXPECT_EQ(b.transitions(), a.transitions());
+  std::string bytes = ReadFile(path);
+  bytes[bytes.size() / 2] ^= 0x10;
+  WriteFileAtomic(path, bytes);
+  SceneBuffer c(100, 2);
+  try {
+    ReadTableFile(path, &c);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace

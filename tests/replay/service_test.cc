@@ -1,7 +1,12 @@
 #include "replay/service.h"
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "common/sim/env.h"
 #include "common/sim/reference_policies.h"
 
@@ -112,6 +117,44 @@ TEST(ReplayServiceTest, LearnerWaitsForMinimumSize) {
   s.Insert(Episode(0, 0), 0ms);
   EXPECT_FALSE(s.Sample(pb::JOINT_STEPS, 1, 10ms).has_value());
   EXPECT_EQ(s.Status().sample_wait_count(), 1);
+}
+
+TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("skysep_service_" + std::to_string(::getpid()) + ".skyrt"))
+                               .string();
+  ReplayService a(Config(40, 1.0, 50), Limits(), 3);
+  ASSERT_EQ(a.Insert(Episode(0, 0), 0ms), 11);  // diff 40
+  ASSERT_EQ(a.Insert(Episode(0, 1), 0ms), 11);  // diff 80
+  ASSERT_TRUE(a.Sample(pb::AGENT_ROWS, 40, 10ms).has_value());  // diff 40
+  a.Save(path);
+
+  ReplayService b(Config(40, 1.0, 50), Limits(), 99);
+  EXPECT_EQ(b.Restore(path), a.Transitions());
+  EXPECT_EQ(b.InsertedTransitions(), 0) << "this session inserted nothing yet";
+  // The ratio goes on where it was: one more sample of 40 is allowed (diff 0 >= -10), the next
+  // is not, and an insert may come (40 <= 90); a fresh table would refuse all samples.
+  const auto sa = a.Sample(pb::AGENT_ROWS, 40, 10ms);
+  const auto sb = b.Sample(pb::AGENT_ROWS, 40, 10ms);
+  ASSERT_TRUE(sa.has_value() && sb.has_value());
+  EXPECT_EQ(sb->SerializeAsString(), sa->SerializeAsString()) << "same RNG state, same sample";
+  EXPECT_FALSE(b.Sample(pb::AGENT_ROWS, 40, 10ms).has_value());
+  EXPECT_EQ(b.Insert(Episode(0, 2), 0ms), 11);
+  EXPECT_EQ(b.InsertedTransitions(), 40);
+
+  ReplayService other(Config(40, 1.0, 50), [] {
+    RecordLimits l = Limits();
+    l.num_aircraft = 5;
+    return l;
+  }(), 1);
+  try {
+    other.Restore(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace
