@@ -69,6 +69,7 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
 }
 
 void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
+  if (done()) return;  // reports of episodes that ended after the run's last one
   ++episodes_;
   history_.push_back({r.reward(), r.intrusions(), r.drift_deg(), params_.episode_steps});
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();

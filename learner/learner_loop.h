@@ -40,7 +40,7 @@ class LearnerLoop {
   void PublishWeights();
   // Waits up to `timeout` for a batch and, when one comes, updates once. True when it updated.
   bool Step(std::chrono::milliseconds timeout);
-  // Logs an actor's finished episode.
+  // Logs an actor's finished episode; once run.episodes are logged, further reports are not.
   void OnEpisode(const pb::EpisodeReport& report);
   // run.episodes episodes reported.
   bool done() const { return episodes_ >= config_.run().episodes(); }
