@@ -165,13 +165,7 @@ int RunReplay(const pb::Config& c, bool resume) {
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
   if (resume && std::filesystem::exists(table_path)) {
     const auto t0 = Clock::now();
-    int64_t restored = 0;
-    try {
-      restored = service.Restore(table_path);
-    } catch (const Error& e) {
-      throw Error(e.code(), std::string(e.what()) + " (remove the file to resume with an empty "
-                                                   "table, which refills)");
-    }
+    const int64_t restored = service.Restore(table_path);
     logger->info("replay table restored: {} transitions from {} in {:.1f} s", restored, table_path,
                  std::chrono::duration<double>(Clock::now() - t0).count());
   } else if (resume) {

@@ -193,7 +193,11 @@ class Reader {
   size_t pos_ = 0;
 };
 
-const std::string& Section(const std::map<std::string, std::string>& sections, const char* name) {
+// Bytes of one record's metadata in a saved table: id, next id, stream, episode, policy
+// version, step, has-action.
+constexpr size_t kSavedMetaBytes = 5 * sizeof(int64_t) + sizeof(int32_t) + sizeof(uint8_t);
+
+const std::string& Section(const Sections& sections, const char* name) {
   const auto it = sections.find(name);
   if (it == sections.end()) {
     throw Error(ErrorCode::kCorrupt, fmt::format("replay table: section '{}' is missing", name));
@@ -203,7 +207,7 @@ const std::string& Section(const std::map<std::string, std::string>& sections, c
 
 }  // namespace
 
-void SceneBuffer::Save(std::map<std::string, std::string>* out) const {
+void SceneBuffer::Save(Sections* out) const {
   std::string shape;
   Put<int64_t>(&shape, n_);
   Put<int64_t>(&shape, capacity_);
@@ -211,7 +215,7 @@ void SceneBuffer::Save(std::map<std::string, std::string>* out) const {
   Put<int64_t>(&shape, linked_);
   Put<int64_t>(&shape, static_cast<int64_t>(meta_.size()));
   std::string meta;
-  meta.reserve(meta_.size() * 45);
+  meta.reserve(meta_.size() * kSavedMetaBytes);
   for (const Meta& m : meta_) {
     Put<int64_t>(&meta, m.id);
     Put<int64_t>(&meta, m.next_id);
@@ -242,7 +246,7 @@ void SceneBuffer::Save(std::map<std::string, std::string>* out) const {
   (*out)["table.tails"] = std::move(tails);
 }
 
-void SceneBuffer::Restore(const std::map<std::string, std::string>& sections) {
+void SceneBuffer::Restore(const Sections& sections) {
   Reader shape(Section(sections, "table.shape"), "table.shape");
   const auto n = shape.Get<int64_t>();
   const auto capacity = shape.Get<int64_t>();
@@ -265,7 +269,7 @@ void SceneBuffer::Restore(const std::map<std::string, std::string>& sections) {
   const std::string& meta_bytes = Section(sections, "table.meta");
   const std::string& floats = Section(sections, "table.records");
   const size_t record_bytes = static_cast<size_t>(floats_per_record_) * sizeof(float);
-  if (meta_bytes.size() != static_cast<size_t>(slots) * 45 ||
+  if (meta_bytes.size() != static_cast<size_t>(slots) * kSavedMetaBytes ||
       floats.size() != static_cast<size_t>(slots) * record_bytes) {
     throw Error(ErrorCode::kCorrupt, "replay table: record sections do not match its shape");
   }

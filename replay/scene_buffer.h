@@ -3,12 +3,12 @@
 #pragma once
 
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "common/checkpoint_file.h"
 #include "common/sim/rng.h"
 #include "common/sim/scene.h"
 
@@ -77,8 +77,8 @@ class SceneBuffer {
   // The whole table (records, links, stream tails) as named byte sections, and back. Restore
   // throws Error(kInvalidArgument) when the saved table has another aircraft count or capacity,
   // and Error(kCorrupt) when the sections are inconsistent; the buffer is unchanged then.
-  void Save(std::map<std::string, std::string>* sections) const;
-  void Restore(const std::map<std::string, std::string>& sections);
+  void Save(Sections* sections) const;
+  void Restore(const Sections& sections);
 
  private:
   struct Meta {

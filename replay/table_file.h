@@ -17,8 +17,8 @@ inline constexpr const char* kTableFile = "replay_table.skyrt";
 void WriteTableFile(const std::string& path, const SceneBuffer& buffer, Sections extra);
 
 // Restores `buffer` from `path` and returns the file's other sections. Throws Error(kNotFound,
-// kIo, kCorrupt or kInvalidArgument for another shape) naming the file; `buffer` is unchanged
-// then.
+// kIo, kCorrupt or kInvalidArgument for another shape) naming the file and saying how to go on
+// without it; `buffer` is unchanged then.
 Sections ReadTableFile(const std::string& path, SceneBuffer* buffer);
 
 }  // namespace skysep::replay
