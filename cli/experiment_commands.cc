@@ -151,7 +151,8 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
       RunReference(config, it.name, dir);
     } else if (config.transport().kind() == pb::DDS) {
       const int code = TrainOverDds(config, common, f.actors, resume);
-      std::signal(SIGINT, OnExperimentStop);  // TrainOverDds leaves Ctrl-C to its children
+      std::signal(SIGINT, OnExperimentStop);  // TrainOverDds installs its own handlers
+      std::signal(SIGTERM, OnExperimentStop);
       if (code == 130) {
         logger->warn("{}: interrupted; run the same command again to resume", head);
         return 130;

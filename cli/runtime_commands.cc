@@ -1,9 +1,11 @@
 // The distributed runtime's processes (replay, learner, actor) and `train --transport dds`,
 // which starts them all on this machine. The only place that wires components to DDS.
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -11,8 +13,10 @@
 #include <deque>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <thread>
 
+#include <fmt/format.h>
 #include <google/protobuf/text_format.h>
 
 #include "actor/actor_loop.h"
@@ -37,9 +41,13 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+// Set by the first SIGINT/SIGTERM or by the learner's stop message; a second signal exits at
+// once (a stop message does not count, so a replay saving its table survives one SIGTERM).
 std::atomic<bool> g_stop{false};
+std::atomic<int> g_signals{0};
 extern "C" void OnStopSignal(int) {
-  if (g_stop.exchange(true)) std::_Exit(130);
+  if (g_signals.fetch_add(1) > 0) std::_Exit(130);
+  g_stop = true;
 }
 void InstallStopHandlers() {
   std::signal(SIGINT, OnStopSignal);
@@ -231,8 +239,14 @@ int RunReplay(const pb::Config& c, bool resume) {
   }
   service.Cancel();
   server.join();
-  // Records still on their way when the stop came: take them until the topic is quiet for 1 s.
+  // Records still on their way when the stop came: take them until the topic is quiet for 1 s
+  // (at most 10 s: an actor that missed the stop would keep it busy).
+  const auto drain_end = Clock::now() + 10s;
   for (auto quiet_since = Clock::now(); Clock::now() - quiet_since < 1s;) {
+    if (Clock::now() > drain_end) {
+      logger->warn("step records still arriving 10 s after the stop; saving without the rest");
+      break;
+    }
     const auto got = steps.Take(100ms);
     for (const auto& b : got) insert(b);
     if (!got.empty()) quiet_since = Clock::now();
@@ -311,7 +325,12 @@ int RunLearner(const pb::Config& c, bool resume) {
   logger->info("learner {}: {} episodes, {} updates; outputs in {}",
                loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
                loop.updates(), RunDir(c));
-  std::this_thread::sleep_for(500ms);  // let the stop reach everyone before the writer goes
+  // The stop must reach everyone before the writer goes (a late joiner still gets it while
+  // the writer lives: the topic keeps its last sample).
+  if (!control.writer().WaitForAcks(5s)) {
+    logger->warn("the stop message was not acknowledged by every process within 5 s");
+  }
+  std::this_thread::sleep_for(200ms);
   return g_stop.load() && !loop.done() ? 130 : 0;
 }
 
@@ -379,21 +398,38 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   return 0;
 }
 
-// Starts `skysep <args>` as a child process.
+// Starts `skysep <args>` as a child process. The argument vector is built before fork: the
+// child makes system calls only (a forked child of a threaded process may not allocate).
 pid_t Spawn(const std::vector<std::string>& args) {
+  static char self[] = "/proc/self/exe";
+  std::vector<char*> argv;
+  argv.push_back(self);
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw Error(ErrorCode::kUnavailable, "cannot start a process: fork failed");
   if (pid == 0) {
-    std::vector<char*> argv;
-    static std::string self = "/proc/self/exe";
-    argv.push_back(self.data());
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv("/proc/self/exe", argv.data());
+    // Stop (as on SIGTERM) when the starting process dies, instead of waiting for it forever.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(1);
+    execv(self, argv.data());
     _exit(127);
   }
   return pid;
 }
+
+// "exit status N" or "signal N (name)", for a waitpid status.
+std::string DescribeExit(int status) {
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    return fmt::format("signal {} ({})", sig, strsignal(sig));
+  }
+  return fmt::format("exit status {}", WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+}
+
+std::atomic<bool> g_orchestrator_interrupted{false};
+extern "C" void OnOrchestratorSignal(int) { g_orchestrator_interrupted = true; }
 
 struct ProcessFlags {
   uint32_t actor_id = 0;
@@ -409,42 +445,124 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   const std::string cfg = run_dir + "/config.txtpb";
   SaveConfig(config, cfg);
   const std::vector<std::string> base = {"--config", cfg, "--log-level", common.log_level};
-  std::vector<std::string> learner = {"learner"};
-  learner.insert(learner.end(), base.begin(), base.end());
-  if (resume) learner.push_back("--resume");
-  std::vector<std::string> replay = {"replay"};
-  replay.insert(replay.end(), base.begin(), base.end());
-  if (resume) replay.push_back("--resume");
-  std::vector<pid_t> others;
-  others.push_back(Spawn(replay));
-  const pid_t learner_pid = Spawn(learner);
-  for (int i = 0; i < actors; ++i) {
-    std::vector<std::string> a = {"actor", "--actor-id", std::to_string(i)};
+  const auto args = [&](std::vector<std::string> a, bool with_resume) {
     a.insert(a.end(), base.begin(), base.end());
-    others.push_back(Spawn(a));
-  }
+    if (with_resume) a.push_back("--resume");
+    return a;
+  };
+  const auto actor_args = [&](int id) {
+    return args({"actor", "--actor-id", std::to_string(id)}, false);
+  };
+  struct Child {
+    std::string name;
+    pid_t pid;
+    bool running = true;
+  };
+  // Ctrl-C reaches the children themselves (same process group); here it only marks the run
+  // as interrupted, so that children stopping for it are not taken for failures.
+  g_orchestrator_interrupted = false;
+  std::signal(SIGINT, OnOrchestratorSignal);
+  std::signal(SIGTERM, OnOrchestratorSignal);
+  std::vector<Child> others;
+  others.push_back({"replay", Spawn(args({"replay"}, resume))});
+  const pid_t learner_pid = Spawn(args({"learner"}, resume));
+  for (int i = 0; i < actors; ++i) others.push_back({"actor-" + std::to_string(i), Spawn(actor_args(i))});
   logger->info("started replay, learner and {} actor(s) on DDS domain {} (run '{}')", actors,
                config.transport().domain_id(), config.run().run_id());
-  std::signal(SIGINT, SIG_IGN);  // the children get Ctrl-C themselves (same process group)
+
+  // Until the learner ends: an actor that dies is replaced by a new one (new id, so ledgers stay
+  // apart), up to kMaxActorRestarts; a dead replay, or too many actor deaths, stops the run
+  // (the learner checkpoints on SIGTERM), since the learner would otherwise wait forever.
+  constexpr int kMaxActorRestarts = 3;
+  int restarts = 0;
+  int next_actor_id = actors;
+  std::string failure;
   int status = 0;
-  waitpid(learner_pid, &status, 0);
-  // The learner published stop; give the others time to see it, then make sure.
-  const auto deadline = Clock::now() + 10s;
-  for (pid_t pid : others) {
-    int st = 0;
-    while (waitpid(pid, &st, WNOHANG) == 0) {
-      if (Clock::now() > deadline) {
-        kill(pid, SIGTERM);
-        waitpid(pid, &st, 0);
+  bool learner_hung = false;
+  std::optional<Clock::time_point> others_gone_at;
+  const auto running = [&](const Child& c) { return c.running; };
+  while (waitpid(learner_pid, &status, WNOHANG) == 0) {
+    for (size_t k = 0; k < others.size(); ++k) {
+      Child& c = others[k];
+      int st = 0;
+      if (!c.running || waitpid(c.pid, &st, WNOHANG) != c.pid) continue;
+      c.running = false;
+      // Exit status 0 only follows a stop (the learner's or a signal).
+      if (g_orchestrator_interrupted.load() || !failure.empty() || (WIFEXITED(st) && WEXITSTATUS(st) == 0)) continue;
+      const bool is_actor = c.name != "replay";
+      if (is_actor && restarts < kMaxActorRestarts) {
+        ++restarts;
+        const std::string name = "actor-" + std::to_string(next_actor_id);
+        logger->warn("{} exited before the run ended ({}); starting {} in its place (restart {} "
+                     "of {})", c.name, DescribeExit(st), name, restarts, kMaxActorRestarts);
+        others.push_back({name, Spawn(actor_args(next_actor_id++))});
+        continue;
+      }
+      failure = fmt::format("{} exited before the run ended ({}){}", c.name, DescribeExit(st),
+                            is_actor ? fmt::format(" after {} actor restarts", restarts) : "");
+      logger->error("run '{}': {}; stopping the learner (it writes a checkpoint)",
+                    config.run().run_id(), failure);
+      kill(learner_pid, SIGTERM);
+    }
+    // Everyone else has stopped, so the learner has nothing left to do but exit.
+    if (std::none_of(others.begin(), others.end(), running)) {
+      if (!others_gone_at) others_gone_at = Clock::now();
+      if (Clock::now() - *others_gone_at > 60s) {
+        logger->error("the learner did not exit within 60 s of the other processes; killed");
+        kill(learner_pid, SIGKILL);
+        waitpid(learner_pid, &status, 0);
+        learner_hung = true;
         break;
       }
+    }
+    std::this_thread::sleep_for(50ms);
+  }
+  // After the learner's stop the others end by themselves. Actors still running after
+  // 10 s get SIGTERM, and SIGKILL 5 s later. The replay is signalled only when no actor is left
+  // (it takes the records in flight, then saves its table: 18 s for a full one) and is killed
+  // only 120 s after that.
+  const auto stop_children = [&](bool actors_now, std::chrono::seconds grace,
+                                 std::chrono::seconds kill_after) {
+    const auto term_at = Clock::now() + grace, kill_at = term_at + kill_after;
+    bool termed = false;
+    while (true) {
+      bool left = false;
+      for (Child& c : others) {
+        if (!c.running || (c.name == "replay") == actors_now) continue;
+        int st = 0;
+        if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
+          c.running = false;
+        } else if (Clock::now() > kill_at) {
+          logger->warn("{} did not stop after SIGTERM; killed", c.name);
+          kill(c.pid, SIGKILL);
+          waitpid(c.pid, &st, 0);
+          c.running = false;
+        } else {
+          left = true;
+          if (!termed && Clock::now() > term_at) kill(c.pid, SIGTERM);
+        }
+      }
+      if (!left) return;
+      if (Clock::now() > term_at) termed = true;
       std::this_thread::sleep_for(50ms);
     }
+  };
+  // A learner that failed (not 0, not 130) may have sent no stop: signal at once.
+  const bool stop_sent = WIFEXITED(status) && (WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 130);
+  const std::chrono::seconds grace = stop_sent ? 10s : 0s;
+  stop_children(/*actors_now=*/true, grace, 5s);
+  stop_children(/*actors_now=*/false, grace, 120s);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (!failure.empty() || learner_hung) {
+    logger->error("run '{}' failed: {}; outputs in {}", config.run().run_id(),
+                  learner_hung ? "the learner hung after the run" : failure, run_dir);
+    return 1;
   }
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
-    logger->error("run '{}': the learner was killed by signal {} ({}){}; outputs in {}",
-                  config.run().run_id(), sig, strsignal(sig),
+    logger->error("run '{}': the learner was killed by {}{}; outputs in {}", config.run().run_id(),
+                  DescribeExit(status),
                   sig == SIGKILL ? ", e.g. by the kernel's out-of-memory killer (see dmesg)" : "",
                   run_dir);
     return 1;

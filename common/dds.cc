@@ -227,6 +227,10 @@ bool EnvelopeWriter::WaitForReaders(int n, std::chrono::milliseconds timeout) co
   return WaitMatched(writer_, true, n, timeout);
 }
 
+bool EnvelopeWriter::WaitForAcks(std::chrono::milliseconds timeout) const {
+  return dds_wait_for_acks(writer_, DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
+}
+
 EnvelopeReader::EnvelopeReader(const Participant& participant, const std::string& topic,
                                TopicKind kind, const std::string& run_id) {
   const int32_t t = MakeTopic(participant, topic, kind);

@@ -84,6 +84,9 @@ class EnvelopeWriter {
   void WriteBytes(const std::string& payload, uint32_t schema_version);
   // Waits until at least `n` readers match; false on timeout.
   bool WaitForReaders(int n, std::chrono::milliseconds timeout) const;
+  // Waits until every matched reliable reader has acknowledged all samples written so far;
+  // false on timeout.
+  bool WaitForAcks(std::chrono::milliseconds timeout) const;
   // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting).
   void AdvanceSequence(uint64_t n) { seq_ += n; }
   // Goes back `n` sequence numbers, as if samples were sent again (tests of duplicates).

@@ -1,7 +1,6 @@
 #include "learner/learner_loop.h"
 
 #include <filesystem>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -10,6 +9,7 @@
 #include "common/sim/render.h"
 #include "learner/batch.h"
 #include "learner/checkpoint.h"
+#include "learner/episode_log.h"
 
 namespace skysep::learner {
 
@@ -29,11 +29,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
     const CheckpointMeta meta = ReadCheckpointMeta(ckpt);
     LoadCheckpointModel(ckpt, sac_.get());
     episodes_ = meta.counters.episodes;
-    std::ifstream in(csv);
-    std::string line, kept;
-    for (int64_t k = 0; k <= episodes_ && std::getline(in, line); ++k) kept += line + "\n";
-    in.close();
-    std::ofstream(csv, std::ios::trunc) << kept;
+    history_ = TruncateEpisodeLog(csv, episodes_, params_.episode_steps);
     csv_.open(csv, std::ios::app);
   } else {
     csv_.open(csv, std::ios::trunc);

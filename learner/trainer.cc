@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -12,6 +11,7 @@
 #include "common/log.h"
 #include "common/sim/render.h"
 #include "learner/batch.h"
+#include "learner/episode_log.h"
 #include "replay/table_file.h"
 
 namespace skysep::learner {
@@ -98,20 +98,8 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     for (size_t e = 0; e < envs_.size(); ++e) envs_[e].set_rng_state(meta.env_rng[e]);
     sample_rng_.SetState(meta.sample_rng);
     SetTorchRngState(meta.torch_rng);
-    // Keep the CSV rows up to the checkpoint; later episodes are trained again.
-    std::ifstream in(run_dir + "/episodes.csv");
-    std::string line, kept;
-    for (int64_t k = 0; k <= counters_.episodes && std::getline(in, line); ++k) {
-      kept += line + "\n";
-      if (k == 0) continue;  // header
-      std::stringstream row(line);
-      std::string cell;
-      std::vector<double> v;
-      while (std::getline(row, cell, ',')) v.push_back(std::atof(cell.c_str()));
-      if (v.size() >= 6) history_.push_back({v[3], v[4], v[5], params_.episode_steps});
-    }
-    in.close();
-    std::ofstream(run_dir + "/episodes.csv", std::ios::trunc) << kept;
+    history_ = TruncateEpisodeLog(run_dir + "/episodes.csv", counters_.episodes,
+                                  params_.episode_steps);
     csv_.open(run_dir + "/episodes.csv", std::ios::app);
     RestoreTable();
     logger->info("resuming {} at episode {} ({} updates){}", run_dir, counters_.episodes,

@@ -17,8 +17,10 @@ namespace fs = std::filesystem;
 
 using skysep::testing::CommandResult;
 
+// Each command takes 5-40 s on two busy cores; a hang shows its output instead of a bare
+// ctest timeout.
 CommandResult RunSkysep(const std::string& args) {
-  return skysep::testing::RunCommand(std::string(SKYSEP_BINARY) + " " + args);
+  return skysep::testing::RunCommand(std::string(SKYSEP_BINARY) + " " + args, /*timeout_s=*/75);
 }
 
 // The episode column of a run's episodes.csv, each index once; -1 on a repeated index.

@@ -1,5 +1,6 @@
 // The distributed runtime as a user starts it: `skysep train --transport dds` runs the replay
 // service, the learner and two actor processes over DDS on loopback, on a test domain.
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -7,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -16,6 +18,44 @@
 namespace {
 
 using skysep::testing::CountLines;
+using skysep::testing::RunCommand;
+
+// The pid of a process whose command line (arguments joined by spaces) starts with `prefix`
+// and contains `part`; 0 while there is none.
+pid_t FindProcess(const std::string& prefix, const std::string& part = "") {
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = skysep::testing::ReadFile(e.path() / "cmdline");
+    for (char& c : cmdline) c = c == '\0' ? ' ' : c;
+    if (cmdline.rfind(prefix, 0) == 0 && cmdline.find(part) != std::string::npos) {
+      return static_cast<pid_t>(std::stol(name));
+    }
+  }
+  return 0;
+}
+
+// Waits up to `seconds` for `pred`.
+template <class Pred>
+bool WaitFor(Pred pred, int seconds) {
+  for (int k = 0; k < seconds * 10; ++k) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return pred();
+}
+
+// Episodes in episodes.csv reported by actor `id` (its second column).
+int EpisodesOfActor(const std::filesystem::path& csv, int id) {
+  std::ifstream in(csv);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    const size_t a = line.find(',');
+    if (a != std::string::npos && line.substr(a + 1, line.find(',', a + 1) - a - 1) == std::to_string(id)) ++n;
+  }
+  return n;
+}
 
 TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
   const auto dir = std::filesystem::temp_directory_path() / ("skysep_runtime_" + std::to_string(::getpid()));
@@ -69,6 +109,81 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
     saw_updates = saw_updates || std::stol(line.substr(p)) > 0;
   }
   EXPECT_TRUE(saw_updates) << monitor_out;
+  std::filesystem::remove_all(dir);
+}
+
+// A small all-in-one run, one actor, that goes on until stopped (100000 episodes).
+std::string EndlessTrainCommand(const std::string& run_id, int domain, const std::filesystem::path& dir) {
+  return std::string(SKYSEP_BINARY) + " train --transport dds --actors 1 --run-id " + run_id +
+         " --episodes 100000 --log-level warn"
+         " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
+         " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
+         " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
+         " --set transport.domain_id=" + std::to_string(domain) + " --set run.out_dir=" + dir.string();
+}
+
+// `train --transport dds` watches its processes: a killed actor is replaced by a new one and
+// the run goes on; a killed replay service stops the run with an error that names it, and the
+// learner still writes its checkpoint.
+TEST(RuntimeTest, AllInOneRunReplacesADeadActorAndStopsWhenTheReplayDies) {
+  const auto dir = std::filesystem::temp_directory_path() / ("skysep_supervision_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const auto run = dir / "sv";
+  const std::string cfg = (run / "config.txtpb").string();
+  const std::string cmd = EndlessTrainCommand("sv", skysep::testing::kDomainRuntimeSupervision, dir);
+  skysep::testing::CommandResult r;
+  std::thread runner([&] { r = RunCommand(cmd, /*timeout_s=*/150); });
+
+  // Kill actor-0 once it has finished episodes; actor-1 takes its place and reports its own.
+  const std::string actor0 = "/proc/self/exe actor --actor-id 0 --config " + cfg;
+  const bool actor0_worked = WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 0) >= 2; }, 60);
+  const pid_t a0 = FindProcess(actor0);
+  if (actor0_worked && a0 > 0) kill(a0, SIGKILL);
+  const bool actor1_worked = WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 1) >= 2; }, 60);
+  // Then the replay service.
+  const pid_t replay = FindProcess("/proc/self/exe replay --config " + cfg);
+  if (replay > 0) kill(replay, SIGKILL);
+  runner.join();
+
+  EXPECT_TRUE(actor0_worked) << r.output;
+  EXPECT_GT(a0, 0) << r.output;
+  EXPECT_TRUE(actor1_worked) << r.output;
+  EXPECT_GT(replay, 0) << r.output;
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("actor-0 exited before the run ended (signal 9 (Killed)); starting "
+                          "actor-1 in its place (restart 1 of 3)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("replay exited before the run ended (signal 9 (Killed))"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt"));
+  EXPECT_EQ(FindProcess("/proc/self/exe", cfg), 0) << "a process of the run outlived it";
+  std::filesystem::remove_all(dir);
+}
+
+// The processes of an all-in-one run stop with it when `train` itself is killed (no orphans
+// waiting forever); the learner still writes its checkpoint and the replay its table.
+TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
+  const auto dir = std::filesystem::temp_directory_path() / ("skysep_orphans_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const auto run = dir / "or";
+  const std::string cfg = (run / "config.txtpb").string();
+  const std::string cmd = EndlessTrainCommand("or", skysep::testing::kDomainRuntimeOrphans, dir);
+  skysep::testing::CommandResult r;
+  std::thread runner([&] { r = RunCommand(cmd, /*timeout_s=*/120); });
+  const bool worked = WaitFor([&] { return CountLines(run / "episodes.csv") >= 3; }, 60);
+  const pid_t train = FindProcess(std::string(SKYSEP_BINARY) + " train", dir.string());
+  if (train > 0) kill(train, SIGKILL);
+  const bool all_gone = WaitFor([&] { return FindProcess("/proc/self/exe", cfg) == 0; }, 40);
+  // Orphans would hold the runner's pipe open forever.
+  for (pid_t p; (p = FindProcess("/proc/self/exe", cfg)) != 0;) kill(p, SIGKILL);
+  runner.join();
+  EXPECT_TRUE(worked) << r.output;
+  EXPECT_GT(train, 0);
+  EXPECT_TRUE(all_gone) << "processes of the run outlived `train`";
+  EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt"));
+  EXPECT_TRUE(std::filesystem::exists(run / "replay_table.skyrt"));
   std::filesystem::remove_all(dir);
 }
 

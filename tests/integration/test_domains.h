@@ -15,6 +15,8 @@ enum TestDomain : int {
   kDomainMultiHost = 107,  // tests/integration/CMakeLists.txt passes it to multihost_test.sh
   kDomainLearningMatch = 108,
   kDomainExperiment = 109,
+  kDomainRuntimeSupervision = 110,
+  kDomainRuntimeOrphans = 111,
 };
 
 }  // namespace skysep::testing

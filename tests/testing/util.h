@@ -17,10 +17,14 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs `command` through the shell and waits for it.
-inline CommandResult RunCommand(const std::string& command) {
+// Runs `command` (one simple command) through the shell and waits for it. With `timeout_s`,
+// a command still running then gets SIGINT (its whole process group, so a run stops as on
+// Ctrl-C and says where it was) and SIGKILL 20 s later; it then exits with 124.
+inline CommandResult RunCommand(const std::string& command, int timeout_s = 0) {
   CommandResult r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  const std::string limited =
+      timeout_s > 0 ? "timeout -s INT -k 20 " + std::to_string(timeout_s) + " " + command : command;
+  FILE* pipe = popen((limited + " 2>&1").c_str(), "r");
   if (pipe == nullptr) return r;
   std::array<char, 4096> buf;
   size_t n;
