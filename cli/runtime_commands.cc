@@ -49,9 +49,13 @@ extern "C" void OnStopSignal(int) {
   if (g_signals.fetch_add(1) > 0) std::_Exit(130);
   g_stop = true;
 }
+// SIGHUP: the process that started this one died (PR_SET_PDEATHSIG, sent again as each of
+// its threads exits) or the terminal closed; stops like the first SIGTERM, however often.
+extern "C" void OnParentGone(int) { g_stop = true; }
 void InstallStopHandlers() {
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);
+  std::signal(SIGHUP, OnParentGone);
 }
 
 std::string RunDir(const pb::Config& c) { return c.run().out_dir() + "/" + c.run().run_id(); }
@@ -112,7 +116,15 @@ class DdsBatchSource : public learner::BatchSource {
     // Requests are volatile: send none before the replay service is matched, and send again
     // when answers stop coming (a request or a batch lost to a restart); surplus batches are
     // simply used.
-    if (!requests_.writer().WaitForReaders(1, timeout)) return std::nullopt;
+    if (!requests_.writer().WaitForReaders(1, timeout)) {
+      if (!warned_unmatched_ && Clock::now() - created_ > 10s) {
+        warned_unmatched_ = true;
+        log::Get("learner")->warn("no replay service has matched after 10 s; is one running for "
+                                  "run '{}' on DDS domain {}?", config_.run().run_id(),
+                                  config_.transport().domain_id());
+      }
+      return std::nullopt;
+    }
     if (outstanding_ > 0 && Clock::now() - last_answer_ > 5s) {
       log::Get("learner")->warn("no batch for 5 s; requesting again");
       outstanding_ = 0;
@@ -150,6 +162,8 @@ class DdsBatchSource : public learner::BatchSource {
   int outstanding_ = 0;
   uint64_t next_id_ = 0;
   Clock::time_point last_answer_ = Clock::now();
+  const Clock::time_point created_ = Clock::now();
+  bool warned_unmatched_ = false;
   std::deque<pb::SampledBatch> ready_;
 };
 
@@ -365,9 +379,19 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   };
   logger->info("{} up: {} envs; waiting for the learner's weights", me, c.actor().num_envs());
   const auto joined = Clock::now();
-  while (!loop.has_weights() && !Stopped(control)) apply(200ms);
+  // Says once, after 10 s, what this actor is still waiting for (a stalled start is visible).
+  auto warn_waiting = [&, warned = false](const char* what) mutable {
+    if (warned || Clock::now() - joined < 10s) return;
+    warned = true;
+    logger->warn("{}: {} after 10 s; is it running for run '{}' on DDS domain {}?", me, what, run,
+                 c.transport().domain_id());
+  };
+  while (!loop.has_weights() && !Stopped(control)) {
+    apply(200ms);
+    warn_waiting("no weights from the learner");
+  }
   while (!steps_dds.writer().WaitForReaders(1, 200ms) && !Stopped(control)) {
-    // waiting for the replay's step reader to match
+    warn_waiting("no replay service has matched");
   }
   pb::ActorLedger ledger;
   ledger.set_actor_id(actor_id);
@@ -410,8 +434,8 @@ pid_t Spawn(const std::vector<std::string>& args) {
   const pid_t pid = fork();
   if (pid < 0) throw Error(ErrorCode::kUnavailable, "cannot start a process: fork failed");
   if (pid == 0) {
-    // Stop (as on SIGTERM) when the starting process dies, instead of waiting for it forever.
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    // Stop (SIGHUP) when the starting process dies, instead of waiting for it forever.
+    prctl(PR_SET_PDEATHSIG, SIGHUP);
     if (getppid() != parent) _exit(1);
     execv(self, argv.data());
     _exit(127);

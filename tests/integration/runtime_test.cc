@@ -113,9 +113,10 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
 }
 
 // A small all-in-one run, one actor, that goes on until stopped (100000 episodes).
-std::string EndlessTrainCommand(const std::string& run_id, int domain, const std::filesystem::path& dir) {
+std::string EndlessTrainCommand(const std::string& run_id, int domain, const std::filesystem::path& dir,
+                                const std::string& log_level = "warn") {
   return std::string(SKYSEP_BINARY) + " train --transport dds --actors 1 --run-id " + run_id +
-         " --episodes 100000 --log-level warn"
+         " --episodes 100000 --log-level " + log_level +
          " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
          " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
          " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
@@ -169,7 +170,8 @@ TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
   std::filesystem::remove_all(dir);
   const auto run = dir / "or";
   const std::string cfg = (run / "config.txtpb").string();
-  const std::string cmd = EndlessTrainCommand("or", skysep::testing::kDomainRuntimeOrphans, dir);
+  const std::string cmd =
+      EndlessTrainCommand("or", skysep::testing::kDomainRuntimeOrphans, dir, "info");
   skysep::testing::CommandResult r;
   std::thread runner([&] { r = RunCommand(cmd, /*timeout_s=*/120); });
   const bool worked = WaitFor([&] { return CountLines(run / "episodes.csv") >= 3; }, 60);
@@ -182,8 +184,25 @@ TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
   EXPECT_TRUE(worked) << r.output;
   EXPECT_GT(train, 0);
   EXPECT_TRUE(all_gone) << "processes of the run outlived `train`";
-  EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt"));
-  EXPECT_TRUE(std::filesystem::exists(run / "replay_table.skyrt"));
+  EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt")) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "replay_table.skyrt")) << r.output;
+  std::filesystem::remove_all(dir);
+}
+
+// A process whose peers never come says so (a stalled start is visible in its log).
+TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
+  const auto dir = std::filesystem::temp_directory_path() / ("skysep_alone_" + std::to_string(::getpid()));
+  const auto r = RunCommand(std::string(SKYSEP_BINARY) + " actor --set transport.domain_id=" +
+                                std::to_string(skysep::testing::kDomainRuntimeAlone) +
+                                " --set run.out_dir=" + dir.string(),
+                            /*timeout_s=*/12);
+  EXPECT_EQ(r.exit_code, 124) << r.output;  // stopped by the timeout's SIGINT
+  EXPECT_NE(r.output.find("actor-0: no weights from the learner after 10 s; is it running for run "
+                          "'run' on DDS domain " +
+                          std::to_string(skysep::testing::kDomainRuntimeAlone)),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("actor-0 stopped: 0 env steps"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
 }
 

@@ -17,6 +17,7 @@ enum TestDomain : int {
   kDomainExperiment = 109,
   kDomainRuntimeSupervision = 110,
   kDomainRuntimeOrphans = 111,
+  kDomainRuntimeAlone = 112,
 };
 
 }  // namespace skysep::testing
