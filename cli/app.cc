@@ -14,6 +14,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/nets/precision.h"
 #include "common/torch_runtime.h"
 
 namespace skysep::cli {
@@ -23,10 +24,14 @@ constexpr const char* kVersion = "0.1.0";
 
 std::string VersionText() {
   const std::string core = BlasCoreName();
-  return fmt::format("skysep {} (LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {})", kVersion,
-                     TORCH_VERSION_STRING, DDS_VERSION,
+  const nets::PrecisionChoice precision =
+      nets::ResolvePrecision(pb::AUTO, nets::DetectBf16Support());
+  return fmt::format("skysep {} (LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {}; learner "
+                     "precision auto: {}, {})",
+                     kVersion, TORCH_VERSION_STRING, DDS_VERSION,
                      google::protobuf::internal::VersionString(GOOGLE_PROTOBUF_VERSION),
-                     core.empty() ? "not OpenBLAS" : "OpenBLAS, " + core + " kernel");
+                     core.empty() ? "not OpenBLAS" : "OpenBLAS, " + core + " kernel",
+                     precision.name(), precision.reason.substr(6));  // drop the "auto: "
 }
 
 }  // namespace
@@ -88,6 +93,7 @@ int Main(int argc, char** argv) {
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
   AddExperimentCommands(&app, &ctx);
+  AddBenchCommand(&app, &ctx);
 
   app.preparse_callback([&](size_t) {
     for (int i = 1; i < argc; ++i) {
@@ -98,7 +104,8 @@ int Main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help); every usage error exits 2, as documented.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (show_version) {
     std::cout << VersionText() << "\n";

@@ -53,6 +53,7 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);
 void AddMonitorCommand(CLI::App* app, CommandContext* ctx);
+void AddBenchCommand(CLI::App* app, CommandContext* ctx);
 // replay, learner and actor: the processes of the distributed runtime.
 void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
 // experiment and report (the paper's experiment, tables and figures).

@@ -6,6 +6,7 @@
 
 #include "common/checkpoint_file.h"
 #include "common/error.h"
+#include "common/log.h"
 
 namespace skysep::learner {
 namespace {
@@ -44,7 +45,13 @@ void PolyakUpdate(torch::nn::Module& target, const torch::nn::Module& source, do
 }
 
 Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec)
-    : config_(config), spec_(spec) {
+    : Sac(config, spec, nets::ResolvePrecision(config.precision(), nets::DetectBf16Support())) {
+  log::Get("learner")->info("learner precision: {} ({})", precision_.name(), precision_.reason);
+}
+
+Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
+         const nets::PrecisionChoice& precision)
+    : config_(config), spec_(spec), precision_(precision) {
   actor_ = nets::Actor(spec);
   q1_ = nets::Critic(spec);
   q2_ = nets::Critic(spec);
@@ -65,22 +72,32 @@ Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec)
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
 
-UpdateMetrics Sac::Update(const Batch& b) {
+UpdateMetrics Sac::Update(const Batch& batch) {
   UpdateMetrics m;
+  // The transformers' weight-free input work, once per input instead of once per network.
+  Batch b = batch;
+  b.obs = actor_->Prepare(batch.obs);
+  b.next_obs = actor_->Prepare(batch.next_obs);
   const auto alpha = log_alpha_.exp().detach();
 
   // Critics: y = r + gamma * not_done * (min Q_target(s', a') - alpha log pi(a'|s')).
+  const bool bf16 = precision_.bf16;
   torch::Tensor y;
   {
     torch::NoGradGuard g;
+    nets::LowPrecisionScope lp(bf16);
     const auto next = actor_->forward(b.next_obs);
     const auto q_next = torch::min(q1_target_->forward(b.next_obs, next.action),
                                    q2_target_->forward(b.next_obs, next.action)) -
                         alpha * next.log_prob;
     y = b.reward + config_.gamma() * b.not_done * q_next;
   }
-  const auto q1 = q1_->forward(b.obs, b.action);
-  const auto q2 = q2_->forward(b.obs, b.action);
+  torch::Tensor q1, q2;
+  {
+    nets::LowPrecisionScope lp(bf16);
+    q1 = q1_->forward(b.obs, b.action);
+    q2 = q2_->forward(b.obs, b.action);
+  }
   const auto critic_loss = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
   critic_opt_->zero_grad();
   critic_loss.backward();
@@ -89,10 +106,15 @@ UpdateMetrics Sac::Update(const Batch& b) {
 
   // Actor: minimise alpha log pi - min Q(s, a~pi). The critics' weights are frozen for this
   // backward pass: only the gradient through their inputs is needed.
-  const auto fresh = actor_->forward(b.obs);
   SetRequiresGrad(*q1_, false);
   SetRequiresGrad(*q2_, false);
-  const auto q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
+  nets::ActorImpl::Output fresh;
+  torch::Tensor q_pi;
+  {
+    nets::LowPrecisionScope lp(bf16);
+    fresh = actor_->forward(b.obs);
+    q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
+  }
   const auto actor_loss = (alpha * fresh.log_prob - q_pi).mean();
   actor_opt_->zero_grad();
   actor_loss.backward();

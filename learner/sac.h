@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "common/nets/networks.h"
+#include "common/nets/precision.h"
 #include "common/nets/weights.h"
 #include "proto/config.pb.h"
 
@@ -35,7 +36,10 @@ struct UpdateMetrics {
 // Not thread-safe.
 class Sac {
  public:
+  // Resolves config.precision() on this machine (DetectBf16Support) and logs the choice.
   Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec);
+  Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
+      const nets::PrecisionChoice& precision);
 
   // One gradient step of the critics, the actor and alpha, then one Polyak update.
   UpdateMetrics Update(const Batch& batch);
@@ -43,6 +47,7 @@ class Sac {
   nets::Actor actor() const { return actor_; }
   const nets::NetSpec& spec() const { return spec_; }
   int64_t updates() const { return updates_; }
+  const nets::PrecisionChoice& precision() const { return precision_; }
   double alpha() const;
 
   // Everything learnable and every optimiser state, for checkpoints.
@@ -52,6 +57,7 @@ class Sac {
  private:
   pb::LearnerConfig config_;
   nets::NetSpec spec_;
+  nets::PrecisionChoice precision_;
   nets::Actor actor_{nullptr};
   nets::Critic q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
   torch::Tensor log_alpha_;

@@ -2,26 +2,35 @@
 
 #include <cmath>
 
+#include <ATen/autocast_mode.h>
+
 #include "common/error.h"
+#include "common/nets/token_attention.h"
 
 namespace skysep::nets {
 namespace {
 
-// softmax over keys with invalid keys masked; a row with no valid key attends to nothing (0).
-torch::Tensor MaskedAttention(const torch::Tensor& q,   // (R, h, d)
-                              const torch::Tensor& k,   // (R, M, h, d)
-                              const torch::Tensor& v,   // (R, M, h, d)
-                              const torch::Tensor& valid) {  // (R, M) bool
-  const double scale = 1.0 / std::sqrt(static_cast<double>(q.size(2)));
-  auto scores = torch::einsum("rhd,rmhd->rhm", {q, k}) * scale;  // (R, h, M)
-  const auto valid_h = valid.unsqueeze(1);                        // (R, 1, M)
-  scores = scores.masked_fill(valid_h.logical_not(), -1e30);
-  auto w = torch::softmax(scores, -1) * valid_h.to(scores.dtype());
-  auto out = torch::einsum("rhm,rmhd->rhd", {w, v});              // (R, h, d)
-  return out.reshape({q.size(0), -1});
-}
+// While alive, LibTorch's CPU autocast is off on this thread (restored at exit): the fp32
+// islands inside a LowPrecisionScope.
+class AutocastOff {
+ public:
+  AutocastOff() : was_(at::autocast::is_cpu_enabled()) {
+    if (was_) at::autocast::set_cpu_enabled(false);
+  }
+  ~AutocastOff() {
+    if (was_) at::autocast::set_cpu_enabled(true);
+  }
 
-torch::Tensor Linear(torch::nn::Linear& l, const torch::Tensor& x) { return l->forward(x); }
+ private:
+  bool was_;
+};
+
+// Runs `l` in fp32 even inside a LowPrecisionScope: the small layers whose values feed the
+// losses, TD targets and log-densities (Q, mu, log sigma).
+torch::Tensor Fp32Linear(torch::nn::Linear& l, const torch::Tensor& x) {
+  AutocastOff off;
+  return l->forward(x.to(torch::kFloat));
+}
 
 class FnnEncoder : public EncoderImpl {
  public:
@@ -35,79 +44,94 @@ class FnnEncoder : public EncoderImpl {
   int64_t dim_;
 };
 
-// Shared by both transformers: gathers each query row's scene and ownship token.
-struct Gathered {
-  torch::Tensor own;    // (R, 8) raw ownship token
-  torch::Tensor scene;  // (R, N, 8) raw tokens of the query's scene
-  torch::Tensor valid;  // (R, N) keys to attend: real aircraft other than the query
-};
-
-Gathered Gather(const NetInput& in) {
-  SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
-  const auto b = in.query.select(1, 0);
-  const auto i = in.query.select(1, 1);
-  Gathered g;
-  g.scene = in.x.index_select(0, b);                                   // (R, N, 8)
-  g.own = in.x.index({b, i});                                          // (R, 8)
-  const auto n = in.x.size(1);
-  const auto not_self = torch::arange(n, i.options()).unsqueeze(0) != i.unsqueeze(1);
-  g.valid = in.mask.index_select(0, b).logical_and(not_self);
-  return g;
+// Each query row's scene (B, N, ...) -> (R, N, ...) and the keys it attends: real aircraft
+// other than the query.
+torch::Tensor RowsOf(const NetInput& in, const torch::Tensor& per_scene) {
+  return per_scene.index_select(0, in.query.select(1, 0));
 }
 
-class AbsAttentionEncoder : public EncoderImpl {
+torch::Tensor ValidKeys(const NetInput& in) {
+  const auto b = in.query.select(1, 0);
+  const auto i = in.query.select(1, 1);
+  const auto not_self = torch::arange(in.x.size(1), i.options()).unsqueeze(0) != i.unsqueeze(1);
+  return in.mask.index_select(0, b).logical_and(not_self);
+}
+
+// Both transformers: query features and key tokens from Prepare (or `in.prepared`), projected
+// query, attention, then [attention heads, query features, action].
+class AttentionEncoder : public EncoderImpl {
  public:
-  AbsAttentionEncoder(const NetSpec& s, bool with_action) : with_action_(with_action) {
-    mean_ = register_buffer("token_mean", torch::tensor(s.token_mean));
-    inv_std_ = register_buffer("token_inv_std", 1.0 / torch::tensor(s.token_std));
-    const int64_t qin = 7 + (with_action ? kActionDim : 0);
-    wq_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * 4).bias(false)));
-    wk_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(4, kHeads * 4).bias(false)));
-    wv_ = register_module("w_v", torch::nn::Linear(torch::nn::LinearOptions(4, kHeads * 4).bias(false)));
+  AttentionEncoder(int64_t query_dim, int64_t key_dim, bool with_action)
+      : query_dim_(query_dim), key_dim_(key_dim), with_action_(with_action) {
+    const int64_t qin = query_dim + (with_action ? kActionDim : 0);
+    wq_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * key_dim).bias(false)));
+    wk_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
+    wv_ = register_module("w_v", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
   }
   torch::Tensor forward(const NetInput& in, const torch::Tensor& action) override {
-    const Gathered g = Gather(in);
-    const auto own = (g.own.slice(1, 0, 7) - mean_) * inv_std_;               // (R, 7)
-    const auto kv = (g.scene.slice(2, 0, 4) - mean_.slice(0, 0, 4)) * inv_std_.slice(0, 0, 4);
-    const auto qin = action.defined() ? torch::cat({own, action}, -1) : own;
-    const int64_t r = own.size(0), n = kv.size(1);
-    const auto q = Linear(wq_, qin).view({r, kHeads, 4});
-    const auto k = Linear(wk_, kv.reshape({r * n, 4})).view({r, n, kHeads, 4});
-    const auto v = Linear(wv_, kv.reshape({r * n, 4})).view({r, n, kHeads, 4});
-    const auto att = MaskedAttention(q, k, v, g.valid);                         // (R, 12)
-    return action.defined() ? torch::cat({att, own, action}, -1) : torch::cat({att, own}, -1);
+    const auto prepared = in.prepared ? in.prepared : Prepare(in);
+    const auto& query = prepared->query;
+    const auto qin = action.defined() ? torch::cat({query, action.to(torch::kFloat)}, -1) : query;
+    const auto att = Attention(qin, wq_->weight, wk_->weight, wv_->weight, *prepared);
+    return action.defined() ? torch::cat({att, query, action.to(torch::kFloat)}, -1)
+                            : torch::cat({att, query}, -1);
   }
-  int64_t out_dim() const override { return kHeads * 4 + 7 + (with_action_ ? kActionDim : 0); }
+  int64_t out_dim() const override {
+    return kHeads * key_dim_ + query_dim_ + (with_action_ ? kActionDim : 0);
+  }
 
  private:
+  int64_t query_dim_, key_dim_;
   bool with_action_;
-  torch::Tensor mean_, inv_std_;
   torch::nn::Linear wq_{nullptr}, wk_{nullptr}, wv_{nullptr};
 };
 
-class RelAttentionEncoder : public EncoderImpl {
+// Query: the ownship's 7 normalised values; keys: the other aircraft's normalised (x, y, vx, vy).
+class AbsAttentionEncoder : public AttentionEncoder {
  public:
-  RelAttentionEncoder(const NetSpec& s, bool with_action) : with_action_(with_action) {
-    // Query = (v, sin d, cos d), normalised with the abs_tokens statistics of those columns.
+  AbsAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(7, 4, with_action) {
+    mean_ = register_buffer("token_mean", torch::tensor(s.token_mean));
+    inv_std_ = register_buffer("token_inv_std", 1.0 / torch::tensor(s.token_std));
+  }
+  std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
+    SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
+    torch::NoGradGuard g;
+    auto out = std::make_shared<AttentionInputs>();
+    const auto norm = (in.x.slice(2, 0, 7) - mean_) * inv_std_;             // (B, N, 7)
+    out->query = norm.index({in.query.select(1, 0), in.query.select(1, 1)});  // (R, 7)
+    out->keys = RowsOf(in, norm.slice(2, 0, 4));                             // (R, N, 4)
+    out->valid = ValidKeys(in);
+    return out;
+  }
+
+ private:
+  torch::Tensor mean_, inv_std_;
+};
+
+// Query: normalised (v, sin d, cos d). Keys: pair tokens in the query aircraft's own frame
+// (x forward, y left): relative position / 26,479 m, relative velocity / 50 m/s, f(r).
+class RelAttentionEncoder : public AttentionEncoder {
+ public:
+  RelAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(3, 5, with_action) {
+    // Normalised with the abs_tokens statistics of those columns.
     mean_ = register_buffer("query_mean", torch::tensor(s.token_mean).slice(0, 4, 7).clone());
     inv_std_ = register_buffer("query_inv_std",
                                (1.0 / torch::tensor(s.token_std)).slice(0, 4, 7).clone());
-    const int64_t qin = 3 + (with_action ? kActionDim : 0);
-    wq_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * 5).bias(false)));
-    wk_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(5, kHeads * 5).bias(false)));
-    wv_ = register_module("w_v", torch::nn::Linear(torch::nn::LinearOptions(5, kHeads * 5).bias(false)));
   }
-  torch::Tensor forward(const NetInput& in, const torch::Tensor& action) override {
-    const Gathered g = Gather(in);
-    const auto own = (g.own.slice(1, 4, 7) - mean_) * inv_std_;                  // (R, 3)
-    const auto qin = action.defined() ? torch::cat({own, action}, -1) : own;
-    // Pair tokens in the query's frame: forward = (sin psi, cos psi), left = (-cos, sin).
-    const auto st = g.own.select(1, 7).sin().unsqueeze(1);                  // (R, 1)
-    const auto ct = g.own.select(1, 7).cos().unsqueeze(1);
-    const auto dx = g.scene.select(2, 0) - g.own.select(1, 0).unsqueeze(1);     // (R, N)
-    const auto dy = g.scene.select(2, 1) - g.own.select(1, 1).unsqueeze(1);
-    const auto dvx = g.scene.select(2, 2) - g.own.select(1, 2).unsqueeze(1);
-    const auto dvy = g.scene.select(2, 3) - g.own.select(1, 3).unsqueeze(1);
+  std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
+    SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
+    torch::NoGradGuard g;
+    auto out = std::make_shared<AttentionInputs>();
+    const auto own = in.x.index({in.query.select(1, 0), in.query.select(1, 1)});  // (R, 8)
+    const auto scene = RowsOf(in, in.x.slice(2, 0, 4));                           // (R, N, 4)
+    out->query = (own.slice(1, 4, 7) - mean_) * inv_std_;                          // (R, 3)
+    // Forward = (sin psi, cos psi), left = (-cos psi, sin psi).
+    const auto st = own.select(1, 7).sin().unsqueeze(1);                           // (R, 1)
+    const auto ct = own.select(1, 7).cos().unsqueeze(1);
+    const auto dx = scene.select(2, 0) - own.select(1, 0).unsqueeze(1);            // (R, N)
+    const auto dy = scene.select(2, 1) - own.select(1, 1).unsqueeze(1);
+    const auto dvx = scene.select(2, 2) - own.select(1, 2).unsqueeze(1);
+    const auto dvy = scene.select(2, 3) - own.select(1, 3).unsqueeze(1);
     const double lu = 1.0 / kRelDistanceUnitM, vu = 1.0 / kRelSpeedUnitMps;
     const auto fwd = (dx * st + dy * ct) * lu;
     const auto left = (dy * st - dx * ct) * lu;
@@ -115,21 +139,13 @@ class RelAttentionEncoder : public EncoderImpl {
     const auto vleft = (dvy * st - dvx * ct) * vu;
     const auto r = torch::sqrt(fwd * fwd + left * left);
     const auto f = torch::sigmoid(2.0 - 5.0 * r);
-    const auto kv = torch::stack({fwd, left, vfwd, vleft, f}, -1);               // (R, N, 5)
-    const int64_t rows = own.size(0), n = kv.size(1);
-    const auto flat = kv.reshape({rows * n, 5});
-    const auto q = Linear(wq_, qin).view({rows, kHeads, 5});
-    const auto k = Linear(wk_, flat).view({rows, n, kHeads, 5});
-    const auto v = Linear(wv_, flat).view({rows, n, kHeads, 5});
-    const auto att = MaskedAttention(q, k, v, g.valid);                          // (R, 15)
-    return action.defined() ? torch::cat({att, own, action}, -1) : torch::cat({att, own}, -1);
+    out->keys = torch::stack({fwd, left, vfwd, vleft, f}, -1);                     // (R, N, 5)
+    out->valid = ValidKeys(in);
+    return out;
   }
-  int64_t out_dim() const override { return kHeads * 5 + 3 + (with_action_ ? kActionDim : 0); }
 
  private:
-  bool with_action_;
   torch::Tensor mean_, inv_std_;
-  torch::nn::Linear wq_{nullptr}, wk_{nullptr}, wv_{nullptr};
 };
 
 void UniformInit(torch::nn::Linear& l, double bound) {
@@ -139,6 +155,22 @@ void UniformInit(torch::nn::Linear& l, double bound) {
 }
 
 }  // namespace
+
+// q_h . (Wk_h x_m) = (Wk_h^T q_h) . x_m and sum_m w_hm Wv_h x_m = Wv_h (sum_m w_hm x_m).
+torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, const torch::Tensor& w_k,
+                        const torch::Tensor& w_v, const AttentionInputs& in) {
+  AutocastOff off;
+  const int64_t e = in.keys.size(2), d = w_k.size(0) / kHeads;
+  // W_qk[h e, q_in] = Wk_h^T Wq_h: the queries projected straight into key-token space.
+  const auto w_qk = torch::bmm(w_k.view({kHeads, d, e}).transpose(1, 2), w_q.view({kHeads, d, -1}))
+                        .reshape({kHeads * e, -1});
+  const auto qk = torch::matmul(qin.to(torch::kFloat), w_qk.t()).view({-1, kHeads, e});
+  const auto xbar = TokenAttention(qk, in.keys, in.valid, 1.0 / std::sqrt(static_cast<double>(d)));
+  // The value projections as one block-diagonal product: out_h = Wv_h xbar_h.
+  std::vector<torch::Tensor> blocks;
+  for (int64_t h = 0; h < kHeads; ++h) blocks.push_back(w_v.slice(0, h * d, (h + 1) * d));
+  return torch::matmul(xbar.view({-1, kHeads * e}), torch::block_diag(blocks).t());
+}
 
 std::string DescribeSpec(const NetSpec& s) {
   return "architecture=" + std::string(ArchitectureName(s.architecture)) +
@@ -180,8 +212,16 @@ ActorImpl::ActorImpl(const NetSpec& spec) : spec_(spec) {
 ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, torch::Tensor())));
   h = torch::relu(fc2_->forward(h));
-  const auto mu = torch::tanh(mu_->forward(h));
-  const auto log_std = -20.0 + 11.0 * (torch::tanh(log_std_->forward(h)) + 1.0);
+  // Both heads as one fp32 product: one fp32 copy of h instead of two under a LowPrecisionScope.
+  torch::Tensor heads;
+  {
+    AutocastOff off;
+    heads = torch::nn::functional::linear(h.to(torch::kFloat),
+                                          torch::cat({mu_->weight, log_std_->weight}),
+                                          torch::cat({mu_->bias, log_std_->bias}));
+  }
+  const auto mu = torch::tanh(heads.slice(1, 0, kActionDim));
+  const auto log_std = -20.0 + 11.0 * (torch::tanh(heads.slice(1, kActionDim)) + 1.0);
   Output out;
   out.mean = torch::tanh(mu);
   if (deterministic) {
@@ -192,6 +232,12 @@ ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
   const auto z = mu + torch::exp(log_std) * torch::randn_like(mu);
   out.action = torch::tanh(z);
   out.log_prob = TanhGaussianLogProb(z, mu, log_std);
+  return out;
+}
+
+NetInput ActorImpl::Prepare(const NetInput& in) const {
+  NetInput out = in;
+  if (!out.prepared) out.prepared = encoder_->Prepare(in);
   return out;
 }
 
@@ -206,7 +252,7 @@ CriticImpl::CriticImpl(const NetSpec& spec) {
 torch::Tensor CriticImpl::forward(const NetInput& in, const torch::Tensor& action) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, action)));
   h = torch::relu(fc2_->forward(h));
-  return out_->forward(h);
+  return Fp32Linear(out_, h);
 }
 
 torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,

@@ -6,7 +6,8 @@
 // inside (their statistics are buffers, saved with the weights).
 //
 // 1. ABS_FNN / 2. REL_FNN: obs -> 256 -> ReLU -> 256 -> ReLU -> heads.
-// 3. ABS_TRANSFORMER: one block of scaled dot-product attention, h = 3 heads, bias-free
+// 3. ABS_TRANSFORMER: one block of scaled dot-product attention (the key and value projections
+//    applied on the query side, the same function: networks.cc, Attention), h = 3 heads, bias-free
 //    projections, query from the ownship's 7 normalised values (d_q = 7), keys and values from
 //    the other aircraft's normalised (x, y, vx, vy) (d_k = d_v = 4), no output projection;
 //    heads (12) concatenated with the ownship's 7 values = 19 into the MLP.
@@ -14,8 +15,8 @@
 //    (x forward, y left): relative position / 26,479 m, relative velocity / 50 m/s, and the
 //    distance map f(r) = 1 / (1 + exp(-1 + 5 (r - 0.2))), r = distance / 26,479 m (eq. 5 in
 //    its logistic form); d_k = d_v = 5; query = normalised [v, sin d, cos d] (d_q = 3); h = 3;
-//    15 + 3 = 18 into the MLP. The (R, N, 5) pair tokens are flattened to (R * N, 5) for the
-//    projections, the paper's factor N - 1 in attention work.
+//    15 + 3 = 18 into the MLP. The (R, N, 5) pair tokens are built per query row, the paper's
+//    factor N - 1 in attention work.
 // Critics Q(s, a) append the action to the query (transformers) or the observation (FNNs)
 // and to the MLP input. Attention masks padding and the query aircraft itself.
 #pragma once
@@ -36,10 +37,20 @@ inline constexpr int64_t kHeads = 3;
 inline constexpr double kRelDistanceUnitM = 26479.0;  // the published code's unit (~26.5 km)
 inline constexpr double kRelSpeedUnitMps = 50.0;
 
+// What a transformer's encoder reads of an input before any weight touches it: the same for
+// every network of one NetSpec, so computed once per input (ActorImpl::Prepare) and shared.
+struct AttentionInputs {
+  torch::Tensor query;  // (R, d_q) normalised query features of each row's ownship
+  torch::Tensor keys;   // (R, N, e) key/value tokens, before projection
+  torch::Tensor valid;  // (R, N) bool: keys to attend (real aircraft other than the query)
+};
+
 struct NetInput {
   torch::Tensor x;      // FNN: (R, D). Transformer: (B, N, kTokenDim) raw tokens.
   torch::Tensor mask;   // Transformer: (B, N) bool, true for a real aircraft.
   torch::Tensor query;  // Transformer: (R, 2) int64, (scene, aircraft) of each output row.
+  // Transformer: set by Prepare with the same NetSpec; computed on the fly when null.
+  std::shared_ptr<const AttentionInputs> prepared;
   int64_t rows() const { return query.defined() ? query.size(0) : x.size(0); }
 };
 
@@ -64,6 +75,8 @@ class EncoderImpl : public torch::nn::Module {
  public:
   virtual torch::Tensor forward(const NetInput& in, const torch::Tensor& action) = 0;
   virtual int64_t out_dim() const = 0;
+  // Transformers: the weight-free part of forward (null for FNNs).
+  virtual std::shared_ptr<const AttentionInputs> Prepare(const NetInput&) const { return nullptr; }
 };
 
 // Builds the encoder of `spec`; with_action for critics.
@@ -81,6 +94,9 @@ class ActorImpl : public torch::nn::Module {
   };
   // Samples with the reparameterisation trick (deterministic: action = tanh(mu)).
   Output forward(const NetInput& in, bool deterministic = false);
+  // `in` with its AttentionInputs computed, for an input that several networks of this NetSpec
+  // read (the learner's update); `in` itself for FNNs.
+  NetInput Prepare(const NetInput& in) const;
   const NetSpec& spec() const { return spec_; }
 
  private:
@@ -100,6 +116,15 @@ class CriticImpl : public torch::nn::Module {
   torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};
 };
 TORCH_MODULE(Critic);
+
+// Scaled dot-product attention with queries W_q qin (R, h d) over in.keys (R, M, e), key and
+// value projections w_k, w_v (h d, e): the same function as projecting every key token, computed
+// with the projections moved to the query side (W_qk = Wk_h^T Wq_h per head) and one fused
+// softmax kernel over the raw tokens (token_attention.h), so no (R, M, h d) tensor exists. Masks
+// !in.valid; a row with no valid key gives 0. Runs in fp32 inside a LowPrecisionScope too.
+// Returns (R, h d).
+torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, const torch::Tensor& w_k,
+                        const torch::Tensor& w_v, const AttentionInputs& in);
 
 // log density of a = tanh(z), z ~ N(mu, sigma^2), summed over the last dimension: (R, 1).
 torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,

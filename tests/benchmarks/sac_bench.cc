@@ -1,107 +1,74 @@
 // One SAC update per architecture, at 2048 agent rows and at 2048 joint steps (x 20 aircraft),
-// with 1 and 2 LibTorch threads; and the matrix-product bound: the FNN update's GEMM FLOPs run
-// as plain 2048x256x256 products. Run: build/bench/sac_bench (see tests/benchmarks/sac_bench.sh
-// for the comparison with Python PyTorch).
+// with 1 and 2 LibTorch threads, in fp32 and bf16; and the matrix-product bound: the FNN
+// update's GEMM FLOPs run as plain 2048x256x256 products at the same precision. Run:
+// build/bench/sac_bench (see tests/benchmarks/sac_bench.sh for the comparison with Python
+// PyTorch; `skysep bench` measures the same on a user's machine).
 #include <cstdio>
+#include <cstring>
+#include <string>
+
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
 #include "common/blas_env.h"
-#include "common/nets/featurize.h"
-#include "common/sim/normalization.h"
-#include "common/sim/scenario.h"
-#include "learner/sac.h"
+#include "common/nets/networks.h"
+#include "learner/speed.h"
 
 namespace skysep {
 namespace {
 
-struct Fixture {
-  explicit Fixture(pb::Architecture a, bool joint) {
-    pb::EnvConfig env;
-    params = sim::ResolveEnvParams(env);
-    norm = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(env, params));
-    feat = std::make_unique<nets::Featurizer>(a, params, *norm);
-    sim::Rng rng(1);
-    std::vector<sim::Scene> s, s2;
-    std::vector<int> agents;
-    for (int k = 0; k < 2048; ++k) {
-      s.push_back(sim::GenerateScenario(params, &rng));
-      s2.push_back(s.back());
-      agents.push_back(k % 20);
-    }
-    batch.obs = joint ? feat->AllAircraft(s) : feat->OneAircraft(s, agents);
-    batch.next_obs = joint ? feat->AllAircraft(s2) : feat->OneAircraft(s2, agents);
-    const int64_t r = batch.obs.rows();
-    batch.action = torch::rand({r, 2}) * 2 - 1;
-    batch.reward = -torch::rand({r, 1});
-    batch.not_done = torch::ones({r, 1});
-    pb::LearnerConfig lc;
-    sac = std::make_unique<learner::Sac>(lc, feat->Spec(256));
-  }
-  sim::EnvParams params;
-  std::unique_ptr<sim::Normalizer> norm;
-  std::unique_ptr<nets::Featurizer> feat;
-  learner::Batch batch;
-  std::unique_ptr<learner::Sac> sac;
-};
-
-// Args: architecture, joint (0 = agent rows, 1 = joint steps), threads.
+// Args: architecture, joint (0 = agent rows, 1 = joint steps), threads, bf16 (0 or 1).
 void BM_SacUpdate(benchmark::State& state) {
   const auto arch = static_cast<pb::Architecture>(state.range(0));
   const bool joint = state.range(1) != 0;
+  const bool bf16 = state.range(3) != 0;
   torch::set_num_threads(static_cast<int>(state.range(2)));
-  Fixture f(arch, joint);
-  f.sac->Update(f.batch);  // warm-up: allocator, Adam state
-  for (auto _ : state) f.sac->Update(f.batch);
-  state.counters["rows"] = static_cast<double>(f.batch.obs.rows());
+  learner::UpdateBench bench(arch, joint ? pb::JOINT_STEPS : pb::AGENT_ROWS, bf16);
+  bench.Update();  // warm-up: allocator, Adam state
+  for (auto _ : state) bench.Update();
+  state.counters["rows"] = static_cast<double>(bench.rows());
   state.counters["threads"] = static_cast<double>(state.range(2));
-  state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows"));
+  state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows") +
+                 (bf16 ? " bf16" : " fp32"));
 }
 
-// GEMM FLOPs of one FNN update at R rows, D inputs, H hidden, counting 2 R in out per Linear
-// forward and twice that for a backward pass with weight gradients: target (actor + 2 critic
-// forwards), critics (2 x forward + backward), actor loss (actor + 2 critic forwards, actor
-// backward, and the critics' input gradients only, their weights being frozen).
-double FnnUpdateFlops(double r, double d, double h) {
-  const double actor = 2 * r * (d * h + h * h + 2 * h * 2);
-  const double critic = 2 * r * ((d + 2) * h + h * h + h);
-  const double target = actor + 2 * critic;
-  const double critics = 2 * 3 * critic;
-  const double actor_loss = (actor + 2 * critic) + 2 * actor + 2 * critic;
-  return target + critics + actor_loss;
-}
-
+// Args: rows, threads, bf16.
 void BM_GemmBoundOfFnnUpdate(benchmark::State& state) {
   torch::set_num_threads(static_cast<int>(state.range(1)));
   const double rows = static_cast<double>(state.range(0));
+  const auto dtype = state.range(2) != 0 ? torch::kBFloat16 : torch::kFloat;
   torch::NoGradGuard g;
-  const auto a = torch::randn({2048, 256});
-  const auto b = torch::randn({256, 256});
+  const auto a = torch::randn({2048, 256}).to(dtype);
+  const auto b = torch::randn({256, 256}).to(dtype);
   const double per_mm = 2.0 * 2048 * 256 * 256;
-  const int mms = static_cast<int>(FnnUpdateFlops(rows, 18, 256) / per_mm + 0.5);
+  const int mms = static_cast<int>(learner::FnnUpdateFlops(rows, 18, 256) / per_mm + 0.5);
   for (auto _ : state) {
-    for (int k = 0; k < mms; ++k) benchmark::DoNotOptimize(torch::mm(a, b).data_ptr<float>());
+    for (int k = 0; k < mms; ++k) benchmark::DoNotOptimize(torch::mm(a, b).data_ptr());
   }
   state.counters["GFLOP"] = mms * per_mm / 1e9;
   state.counters["threads"] = static_cast<double>(state.range(1));
+  state.SetLabel(state.range(2) != 0 ? "bf16" : "fp32");
 }
 
 void Register() {
-  for (int threads : {1, 2}) {
-    benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
-        ->Args({2048, threads})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
-    for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
-      benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
-          ->Args({arch, 0, threads})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+  for (int bf16 : {0, 1}) {
+    for (int threads : {1, 2}) {
+      benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
+          ->Args({2048, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+      for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+        benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
+            ->Args({arch, 0, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+      }
     }
-  }
-  for (int threads : {1, 2}) {
-    benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
-        ->Args({40960, threads})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
-    for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
-      benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
-          ->Args({arch, 1, threads})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+    for (int threads : {1, 2}) {
+      benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
+          ->Args({40960, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+      for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+        benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
+            ->Args({arch, 1, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+      }
     }
   }
 }
@@ -109,9 +76,44 @@ void Register() {
 }  // namespace
 }  // namespace skysep
 
+// --profile=ARCH,MODE,PRECISION,FILE (e.g. rel-transformer,joint,bf16,/tmp/u.trace): one update
+// under LibTorch's profiler, written as a Chrome trace; tests/benchmarks/trace_summary.py sums it
+// by operator.
+int Profile(const std::string& spec) {
+  std::vector<std::string> f;
+  for (size_t p = 0, q; p <= spec.size(); p = q + 1) {
+    q = spec.find(',', p);
+    if (q == std::string::npos) q = spec.size();
+    f.push_back(spec.substr(p, q - p));
+  }
+  if (f.size() != 4) {
+    std::fprintf(stderr, "--profile=ARCH,joint|rows,fp32|bf16,FILE\n");
+    return 2;
+  }
+  skysep::pb::Architecture arch = skysep::pb::REL_FNN;
+  for (auto a : {skysep::pb::ABS_FNN, skysep::pb::REL_FNN, skysep::pb::ABS_TRANSFORMER,
+                 skysep::pb::REL_TRANSFORMER}) {
+    if (f[0] == skysep::nets::ArchitectureName(a)) arch = a;
+  }
+  torch::set_num_threads(2);
+  skysep::learner::UpdateBench bench(arch, f[1] == "joint" ? skysep::pb::JOINT_STEPS : skysep::pb::AGENT_ROWS,
+                                     f[2] == "bf16");
+  bench.Update();
+  bench.Update();
+  {
+    torch::autograd::profiler::RecordProfile guard(f[3]);
+    bench.Update();
+  }
+  std::printf("trace of one %s %s %s update in %s\n", f[0].c_str(), f[1].c_str(), f[2].c_str(), f[3].c_str());
+  return 0;
+}
+
 int main(int argc, char** argv) {
   skysep::EnsureFastBlasEnvironment(argv);
   std::printf("BLAS: OpenBLAS %s kernel\n", skysep::BlasCoreName().c_str());
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--profile=", 10) == 0) return Profile(argv[i] + 10);
+  }
   skysep::Register();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -27,6 +27,37 @@ TEST(CliTest, VersionNamesTheStack) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("skysep 0.1.0"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("LibTorch 1.13"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("learner precision auto: "), std::string::npos) << r.output;
+}
+
+TEST(CliTest, PrecisionIsAConfigField) {
+  const CommandResult r = RunSkysep("config --set learner.precision=bf16");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("precision: BF16"), std::string::npos) << r.output;
+  const CommandResult bad = RunSkysep("config --set learner.precision=fp16");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("'fp16' is not one of AUTO, FP32, BF16"), std::string::npos) << bad.output;
+}
+
+TEST(CliTest, BenchJsonHasUpdatesGemmAndProtocolHours) {
+  const CommandResult r = RunSkysep(
+      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32 --iterations 1 "
+      "--threads 1 --json --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* key : {"\"updates\": [{\"architecture\": \"rel-fnn\", \"batch_mode\": \"agent_rows\", "
+                          "\"precision\": \"fp32\", \"threads\": 1",
+                          "\"gemm_gflops\": {\"fp32\": ", "\"protocol_hours\": {\"reduced\": {\"rel-fnn\": ",
+                          "\"sim_agent_steps_per_s\": ", "\"actor_step_ms\": {\"rel-fnn\": "}) {
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << "\n" << r.output;
+  }
+  // The paper protocol batches joint steps, which this run did not measure: no estimate.
+  EXPECT_NE(r.output.find("\"paper\": {}"), std::string::npos) << r.output;
+}
+
+TEST(CliTest, BenchRefusesAnUnknownArchitecture) {
+  const CommandResult r = RunSkysep("bench --architectures rel-fnn,big-cnn");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("big-cnn"), std::string::npos) << r.output;
 }
 
 TEST(CliTest, ReportOfADirectoryWithoutRunsIsAUsageError) {

@@ -1,5 +1,7 @@
 #include "learner/sac.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "common/error.h"
@@ -74,6 +76,43 @@ TEST(SacTest, CriticLossFallsOnAFixedBatch) {
     for (int k = 0; k < 60; ++k) last = sac.Update(batch).critic_loss;
     EXPECT_LT(last, 0.5 * first) << nets::ArchitectureName(arch);
     EXPECT_EQ(sac.updates(), 61);
+  }
+}
+
+// One update from the same weights, batch and noise in fp32 and in bf16.
+TEST(SacTest, Bf16UpdateMatchesFp32WithinTolerances) {
+  for (pb::Architecture arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+    const NetFixture s(arch);
+    const Batch batch = FixedBatch(s, 8, 7);
+    nets::PrecisionChoice fp32, bf16;
+    bf16.bf16 = true;
+    torch::manual_seed(9);
+    Sac a(Config(), s.spec, fp32);
+    torch::manual_seed(9);
+    Sac b(Config(), s.spec, bf16);
+    torch::manual_seed(10);
+    const UpdateMetrics ma = a.Update(batch);
+    torch::manual_seed(10);
+    const UpdateMetrics mb = b.Update(batch);
+    const auto rel = [](double x, double y) { return std::abs(x - y) / std::max(std::abs(x), 1e-9); };
+    const char* name = nets::ArchitectureName(arch);
+    std::printf("%s fp32/bf16: q %.6g/%.6g critic %.6g/%.6g actor %.6g/%.6g grad c %.6g/%.6g a %.6g/%.6g alpha %.8g/%.8g\n",
+                name, ma.q_mean, mb.q_mean, ma.critic_loss, mb.critic_loss, ma.actor_loss, mb.actor_loss,
+                ma.critic_grad_norm, mb.critic_grad_norm, ma.actor_grad_norm, mb.actor_grad_norm, ma.alpha, mb.alpha);
+    // Q starts near 0 (output layer U(+-3e-3)): an absolute bound, 0.01 % of the reward scale.
+    // Measured on this machine: relative differences of 1e-5 to 3e-4 everywhere.
+    EXPECT_NEAR(ma.q_mean, mb.q_mean, 1e-4) << name;
+    EXPECT_LT(rel(ma.critic_loss, mb.critic_loss), 1e-3) << name << " " << ma.critic_loss << " " << mb.critic_loss;
+    EXPECT_LT(rel(ma.actor_loss, mb.actor_loss), 1e-3) << name << " " << ma.actor_loss << " " << mb.actor_loss;
+    EXPECT_LT(rel(ma.critic_grad_norm, mb.critic_grad_norm), 5e-3) << name;
+    EXPECT_LT(rel(ma.actor_grad_norm, mb.actor_grad_norm), 5e-3) << name;
+    EXPECT_LT(rel(ma.entropy, mb.entropy), 1e-3) << name;
+    // Alpha moves the same way (up: the initial policy's entropy is far below the target).
+    EXPECT_GT(ma.alpha, 1.0);
+    EXPECT_GT(mb.alpha, 1.0);
+    EXPECT_LT(rel(ma.alpha - 1, mb.alpha - 1), 0.01) << name;
+    // Checkpoints stay fp32 whatever the precision.
+    for (const auto& p : b.actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
   }
 }
 

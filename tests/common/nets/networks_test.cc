@@ -1,10 +1,13 @@
 #include "common/nets/networks.h"
 
+#include <ATen/autocast_mode.h>
+
 #include <cmath>
 #include <map>
 
 #include <gtest/gtest.h>
 
+#include "common/nets/precision.h"
 #include "tests/common/nets/nets_test_util.h"
 #include "tests/common/sim/sim_test_util.h"
 
@@ -171,6 +174,103 @@ TEST(NetworksTest, OneAircraftRowsEqualTheirRowsInAllAircraft) {
     const auto rows = actor->forward(s.featurizer->OneAircraft(scenes, agents), true).action;
     EXPECT_TRUE(torch::allclose(rows[0], all[3], 0, 1e-6));
     EXPECT_TRUE(torch::allclose(rows[1], all[20 + 17], 0, 1e-6));
+  }
+}
+
+TEST(AttentionTest, EqualsProjectingEveryKeyWithTheSameGradients) {
+  torch::manual_seed(3);
+  const int64_t r = 7, m = 4, d = 5, e = 5, qdim = 5;
+  const auto qin = torch::randn({r, qdim}, torch::requires_grad());
+  const auto w_q = torch::randn({kHeads * d, qdim}, torch::requires_grad());
+  const auto w_k = torch::randn({kHeads * d, e}, torch::requires_grad());
+  const auto w_v = torch::randn({kHeads * d, e}, torch::requires_grad());
+  AttentionInputs in;
+  in.keys = torch::randn({r, m, e});
+  in.valid = torch::rand({r, m}) > 0.3;
+  in.valid[0] = torch::zeros({m}, torch::kBool);  // no valid key: attends to nothing
+  in.valid[1] = torch::ones({m}, torch::kBool);
+  in.valid[2] = torch::tensor({false, true, false, false});
+  // The textbook form: project the query, every key and value, then attend.
+  const auto q = torch::matmul(qin, w_q.t()).view({r, kHeads, d});
+  const auto k = torch::matmul(in.keys, w_k.t()).view({r, m, kHeads, d});
+  const auto v = torch::matmul(in.keys, w_v.t()).view({r, m, kHeads, d});
+  auto scores = torch::einsum("rhd,rmhd->rhm", {q, k}) / std::sqrt(static_cast<double>(d));
+  const auto valid_h = in.valid.unsqueeze(1);
+  scores = scores.masked_fill(valid_h.logical_not(), -1e30);
+  const auto w = torch::softmax(scores, -1) * valid_h.to(torch::kFloat);
+  const auto expected = torch::einsum("rhm,rmhd->rhd", {w, v}).reshape({r, -1});
+  const auto got = Attention(qin, w_q, w_k, w_v, in);
+  ASSERT_EQ(got.sizes(), expected.sizes());
+  EXPECT_TRUE(torch::allclose(got, expected, 1e-4, 1e-4)) << (got - expected).abs().max();
+  EXPECT_EQ(got[0].abs().max().item<float>(), 0.f);
+  // Gradients of a weighted sum, through both forms, for every input that has one.
+  const auto probe = torch::randn({r, kHeads * d});
+  const std::vector<torch::Tensor> inputs = {qin, w_q, w_k, w_v};
+  const auto ge = torch::autograd::grad({(expected * probe).sum()}, inputs);
+  const auto gg = torch::autograd::grad({(got * probe).sum()}, inputs);
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(gg[i], ge[i], 1e-3, 1e-3)) << "input " << i << ": "
+                                                           << (gg[i] - ge[i]).abs().max();
+  }
+}
+
+TEST(NetworksTest, PreparedInputsGiveTheSameOutputs) {
+  for (pb::Architecture a : {pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+    const NetFixture s(a);
+    Actor actor(s.spec);
+    Critic critic(s.spec);
+    torch::NoGradGuard g;
+    const NetInput in = s.featurizer->AllAircraft(std::vector<sim::Scene>{s.Scene(1), s.Scene(2)});
+    const NetInput prepared = actor->Prepare(in);
+    ASSERT_TRUE(prepared.prepared);
+    const auto act = torch::rand({in.rows(), 2}) * 2 - 1;
+    EXPECT_TRUE(torch::equal(actor->forward(in, true).action, actor->forward(prepared, true).action));
+    EXPECT_TRUE(torch::equal(critic->forward(in, act), critic->forward(prepared, act)));
+  }
+}
+
+TEST(PrecisionTest, AutoPicksBf16OnlyWithNativeSupportAndOneDnn) {
+  const Bf16Support both{"avx512_bf16", true}, no_cpu{"", true}, no_lib{"amx_bf16", false};
+  EXPECT_TRUE(ResolvePrecision(pb::AUTO, both).bf16);
+  EXPECT_NE(ResolvePrecision(pb::AUTO, both).reason.find("avx512_bf16"), std::string::npos);
+  const PrecisionChoice c = ResolvePrecision(pb::AUTO, no_cpu);
+  EXPECT_FALSE(c.bf16);
+  EXPECT_NE(c.reason.find("no native bf16"), std::string::npos) << c.reason;
+  EXPECT_FALSE(ResolvePrecision(pb::AUTO, no_lib).bf16);
+  EXPECT_FALSE(ResolvePrecision(pb::FP32, both).bf16);
+  const PrecisionChoice forced = ResolvePrecision(pb::BF16, no_cpu);
+  EXPECT_TRUE(forced.bf16);
+  EXPECT_NE(forced.reason.find("emulated"), std::string::npos) << forced.reason;
+  EXPECT_STREQ(forced.name(), "bf16");
+}
+
+TEST(PrecisionTest, Bf16ScopeKeepsOutputsFp32AndCloseAndRestoresState) {
+  for (pb::Architecture a : {pb::REL_FNN, pb::REL_TRANSFORMER}) {
+    const NetFixture s(a);
+    torch::manual_seed(5);
+    Actor actor(s.spec);
+    Critic critic(s.spec);
+    torch::NoGradGuard g;
+    const NetInput in = s.featurizer->AllAircraft(std::vector<sim::Scene>{s.Scene(1), s.Scene(2)});
+    const auto act = torch::rand({in.rows(), 2}) * 2 - 1;
+    const auto q32 = critic->forward(in, act);
+    const auto mean32 = actor->forward(in, true).mean;
+    torch::Tensor q16, mean16;
+    {
+      LowPrecisionScope lp(true);
+      EXPECT_TRUE(at::autocast::is_cpu_enabled());
+      q16 = critic->forward(in, act);
+      mean16 = actor->forward(in, true).mean;
+    }
+    EXPECT_FALSE(at::autocast::is_cpu_enabled());
+    // The output layers are fp32 islands; the hidden layers ran in bf16 (not bit-equal).
+    EXPECT_EQ(q16.scalar_type(), torch::kFloat) << ArchitectureName(a);
+    EXPECT_EQ(mean16.scalar_type(), torch::kFloat);
+    EXPECT_FALSE(torch::equal(q16, q32)) << ArchitectureName(a);
+    const double q_scale = q32.abs().max().item<double>();
+    EXPECT_LT((q16 - q32).abs().max().item<double>(), 0.02 * q_scale) << ArchitectureName(a);
+    EXPECT_LT((mean16 - mean32).abs().max().item<double>(),
+              0.02 * mean32.abs().max().item<double>() + 1e-6);
   }
 }
 

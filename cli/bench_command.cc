@@ -1,0 +1,324 @@
+// skysep bench: this machine's simulator, actor and SAC update speed, the GEMM bound at each
+// precision, and what they imply for the reduced and the paper protocol.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include <google/protobuf/text_format.h>
+
+#include "actor/actor_loop.h"
+#include "cli/commands.h"
+#include "cli/protocols.h"
+#include "common/blas_env.h"
+#include "common/error.h"
+#include "common/nets/precision.h"
+#include "common/sim/env.h"
+#include "common/sim/reference_policies.h"
+#include "common/torch_runtime.h"
+#include "learner/speed.h"
+
+namespace skysep::cli {
+namespace {
+
+double NowS() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Discards what it is given: the actor's outputs while it is timed.
+template <class M>
+class NullPublisher : public Publisher<M> {
+ public:
+  void Publish(const M&) override {}
+};
+
+pb::Architecture ParseArchitecture(const std::string& name) {
+  for (pb::Architecture a : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+    if (name == nets::ArchitectureName(a)) return a;
+  }
+  throw Error(ErrorCode::kInvalidArgument, "--architectures: '" + name + "' is not one of abs-fnn, "
+                                           "rel-fnn, abs-transformer, rel-transformer");
+}
+
+const char* ModeName(pb::BatchMode m) { return m == pb::JOINT_STEPS ? "joint_steps" : "agent_rows"; }
+
+// Agent-steps/s of one env stepping with random actions (step, reward, metrics), one core.
+double SimAgentStepsPerS(const sim::EnvParams& params, double seconds) {
+  sim::Env env(params, 1);
+  auto policy = sim::MakeReferencePolicy("random", 2);
+  std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
+  int64_t steps = 0;
+  const double t0 = NowS();
+  double t = t0;
+  env.Reset();
+  while (t - t0 < seconds) {
+    for (int k = 0; k < 50; ++k) {
+      if (env.done()) env.Reset();
+      policy->Act(env.scene(), env.kinematics(), actions);
+      env.Step(actions);
+      ++steps;
+    }
+    t = NowS();
+  }
+  return static_cast<double>(steps) * params.num_aircraft / (t - t0);
+}
+
+// Milliseconds of one actor step (actor.num_envs envs, one batched inference, step records
+// built), the actor's real code path with its outputs discarded.
+double ActorStepMs(const pb::Config& base, pb::Architecture a, double seconds) {
+  pb::Config config = base;
+  config.mutable_learner()->set_architecture(a);
+  NullPublisher<pb::StepBatch> steps;
+  NullPublisher<pb::EpisodeReport> episodes;
+  actor::ActorLoop loop(config, 0, &steps, &episodes);
+  for (int k = 0; k < 5; ++k) loop.Step();
+  int64_t n = 0;
+  const double t0 = NowS();
+  double t = t0;
+  while (t - t0 < seconds) {
+    loop.Step();
+    ++n;
+    t = NowS();
+  }
+  return (t - t0) / static_cast<double>(n) * 1e3;
+}
+
+struct UpdateRow {
+  pb::Architecture architecture;
+  pb::BatchMode mode;
+  bool bf16;
+  double ms;
+  int64_t rows;
+};
+
+struct Protocol {
+  std::string name;
+  pb::Config config;
+  int64_t updates() const {
+    return config.run().episodes() * config.env().episode_steps() /
+           config.learner().update_every_env_steps();
+  }
+};
+
+Protocol ParseProtocol(const std::string& name, const char* text) {
+  Protocol p{name, {}};
+  if (!google::protobuf::TextFormat::ParseFromString(text, &p.config)) {
+    throw Error(ErrorCode::kInternal, "the built-in " + name + " protocol does not parse");
+  }
+  return p;
+}
+
+struct Flags {
+  std::vector<std::string> architectures = {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"};
+  std::vector<std::string> batch_modes = {"agent_rows", "joint_steps"};
+  std::vector<std::string> precisions;  // empty: fp32, and bf16 when the CPU has it
+  int threads = 0;
+  int iterations = 3;
+  bool json = false;
+};
+
+int RunBench(const CommonOptions& common, const Flags& f) {
+  const pb::Config config = Prepare(common, {}, /*uses_torch=*/true);
+  const int threads = SetTorchThreads(f.threads > 0 ? f.threads : config.runtime().torch_threads());
+  const nets::Bf16Support support = nets::DetectBf16Support();
+  const nets::PrecisionChoice auto_choice = nets::ResolvePrecision(pb::AUTO, support);
+  std::vector<bool> precisions;
+  if (f.precisions.empty()) {
+    precisions.push_back(false);
+    if (auto_choice.bf16) precisions.push_back(true);
+  } else {
+    for (const auto& p : f.precisions) {
+      const bool bf16 = p == "bf16" || (p == "auto" && auto_choice.bf16);
+      if (std::find(precisions.begin(), precisions.end(), bf16) == precisions.end()) {
+        precisions.push_back(bf16);
+      }
+    }
+  }
+  std::vector<pb::Architecture> archs;
+  for (const auto& a : f.architectures) archs.push_back(ParseArchitecture(a));
+  std::vector<pb::BatchMode> modes;
+  for (const auto& m : f.batch_modes) modes.push_back(m == "joint_steps" ? pb::JOINT_STEPS : pb::AGENT_ROWS);
+
+  const std::string core = BlasCoreName();
+  std::fprintf(stderr, "bench: %d LibTorch thread(s), BLAS %s; learner.precision auto = %s (%s)\n",
+               threads, core.empty() ? "not OpenBLAS" : ("OpenBLAS " + core).c_str(),
+               auto_choice.name(), auto_choice.reason.c_str());
+
+  const sim::EnvParams params = sim::ResolveEnvParams(config.env());
+  const double sim_rate = SimAgentStepsPerS(params, 1.0);
+  std::fprintf(stderr, "bench: simulator %.2f M agent-steps/s (%d aircraft, one env)\n",
+               sim_rate / 1e6, params.num_aircraft);
+
+  std::map<bool, double> gflops;
+  for (bool bf16 : precisions) {
+    gflops[bf16] = learner::MeasureGemmGflops(bf16, 1.0);
+    std::fprintf(stderr, "bench: GEMM 2048x256x256 %s %.0f GFLOP/s\n", bf16 ? "bf16" : "fp32",
+                 gflops[bf16]);
+  }
+  std::map<pb::Architecture, double> actor_ms;
+  for (pb::Architecture a : archs) {
+    actor_ms[a] = ActorStepMs(config, a, 1.0);
+    std::fprintf(stderr, "bench: actor step %s %.2f ms (%d envs)\n", nets::ArchitectureName(a),
+                 actor_ms[a], config.actor().num_envs());
+  }
+  std::vector<UpdateRow> rows;
+  const size_t total = archs.size() * modes.size() * precisions.size();
+  for (pb::BatchMode m : modes) {
+    for (pb::Architecture a : archs) {
+      for (bool bf16 : precisions) {
+        learner::UpdateBench bench(a, m, bf16, config.learner().batch_size());
+        const double ms = bench.MedianMs(f.iterations);
+        rows.push_back({a, m, bf16, ms, bench.rows()});
+        std::fprintf(stderr, "bench: update %zu/%zu: %s %s %s %.1f ms\n", rows.size(), total,
+                     nets::ArchitectureName(a), ModeName(m), bf16 ? "bf16" : "fp32", ms);
+      }
+    }
+  }
+
+  const std::vector<Protocol> protocols = {ParseProtocol("reduced", kReducedProtocol),
+                                           ParseProtocol("paper", kPaperProtocol)};
+  const bool best = precisions.back();  // the precision a default run uses on this machine
+  const auto update_ms = [&](pb::Architecture a, pb::BatchMode m) -> double {
+    for (const auto& r : rows) {
+      if (r.architecture == a && r.mode == m && r.bf16 == best) return r.ms;
+    }
+    return -1;
+  };
+  // Hours per protocol and architecture: the learner's updates, and the actor steps that feed
+  // them (update_every_env_steps joint steps per update, num_envs per actor step) on the same
+  // cores; -1 where its batch mode was not measured.
+  struct Estimate {
+    double hours = -1, learner_hours = -1;
+  };
+  std::map<std::string, std::map<pb::Architecture, Estimate>> estimates;
+  for (const auto& p : protocols) {
+    for (pb::Architecture a : archs) {
+      const double ms = update_ms(a, p.config.learner().batch_mode());
+      if (ms < 0) continue;
+      const double actor_steps_per_update =
+          static_cast<double>(p.config.learner().update_every_env_steps()) /
+          std::max(1, p.config.actor().num_envs());
+      Estimate e;
+      e.learner_hours = p.updates() * ms / 3.6e6;
+      e.hours = p.updates() * (ms + actor_steps_per_update * actor_ms[a]) / 3.6e6;
+      estimates[p.name][a] = e;
+    }
+  }
+
+  const auto bound = [&](const UpdateRow& r) { return learner::GemmBoundMs(r.rows, gflops[r.bf16]); };
+  if (f.json) {
+    std::string out = fmt::format(
+        "{{\"threads\": {}, \"blas\": \"{}\", \"precision_auto\": \"{}\", \"precision_reason\": \"{}\", "
+        "\"sim_agent_steps_per_s\": {:.0f}, \"gemm_gflops\": {{",
+        threads, core, auto_choice.name(), auto_choice.reason, sim_rate);
+    bool first = true;
+    for (const auto& [bf16, g] : gflops) {
+      out += fmt::format("{}\"{}\": {:.1f}", first ? "" : ", ", bf16 ? "bf16" : "fp32", g);
+      first = false;
+    }
+    out += "}, \"actor_step_ms\": {";
+    first = true;
+    for (const auto& [a, ms] : actor_ms) {
+      out += fmt::format("{}\"{}\": {:.3f}", first ? "" : ", ", nets::ArchitectureName(a), ms);
+      first = false;
+    }
+    out += "}, \"updates\": [";
+    first = true;
+    for (const auto& r : rows) {
+      const bool fnn = !nets::IsTransformer(r.architecture);
+      out += fmt::format(
+          "{}{{\"architecture\": \"{}\", \"batch_mode\": \"{}\", \"precision\": \"{}\", "
+          "\"threads\": {}, \"rows\": {}, \"ms\": {:.2f}, \"gemm_bound_ms\": {}}}",
+          first ? "" : ", ", nets::ArchitectureName(r.architecture), ModeName(r.mode),
+          r.bf16 ? "bf16" : "fp32", threads, r.rows, r.ms,
+          fnn ? fmt::format("{:.2f}", bound(r)) : std::string("null"));
+      first = false;
+    }
+    out += fmt::format("], \"protocol_precision\": \"{}\", \"protocol_hours\": {{", best ? "bf16" : "fp32");
+    std::string learner_only = "\"protocol_learner_hours\": {";
+    first = true;
+    for (const auto& p : protocols) {
+      out += fmt::format("{}\"{}\": {{", first ? "" : ", ", p.name);
+      learner_only += fmt::format("{}\"{}\": {{", first ? "" : ", ", p.name);
+      bool inner = true;
+      for (const auto& [a, e] : estimates[p.name]) {
+        out += fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ", nets::ArchitectureName(a), e.hours);
+        learner_only += fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ", nets::ArchitectureName(a),
+                                    e.learner_hours);
+        inner = false;
+      }
+      out += "}";
+      learner_only += "}";
+      first = false;
+    }
+    std::cout << out << "}, " << learner_only << "}}\n";
+    return 0;
+  }
+
+  std::cout << fmt::format("skysep bench: {} thread(s), BLAS {}, learner.precision auto = {} ({})\n",
+                           threads, core.empty() ? "not OpenBLAS" : "OpenBLAS " + core,
+                           auto_choice.name(), auto_choice.reason);
+  std::cout << fmt::format("simulator: {:.2f} M agent-steps/s ({} aircraft, one env, one core)\n",
+                           sim_rate / 1e6, params.num_aircraft);
+  for (const auto& [bf16, g] : gflops) {
+    std::cout << fmt::format("GEMM 2048x256 by 256x256, {}: {:.0f} GFLOP/s\n", bf16 ? "bf16" : "fp32", g);
+  }
+  std::cout << fmt::format("\nSAC update, median of {} (ms; bound = the FNN update's GEMM FLOPs at "
+                           "the GEMM rate above)\n", f.iterations);
+  std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10} {:>9}\n", "architecture", "batch",
+                           "rows", "precision", "ms", "x bound");
+  for (const auto& r : rows) {
+    const bool fnn = !nets::IsTransformer(r.architecture);
+    std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10.1f} {:>9}\n",
+                             nets::ArchitectureName(r.architecture), ModeName(r.mode), r.rows,
+                             r.bf16 ? "bf16" : "fp32", r.ms,
+                             fnn ? fmt::format("{:.2f}", r.ms / bound(r)) : std::string("-"));
+  }
+  std::cout << fmt::format("\nActor step ({} envs, one batched inference):", config.actor().num_envs());
+  for (const auto& [a, ms] : actor_ms) std::cout << fmt::format(" {} {:.2f} ms", nets::ArchitectureName(a), ms);
+  std::cout << fmt::format("\n\nEstimated hours per method ({} updates; learner + actors on these "
+                           "cores, learner alone in brackets):\n", best ? "bf16" : "fp32");
+  for (const auto& p : protocols) {
+    std::cout << fmt::format("  {} ({} episodes, {} updates of {} {}):", p.name, p.config.run().episodes(),
+                             p.updates(), p.config.learner().batch_size(),
+                             ModeName(p.config.learner().batch_mode()));
+    if (estimates[p.name].empty()) std::cout << " its batch mode was not measured";
+    for (const auto& [a, e] : estimates[p.name]) {
+      std::cout << fmt::format(" {} {:.1f} h ({:.1f})", nets::ArchitectureName(a), e.hours, e.learner_hours);
+    }
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand(
+      "bench", "Measure this machine: simulator, actor and SAC update speed, GEMM bound, protocol times");
+  auto common = AddCommonOptions(cmd);
+  auto f = std::make_shared<Flags>();
+  cmd->add_option("--architectures", f->architectures, "Comma-separated architectures")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"}))
+      ->capture_default_str();
+  cmd->add_option("--batch-mode", f->batch_modes, "joint_steps and/or agent_rows, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"joint_steps", "agent_rows"}))
+      ->capture_default_str();
+  cmd->add_option("--precision", f->precisions,
+                  "fp32, bf16 and/or auto, comma-separated (default: fp32, and bf16 when the CPU has it)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"fp32", "bf16", "auto"}));
+  cmd->add_option("--threads", f->threads, "LibTorch threads (default: runtime.torch_threads; 0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--iterations", f->iterations, "Timed updates per row (median reported)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
+  cmd->callback([ctx, common, f] {
+    ctx->action = [common, f] { return RunBench(*common, *f); };
+  });
+}
+
+}  // namespace skysep::cli

@@ -1,0 +1,182 @@
+#include "common/nets/token_attention.h"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include <ATen/Parallel.h>
+#include <ATen/record_function.h>
+
+#include "common/error.h"
+
+namespace skysep::nets {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+constexpr int64_t kGrain = 512;  // rows per parallel chunk
+
+// exp(x) for x <= 0 (softmax arguments after subtracting the maximum), relative error below
+// 2e-7 on [-87, 0] and 0 below: x = n ln 2 + f, exp(f) by a degree-6 polynomial on
+// |f| <= ln 2 / 2, 2^n through the exponent bits. Branch-free so that loops over it vectorise.
+inline float ExpNonPositive(float x) {
+  x = std::max(x, -87.f);
+  // Round to nearest for x <= 0 by truncation (vectorises without SSE4.1's round).
+  const float n = static_cast<float>(static_cast<int32_t>(x * 1.44269504088896341f - 0.5f));
+  const float f = x - n * 0.693145751953125f - n * 1.428606765330187e-06f;
+  float p = 1.3888889e-3f;
+  p = p * f + 8.3333333e-3f;
+  p = p * f + 4.1666667e-2f;
+  p = p * f + 1.6666667e-1f;
+  p = p * f + 0.5f;
+  p = p * f + 1.f;
+  p = p * f + 1.f;
+  const int32_t bits = (static_cast<int32_t>(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+// The row loops. Each row's keys are transposed into a local (E, M) block so that every inner
+// loop runs over the M keys with unit stride and vectorises (this file is compiled with
+// reassociation allowed, common/nets/CMakeLists.txt). M <= kMaxKeys, E <= kMaxE.
+constexpr int64_t kMaxKeys = 256, kMaxE = 8;
+
+void ForwardRows(const float* q, const float* k, const bool* v, float* x, float* wp, int64_t r,
+                 int64_t h, int64_t m, int64_t e, float s) {
+  at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
+    alignas(64) float kt[kMaxE][kMaxKeys];
+    alignas(64) float score[kMaxKeys];
+    alignas(64) float mask[kMaxKeys];
+    for (int64_t row = begin; row < end; ++row) {
+      const float* kr = k + row * m * e;
+      const bool* vr = v + row * m;
+      int64_t valid = 0;
+      for (int64_t j = 0; j < m; ++j) {
+        mask[j] = vr[j] ? 1.f : 0.f;
+        valid += vr[j];
+        for (int64_t c = 0; c < e; ++c) kt[c][j] = kr[j * e + c];
+      }
+      if (valid == 0) continue;  // no valid key: 0
+      for (int64_t hh = 0; hh < h; ++hh) {
+        const float* qr = q + (row * h + hh) * e;
+        for (int64_t j = 0; j < m; ++j) score[j] = 0.f;
+        for (int64_t c = 0; c < e; ++c) {
+          const float qc = qr[c] * s;
+          for (int64_t j = 0; j < m; ++j) score[j] += qc * kt[c][j];
+        }
+        float best = -std::numeric_limits<float>::max();
+        for (int64_t j = 0; j < m; ++j) best = std::max(best, mask[j] > 0.f ? score[j] : best);
+        float sum = 0.f;
+        for (int64_t j = 0; j < m; ++j) {
+          score[j] = mask[j] * ExpNonPositive(std::min(score[j] - best, 0.f));
+          sum += score[j];
+        }
+        const float inv = 1.f / sum;
+        float* wr = wp + (row * h + hh) * m;
+        for (int64_t j = 0; j < m; ++j) wr[j] = score[j] * inv;
+        float* xr = x + (row * h + hh) * e;
+        for (int64_t c = 0; c < e; ++c) {
+          float acc = 0.f;
+          for (int64_t j = 0; j < m; ++j) acc += wr[j] * kt[c][j];
+          xr[c] = acc;
+        }
+      }
+    }
+  });
+}
+
+void BackwardRows(const float* k, const float* wp, const float* gp, float* dq, int64_t r,
+                  int64_t h, int64_t m, int64_t e, float s) {
+  at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
+    alignas(64) float kt[kMaxE][kMaxKeys];
+    alignas(64) float dw[kMaxKeys];
+    for (int64_t row = begin; row < end; ++row) {
+      const float* kr = k + row * m * e;
+      for (int64_t j = 0; j < m; ++j) {
+        for (int64_t c = 0; c < e; ++c) kt[c][j] = kr[j * e + c];
+      }
+      for (int64_t hh = 0; hh < h; ++hh) {
+        const float* wr = wp + (row * h + hh) * m;
+        const float* gr = gp + (row * h + hh) * e;
+        float* dr = dq + (row * h + hh) * e;
+        for (int64_t j = 0; j < m; ++j) dw[j] = 0.f;
+        for (int64_t c = 0; c < e; ++c) {
+          const float gc = gr[c];
+          for (int64_t j = 0; j < m; ++j) dw[j] += gc * kt[c][j];
+        }
+        float mean = 0.f;
+        for (int64_t j = 0; j < m; ++j) mean += wr[j] * dw[j];
+        for (int64_t j = 0; j < m; ++j) dw[j] = wr[j] * (dw[j] - mean) * s;
+        for (int64_t c = 0; c < e; ++c) {
+          float acc = 0.f;
+          for (int64_t j = 0; j < m; ++j) acc += dw[j] * kt[c][j];
+          dr[c] = acc;
+        }
+      }
+    }
+  });
+}
+
+class TokenAttentionFn : public torch::autograd::Function<TokenAttentionFn> {
+ public:
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& qk_in,
+                               const torch::Tensor& keys_in, const torch::Tensor& valid_in,
+                               double scale) {
+    RECORD_FUNCTION("skysep::TokenAttention", std::vector<c10::IValue>());
+    const auto qk = qk_in.contiguous();
+    const auto keys = keys_in.contiguous();
+    const auto valid = valid_in.contiguous();
+    const int64_t r = qk.size(0), h = qk.size(1), e = qk.size(2), m = keys.size(1);
+    auto xbar = torch::zeros({r, h, e}, qk.options());
+    auto w = torch::zeros({r, h, m}, qk.options());
+    const float* q = qk.data_ptr<float>();
+    const float* k = keys.data_ptr<float>();
+    const bool* v = valid.data_ptr<bool>();
+    float* x = xbar.data_ptr<float>();
+    float* wp = w.data_ptr<float>();
+    const float s = static_cast<float>(scale);
+    ForwardRows(q, k, v, x, wp, r, h, m, e, s);
+    ctx->save_for_backward({keys, w});
+    ctx->saved_data["scale"] = scale;
+    return xbar;
+  }
+
+  // dL/dw_m = g . k_m; dL/ds_m = w_m (dL/dw_m - sum_j w_j dL/dw_j); dL/dqk = scale sum_m dL/ds_m k_m.
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto& keys = saved[0];
+    const auto& w = saved[1];
+    const auto g = grads[0].contiguous();
+    const int64_t r = w.size(0), h = w.size(1), m = w.size(2), e = keys.size(2);
+    auto dqk = torch::zeros({r, h, e}, g.options());
+    const float* k = keys.data_ptr<float>();
+    const float* wp = w.data_ptr<float>();
+    const float* gp = g.data_ptr<float>();
+    float* dq = dqk.data_ptr<float>();
+    const float s = static_cast<float>(ctx->saved_data["scale"].toDouble());
+    BackwardRows(k, wp, gp, dq, r, h, m, e, s);
+    return {dqk, torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
+}  // namespace
+
+torch::Tensor TokenAttention(const torch::Tensor& qk, const torch::Tensor& keys,
+                             const torch::Tensor& valid, double scale) {
+  SKYSEP_CHECK(qk.dim() == 3 && keys.dim() == 3 && valid.dim() == 2 && qk.size(0) == keys.size(0) &&
+                   qk.size(2) == keys.size(2) && valid.size(0) == keys.size(0) &&
+                   valid.size(1) == keys.size(1),
+               "TokenAttention: shapes qk (R, H, E), keys (R, M, E), valid (R, M)");
+  SKYSEP_CHECK(keys.size(1) <= kMaxKeys && keys.size(2) <= kMaxE,
+               "TokenAttention: at most 256 keys of at most 8 values");
+  SKYSEP_CHECK(qk.scalar_type() == torch::kFloat && keys.scalar_type() == torch::kFloat &&
+                   valid.scalar_type() == torch::kBool,
+               "TokenAttention: fp32 qk and keys, bool valid");
+  return TokenAttentionFn::apply(qk, keys, valid, scale);
+}
+
+}  // namespace skysep::nets
