@@ -114,6 +114,7 @@ struct Flags {
   std::vector<std::string> precisions;  // empty: fp32, and bf16 when the CPU has it
   int threads = 0;
   int iterations = 3;
+  double min_seconds = 2;
   bool json = false;
 };
 
@@ -167,7 +168,7 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     for (pb::Architecture a : archs) {
       for (bool bf16 : precisions) {
         learner::UpdateBench bench(a, m, bf16, config.learner().batch_size());
-        const double ms = bench.MedianMs(f.iterations);
+        const double ms = bench.MedianMs(f.iterations, f.min_seconds);
         rows.push_back({a, m, bf16, ms, bench.rows()});
         std::fprintf(stderr, "bench: update %zu/%zu: %s %s %s %.1f ms\n", rows.size(), total,
                      nets::ArchitectureName(a), ModeName(m), bf16 ? "bf16" : "fp32", ms);
@@ -263,8 +264,8 @@ int RunBench(const CommonOptions& common, const Flags& f) {
   for (const auto& [bf16, g] : gflops) {
     std::cout << fmt::format("GEMM 2048x256 by 256x256, {}: {:.0f} GFLOP/s\n", bf16 ? "bf16" : "fp32", g);
   }
-  std::cout << fmt::format("\nSAC update, median of {} (ms; bound = the FNN update's GEMM FLOPs at "
-                           "the GEMM rate above)\n", f.iterations);
+  std::cout << fmt::format("\nSAC update, median of at least {} updates and {} s (ms; bound = the FNN "
+                           "update's GEMM FLOPs at the GEMM rate above)\n", f.iterations, f.min_seconds);
   std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10} {:>9}\n", "architecture", "batch",
                            "rows", "precision", "ms", "x bound");
   for (const auto& r : rows) {
@@ -312,8 +313,12 @@ void AddBenchCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::IsMember({"fp32", "bf16", "auto"}));
   cmd->add_option("--threads", f->threads, "LibTorch threads (default: runtime.torch_threads; 0 = all cores)")
       ->check(CLI::Range(0, 1024));
-  cmd->add_option("--iterations", f->iterations, "Timed updates per row (median reported)")
+  cmd->add_option("--iterations", f->iterations, "Timed updates per row at least (median reported)")
       ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--min-seconds", f->min_seconds,
+                  "Time each row for at least this long, up to 1,000 updates")
+      ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
   cmd->callback([ctx, common, f] {

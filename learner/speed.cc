@@ -92,10 +92,12 @@ UpdateBench::~UpdateBench() = default;
 
 void UpdateBench::Update() { impl_->sac->Update(impl_->batch); }
 
-double UpdateBench::MedianMs(int iterations) {
+double UpdateBench::MedianMs(int iterations, double min_seconds) {
   Update();
   std::vector<double> ms;
-  for (int k = 0; k < std::max(1, iterations); ++k) {
+  const double start = NowS();
+  while (static_cast<int>(ms.size()) < std::max(1, iterations) ||
+         (NowS() - start < min_seconds && ms.size() < 1000)) {
     const double t0 = NowS();
     Update();
     ms.push_back((NowS() - t0) * 1e3);

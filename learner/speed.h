@@ -33,8 +33,9 @@ class UpdateBench {
 
   // One update, untimed (allocator, Adam state).
   void Update();
-  // Median wall time of `iterations` updates after one warm-up, ms.
-  double MedianMs(int iterations);
+  // Median wall time of at least `iterations` updates, and of as many as fit in `min_seconds`
+  // (at most 1,000), after one warm-up; ms.
+  double MedianMs(int iterations, double min_seconds = 0);
   int64_t rows() const;
 
  private:

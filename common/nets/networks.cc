@@ -25,11 +25,13 @@ class AutocastOff {
   bool was_;
 };
 
-// Runs `l` in fp32 even inside a LowPrecisionScope: the small layers whose values feed the
-// losses, TD targets and log-densities (Q, mu, log sigma).
-torch::Tensor Fp32Linear(torch::nn::Linear& l, const torch::Tensor& x) {
+// x w^T + b in fp32 even inside a LowPrecisionScope (bf16 x: one fused kernel that reads it
+// directly): the output layers whose values feed the losses, TD targets and log-densities (Q, mu,
+// log sigma).
+torch::Tensor Fp32Linear(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b) {
+  if (x.scalar_type() == torch::kBFloat16) return Fp32HeadOfBf16(x, w, b);
   AutocastOff off;
-  return l->forward(x.to(torch::kFloat));
+  return torch::nn::functional::linear(x.to(torch::kFloat), w, b);
 }
 
 class FnnEncoder : public EncoderImpl {
@@ -213,13 +215,8 @@ ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, torch::Tensor())));
   h = torch::relu(fc2_->forward(h));
   // Both heads as one fp32 product: one fp32 copy of h instead of two under a LowPrecisionScope.
-  torch::Tensor heads;
-  {
-    AutocastOff off;
-    heads = torch::nn::functional::linear(h.to(torch::kFloat),
-                                          torch::cat({mu_->weight, log_std_->weight}),
-                                          torch::cat({mu_->bias, log_std_->bias}));
-  }
+  const auto heads = Fp32Linear(h, torch::cat({mu_->weight, log_std_->weight}),
+                                torch::cat({mu_->bias, log_std_->bias}));
   const auto mu = torch::tanh(heads.slice(1, 0, kActionDim));
   const auto log_std = -20.0 + 11.0 * (torch::tanh(heads.slice(1, kActionDim)) + 1.0);
   Output out;
@@ -252,7 +249,7 @@ CriticImpl::CriticImpl(const NetSpec& spec) {
 torch::Tensor CriticImpl::forward(const NetInput& in, const torch::Tensor& action) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, action)));
   h = torch::relu(fc2_->forward(h));
-  return Fp32Linear(out_, h);
+  return Fp32Linear(h, out_->weight, out_->bias);
 }
 
 torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,

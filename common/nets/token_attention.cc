@@ -163,7 +163,121 @@ class TokenAttentionFn : public torch::autograd::Function<TokenAttentionFn> {
   }
 };
 
+constexpr int64_t kMaxOut = 8, kMaxHidden = 4096;
+
+inline float FromBf16(uint16_t bits) {
+  const uint32_t u = static_cast<uint32_t>(bits) << 16;
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+// Round to nearest even, as c10::BFloat16 does; a NaN stays a NaN.
+inline uint16_t ToBf16(float f) {
+  if (f != f) return 0x7FC0;
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return static_cast<uint16_t>((u + ((u >> 16) & 1) + 0x7FFFu) >> 16);
+}
+
+class Fp32HeadFn : public torch::autograd::Function<Fp32HeadFn> {
+ public:
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& h_in,
+                               const torch::Tensor& w_in, const torch::Tensor& b_in) {
+    RECORD_FUNCTION("skysep::Fp32Head", std::vector<c10::IValue>());
+    const auto h = h_in.contiguous();
+    const auto w = w_in.contiguous();
+    const auto b = b_in.contiguous();
+    const int64_t r = h.size(0), n = h.size(1), o = w.size(0);
+    auto out = torch::empty({r, o}, w.options());
+    const auto* hp = reinterpret_cast<const uint16_t*>(h.data_ptr<at::BFloat16>());
+    const float* wp = w.data_ptr<float>();
+    const float* bp = b.data_ptr<float>();
+    float* op = out.data_ptr<float>();
+    at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
+      alignas(64) float hf[kMaxHidden];
+      for (int64_t row = begin; row < end; ++row) {
+        const uint16_t* hr = hp + row * n;
+        for (int64_t c = 0; c < n; ++c) hf[c] = FromBf16(hr[c]);
+        for (int64_t k = 0; k < o; ++k) {
+          const float* wk = wp + k * n;
+          float acc = 0.f;
+          for (int64_t c = 0; c < n; ++c) acc += hf[c] * wk[c];
+          op[row * o + k] = acc + bp[k];
+        }
+      }
+    });
+    ctx->save_for_backward({h, w});
+    return out;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto& h = saved[0];
+    const auto& w = saved[1];
+    const auto g = grads[0].contiguous();
+    const int64_t r = h.size(0), n = h.size(1), o = w.size(0);
+    const auto* hp = reinterpret_cast<const uint16_t*>(h.data_ptr<at::BFloat16>());
+    const float* wp = w.data_ptr<float>();
+    const float* gp = g.data_ptr<float>();
+    torch::Tensor dh, dw, db;
+    if (ctx->needs_input_grad(0)) {
+      dh = torch::empty({r, n}, h.options());
+      auto* dp = reinterpret_cast<uint16_t*>(dh.data_ptr<at::BFloat16>());
+      at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
+        alignas(64) float acc[kMaxHidden];
+        for (int64_t row = begin; row < end; ++row) {
+          for (int64_t c = 0; c < n; ++c) acc[c] = 0.f;
+          for (int64_t k = 0; k < o; ++k) {
+            const float gk = gp[row * o + k];
+            const float* wk = wp + k * n;
+            for (int64_t c = 0; c < n; ++c) acc[c] += gk * wk[c];
+          }
+          uint16_t* dr = dp + row * n;
+          for (int64_t c = 0; c < n; ++c) dr[c] = ToBf16(acc[c]);
+        }
+      });
+    }
+    if (ctx->needs_input_grad(1) || ctx->needs_input_grad(2)) {
+      // Per-chunk partial sums over rows, added up in chunk order (deterministic).
+      const int64_t chunks = (r + kGrain - 1) / kGrain;
+      auto partial = torch::zeros({chunks, o, n + 1}, w.options());
+      float* pp = partial.data_ptr<float>();
+      at::parallel_for(0, chunks, 1, [&](int64_t cb, int64_t ce) {
+        alignas(64) float hf[kMaxHidden];
+        for (int64_t chunk = cb; chunk < ce; ++chunk) {
+          float* acc = pp + chunk * o * (n + 1);
+          for (int64_t row = chunk * kGrain; row < std::min(r, (chunk + 1) * kGrain); ++row) {
+            const uint16_t* hr = hp + row * n;
+            for (int64_t c = 0; c < n; ++c) hf[c] = FromBf16(hr[c]);
+            for (int64_t k = 0; k < o; ++k) {
+              const float gk = gp[row * o + k];
+              float* ak = acc + k * (n + 1);
+              for (int64_t c = 0; c < n; ++c) ak[c] += gk * hf[c];
+              ak[n] += gk;
+            }
+          }
+        }
+      });
+      const auto total = partial.sum(0);  // (o, n + 1)
+      dw = total.slice(1, 0, n).contiguous();
+      db = total.select(1, n).contiguous();
+    }
+    return {dh, dw, db};
+  }
+};
+
 }  // namespace
+
+torch::Tensor Fp32HeadOfBf16(const torch::Tensor& h, const torch::Tensor& w, const torch::Tensor& b) {
+  SKYSEP_CHECK(h.dim() == 2 && w.dim() == 2 && b.dim() == 1 && h.size(1) == w.size(1) &&
+                   b.size(0) == w.size(0) && w.size(0) <= kMaxOut && h.size(1) <= kMaxHidden,
+               "Fp32HeadOfBf16: h (R, H), w (O, H), b (O), O <= 8, H <= 4096");
+  SKYSEP_CHECK(h.scalar_type() == torch::kBFloat16 && w.scalar_type() == torch::kFloat &&
+                   b.scalar_type() == torch::kFloat,
+               "Fp32HeadOfBf16: bf16 h, fp32 w and b");
+  return Fp32HeadFn::apply(h, w, b);
+}
 
 torch::Tensor TokenAttention(const torch::Tensor& qk, const torch::Tensor& keys,
                              const torch::Tensor& valid, double scale) {

@@ -14,7 +14,7 @@ for r in $(seq 1 "$rounds"); do
       --gtest_filter='LearnerMemoryTest.*' 2>&1 | grep -E "resident set:|OK \]|FAILED \]" |
       sed 's/^/  /' || true
     MALLOC_CONF="${confs[$name]}" "$root/build/bench/sac_bench" \
-      --benchmark_filter='BM_SacUpdate/(1|3)/0/1/|BM_SacUpdate/1/1/1/' 2>&1 | grep BM_ |
+      --benchmark_filter='BM_SacUpdate/(1|3)/0/1/0/|BM_SacUpdate/1/1/1/0/' 2>&1 | grep BM_ |
       awk '{print "  " $NF " " $(NF-1) ": " $2 " " $3}'
   done
 done

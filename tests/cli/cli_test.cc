@@ -41,7 +41,7 @@ TEST(CliTest, PrecisionIsAConfigField) {
 
 TEST(CliTest, BenchJsonHasUpdatesGemmAndProtocolHours) {
   const CommandResult r = RunSkysep(
-      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32 --iterations 1 "
+      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32 --iterations 1 --min-seconds 0 "
       "--threads 1 --json --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* key : {"\"updates\": [{\"architecture\": \"rel-fnn\", \"batch_mode\": \"agent_rows\", "

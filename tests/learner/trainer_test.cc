@@ -77,12 +77,38 @@ std::string StripWall(const std::string& csv) {
 }
 
 TEST_F(TrainerTest, SameSeedGivesTheSameRun) {
-  pb::Config a = TinyConfig(dir_.string(), pb::REL_FNN);
-  pb::Config b = a;
-  b.mutable_run()->set_run_id("tiny2");
-  InprocTrainer(a, (dir_ / "tiny").string(), false).Run(nullptr);
-  InprocTrainer(b, (dir_ / "tiny2").string(), false).Run(nullptr);
-  EXPECT_EQ(StripWall(Csv("tiny")), StripWall(Csv("tiny2")));
+  for (pb::Precision p : {pb::FP32, pb::BF16}) {
+    pb::Config a = TinyConfig(dir_.string(), pb::REL_FNN);
+    a.mutable_learner()->set_precision(p);
+    a.mutable_run()->set_run_id("same" + std::to_string(p));
+    pb::Config b = a;
+    b.mutable_run()->set_run_id("same" + std::to_string(p) + "b");
+    InprocTrainer(a, (dir_ / a.run().run_id()).string(), false).Run(nullptr);
+    InprocTrainer(b, (dir_ / b.run().run_id()).string(), false).Run(nullptr);
+    EXPECT_EQ(StripWall(Csv(a.run().run_id())), StripWall(Csv(b.run().run_id()))) << p;
+  }
+}
+
+TEST_F(TrainerTest, ResumeMayChangePrecision) {
+  pb::Config c = TinyConfig(dir_.string(), pb::REL_TRANSFORMER);
+  c.mutable_run()->set_episodes(2);
+  c.mutable_learner()->set_precision(pb::FP32);
+  const std::string run = (dir_ / "tiny").string();
+  InprocTrainer(c, run, false).Run(nullptr);
+  c.mutable_run()->set_episodes(4);
+  c.mutable_learner()->set_precision(pb::BF16);
+  InprocTrainer resumed(c, run, true);
+  EXPECT_TRUE(resumed.sac().precision().bf16);
+  resumed.Run(nullptr);
+  EXPECT_EQ(resumed.counters().episodes, 4);
+  for (const auto& p : resumed.sac().actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
+  // And back to fp32 from the bf16 run's checkpoint.
+  c.mutable_run()->set_episodes(6);  // two envs: episodes end in pairs
+  c.mutable_learner()->set_precision(pb::FP32);
+  InprocTrainer back(c, run, true);
+  EXPECT_FALSE(back.sac().precision().bf16);
+  back.Run(nullptr);
+  EXPECT_EQ(Lines(Csv("tiny")), 7);
 }
 
 TEST_F(TrainerTest, ResumeContinuesCountersAndNetworks) {

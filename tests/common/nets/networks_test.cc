@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "common/nets/precision.h"
+#include "common/nets/token_attention.h"
 #include "tests/common/nets/nets_test_util.h"
 #include "tests/common/sim/sim_test_util.h"
 
@@ -212,6 +213,45 @@ TEST(AttentionTest, EqualsProjectingEveryKeyWithTheSameGradients) {
     EXPECT_TRUE(torch::allclose(gg[i], ge[i], 1e-3, 1e-3)) << "input " << i << ": "
                                                            << (gg[i] - ge[i]).abs().max();
   }
+}
+
+TEST(Fp32HeadTest, MatchesAnFp32LinearOfTheBf16InputWithItsGradients) {
+  torch::manual_seed(4);
+  const int64_t r = 1500, n = 256, o = 4;  // more rows than one parallel chunk
+  const auto h = torch::randn({r, n}).to(torch::kBFloat16).requires_grad_(true);
+  const auto w = (torch::randn({o, n}) * 0.1).requires_grad_(true);
+  const auto b = torch::randn({o}, torch::requires_grad());
+  const auto got = Fp32HeadOfBf16(h, w, b);
+  ASSERT_EQ(got.scalar_type(), torch::kFloat);
+  const auto h32 = h.detach().to(torch::kFloat).requires_grad_(true);
+  const auto expected = torch::nn::functional::linear(h32, w, b);
+  EXPECT_TRUE(torch::allclose(got, expected, 1e-5, 1e-5)) << (got - expected).abs().max();
+  const auto probe = torch::randn({r, o});
+  const auto gg = torch::autograd::grad({(got * probe).sum()}, {h, w, b});
+  const auto ge = torch::autograd::grad({(expected * probe).sum()}, {h32, w, b});
+  EXPECT_EQ(gg[0].scalar_type(), torch::kBFloat16);
+  // h's gradient is the fp32 one rounded to bf16 (8 significant bits).
+  EXPECT_TRUE(torch::allclose(gg[0].to(torch::kFloat), ge[0], 8e-3, 1e-6))
+      << (gg[0].to(torch::kFloat) - ge[0]).abs().max();
+  EXPECT_TRUE(torch::allclose(gg[1], ge[1], 1e-4, 1e-3)) << (gg[1] - ge[1]).abs().max();
+  EXPECT_TRUE(torch::allclose(gg[2], ge[2], 1e-4, 1e-3)) << (gg[2] - ge[2]).abs().max();
+}
+
+TEST(FusedKernelsTest, PropagateNaN) {
+  auto h = torch::ones({3, 16}).to(torch::kBFloat16);
+  h[1][5] = std::nanf("");
+  const auto w = torch::ones({2, 16}, torch::requires_grad());
+  const auto out = Fp32HeadOfBf16(h, w, torch::zeros({2}));
+  EXPECT_FALSE(torch::isnan(out[0]).any().item<bool>());
+  EXPECT_TRUE(torch::isnan(out[1]).all().item<bool>());
+  AttentionInputs in;
+  in.keys = torch::randn({2, 3, 5});
+  in.valid = torch::ones({2, 3}, torch::kBool);
+  auto qin = torch::randn({2, 5});
+  qin[1][0] = std::nanf("");
+  const auto att = Attention(qin, torch::randn({15, 5}), torch::randn({15, 5}), torch::randn({15, 5}), in);
+  EXPECT_FALSE(torch::isnan(att[0]).any().item<bool>());
+  EXPECT_TRUE(torch::isnan(att[1]).all().item<bool>());
 }
 
 TEST(NetworksTest, PreparedInputsGiveTheSameOutputs) {
