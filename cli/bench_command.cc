@@ -16,7 +16,9 @@
 #include "common/sim/env.h"
 #include "common/sim/reference_policies.h"
 #include "common/torch_runtime.h"
+#include "learner/batch.h"
 #include "learner/speed.h"
+#include "replay/service.h"
 
 namespace skysep::cli {
 namespace {
@@ -31,6 +33,56 @@ class NullPublisher : public Publisher<M> {
  public:
   void Publish(const M&) override {}
 };
+
+// Keeps what it is given: the actor's step batches, for the replay table of BatchPathMs.
+template <class M>
+class KeepingPublisher : public Publisher<M> {
+ public:
+  void Publish(const M& m) override { kept.push_back(m); }
+  std::vector<M> kept;
+};
+
+// Milliseconds per update of the distributed runtime's batch path besides the update itself: the
+// replay service's uniform sample and its SampledBatch, the protobuf encoding and decoding that
+// DDS carries, and the learner's featurisation (BatchFromWire). In one process, on a table of
+// 400 joint steps from the actor's real code path.
+double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mode, double seconds) {
+  pb::Config config = base;
+  config.mutable_learner()->set_architecture(a);
+  KeepingPublisher<pb::StepBatch> steps;
+  NullPublisher<pb::EpisodeReport> episodes;
+  actor::ActorLoop loop(config, 0, &steps, &episodes);
+  while (static_cast<int>(steps.kept.size()) * config.actor().num_envs() < 400) loop.Step();
+  pb::ReplayConfig rc = config.replay();
+  rc.set_capacity_transitions(int64_t{1000} * config.env().num_aircraft());
+  rc.set_min_size_transitions(1);
+  rc.set_samples_per_insert(0);  // unthrottled
+  replay::RecordLimits limits;
+  limits.num_aircraft = config.env().num_aircraft();
+  limits.episode_steps = config.env().episode_steps();
+  replay::ReplayService service(rc, limits, 3);
+  for (const auto& b : steps.kept) service.InsertNow(b);
+  const sim::EnvParams params = sim::ResolveEnvParams(config.env());
+  const sim::Normalizer normalizer = sim::LoadNormalizer(config.env(), params);
+  const nets::Featurizer featurizer(a, params, normalizer);
+  const auto once = [&] {
+    const auto sampled = service.Sample(mode, config.learner().batch_size(), std::chrono::milliseconds(0));
+    if (!sampled) throw Error(ErrorCode::kInternal, "bench: the replay table gave no sample");
+    pb::SampledBatch decoded;
+    decoded.ParseFromString(sampled->SerializeAsString());
+    return learner::BatchFromWire(decoded, featurizer).batch.obs.rows();
+  };
+  once();
+  int64_t n = 0;
+  const double t0 = NowS();
+  double t = t0;
+  while (n < 3 || t - t0 < seconds) {
+    once();
+    ++n;
+    t = NowS();
+  }
+  return (t - t0) / static_cast<double>(n) * 1e3;
+}
 
 pb::Architecture ParseArchitecture(const std::string& name) {
   for (pb::Architecture a : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
@@ -162,6 +214,14 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     std::fprintf(stderr, "bench: actor step %s %.2f ms (%d envs)\n", nets::ArchitectureName(a),
                  actor_ms[a], config.actor().num_envs());
   }
+  std::map<std::pair<pb::Architecture, pb::BatchMode>, double> batch_ms;
+  for (pb::BatchMode m : modes) {
+    for (pb::Architecture a : archs) {
+      batch_ms[{a, m}] = BatchPathMs(config, a, m, 1.0);
+      std::fprintf(stderr, "bench: batch path %s %s %.1f ms (sample, encode, decode, featurise)\n",
+                   nets::ArchitectureName(a), ModeName(m), batch_ms[{a, m}]);
+    }
+  }
   std::vector<UpdateRow> rows;
   const size_t total = archs.size() * modes.size() * precisions.size();
   for (pb::BatchMode m : modes) {
@@ -185,9 +245,10 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     }
     return -1;
   };
-  // Hours per protocol and architecture: the learner's updates, and the actor steps that feed
-  // them (update_every_env_steps joint steps per update, num_envs per actor step) on the same
-  // cores; -1 where its batch mode was not measured.
+  // Hours per protocol and architecture: the learner's updates alone, and with what else each
+  // update needs on the same cores (the actor steps that feed it: update_every_env_steps joint
+  // steps, num_envs per actor step; and its batch path); absent where its batch mode was not
+  // measured.
   struct Estimate {
     double hours = -1, learner_hours = -1;
   };
@@ -201,7 +262,9 @@ int RunBench(const CommonOptions& common, const Flags& f) {
           std::max(1, p.config.actor().num_envs());
       Estimate e;
       e.learner_hours = p.updates() * ms / 3.6e6;
-      e.hours = p.updates() * (ms + actor_steps_per_update * actor_ms[a]) / 3.6e6;
+      e.hours = p.updates() *
+                (ms + actor_steps_per_update * actor_ms[a] +
+                 batch_ms[{a, p.config.learner().batch_mode()}]) / 3.6e6;
       estimates[p.name][a] = e;
     }
   }
@@ -223,7 +286,14 @@ int RunBench(const CommonOptions& common, const Flags& f) {
       out += fmt::format("{}\"{}\": {:.3f}", first ? "" : ", ", nets::ArchitectureName(a), ms);
       first = false;
     }
-    out += "}, \"updates\": [";
+    out += "}, \"batch_path_ms\": [";
+    first = true;
+    for (const auto& [key, ms] : batch_ms) {
+      out += fmt::format("{}{{\"architecture\": \"{}\", \"batch_mode\": \"{}\", \"ms\": {:.2f}}}",
+                         first ? "" : ", ", nets::ArchitectureName(key.first), ModeName(key.second), ms);
+      first = false;
+    }
+    out += "], \"updates\": [";
     first = true;
     for (const auto& r : rows) {
       const bool fnn = !nets::IsTransformer(r.architecture);
@@ -277,15 +347,19 @@ int RunBench(const CommonOptions& common, const Flags& f) {
   }
   std::cout << fmt::format("\nActor step ({} envs, one batched inference):", config.actor().num_envs());
   for (const auto& [a, ms] : actor_ms) std::cout << fmt::format(" {} {:.2f} ms", nets::ArchitectureName(a), ms);
-  std::cout << fmt::format("\n\nEstimated hours per method ({} updates; learner + actors on these "
-                           "cores, learner alone in brackets):\n", best ? "bf16" : "fp32");
+  std::cout << "\nBatch path per update (replay sample, encode, decode, featurise):";
+  for (const auto& [key, ms] : batch_ms) {
+    std::cout << fmt::format(" {} {} {:.1f} ms", nets::ArchitectureName(key.first), ModeName(key.second), ms);
+  }
+  std::cout << fmt::format("\n\nEstimated hours per method ({} updates; update + batch path + actor "
+                           "steps on these cores, the updates alone in brackets):\n", best ? "bf16" : "fp32");
   for (const auto& p : protocols) {
     std::cout << fmt::format("  {} ({} episodes, {} updates of {} {}):", p.name, p.config.run().episodes(),
                              p.updates(), p.config.learner().batch_size(),
                              ModeName(p.config.learner().batch_mode()));
     if (estimates[p.name].empty()) std::cout << " its batch mode was not measured";
     for (const auto& [a, e] : estimates[p.name]) {
-      std::cout << fmt::format(" {} {:.1f} h ({:.1f})", nets::ArchitectureName(a), e.hours, e.learner_hours);
+      std::cout << fmt::format(" {} {:.2f} h ({:.2f})", nets::ArchitectureName(a), e.hours, e.learner_hours);
     }
     std::cout << "\n";
   }

@@ -1,7 +1,7 @@
 """The relative FNN of the reduced protocol trained in fp32 and in bf16, side by side.
 
 Usage (from the repository root):
-  python3 docs/results/reduced-1000-bf16/plot.py
+  /usr/bin/python3 docs/results/reduced-1000-bf16/plot.py   # Debian's python3-matplotlib
 Reads docs/results/reduced-1000/runs/rel-fnn-s1/episodes.csv (fp32) and
 docs/results/reduced-1000-bf16/runs/rel-fnn-s1/episodes.csv (bf16); writes rel-fnn-fp32-vs-bf16.png
 beside this script and prints the best 100-episode averages (the report's convention: window k
