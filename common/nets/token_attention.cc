@@ -17,7 +17,9 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-constexpr int64_t kGrain = 512;  // rows per parallel chunk
+// Rows per parallel chunk: a 2048-row batch runs on one thread (waking a second costs more than
+// it saves there), 40,960 rows in 10 chunks.
+constexpr int64_t kGrain = 4096;
 
 // exp(x) for x <= 0 (softmax arguments after subtracting the maximum), relative error below
 // 2e-7 on [-87, 0] and 0 below: x = n ln 2 + f, exp(f) by a degree-6 polynomial on
@@ -41,16 +43,20 @@ inline float ExpNonPositive(float x) {
 }
 
 // The row loops. Each row's keys are transposed into a local (E, M) block so that every inner
-// loop runs over the M keys with unit stride and vectorises (this file is compiled with
-// reassociation allowed, common/nets/CMakeLists.txt). M <= kMaxKeys, E <= kMaxE.
+// loop runs over the keys with unit stride and vectorises (this file is compiled with
+// reassociation allowed, common/nets/CMakeLists.txt). MP > 0: the keys are padded to MP with
+// masked zeros, a trip count known at compile time (no loop remainders); MP = 0: m itself.
+// m <= kMaxKeys, e <= kMaxE.
 constexpr int64_t kMaxKeys = 256, kMaxE = 8;
 
+template <int MP>
 void ForwardRows(const float* q, const float* k, const bool* v, float* x, float* wp, int64_t r,
                  int64_t h, int64_t m, int64_t e, float s) {
+  const int64_t mp = MP > 0 ? MP : m;
   at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
-    alignas(64) float kt[kMaxE][kMaxKeys];
+    alignas(64) float kt[kMaxE][kMaxKeys] = {};
     alignas(64) float score[kMaxKeys];
-    alignas(64) float mask[kMaxKeys];
+    alignas(64) float mask[kMaxKeys] = {};
     for (int64_t row = begin; row < end; ++row) {
       const float* kr = k + row * m * e;
       const bool* vr = v + row * m;
@@ -63,25 +69,26 @@ void ForwardRows(const float* q, const float* k, const bool* v, float* x, float*
       if (valid == 0) continue;  // no valid key: 0
       for (int64_t hh = 0; hh < h; ++hh) {
         const float* qr = q + (row * h + hh) * e;
-        for (int64_t j = 0; j < m; ++j) score[j] = 0.f;
+        for (int64_t j = 0; j < mp; ++j) score[j] = 0.f;
         for (int64_t c = 0; c < e; ++c) {
           const float qc = qr[c] * s;
-          for (int64_t j = 0; j < m; ++j) score[j] += qc * kt[c][j];
+          for (int64_t j = 0; j < mp; ++j) score[j] += qc * kt[c][j];
         }
         float best = -std::numeric_limits<float>::max();
-        for (int64_t j = 0; j < m; ++j) best = std::max(best, mask[j] > 0.f ? score[j] : best);
+        for (int64_t j = 0; j < mp; ++j) best = std::max(best, mask[j] > 0.f ? score[j] : best);
         float sum = 0.f;
-        for (int64_t j = 0; j < m; ++j) {
+        for (int64_t j = 0; j < mp; ++j) {
           score[j] = mask[j] * ExpNonPositive(std::min(score[j] - best, 0.f));
           sum += score[j];
         }
         const float inv = 1.f / sum;
+        for (int64_t j = 0; j < mp; ++j) score[j] *= inv;
         float* wr = wp + (row * h + hh) * m;
-        for (int64_t j = 0; j < m; ++j) wr[j] = score[j] * inv;
+        for (int64_t j = 0; j < m; ++j) wr[j] = score[j];
         float* xr = x + (row * h + hh) * e;
         for (int64_t c = 0; c < e; ++c) {
           float acc = 0.f;
-          for (int64_t j = 0; j < m; ++j) acc += wr[j] * kt[c][j];
+          for (int64_t j = 0; j < mp; ++j) acc += score[j] * kt[c][j];
           xr[c] = acc;
         }
       }
@@ -89,10 +96,13 @@ void ForwardRows(const float* q, const float* k, const bool* v, float* x, float*
   });
 }
 
+template <int MP>
 void BackwardRows(const float* k, const float* wp, const float* gp, float* dq, int64_t r,
                   int64_t h, int64_t m, int64_t e, float s) {
+  const int64_t mp = MP > 0 ? MP : m;
   at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
-    alignas(64) float kt[kMaxE][kMaxKeys];
+    alignas(64) float kt[kMaxE][kMaxKeys] = {};
+    alignas(64) float wl[kMaxKeys] = {};
     alignas(64) float dw[kMaxKeys];
     for (int64_t row = begin; row < end; ++row) {
       const float* kr = k + row * m * e;
@@ -101,19 +111,20 @@ void BackwardRows(const float* k, const float* wp, const float* gp, float* dq, i
       }
       for (int64_t hh = 0; hh < h; ++hh) {
         const float* wr = wp + (row * h + hh) * m;
+        for (int64_t j = 0; j < m; ++j) wl[j] = wr[j];
         const float* gr = gp + (row * h + hh) * e;
         float* dr = dq + (row * h + hh) * e;
-        for (int64_t j = 0; j < m; ++j) dw[j] = 0.f;
+        for (int64_t j = 0; j < mp; ++j) dw[j] = 0.f;
         for (int64_t c = 0; c < e; ++c) {
           const float gc = gr[c];
-          for (int64_t j = 0; j < m; ++j) dw[j] += gc * kt[c][j];
+          for (int64_t j = 0; j < mp; ++j) dw[j] += gc * kt[c][j];
         }
         float mean = 0.f;
-        for (int64_t j = 0; j < m; ++j) mean += wr[j] * dw[j];
-        for (int64_t j = 0; j < m; ++j) dw[j] = wr[j] * (dw[j] - mean) * s;
+        for (int64_t j = 0; j < mp; ++j) mean += wl[j] * dw[j];
+        for (int64_t j = 0; j < mp; ++j) dw[j] = wl[j] * (dw[j] - mean) * s;
         for (int64_t c = 0; c < e; ++c) {
           float acc = 0.f;
-          for (int64_t j = 0; j < m; ++j) acc += dw[j] * kt[c][j];
+          for (int64_t j = 0; j < mp; ++j) acc += dw[j] * kt[c][j];
           dr[c] = acc;
         }
       }
@@ -139,7 +150,13 @@ class TokenAttentionFn : public torch::autograd::Function<TokenAttentionFn> {
     float* x = xbar.data_ptr<float>();
     float* wp = w.data_ptr<float>();
     const float s = static_cast<float>(scale);
-    ForwardRows(q, k, v, x, wp, r, h, m, e, s);
+    if (m <= 24) {
+      ForwardRows<24>(q, k, v, x, wp, r, h, m, e, s);
+    } else if (m <= 48) {
+      ForwardRows<48>(q, k, v, x, wp, r, h, m, e, s);
+    } else {
+      ForwardRows<0>(q, k, v, x, wp, r, h, m, e, s);
+    }
     ctx->save_for_backward({keys, w});
     ctx->saved_data["scale"] = scale;
     return xbar;
@@ -158,7 +175,13 @@ class TokenAttentionFn : public torch::autograd::Function<TokenAttentionFn> {
     const float* gp = g.data_ptr<float>();
     float* dq = dqk.data_ptr<float>();
     const float s = static_cast<float>(ctx->saved_data["scale"].toDouble());
-    BackwardRows(k, wp, gp, dq, r, h, m, e, s);
+    if (m <= 24) {
+      BackwardRows<24>(k, wp, gp, dq, r, h, m, e, s);
+    } else if (m <= 48) {
+      BackwardRows<48>(k, wp, gp, dq, r, h, m, e, s);
+    } else {
+      BackwardRows<0>(k, wp, gp, dq, r, h, m, e, s);
+    }
     return {dqk, torch::Tensor(), torch::Tensor(), torch::Tensor()};
   }
 };

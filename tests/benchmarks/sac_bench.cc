@@ -14,6 +14,7 @@
 
 #include "common/blas_env.h"
 #include "common/nets/networks.h"
+#include "common/nets/token_attention.h"
 #include "learner/speed.h"
 
 namespace skysep {
@@ -52,7 +53,30 @@ void BM_GemmBoundOfFnnUpdate(benchmark::State& state) {
   state.SetLabel(state.range(2) != 0 ? "bf16" : "fp32");
 }
 
+// The fused attention kernel alone at 40,960 rows x 20 keys x 5 values, 3 heads. Args: threads,
+// backward (0 or 1).
+void BM_TokenAttention(benchmark::State& state) {
+  torch::set_num_threads(static_cast<int>(state.range(0)));
+  const bool backward = state.range(1) != 0;
+  torch::manual_seed(1);
+  const auto keys = torch::randn({40960, 20, 5});
+  const auto valid = torch::rand({40960, 20}) > 0.05;
+  const auto qk = torch::randn({40960, 3, 5}, torch::requires_grad(backward));
+  for (auto _ : state) {
+    auto out = nets::TokenAttention(qk, keys, valid, 0.45);
+    if (backward) out.sum().backward();
+    benchmark::DoNotOptimize(out.data_ptr());
+  }
+  state.SetLabel(backward ? "forward + backward" : "forward");
+}
+
 void Register() {
+  for (int threads : {1, 2}) {
+    for (int backward : {0, 1}) {
+      benchmark::RegisterBenchmark("BM_TokenAttention", BM_TokenAttention)
+          ->Args({threads, backward})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1);
+    }
+  }
   for (int bf16 : {0, 1}) {
     for (int threads : {1, 2}) {
       benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
