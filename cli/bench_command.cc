@@ -1,5 +1,6 @@
 // skysep bench: this machine's simulator, actor and SAC update speed, the GEMM bound at each
 // precision, and what they imply for the reduced and the paper protocol.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -238,7 +239,12 @@ int RunBench(const CommonOptions& common, const Flags& f) {
 
   const std::vector<Protocol> protocols = {ParseProtocol("reduced", kReducedProtocol),
                                            ParseProtocol("paper", kPaperProtocol)};
-  const bool best = precisions.back();  // the precision a default run uses on this machine
+  // The estimates use the precision a run with this config would use here (learner.precision,
+  // auto by default), or the first one measured when that one was not.
+  const bool run_bf16 = nets::ResolvePrecision(config.learner().precision(), support).bf16;
+  const bool best = std::find(precisions.begin(), precisions.end(), run_bf16) != precisions.end()
+                        ? run_bf16
+                        : precisions.front();
   const auto update_ms = [&](pb::Architecture a, pb::BatchMode m) -> double {
     for (const auto& r : rows) {
       if (r.architecture == a && r.mode == m && r.bf16 == best) return r.ms;

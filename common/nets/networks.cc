@@ -214,7 +214,7 @@ ActorImpl::ActorImpl(const NetSpec& spec) : spec_(spec) {
 ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, torch::Tensor())));
   h = torch::relu(fc2_->forward(h));
-  // Both heads as one fp32 product: one fp32 copy of h instead of two under a LowPrecisionScope.
+  // Both heads as one fp32 product: one pass over h.
   const auto heads = Fp32Linear(h, torch::cat({mu_->weight, log_std_->weight}),
                                 torch::cat({mu_->bias, log_std_->bias}));
   const auto mu = torch::tanh(heads.slice(1, 0, kActionDim));

@@ -17,13 +17,14 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-// Rows per parallel chunk: a 2048-row batch runs on one thread (waking a second costs more than
-// it saves there), 40,960 rows in 10 chunks.
+// The smallest row range worth a second thread: a 2048-row batch runs on one (waking a second
+// costs more than it saves there). Also the chunk of Fp32Head's ordered weight-gradient sums.
 constexpr int64_t kGrain = 4096;
 
-// exp(x) for x <= 0 (softmax arguments after subtracting the maximum), relative error below
-// 2e-7 on [-87, 0] and 0 below: x = n ln 2 + f, exp(f) by a degree-6 polynomial on
-// |f| <= ln 2 / 2, 2^n through the exponent bits. Branch-free so that loops over it vectorise.
+// exp(x) for x <= 0 (softmax arguments after subtracting the maximum): x = n ln 2 + f, exp(f) by
+// a degree-6 polynomial on |f| <= ln 2 / 2, 2^n through the exponent bits; below -87 it gives
+// exp(-87) ~ 1.6e-38. Relative error at most 2.6e-7 on [-87, 0] (measured against std::exp on
+// 8.7 M points). Branch-free so that loops over it vectorise.
 inline float ExpNonPositive(float x) {
   x = std::max(x, -87.f);
   // Round to nearest for x <= 0 by truncation (vectorises without SSE4.1's round).

@@ -54,6 +54,14 @@ TEST(CliTest, BenchJsonHasUpdatesGemmAndProtocolHours) {
   EXPECT_NE(r.output.find("\"paper\": {}"), std::string::npos) << r.output;
 }
 
+TEST(CliTest, BenchEstimatesAtThePrecisionTheConfigRuns) {
+  const CommandResult r = RunSkysep(
+      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32,bf16 --iterations 1 "
+      "--min-seconds 0 --threads 1 --json --log-level warn --set learner.precision=fp32");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"protocol_precision\": \"fp32\""), std::string::npos) << r.output;
+}
+
 TEST(CliTest, BenchRefusesAnUnknownArchitecture) {
   const CommandResult r = RunSkysep("bench --architectures rel-fnn,big-cnn");
   EXPECT_EQ(r.exit_code, 2) << r.output;
