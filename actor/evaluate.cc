@@ -21,6 +21,7 @@ EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy, int episo
   };
   for (int e = 0; e < episodes; ++e) {
     env.Reset();
+    policy->BeginEpisode(env.scene());
     while (!env.done()) {
       policy->Act(env.scene(), env.kinematics(), actions);
       env.Step(actions);

@@ -50,12 +50,12 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd) {
 }
 
 pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch, const pb::Config* base) {
+                   bool uses_torch, const pb::Config* base, bool training) {
   log::SetupLogging(log::ParseLevel(o.log_level), o.log_file);
   std::vector<std::string> overrides = o.overrides;
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   pb::Config config = BuildConfig(o.config_file, overrides, base);
-  ValidateConfig(config);
+  ValidateConfig(config, training ? ConfigScope::kTraining : ConfigScope::kSimulation);
   if (uses_torch) {
     const int threads = SetTorchThreads(config.runtime().torch_threads());
     const std::string core = BlasCoreName();
@@ -90,6 +90,7 @@ int Main(int argc, char** argv) {
   AddRuntimeCommands(&app, &ctx);
   AddMonitorCommand(&app, &ctx);
   AddEvalCommand(&app, &ctx);
+  AddSweepCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
   AddExperimentCommands(&app, &ctx);

@@ -98,7 +98,7 @@ const char* ModeName(pb::BatchMode m) { return m == pb::JOINT_STEPS ? "joint_ste
 // Agent-steps/s of one env stepping with random actions (step, reward, metrics), one core.
 double SimAgentStepsPerS(const sim::EnvParams& params, double seconds) {
   sim::Env env(params, 1);
-  auto policy = sim::MakeReferencePolicy("random", 2);
+  auto policy = sim::MakeReferencePolicy("random", 2, params);
   std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
   int64_t steps = 0;
   const double t0 = NowS();

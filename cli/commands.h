@@ -32,8 +32,9 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd);
 // Sets up logging, builds the config (`base` or the defaults, then the file, --set, then
 // `extra` overrides from command-specific flags), validates it and, when `uses_torch`,
 // applies LibTorch settings.
+// Simulation commands pass `training = false`: they validate only run, runtime and env.
 pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch, const pb::Config* base = nullptr);
+                   bool uses_torch, const pb::Config* base = nullptr, bool training = true);
 
 // Shortcut flags of the simulator commands; each becomes an env/run override.
 struct SimFlags {
@@ -49,6 +50,7 @@ uint64_t PolicySeed(uint64_t seed);
 
 void AddConfigCommand(CLI::App* app, CommandContext* ctx);
 void AddEvalCommand(CLI::App* app, CommandContext* ctx);
+void AddSweepCommand(CLI::App* app, CommandContext* ctx);
 void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);

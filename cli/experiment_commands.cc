@@ -6,11 +6,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "actor/evaluate.h"
 #include "cli/commands.h"
+#include "cli/evaluation.h"
 #include "cli/report.h"
+#include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -53,21 +56,93 @@ int64_t EpisodesLogged(const fs::path& csv) {
 
 struct ExperimentFlags {
   std::string methods = "abs-fnn,rel-fnn,abs-transformer,rel-transformer";
-  std::string references = "no-drift,random";
+  std::string references = "no-drift,random,mvp";
   std::string profile;
   int64_t episodes = 0;
   std::vector<uint64_t> seeds = {1};
   std::string out;
   std::string transport = "dds";
   int actors = 1;
+  int heldout_episodes = 500;
+  uint64_t heldout_seed = 1000;
 };
+
+struct PlanItem {
+  std::string name;
+  bool reference;
+  uint64_t seed;
+  std::string run_id() const { return name + "-s" + std::to_string(seed); }
+};
+
+void WriteText(const fs::path& path, const std::string& text) { WriteFileAtomic(path.string(), text); }
+
+// Every finished run's final policy (deterministic) and the references on one held-out
+// scenario set, paired against the first reference (MVP when it is one): out/heldout/.
+// Skipped when heldout/ is newer than every checkpoint and lists the same policies.
+void RunHeldout(const CommonOptions& common, const ExperimentFlags& f,
+                const std::vector<PlanItem>& plan, const std::set<std::string>& finished) {
+  auto logger = log::Get("experiment");
+  std::vector<PolicySpec> specs;
+  std::vector<std::string> refs;
+  for (const auto& it : plan) {
+    if (it.reference && std::find(refs.begin(), refs.end(), it.name) == refs.end()) refs.push_back(it.name);
+  }
+  std::stable_partition(refs.begin(), refs.end(), [](const std::string& r) { return r.rfind("mvp", 0) == 0; });
+  for (const auto& r : refs) specs.push_back(ParsePolicy(r));
+  const fs::path dir = fs::path(f.out) / "heldout";
+  const fs::path json = dir / "heldout.json";
+  fs::file_time_type newest = fs::file_time_type::min();  // not {}: the file clock's epoch is in 2174
+  for (const auto& it : plan) {
+    if (it.reference || !finished.count(it.run_id())) continue;
+    const fs::path ckpt = fs::path(f.out) / it.run_id() / learner::kCheckpointFile;
+    if (!fs::exists(ckpt)) continue;
+    PolicySpec spec = ParsePolicy("checkpoint:" + ckpt.string());
+    spec.display = it.run_id();
+    specs.push_back(std::move(spec));
+    newest = std::max(newest, fs::last_write_time(ckpt));
+  }
+  if (specs.size() < 2) return;
+  std::string listing;
+  for (const auto& s : specs) listing += PolicyLabel(s, true) + "\n";
+  if (fs::exists(json) && fs::last_write_time(json) >= newest && fs::exists(dir / "policies.txt")) {
+    std::ifstream in(dir / "policies.txt");
+    const std::string old((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (old == listing) {
+      logger->info("held-out comparison up to date in {}", dir.string());
+      return;
+    }
+    logger->debug("held-out policies changed: was\n{}now\n{}", old, listing);
+  } else {
+    logger->debug("held-out comparison missing or older than a checkpoint");
+  }
+  std::vector<std::string> extra = {"run.seed=" + std::to_string(f.heldout_seed)};
+  if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
+  const pb::Config config = Prepare(common, extra, /*uses_torch=*/true, nullptr, /*training=*/false);
+  ScenarioSet set;
+  set.params = sim::ResolveEnvParams(config.env());
+  set.seed = f.heldout_seed;
+  set.episodes = f.heldout_episodes;
+  logger->info("held-out comparison of {} policies on {}", specs.size(), set.Describe());
+  const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, /*deterministic=*/true, "experiment");
+  fs::create_directories(dir);
+  WriteText(json, EvalJson(set, runs));
+  WriteText(dir / "heldout.md",
+            "# Held-out comparison\n\nEach run's final checkpoint (deterministic: the mean action) "
+            "and the reference policies on the same scenarios, never seen in training (scenario "
+            "set: " + set.Describe() + "). Paired differences against P1 with 95 % paired t "
+            "intervals over scenarios; measures in docs/simulator.md.\n\n```\n" +
+            EvalTable(set, runs) + "```\n");
+  WriteText(dir / "heldout.csv", HeldoutCsv(runs));
+  WriteText(dir / "policies.txt", listing);
+  logger->info("held-out comparison in {}: heldout.md, heldout.json, heldout.csv", dir.string());
+}
 
 // A reference policy's episodes, logged as a training run's are (episodes.csv, config.txtpb).
 void RunReference(const pb::Config& config, const std::string& policy_name, const fs::path& dir) {
   fs::create_directories(dir);
   const sim::EnvParams params = sim::ResolveEnvParams(config.env());
   const uint64_t seed = config.run().seed();
-  auto policy = sim::MakeReferencePolicy(policy_name, PolicySeed(seed));
+  auto policy = sim::MakeReferencePolicy(policy_name, PolicySeed(seed), params);
   auto logger = log::Get("experiment");
   const auto started = Clock::now();
   const actor::EvalResult r = actor::Evaluate(
@@ -95,7 +170,7 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   const std::vector<std::string> methods = SplitCommas(f.methods);
   const std::vector<std::string> references = SplitCommas(f.references);
   static const std::vector<std::string> kMethods = {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"};
-  static const std::vector<std::string> kReferences = {"no-drift", "random"};
+
   for (const auto& m : methods) {
     if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end()) {
       throw Error(ErrorCode::kInvalidArgument,
@@ -103,20 +178,17 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     }
   }
   for (const auto& r : references) {
-    if (std::find(kReferences.begin(), kReferences.end(), r) == kReferences.end()) {
-      throw Error(ErrorCode::kInvalidArgument, "--references: '" + r + "' is not one of no-drift, random");
+    if (!sim::IsReferencePolicy(r)) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--references: '" + r + "' is not one of no-drift, random, mvp, mvp:SECONDS");
     }
+    if (r.rfind("mvp:", 0) == 0) sim::MakeReferencePolicy(r, 1, sim::EnvParams());  // checks S
   }
   if (methods.empty() && references.empty()) {
     throw Error(ErrorCode::kInvalidArgument, "--methods and --references are both empty: nothing to run");
   }
   fs::create_directories(f.out);
-  struct Item {
-    std::string name;
-    bool reference;
-    uint64_t seed;
-  };
-  std::vector<Item> plan;
+  std::vector<PlanItem> plan;
   for (uint64_t s : f.seeds) {
     for (const auto& r : references) plan.push_back({r, true, s});
     for (const auto& m : methods) plan.push_back({m, false, s});
@@ -126,9 +198,10 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   const auto started = Clock::now();
   int done_now = 0;
   std::vector<std::string> failed;
+  std::set<std::string> finished;
   for (size_t k = 0; k < plan.size(); ++k) {
-    const Item& it = plan[k];
-    const std::string run_id = it.name + "-s" + std::to_string(it.seed);
+    const PlanItem& it = plan[k];
+    const std::string run_id = it.run_id();
     const fs::path dir = fs::path(f.out) / run_id;
     std::vector<std::string> extra = {"run.out_dir=" + f.out, "run.run_id=" + run_id,
                                       "run.seed=" + std::to_string(it.seed),
@@ -141,6 +214,7 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     const int64_t have = EpisodesLogged(dir / "episodes.csv");
     const std::string head = fmt::format("[{}/{}] {}", k + 1, plan.size(), run_id);
     if (have >= want) {
+      finished.insert(run_id);
       logger->info("{}: done ({} episodes), skipped", head, have);
       continue;
     }
@@ -171,9 +245,11 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
       return 130;
     }
     ++done_now;
+    finished.insert(run_id);
     const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
     logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now, elapsed);
   }
+  if (f.heldout_episodes > 0) RunHeldout(common, f, plan, finished);
   if (!failed.empty()) {
     logger->error("{} of {} runs failed: {}; run the same command again to resume them",
                   failed.size(), plan.size(), fmt::join(failed, ", "));
@@ -192,7 +268,7 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
   for (const auto& r : runs) {
     md += fmt::format("| {} | {} | {} | `{}` |\n", r.method, r.seed, r.reward.size(), r.dir);
   }
-  const std::string table_md = MarkdownTables(runs, window);
+  const std::string table_md = MarkdownTables(runs, window) + HeldoutMarkdown(dirs);
   md += "\n" + table_md;
   const std::string tables = out + "/tables.md";
   {
@@ -238,6 +314,13 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
         ->capture_default_str();
     cmd->add_option("--actors", f->actors, "Actor processes per run (dds)")
         ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    cmd->add_option("--heldout-episodes", f->heldout_episodes,
+                    "Scenarios of the held-out comparison of the final policies (0: none)")
+        ->check(CLI::Range(0, 1000000))
+        ->capture_default_str();
+    cmd->add_option("--heldout-seed", f->heldout_seed,
+                    "Seed of the held-out scenario set (keep it apart from the training seeds)")
         ->capture_default_str();
     cmd->callback([ctx, common, f] {
       ctx->action = [common, f] { return RunExperiment(*common, *f); };

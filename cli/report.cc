@@ -16,11 +16,20 @@
 #include "common/error.h"
 #include "common/nets/networks.h"
 #include "common/sim/metrics.h"
+#include "common/stats.h"
 
 namespace skysep::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string c;
+  while (std::getline(ss, c, ',')) cells.push_back(c);
+  return cells;
+}
 
 // Reads the reward, intrusions and drift_deg columns of an episodes.csv (by header name).
 void ReadEpisodes(const fs::path& csv, RunSeries* run) {
@@ -41,14 +50,15 @@ void ReadEpisodes(const fs::path& csv, RunSeries* run) {
     return static_cast<size_t>(it - header.begin());
   };
   const size_t cr = col("reward"), ci = col("intrusions"), cd = col("drift_deg");
+  const auto wall_it = std::find(header.begin(), header.end(), "wall_s");
+  const bool has_wall = wall_it != header.end();
+  const size_t cw = static_cast<size_t>(wall_it - header.begin());
+  double last_wall = -1;
   int line_no = 1;
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
+    const std::vector<std::string> cells = SplitCsv(line);
     const auto num = [&](size_t k) {
       char* end = nullptr;
       const double v = k < cells.size() ? std::strtod(cells[k].c_str(), &end) : NAN;
@@ -62,6 +72,11 @@ void ReadEpisodes(const fs::path& csv, RunSeries* run) {
     run->reward.push_back(num(cr));
     run->intrusions.push_back(num(ci));
     run->drift_deg.push_back(num(cd));
+    if (has_wall) {  // wall_s counts from the process start: it drops where a run resumed
+      const double w = num(cw);
+      if (w < last_wall) run->resumes.push_back(static_cast<int64_t>(run->reward.size()) - 1);
+      last_wall = w;
+    }
   }
 }
 
@@ -85,7 +100,7 @@ RunSeries LoadRun(const fs::path& dir) {
 // Known methods first in the paper's order, then the rest by name.
 int Rank(const std::string& m) {
   static const std::vector<std::string> order = {"abs-fnn", "rel-fnn", "abs-transformer",
-                                                 "rel-transformer", "no-drift", "random"};
+                                                 "rel-transformer", "no-drift", "random", "mvp"};
   const auto it = std::find(order.begin(), order.end(), m);
   return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
 }
@@ -153,6 +168,11 @@ std::vector<TableEntry> Table(const std::vector<RunSeries>& runs, Measure measur
     if (e.seeds > 0) {
       std::tie(e.value_mean, e.value_sd) = MeanSd(values);
       std::tie(e.episode_mean, e.episode_sd) = MeanSd(episodes);
+      const MeanInterval vi = TInterval(values), ei = TInterval(episodes);
+      e.value_low = vi.low;
+      e.value_high = vi.high;
+      e.episode_low = ei.low;
+      e.episode_high = ei.high;
     }
     out.push_back(e);
   }
@@ -176,7 +196,8 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
     for (const auto& r : rows) several = several || r.seeds > 1;
     md += fmt::format("### {}\n\nThe {} {}-episode rolling average and the episode where its window "
                       "starts (0-based, the paper's convention){}.\n\n",
-                      s.title, s.best, window, several ? "; mean ± standard deviation over seeds" : "");
+                      s.title, s.best, window, several ? "; with several seeds, the mean over seeds and its 95 % t interval "
+                                          "[low, high]" : "");
     md += "| method | best rolling average | episode | seeds | episodes per run |\n|---|---|---|---|---|\n";
     for (const auto& r : rows) {
       if (r.seeds == 0) {
@@ -184,9 +205,82 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
       } else if (r.seeds == 1) {
         md += fmt::format("| {} | {:.4f} | {:.0f} | 1 | {} |\n", r.method, r.value_mean, r.episode_mean, r.episodes);
       } else {
-        md += fmt::format("| {} | {:.4f} ± {:.4f} | {:.0f} ± {:.0f} | {} | {} |\n", r.method,
-                          r.value_mean, r.value_sd, r.episode_mean, r.episode_sd, r.seeds, r.episodes);
+        md += fmt::format("| {} | {:.4f} [{:.4f}, {:.4f}] | {:.0f} [{:.0f}, {:.0f}] | {} | {} |\n",
+                          r.method, r.value_mean, r.value_low, r.value_high, r.episode_mean,
+                          r.episode_low, r.episode_high, r.seeds, r.episodes);
       }
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
+  static const std::vector<std::pair<std::string, std::string>> kShown = {
+      {"reward", "reward"},
+      {"intrusions", "intrusions"},
+      {"drift_deg", "drift (deg)"},
+      {"los_per_aircraft_hour", "LoS / aircraft-hour"},
+      {"min_separation_frac", "min sep (x S)"},
+      {"intrusion_free_share", "no-intrusion share"},
+      {"extra_path_pct", "extra path %"}};
+  std::string md;
+  for (const std::string& d : dirs) {
+    const fs::path csv = fs::path(d) / "heldout" / "heldout.csv";
+    if (!fs::exists(csv)) continue;
+    // method -> measure -> one mean per seed (policies in file order)
+    std::vector<std::string> order;
+    std::map<std::string, std::map<std::string, std::vector<double>>> values;
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    if (line.rfind("policy,measure,mean", 0) != 0) {
+      throw Error(ErrorCode::kInvalidArgument, csv.string() + ": not a held-out table (header '" + line + "')");
+    }
+    int line_no = 1;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line.empty()) continue;
+      const std::vector<std::string> cells = SplitCsv(line);
+      char* end = nullptr;
+      const double v = cells.size() >= 3 ? std::strtod(cells[2].c_str(), &end) : NAN;
+      if (cells.size() < 3 || end == cells[2].c_str()) {
+        throw Error(ErrorCode::kInvalidArgument, fmt::format("{}:{}: malformed row", csv.string(), line_no));
+      }
+      std::string method = cells[0];
+      const size_t s = method.rfind("-s");
+      if (s != std::string::npos && s + 2 < method.size() &&
+          method.find_first_not_of("0123456789", s + 2) == std::string::npos) {
+        method = method.substr(0, s);
+      }
+      if (!values.count(method)) order.push_back(method);
+      values[method][cells[1]].push_back(v);
+    }
+    md += fmt::format("### Held-out comparison: `{}`\n\nEach run's final checkpoint, acting "
+                      "deterministically, and the reference policies on one scenario set no run "
+                      "trained on (`heldout/heldout.md` names it and gives every policy's paired "
+                      "differences against the first, with 95 % intervals over scenarios). Here: "
+                      "per method, the mean over its seeds; with several seeds, the 95 % t "
+                      "interval over seeds in brackets.\n\n| policy | runs |",
+                      d);
+    for (const auto& [key, label] : kShown) md += " " + label + " |";
+    md += "\n|---|---|";
+    for (size_t i = 0; i < kShown.size(); ++i) md += "---|";
+    md += "\n";
+    for (const auto& m : order) {
+      const auto& per = values[m];
+      const size_t seeds = per.count("reward") ? per.at("reward").size() : 0;
+      md += fmt::format("| {} | {} |", m, seeds);  // references: one run
+      for (const auto& [key, label] : kShown) {
+        if (!per.count(key)) {
+          md += " n/a |";
+          continue;
+        }
+        const MeanInterval t = TInterval(per.at(key));
+        md += t.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", t.mean, t.low, t.high)
+                      : fmt::format(" {:.3f} |", t.mean);
+      }
+      md += "\n";
     }
     md += "\n";
   }
@@ -195,32 +289,36 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
 
 void WriteCurvesCsv(const std::vector<RunSeries>& runs, const std::string& path) {
   std::ofstream out(path, std::ios::trunc);
-  out << "method,seed,episode,reward,intrusions,drift_deg\n";
+  out << "method,seed,episode,reward,intrusions,drift_deg,resumed\n";
   for (const auto& r : runs) {
     for (size_t i = 0; i < r.reward.size(); ++i) {
-      out << fmt::format("{},{},{},{:.6g},{:.6g},{:.6g}\n", r.method, r.seed, i + 1, r.reward[i],
-                         r.intrusions[i], r.drift_deg[i]);
+      const bool resumed =
+          std::find(r.resumes.begin(), r.resumes.end(), static_cast<int64_t>(i)) != r.resumes.end();
+      out << fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{}\n", r.method, r.seed, i + 1, r.reward[i],
+                         r.intrusions[i], r.drift_deg[i], resumed ? 1 : 0);
     }
   }
   out.flush();
   if (!out) throw Error(ErrorCode::kIo, "cannot write '" + path + "'");
 }
 
-void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int window) {
+void RunPlotScript(const char* script_text, const std::string& name,
+                   const std::vector<std::string>& args, const std::string& out_dir) {
   std::string python = "python3";
   if (const char* p = std::getenv("SKYSEP_PYTHON")) {
     python = p;
   } else if (fs::exists("/usr/bin/python3")) {
     python = "/usr/bin/python3";
   }
-  const std::string script = out_dir + "/.plot_report.py";
+  const std::string script = out_dir + "/." + name + ".py";
   {
     std::ofstream s(script, std::ios::trunc);
-    s << kReportPlotsPy;
+    s << script_text;
     if (!s) throw Error(ErrorCode::kIo, "cannot write '" + script + "'");
   }
-  const std::string cmd = fmt::format("'{}' '{}' '{}' '{}' {} 2>&1", python, script, curves_csv,
-                                      out_dir, window);
+  std::string cmd = fmt::format("'{}' '{}'", python, script);
+  for (const auto& a : args) cmd += " '" + a + "'";
+  cmd += " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) throw Error(ErrorCode::kUnavailable, "cannot start " + python);
   std::string out;
@@ -235,6 +333,10 @@ void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int 
                             "python3-matplotlib; set SKYSEP_PYTHON to use another python):\n{}",
                             python, out));
   }
+}
+
+void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int window) {
+  RunPlotScript(kReportPlotsPy, "plot_report", {curves_csv, out_dir, std::to_string(window)}, out_dir);
 }
 
 }  // namespace skysep::cli

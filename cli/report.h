@@ -14,6 +14,7 @@ struct RunSeries {
   std::string method;  // abs-fnn ... rel-transformer, or a reference policy (no-drift, random)
   uint64_t seed = 0;
   std::vector<double> reward, intrusions, drift_deg;
+  std::vector<int64_t> resumes;  // 0-based episodes where a resumed piece starts (wall_s drops)
 };
 
 // Every run under `dirs`: a directory with episodes.csv is one run; otherwise its immediate
@@ -33,6 +34,9 @@ struct TableEntry {
   double value_sd = 0;    // sample standard deviation over seeds (0 for one seed)
   double episode_mean = 0;
   double episode_sd = 0;
+  // 95 % t intervals over seeds of the mean best value and episode (the mean itself for 1 seed)
+  double value_low = 0, value_high = 0;
+  double episode_low = 0, episode_high = 0;
 };
 enum class Measure { kReward, kIntrusions, kDrift };
 std::vector<TableEntry> Table(const std::vector<RunSeries>& runs, Measure measure, int window);
@@ -40,7 +44,14 @@ std::vector<TableEntry> Table(const std::vector<RunSeries>& runs, Measure measur
 // Tables VI, VII and VIII as one Markdown document.
 std::string MarkdownTables(const std::vector<RunSeries>& runs, int window);
 
-// method,seed,episode,reward,intrusions,drift_deg: the input of the plotting script.
+// The held-out comparison of the experiment directories among `dirs` that have one
+// (heldout/heldout.csv, written by `experiment`): per method, each measure's mean over its seeds'
+// final policies with a 95 % t interval over seeds. Empty when no directory has one; throws
+// Error(kInvalidArgument) naming the file when it is malformed.
+std::string HeldoutMarkdown(const std::vector<std::string>& dirs);
+
+// method,seed,episode,reward,intrusions,drift_deg,resumed: the input of the plotting script
+// (resumed is 1 on the first episode of a resumed piece).
 void WriteCurvesCsv(const std::vector<RunSeries>& runs, const std::string& path);
 
 // Runs the built-in plotting script on `curves_csv`, writing fig6_reward.png,
@@ -48,5 +59,10 @@ void WriteCurvesCsv(const std::vector<RunSeries>& runs, const std::string& path)
 // /usr/bin/python3, else python3 on PATH; throws Error(kUnavailable) naming python3-matplotlib
 // when it cannot plot.
 void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int window);
+
+// Writes `script_text` to out_dir/.NAME.py, runs it with `args` on the python above and
+// removes it; throws Error(kUnavailable) with python's output when it fails.
+void RunPlotScript(const char* script_text, const std::string& name,
+                   const std::vector<std::string>& args, const std::string& out_dir);
 
 }  // namespace skysep::cli

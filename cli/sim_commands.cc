@@ -46,17 +46,18 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_option("--steps", f->steps, "Also draw the trajectories of this many steps")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  cmd->add_option("--policy", f->policy, "Policy for the trajectories: no-drift or random")
+  cmd->add_option("--policy", f->policy, "Policy for the trajectories: no-drift, random, mvp or mvp:SECONDS")
       ->capture_default_str();
   cmd->add_option("--out", f->out, "Output file, .png or .svg")->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
-      const pb::Config config = Prepare(*common, f->Overrides(), false);
+      const pb::Config config = Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
-      auto policy = sim::MakeReferencePolicy(f->policy, PolicySeed(seed));
+      auto policy = sim::MakeReferencePolicy(f->policy, PolicySeed(seed), params);
       sim::Env env(params, sim::EnvSeed(seed, 0, 0));
       env.Reset();
+      policy->BeginEpisode(env.scene());
       const sim::Scene initial = env.scene();
       std::vector<sim::Scene> trajectory;
       std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
@@ -96,7 +97,7 @@ void AddNormstatsCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_option("--out", f->out, "Output file (NormStats text format)")->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
-      const pb::Config config = Prepare(*common, f->Overrides(), false);
+      const pb::Config config = Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
       sim::RandomPolicy policy(PolicySeed(seed));

@@ -7,11 +7,15 @@
 
 namespace skysep::cli {
 
-void ValidateConfig(const pb::Config& c) {
+void ValidateConfig(const pb::Config& c, ConfigScope scope) {
   ConfigErrors errors;
   ValidateRunConfig(c.run(), &errors);
   ValidateRuntimeConfig(c.runtime(), &errors);
   sim::ValidateEnvConfig(c.env(), &errors);
+  if (scope == ConfigScope::kSimulation) {
+    errors.ThrowIfAny();
+    return;
+  }
   actor::ValidateActorConfig(c.actor(), &errors);
   replay::ValidateReplayConfig(c.replay(), &errors);
   learner::ValidateLearnerConfig(c.learner(), &errors);

@@ -5,8 +5,13 @@
 
 namespace skysep::cli {
 
-// Throws Error(kInvalidArgument) listing every violated rule.
-void ValidateConfig(const pb::Config& config);
+// Which sections a command uses, and so validates: simulation commands (eval, render,
+// normstats, sweep) use run, runtime and env; training uses every section and the rules that
+// span them.
+enum class ConfigScope { kSimulation, kTraining };
+
+// Throws Error(kInvalidArgument) listing every violated rule of the sections in `scope`.
+void ValidateConfig(const pb::Config& config, ConfigScope scope = ConfigScope::kTraining);
 
 // Defaults, then the file (when not empty), then each `--set` in order, then the profile's
 // values for env fields still unset; not yet validated.

@@ -3,7 +3,7 @@ file(READ ${PROJECT_SOURCE_DIR}/deploy/dds/loopback.xml SKYSEP_LOOPBACK_XML)
 configure_file(dds_loopback_xml.h.in ${PROJECT_BINARY_DIR}/common/dds_loopback_xml.h @ONLY)
 
 skysep_library(NAME common
-  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc
+  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})
 
 skysep_library(NAME dds

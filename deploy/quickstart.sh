@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets skysep up on a fresh Debian 12 machine and runs the main job: a short single-process
 # training of the relative-state FNN (paper profile, 20 aircraft), then an evaluation of the
-# trained policy against the no-drift reference on the same scenarios. About 5 minutes on 2
+# trained policy against the MVP and no-drift references on the same scenarios. About 5 minutes on 2
 # cores. Works from any directory; extra arguments go to `skysep train`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,8 +17,7 @@ echo "quickstart: training rel-fnn for 200 episodes into $out/$run (Ctrl-C stops
   --set run.out_dir="$out" --set learner.batch_mode=agent_rows \
   --set replay.min_size_transitions=8192 "$@"
 echo
-echo "quickstart: the trained policy and the no-drift reference on 100 new scenarios (seed 7):"
-"$skysep" eval --policy "checkpoint:$out/$run" --episodes 100 --seed 7 | tee "$out/$run/eval-trained.txt"
-"$skysep" eval --policy no-drift --episodes 100 --seed 7 | tee "$out/$run/eval-no-drift.txt"
+echo "quickstart: the trained policy, MVP and no-drift on the same 100 new scenarios (seed 7):"
+"$skysep" eval --policy "checkpoint:$out/$run,mvp,no-drift" --episodes 100 --seed 7 | tee "$out/$run/eval.txt"
 "$skysep" render --seed 1 --out "$out/$run/scenario-seed1.png"
 echo "quickstart: outputs in $out/$run (episodes.csv, checkpoint, evaluations, a scenario picture)"

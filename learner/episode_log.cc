@@ -46,7 +46,7 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
     if (v.size() <= needed) continue;  // a row cut short by a crash mid-write
     kept += line + "\n";
     history.push_back({std::atof(v[reward].c_str()), std::atof(v[intrusions].c_str()),
-                       std::atof(v[drift].c_str()), episode_steps});
+                       std::atof(v[drift].c_str()), episode_steps, {}});
   }
   in.close();
   std::ofstream out(path, std::ios::trunc);

@@ -67,7 +67,7 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
 void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
   if (done()) return;  // reports of episodes that ended after the run's last one
   ++episodes_;
-  history_.push_back({r.reward(), r.intrusions(), r.drift_deg(), params_.episode_steps});
+  history_.push_back({r.reward(), r.intrusions(), r.drift_deg(), params_.episode_steps, {}});
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   csv_ << fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.2f}\n", episodes_,
                       r.actor_id(), r.env_id(), r.policy_version(), sac_->updates(), r.reward(),

@@ -12,6 +12,7 @@ void Env::Reset() {
   scene_ = GenerateScenario(params_, &rng_);
   ComputeKinematics(scene_, &kin_);
   acc_.Reset();
+  safety_.Begin(params_, scene_, kin_);
   step_ = 0;
 }
 
@@ -20,6 +21,7 @@ const StepOutcome& Env::Step(std::span<const double> actions) {
   StepDynamics(params_, actions, &scene_, &kin_);
   last_ = ComputeRewards(params_, kin_, rewards_);
   acc_.Add(last_, params_.num_aircraft);
+  safety_.Add(scene_, kin_);
   ++step_;
   return last_;
 }

@@ -36,7 +36,11 @@ class Env {
   Rng::State rng_state() const { return rng_.GetState(); }
   void set_rng_state(const Rng::State& s) { rng_.SetState(s); }
   // The current episode's measures so far (complete once done()).
-  EpisodeMetrics episode_metrics() const { return acc_.Result(); }
+  EpisodeMetrics episode_metrics() const {
+    EpisodeMetrics m = acc_.Result();
+    m.safety = safety_.Result();
+    return m;
+  }
 
  private:
   EnvParams params_;
@@ -46,6 +50,7 @@ class Env {
   std::vector<float> rewards_;
   StepOutcome last_;
   EpisodeAccumulator acc_;
+  SafetyAccumulator safety_;
   int step_ = -1;
 };
 

@@ -1,8 +1,69 @@
 #include "common/sim/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include "common/error.h"
+
 namespace skysep::sim {
+
+namespace {
+double DistanceToTarget(const Scene& s, int i) {
+  return std::hypot(s.target_x[i] - s.x[i], s.target_y[i] - s.y[i]);
+}
+}  // namespace
+
+void SafetyAccumulator::Begin(const EnvParams& params, const Scene& s, const Kinematics& k) {
+  const int n = s.num_aircraft();
+  dt_s_ = params.dt_s;
+  m_ = SafetyMetrics();
+  m_.separation_m = params.separation_m;
+  track_.assign(s.track.data(), s.track.data() + n);
+  speed_.assign(s.speed.data(), s.speed.data() + n);
+  to_target_.resize(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) to_target_[static_cast<size_t>(i)] = DistanceToTarget(s, i);
+  intruding_.assign(static_cast<size_t>(n) * static_cast<size_t>(n > 0 ? n - 1 : 0) / 2, 0);
+  size_t p = 0;
+  for (int i = 1; i < n; ++i) {
+    for (int j = 0; j < i; ++j) intruding_[p++] = k.dist(i, j) < m_.separation_m;
+  }
+}
+
+void SafetyAccumulator::Add(const Scene& s, const Kinematics& k) {
+  const int n = s.num_aircraft();
+  SKYSEP_CHECK(static_cast<size_t>(n) == track_.size(), "SafetyAccumulator::Add needs Begin");
+  const double sep = m_.separation_m;
+  size_t p = 0;
+  double min_d = m_.min_separation_m;
+  int64_t entries = 0;
+  for (int i = 1; i < n; ++i) {
+    const double* col = k.dist.col(i).data();
+    for (int j = 0; j < i; ++j, ++p) {
+      const double d = col[j];
+      const uint8_t now = d < sep;
+      entries += now & (intruding_[p] ^ 1);
+      intruding_[p] = now;
+      min_d = std::min(min_d, d);
+    }
+  }
+  m_.min_separation_m = min_d;
+  m_.los_events += entries;
+  for (int i = 0; i < n; ++i) {
+    const size_t u = static_cast<size_t>(i);
+    double dpsi = std::abs(s.track[i] - track_[u]);
+    if (dpsi > M_PI) dpsi = 2 * M_PI - dpsi;
+    m_.heading_change_sum_deg += dpsi * 180.0 / M_PI;
+    m_.speed_change_sum_mps += std::abs(s.speed[i] - speed_[u]);
+    m_.flown_m += s.speed[i] * dt_s_;  // straight-line propagation at the new speed
+    const double r = DistanceToTarget(s, i);
+    m_.progress_m += to_target_[u] - r;
+    to_target_[u] = r;
+    track_[u] = s.track[i];
+    speed_[u] = s.speed[i];
+  }
+  m_.agent_steps += n;
+  m_.aircraft_hours += n * dt_s_ / 3600.0;
+}
 
 void EpisodeAccumulator::Add(const StepOutcome& o, int num_aircraft) {
   reward_ += o.mean_reward;

@@ -2,12 +2,52 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
 #include "common/sim/dynamics.h"
 
 namespace skysep::sim {
+
+// Safety and efficiency measures beyond the paper's three (docs/simulator.md, "Measures").
+// Sums over one episode's post-step states; the derived measures are below.
+struct SafetyMetrics {
+  int64_t los_events = 0;     // loss-of-separation events: a pair closer than the separation in
+                              // a post-step state and not in the state before (the initial
+                              // state for the first step), counted once per entry
+  double aircraft_hours = 0;  // N x steps x dt / 3600
+  double min_separation_m = std::numeric_limits<double>::infinity();  // smallest pairwise
+                              // distance over the post-step states (infinite with N < 2)
+  double separation_m = 0;    // the separation minimum the episode ran with
+  double flown_m = 0;         // path length flown, summed over aircraft
+  double progress_m = 0;      // decrease of the distance to the target, summed over aircraft
+  double heading_change_sum_deg = 0;  // sum over aircraft and steps of |track change|
+  double speed_change_sum_mps = 0;    // sum over aircraft and steps of |speed change|
+  int64_t agent_steps = 0;            // aircraft x steps
+
+  double los_per_aircraft_hour() const { return aircraft_hours > 0 ? los_events / aircraft_hours : 0; }
+  double min_separation_frac() const { return separation_m > 0 ? min_separation_m / separation_m : 0; }
+  // Extra path against each aircraft's straight line to its target, percent of the progress
+  // made: 0 for aircraft that fly straight at their targets, whatever their speed.
+  double extra_path_pct() const { return progress_m > 0 ? 100.0 * (flown_m - progress_m) / progress_m : 0; }
+  double heading_change_deg() const { return agent_steps > 0 ? heading_change_sum_deg / agent_steps : 0; }
+  double speed_change_mps() const { return agent_steps > 0 ? speed_change_sum_mps / agent_steps : 0; }
+};
+
+// Accumulates SafetyMetrics: Begin with the initial state, Add after every step.
+class SafetyAccumulator {
+ public:
+  void Begin(const EnvParams& params, const Scene& scene, const Kinematics& kin);
+  void Add(const Scene& scene, const Kinematics& kin);
+  const SafetyMetrics& Result() const { return m_; }
+
+ private:
+  double dt_s_ = 0;
+  std::vector<double> track_, speed_, to_target_;
+  std::vector<uint8_t> intruding_;  // per pair j < i, row by row
+  SafetyMetrics m_;
+};
 
 // One episode's measures.
 struct EpisodeMetrics {
@@ -16,6 +56,8 @@ struct EpisodeMetrics {
                           // mean number of intrusion time-steps per aircraft (Table VII)
   double drift_deg = 0;   // mean over steps and aircraft of |drift|, degrees (Table VIII)
   int steps = 0;
+  bool intrusion_free() const { return intrusions == 0; }
+  SafetyMetrics safety;   // filled by Env; not logged to episodes.csv
 };
 
 // Accumulates post-step outcomes into EpisodeMetrics.

@@ -11,6 +11,9 @@ namespace skysep::sim {
 class Policy {
  public:
   virtual ~Policy() = default;
+  // Called with each episode's initial scene before its first Act; policies with memory
+  // across steps (MVP) reset it here.
+  virtual void BeginEpisode(const Scene& scene) { (void)scene; }
   // Writes 2 values per aircraft, row-major: heading change and speed change in [-1, 1].
   virtual void Act(const Scene& scene, const Kinematics& kin, std::span<double> actions) = 0;
 };

@@ -1,10 +1,11 @@
-// The reference policies of the paper (spec section 9.2).
+// The reference policies: the paper's (spec section 9.2) and the MVP resolver (mvp.h).
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
 
+#include "common/sim/params.h"
 #include "common/sim/policy.h"
 #include "common/sim/rng.h"
 
@@ -28,7 +29,13 @@ class RandomPolicy : public Policy {
   double stddev_;
 };
 
-// "no-drift" or "random"; throws Error(kInvalidArgument) naming the choices otherwise.
-std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t seed);
+// "no-drift", "random", "mvp" (look-ahead 300 s) or "mvp:SECONDS"; throws
+// Error(kInvalidArgument) naming the choices otherwise. `params` sets MVP's separation minimum
+// and action scaling.
+std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t seed,
+                                            const EnvParams& params);
+
+// True when `name` names a reference policy (an "mvp:" look-ahead is checked when built).
+bool IsReferencePolicy(const std::string& name);
 
 }  // namespace skysep::sim

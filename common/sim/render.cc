@@ -199,14 +199,31 @@ void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<
 namespace skysep::sim {
 namespace {
 
+// A 1, 2 or 5 times a power of ten near range / 5: readable tick spacing.
+double TickStep(double range) {
+  const double raw = range / 5.0;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / mag;
+  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
+}
+
+std::string TickLabel(double v, double step) {
+  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+  return fmt::format("{:.{}f}", std::abs(v) < step * 1e-6 ? 0.0 : v, decimals);
+}
+
+// One measure against the episode: thin, per episode at x = its 0-based index; thick, the mean
+// of the `window` episodes starting at x (the report's convention). `nonnegative` series keep
+// the axis at or above 0.
 void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vector<double>& v,
-           int window, const char* label) {
+           int window, const char* label, bool nonnegative) {
   const size_t n = v.size();
   double lo = INFINITY, hi = -INFINITY;
   for (double x : v) {
     lo = std::min(lo, x);
     hi = std::max(hi, x);
   }
+  if (n == 0) lo = 0, hi = 1;
   if (!(hi > lo)) {
     lo -= 1;
     hi += 1;
@@ -214,22 +231,46 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
   const double pad = 0.05 * (hi - lo);
   lo -= pad;
   hi += pad;
-  const auto X = [&](double i) { return x0 + (n > 1 ? i / static_cast<double>(n - 1) : 0.5) * w; };
+  if (nonnegative) lo = std::max(lo, 0.0);
+  const double xmax = n > 1 ? static_cast<double>(n - 1) : 1.0;
+  const auto X = [&](double i) { return x0 + i / xmax * w; };
   const auto Y = [&](double y) { return y0 + h - (y - lo) / (hi - lo) * h; };
   cairo_set_source_rgb(cr, 0.97, 0.97, 0.97);
   cairo_rectangle(cr, x0, y0, w, h);
   cairo_fill(cr);
+  cairo_set_font_size(cr, 12);
+  const double ystep = TickStep(hi - lo);
+  for (double y = std::ceil(lo / ystep) * ystep; y <= hi + 1e-9 * ystep; y += ystep) {
+    cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
+    cairo_set_line_width(cr, 0.6);
+    cairo_move_to(cr, x0, Y(y));
+    cairo_line_to(cr, x0 + w, Y(y));
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    const std::string t = TickLabel(y, ystep);
+    cairo_text_extents_t ext;
+    cairo_text_extents(cr, t.c_str(), &ext);
+    cairo_move_to(cr, x0 - 6 - ext.x_advance, Y(y) + 4);
+    cairo_show_text(cr, t.c_str());
+  }
+  const double xstep = std::max(1.0, TickStep(xmax));
+  for (double x = 0; x <= xmax + 1e-9; x += xstep) {
+    cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
+    cairo_set_line_width(cr, 0.6);
+    cairo_move_to(cr, X(x), y0);
+    cairo_line_to(cr, X(x), y0 + h);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    const std::string t = TickLabel(x, xstep);
+    cairo_text_extents_t ext;
+    cairo_text_extents(cr, t.c_str(), &ext);
+    cairo_move_to(cr, X(x) - ext.x_advance / 2, y0 + h + 15);
+    cairo_show_text(cr, t.c_str());
+  }
   cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
   cairo_set_line_width(cr, 1);
   cairo_rectangle(cr, x0, y0, w, h);
   cairo_stroke(cr);
-  cairo_set_font_size(cr, 12);
-  for (int t = 0; t <= 4; ++t) {
-    const double y = lo + (hi - lo) * t / 4.0;
-    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-    cairo_move_to(cr, x0 - 62, Y(y) + 4);
-    cairo_show_text(cr, fmt::format("{:8.2f}", y).c_str());
-  }
   cairo_set_source_rgba(cr, 0.2, 0.4, 0.8, 0.35);
   cairo_set_line_width(cr, 0.8);
   for (size_t i = 0; i < n; ++i) {
@@ -240,9 +281,8 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
   const std::vector<double> avg = RollingMean(v, std::min<int>(window, static_cast<int>(n)));
   cairo_set_source_rgb(cr, 0.75, 0.1, 0.1);
   cairo_set_line_width(cr, 2.2);
-  const double offset = static_cast<double>(n - avg.size());
   for (size_t i = 0; i < avg.size(); ++i) {
-    const double xi = X(static_cast<double>(i) + offset);
+    const double xi = X(static_cast<double>(i));
     if (i == 0) cairo_move_to(cr, xi, Y(avg[i]));
     else cairo_line_to(cr, xi, Y(avg[i]));
   }
@@ -273,15 +313,17 @@ void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std
     in.push_back(e.intrusions);
     d.push_back(e.drift_deg);
   }
-  const double ph = 250;
-  Panel(cr, 80, 50, w - 110, ph, r, window, "reward per episode (sum of mean r_i)");
-  Panel(cr, 80, 50 + ph + 30, w - 110, ph, in, window, "intrusion time-steps per aircraft");
-  Panel(cr, 80, 50 + 2 * (ph + 30), w - 110, ph, d, window, "mean |drift|, degrees");
+  const double ph = 236;
+  const int shown = std::min<int>(window, static_cast<int>(episodes.size()));
+  Panel(cr, 80, 50, w - 110, ph, r, window, "reward per episode (sum of mean r_i)", false);
+  Panel(cr, 80, 50 + ph + 40, w - 110, ph, in, window, "intrusion time-steps per aircraft", true);
+  Panel(cr, 80, 50 + 2 * (ph + 40), w - 110, ph, d, window, "mean |drift|, degrees", true);
   cairo_set_font_size(cr, 12);
   cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
   cairo_move_to(cr, 80, h - 12);
-  cairo_show_text(cr, fmt::format("episode 1 .. {}; thin: per episode; thick: {}-episode rolling "
-                                  "mean", episodes.size(), window).c_str());
+  cairo_show_text(cr, fmt::format("x: episode, 0-based. Thin: each episode. Thick: the mean of "
+                                  "the {} episodes starting at x (as skysep report's tables and "
+                                  "figures).", shown).c_str());
   cairo_destroy(cr);
   const cairo_status_t st = cairo_surface_write_to_png(surface, path.c_str());
   cairo_surface_destroy(surface);

@@ -1,5 +1,9 @@
 // Runs the real `skysep` binary as a user would.
+#include <algorithm>
+#include <filesystem>
 #include <string>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -17,7 +21,7 @@ TEST(CliTest, HelpListsEverySubcommand) {
   const CommandResult r = RunSkysep("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* sub : {"config", "train", "actor", "replay", "learner", "monitor", "eval",
-                          "render", "experiment", "report"}) {
+                          "sweep", "render", "experiment", "report"}) {
     EXPECT_NE(r.output.find(std::string("\n  ") + sub), std::string::npos) << sub << r.output;
   }
 }
@@ -106,6 +110,83 @@ TEST(CliTest, NoSubcommandIsAUsageError) {
   const CommandResult r = RunSkysep("");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("subcommand"), std::string::npos) << r.output;
+}
+
+TEST(CliTest, EvalPairsPoliciesOnOneScenarioSet) {
+  const CommandResult r = RunSkysep(
+      "eval --policy mvp,no-drift --policy mvp --episodes 12 --aircraft 6 --json --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* key : {"{\"scenarios\": {\"seed\": 1, \"episodes\": 12, \"profile\": \"paper\", "
+                          "\"aircraft\": 6,",
+                          "\"policies\": [{\"policy\": \"mvp\"", "{\"policy\": \"no-drift\"",
+                          "\"los_per_aircraft_hour\": ", "\"min_separation_p5_frac\": ",
+                          "\"intrusion_free_share\": ", "\"extra_path_pct\": ",
+                          "\"heading_change_deg\": ", "\"speed_change_mps\": ",
+                          "{\"policy\": \"no-drift\", \"against\": \"mvp\", \"measure\": \"intrusions\", "
+                          "\"mean_diff\": "}) {
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << "\n" << r.output;
+  }
+  // MVP against itself on the same scenarios: every difference is exactly 0, interval [0, 0].
+  for (const char* m : {"reward", "intrusions", "los_per_aircraft_hour", "extra_path_pct"}) {
+    const std::string self = std::string("{\"policy\": \"mvp\", \"against\": \"mvp\", \"measure\": \"") +
+                             m + "\", \"mean_diff\": 0, \"ci95\": [0, 0]}";
+    EXPECT_NE(r.output.find(self), std::string::npos) << self << "\n" << r.output;
+  }
+  // No-drift never turns or changes speed.
+  EXPECT_NE(r.output.find("\"heading_change_deg\": 0, \"heading_change_deg_sem\": 0, "
+                          "\"speed_change_mps\": 0,"), std::string::npos) << r.output;
+}
+
+TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
+  const CommandResult r = RunSkysep("eval --policy no-drift,mvp:120 --episodes 5 --aircraft 4 --seed 7 --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("scenario set: seed 7, 5 scenarios, paper profile, 4 aircraft"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("P2 = mvp:120"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("95 % paired t interval"), std::string::npos) << r.output;
+  const CommandResult bad = RunSkysep("eval --policy mvp:soon --episodes 1 --log-level warn");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("'mvp:soon': the MVP look-ahead must be a number of seconds"), std::string::npos)
+      << bad.output;
+}
+
+TEST(CliTest, EvalValidatesOnlyTheSectionsItUses) {
+  // 40 aircraft break a training rule (replay.min_size_transitions >= batch x 40 in joint-step
+  // batches) that evaluation has nothing to do with.
+  const CommandResult r = RunSkysep(
+      "eval --policy mvp --episodes 1 --aircraft 40 --set learner.batch_mode=joint_steps --log-level warn");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const CommandResult train = RunSkysep(
+      "config --set env.num_aircraft=40 --set learner.batch_mode=joint_steps");
+  EXPECT_NE(train.exit_code, 0);
+  EXPECT_NE(train.output.find("replay.min_size_transitions"), std::string::npos) << train.output;
+  // An env rule still holds.
+  const CommandResult env = RunSkysep("eval --policy mvp --episodes 1 --set env.episode_steps=0 --log-level warn");
+  EXPECT_NE(env.exit_code, 0);
+  EXPECT_NE(env.output.find("env.episode_steps"), std::string::npos) << env.output;
+}
+
+TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
+  const std::string out = ::testing::TempDir() + "skysep_sweep_" + std::to_string(::getpid());
+  const CommandResult r = RunSkysep("sweep --policy no-drift,mvp --aircraft 3,6 --density 0.5,2 --episodes 3 --out " +
+                                    out + " --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = skysep::testing::ReadFile(out + "/sweep.csv");
+  EXPECT_EQ(csv.rfind("kind,aircraft,density_rel,aircraft_per_10k_km2,area_km2,policy,episodes,reward,", 0), 0u) << csv;
+  // 2 aircraft counts + 2 densities, 2 policies each: 8 rows after the header.
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9) << csv;
+  EXPECT_NE(csv.find("\naircraft,3,1,20,1500,mvp,3,"), std::string::npos) << csv;  // 3 / 20 x 10,000 km^2
+  EXPECT_NE(csv.find("\ndensity,20,2,40,5000,no-drift,3,"), std::string::npos) << csv;
+  const std::string md = skysep::testing::ReadFile(out + "/sweep.md");
+  EXPECT_NE(md.find("## Aircraft count at the base density"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Density at the base count"), std::string::npos) << md;
+  for (const char* png : {"/sweep_aircraft.png", "/sweep_density.png"}) {
+    const std::string bytes = skysep::testing::ReadFile(out + png);
+    ASSERT_GT(bytes.size(), 8u) << png;
+    EXPECT_EQ(bytes.substr(1, 3), "PNG") << png;
+  }
+  const CommandResult one = RunSkysep("sweep --policy mvp --aircraft 1 --episodes 1 --out " + out);
+  EXPECT_EQ(one.exit_code, 2) << one.output;  // a pair needs 2 aircraft
+  std::filesystem::remove_all(out);
 }
 
 }  // namespace

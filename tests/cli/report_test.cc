@@ -95,6 +95,8 @@ TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
   EXPECT_NEAR(rel.value_sd, std::sqrt(2.0), 1e-12);  // sample sd of {-2, -4}
   EXPECT_DOUBLE_EQ(rel.episode_mean, 20.0);          // windows start at 30 and 10
   EXPECT_NEAR(rel.episode_sd, std::sqrt(200.0), 1e-12);
+  EXPECT_NEAR(rel.value_low, -3.0 - 12.7062047, 1e-6);
+  EXPECT_NEAR(rel.value_high, -3.0 + 12.7062047, 1e-6);
   const auto intrusions = Table(runs, Measure::kIntrusions, 100);
   EXPECT_DOUBLE_EQ(intrusions[1].value_mean, 2.0);   // minima 1 (at 40) and 3 (at 0)
   EXPECT_DOUBLE_EQ(intrusions[1].episode_mean, 20.0);
@@ -124,7 +126,9 @@ TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   const std::string tables = skysep::testing::ReadFile(out / "tables.md");
   EXPECT_NE(tables.find("### Table VI: reward"), std::string::npos) << tables;
   EXPECT_NE(tables.find("### Table VIII"), std::string::npos) << tables;
-  EXPECT_NE(tables.find("| rel-fnn | -3.0000 ± 1.4142 | 20 ± 14 | 2 | 150 |"), std::string::npos) << tables;
+  // Two seeds: t_{0.975, 1} = 12.706 x sd / sqrt(2) = 12.706 (value) and 127.06 (episode).
+  EXPECT_NE(tables.find("| rel-fnn | -3.0000 [-15.7062, 9.7062] | 20 [-107, 147] | 2 | 150 |"),
+            std::string::npos) << tables;
   EXPECT_NE(tables.find("| no-drift | -17.5000 | 0 | 1 | 120 |"), std::string::npos) << tables;
   EXPECT_NE(tables.find("| abs-fnn | n/a (fewer than 100 episodes)"), std::string::npos) << tables;
   for (const char* png : {"fig6_reward.png", "fig7_intrusions.png", "fig8_drift.png"}) {

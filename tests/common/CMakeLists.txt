@@ -1,8 +1,8 @@
 skysep_test(NAME common_test
-  SRCS config_test.cc blas_env_test.cc
+  SRCS config_test.cc blas_env_test.cc stats_test.cc
   DEPS skysep::common)
 
 skysep_test(NAME sim_test
   SRCS sim/geometry_test.cc sim/scenario_test.cc sim/dynamics_test.cc sim/observation_test.cc
-       sim/metrics_test.cc sim/env_test.cc sim/normalization_test.cc sim/render_test.cc
+       sim/metrics_test.cc sim/mvp_test.cc sim/env_test.cc sim/normalization_test.cc sim/render_test.cc
   DEPS skysep::sim skysep::render)

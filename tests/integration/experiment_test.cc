@@ -44,7 +44,7 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
       " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
       " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
       " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
-      " --set learner.checkpoint_every_updates=20"
+      " --set learner.checkpoint_every_updates=20 --heldout-episodes 8"
       " --set transport.domain_id=" +
       std::to_string(skysep::testing::kDomainExperiment);
 
@@ -57,6 +57,14 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   }
   EXPECT_TRUE(fs::exists(dir / "rel-fnn-s3" / "checkpoint.skyckpt"));
   EXPECT_TRUE(fs::exists(dir / "rel-fnn-s3" / "replay_table.skyrt"));
+  // The final policies and the reference on one held-out set, paired against the reference.
+  const std::string heldout = skysep::testing::ReadFile(dir / "heldout" / "heldout.csv");
+  for (const char* row : {"\nno-drift,reward,", "\nabs-fnn-s3,intrusions,", "\nrel-fnn-s3,los_per_aircraft_hour,"}) {
+    EXPECT_NE(heldout.find(row), std::string::npos) << row << "\n" << heldout;
+  }
+  const std::string heldout_md = skysep::testing::ReadFile(dir / "heldout" / "heldout.md");
+  EXPECT_NE(heldout_md.find("seed 1000, 8 scenarios"), std::string::npos) << heldout_md;
+  EXPECT_NE(heldout_md.find("P1 = no-drift"), std::string::npos) << heldout_md;
 
   // Damage one run's checkpoint; extending the experiment must refuse that run, finish the
   // others and say which failed.
@@ -84,6 +92,7 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   EXPECT_EQ(third.exit_code, 0) << third.output;
   EXPECT_NE(third.output.find("rel-fnn-s3: done (10 episodes), skipped"), std::string::npos)
       << third.output;
+  EXPECT_NE(third.output.find("held-out comparison up to date"), std::string::npos) << third.output;
   fs::remove_all(dir);
 }
 

@@ -1,0 +1,348 @@
+#include "cli/evaluation.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include <torch/torch.h>
+
+#include "actor/evaluate.h"
+#include "actor/torch_policy.h"
+#include "cli/commands.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/nets/featurize.h"
+#include "common/sim/env.h"
+#include "common/sim/normalization.h"
+#include "common/sim/reference_policies.h"
+#include "learner/checkpoint.h"
+
+namespace skysep::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Reward(const sim::EpisodeMetrics& e) { return e.reward; }
+double Intrusions(const sim::EpisodeMetrics& e) { return e.intrusions; }
+double Drift(const sim::EpisodeMetrics& e) { return e.drift_deg; }
+double Los(const sim::EpisodeMetrics& e) { return e.safety.los_per_aircraft_hour(); }
+double MinSep(const sim::EpisodeMetrics& e) { return e.safety.min_separation_frac(); }
+double Free(const sim::EpisodeMetrics& e) { return e.intrusion_free() ? 1.0 : 0.0; }
+double ExtraPath(const sim::EpisodeMetrics& e) { return e.safety.extra_path_pct(); }
+double Heading(const sim::EpisodeMetrics& e) { return e.safety.heading_change_deg(); }
+double Speed(const sim::EpisodeMetrics& e) { return e.safety.speed_change_mps(); }
+
+class ReferenceEvalPolicy : public EvalPolicy {
+ public:
+  explicit ReferenceEvalPolicy(std::unique_ptr<sim::Policy> p) : p_(std::move(p)) {}
+  sim::Policy* policy() override { return p_.get(); }
+
+ private:
+  std::unique_ptr<sim::Policy> p_;
+};
+
+class CheckpointEvalPolicy : public EvalPolicy {
+ public:
+  CheckpointEvalPolicy(const PolicySpec& spec, const sim::EnvParams& params, bool deterministic) {
+    const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(spec.checkpoint);
+    normalizer_ = std::make_unique<sim::Normalizer>(meta.normstats, params, spec.checkpoint);
+    featurizer_ = std::make_unique<nets::Featurizer>(meta.config.learner().architecture(), params,
+                                                     *normalizer_);
+    nets::Actor actor(featurizer_->Spec(meta.config.learner().hidden()));
+    learner::LoadCheckpointActor(spec.checkpoint, &actor);
+    policy_ = std::make_unique<actor::TorchPolicy>(actor, featurizer_.get(), deterministic);
+  }
+  sim::Policy* policy() override { return policy_.get(); }
+
+ private:
+  std::unique_ptr<sim::Normalizer> normalizer_;
+  std::unique_ptr<nets::Featurizer> featurizer_;
+  std::unique_ptr<actor::TorchPolicy> policy_;
+};
+
+// A JSON string literal of `v`.
+std::string Quoted(const std::string& v) {
+  std::string out = "\"";
+  for (const char c : v) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out += fmt::format("\\u{:04x}", static_cast<int>(c));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// Rounding noise (an extra path of -1e-13 %) prints as 0, not -0.0000.
+double Clean(double v) { return std::abs(v) < 5e-5 ? 0.0 : v; }
+
+std::string Signed(double v) { return std::isfinite(v) ? fmt::format("{:+.4f}", Clean(v)) : "n/a"; }
+
+std::string Fixed(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", Clean(v)) : "n/a"; }
+
+std::string BestJson(const sim::RollingBest& b) { return b.valid ? JsonNumber(b.value) : "null"; }
+
+std::string FormatBest(const sim::RollingBest& b) {
+  return b.valid ? fmt::format("{:10.4f} ({:>5})", b.value, b.episode) : fmt::format("{:>18}", "n/a");
+}
+
+// Every measure of one policy as JSON members (no braces).
+std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
+  const sim::EnvParams& p = set.params;
+  std::string s = fmt::format(
+      "\"policy\": {}, \"profile\": \"{}\", \"aircraft\": {}, \"seed\": {}, \"episodes\": {}",
+      Quoted(r.label), sim::ProfileName(p.profile), p.num_aircraft, set.seed, r.episodes.size());
+  for (const EvalMeasure& m : Measures()) {
+    const std::vector<double> v = Values(r, m);
+    const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/false);
+    s += fmt::format(", \"{}\": {}, \"{}_sem\": {}", m.key, JsonNumber(sum.mean), m.key,
+                     JsonNumber(sum.sem));
+  }
+  std::vector<double> reward, intrusions, drift, min_sep;
+  for (const auto& e : r.episodes) {
+    reward.push_back(e.reward);
+    intrusions.push_back(e.intrusions);
+    drift.push_back(e.drift_deg);
+    min_sep.push_back(e.safety.min_separation_m);
+  }
+  s += fmt::format(
+      ", \"reward_best100\": {}, \"intrusions_best100\": {}, \"drift_deg_best100\": {}",
+      BestJson(sim::BestRollingMean(reward, 100, true)),
+      BestJson(sim::BestRollingMean(intrusions, 100, false)),
+      BestJson(sim::BestRollingMean(drift, 100, false)));
+  const double p5 = Quantile(min_sep, 0.05), median = Quantile(min_sep, 0.5);
+  s += fmt::format(
+      ", \"min_separation_p5_m\": {}, \"min_separation_median_m\": {}, "
+      "\"min_separation_p5_frac\": {}, \"min_separation_median_frac\": {}, "
+      "\"agent_steps_per_s\": {:.1f}",
+      JsonNumber(p5), JsonNumber(median), JsonNumber(p5 / p.separation_m),
+      JsonNumber(median / p.separation_m), r.agent_steps_per_s);
+  return s;
+}
+
+}  // namespace
+
+const std::vector<EvalMeasure>& Measures() {
+  static const std::vector<EvalMeasure> kMeasures = {
+      {"reward", "reward", Reward},
+      {"intrusions", "intrusions", Intrusions},
+      {"drift_deg", "drift_deg", Drift},
+      {"los_per_aircraft_hour", "LoS / ac-hour", Los},
+      {"min_separation_frac", "min sep (x S)", MinSep},
+      {"intrusion_free_share", "no-intrusion share", Free},
+      {"extra_path_pct", "extra path %", ExtraPath},
+      {"heading_change_deg", "|dpsi| deg/step", Heading},
+      {"speed_change_mps", "|dv| m/s/step", Speed},
+  };
+  return kMeasures;
+}
+
+std::string JsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
+
+PolicySpec ParsePolicy(const std::string& name) {
+  PolicySpec spec;
+  spec.name = name;
+  if (name.rfind("checkpoint:", 0) == 0) {
+    std::string p = name.substr(std::string("checkpoint:").size());
+    if (p.empty()) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--policy = 'checkpoint:': name a run directory or a checkpoint file");
+    }
+    if (std::filesystem::is_directory(p)) p += std::string("/") + learner::kCheckpointFile;
+    spec.trained = true;
+    spec.checkpoint = p;
+    spec.config = learner::ReadCheckpointMeta(p).config;
+    return spec;
+  }
+  if (!sim::IsReferencePolicy(name)) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS or "
+                "checkpoint:DIR");
+  }
+  return spec;
+}
+
+std::string PolicyLabel(const PolicySpec& spec, bool deterministic) {
+  if (!spec.display.empty()) return spec.display;
+  if (!spec.trained) return spec.name;
+  return spec.name + (deterministic ? " (deterministic)" : " (stochastic)");
+}
+
+std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvParams& params,
+                                        uint64_t seed, bool deterministic) {
+  if (!spec.trained) {
+    return std::make_unique<ReferenceEvalPolicy>(sim::MakeReferencePolicy(spec.name, seed, params));
+  }
+  if (spec.config.env().profile() != params.profile) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("--policy {}: trained on the {} profile, whose observations differ "
+                            "from the {} profile evaluated here; evaluate it with --profile {}",
+                            spec.name, sim::ProfileName(spec.config.env().profile()),
+                            sim::ProfileName(params.profile),
+                            sim::ProfileName(spec.config.env().profile())));
+  }
+  torch::manual_seed(seed);
+  return std::make_unique<CheckpointEvalPolicy>(spec, params, deterministic);
+}
+
+std::string ScenarioSet::Describe() const {
+  return fmt::format("seed {}, {} scenarios, {} profile, {} aircraft, {:.0f} km^2 airspaces "
+                     "({:.2f} aircraft per 10,000 km^2)",
+                     seed, episodes, sim::ProfileName(params.profile), params.num_aircraft,
+                     params.area_m2 / 1e6, params.num_aircraft / (params.area_m2 / 1e10));
+}
+
+std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
+                                        const ScenarioSet& set, bool deterministic,
+                                        const std::string& logger_name) {
+  auto logger = log::Get(logger_name);
+  std::vector<PolicyRun> runs;
+  for (size_t k = 0; k < specs.size(); ++k) {
+    // Every policy draws from the same policy stream, so a policy listed twice scores twice
+    // the same; scenarios come from the env stream alone.
+    auto built = BuildPolicy(specs[k], set.params, PolicySeed(set.seed), deterministic);
+    PolicyRun run;
+    run.label = PolicyLabel(specs[k], deterministic);
+    const auto started = Clock::now();
+    const actor::EvalResult r = actor::Evaluate(
+        set.params, built->policy(), set.episodes, sim::EnvSeed(set.seed, 0, 0),
+        [&](int done, int total, double rate) {
+          const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
+          logger->info("{}{}: episode {}/{} ({:.0f}%), {:.0f} agent-steps/s, ETA {:.0f} s",
+                       specs.size() > 1 ? fmt::format("policy {}/{} ", k + 1, specs.size()) : "",
+                       run.label, done, total, 100.0 * done / total, rate,
+                       elapsed / done * (total - done));
+        });
+    run.episodes = r.episodes;
+    run.agent_steps_per_s = r.agent_steps_per_s;
+    runs.push_back(std::move(run));
+  }
+  return runs;
+}
+
+std::vector<double> Values(const PolicyRun& run, const EvalMeasure& m) {
+  std::vector<double> v;
+  v.reserve(run.episodes.size());
+  for (const auto& e : run.episodes) v.push_back(m.of(e));
+  return v;
+}
+
+std::vector<PairedDiff> PairAgainstFirst(const std::vector<PolicyRun>& runs) {
+  std::vector<PairedDiff> out;
+  for (size_t k = 1; k < runs.size(); ++k) {
+    for (const EvalMeasure& m : Measures()) {
+      const std::vector<double> a = Values(runs[k], m), b = Values(runs[0], m);
+      out.push_back({runs[k].label, runs[0].label, m.key, PairedTInterval(a, b)});
+    }
+  }
+  return out;
+}
+
+std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs) {
+  std::string s = "scenario set: " + set.Describe() + "\n";
+  if (runs.size() == 1) {
+    const PolicyRun& r = runs[0];
+    s += fmt::format("policy {}\n{:<20}{:>10} {:>9}  {:>18}\n", r.label, "", "mean", "s.e.",
+                     "best100 (episode)");
+    int row = 0;
+    bool any_best = false;
+    for (const EvalMeasure& m : Measures()) {
+      const std::vector<double> v = Values(r, m);
+      const bool paper = row++ < 3;
+      const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/m.of == Reward);
+      any_best |= sum.best.valid;
+      s += fmt::format("{:<20}{:>10} {:>9}  {}\n", m.label, Fixed(sum.mean), Fixed(sum.sem),
+                       paper ? FormatBest(sum.best) : "");
+    }
+    std::vector<double> min_sep;
+    for (const auto& e : r.episodes) min_sep.push_back(e.safety.min_separation_m);
+    s += fmt::format("min separation per episode: p5 {:.0f} m ({:.3f} S), median {:.0f} m ({:.3f} S)\n",
+                     Quantile(min_sep, 0.05), Quantile(min_sep, 0.05) / set.params.separation_m,
+                     Quantile(min_sep, 0.5), Quantile(min_sep, 0.5) / set.params.separation_m);
+    s += fmt::format("{:.0f} agent-steps/s\n", r.agent_steps_per_s);
+    if (!any_best) s += "(best100 needs at least 100 episodes)\n";
+    return s;
+  }
+  for (size_t k = 0; k < runs.size(); ++k) s += fmt::format("P{} = {}\n", k + 1, runs[k].label);
+  s += fmt::format("{:<20}", "mean over scenarios");
+  for (size_t k = 0; k < runs.size(); ++k) s += fmt::format("{:>12}", fmt::format("P{}", k + 1));
+  s += "\n";
+  for (const EvalMeasure& m : Measures()) {
+    s += fmt::format("{:<20}", m.label);
+    for (const auto& r : runs) {
+      const std::vector<double> v = Values(r, m);
+      s += fmt::format("{:>12}", Fixed(sim::Summarize(v, 1, false).mean));
+    }
+    s += "\n";
+  }
+  for (const double q : {0.05, 0.5}) {
+    s += fmt::format("{:<20}", q < 0.1 ? "min sep p5 (x S)" : "min sep median (x S)");
+    for (const auto& r : runs) {
+      std::vector<double> v;
+      for (const auto& e : r.episodes) v.push_back(e.safety.min_separation_frac());
+      s += fmt::format("{:>12}", Fixed(Quantile(v, q)));
+    }
+    s += "\n";
+  }
+  s += "\npaired differences against P1: mean over scenarios of (P - P1), 95 % paired t interval\n";
+  const std::vector<PairedDiff> diffs = PairAgainstFirst(runs);
+  s += fmt::format("{:<20}", "");
+  for (size_t k = 1; k < runs.size(); ++k) s += fmt::format("{:>36}", fmt::format("P{} - P1", k + 1));
+  s += "\n";
+  const size_t nm = Measures().size();
+  for (size_t i = 0; i < nm; ++i) {
+    s += fmt::format("{:<20}", Measures()[i].label);
+    for (size_t k = 1; k < runs.size(); ++k) {
+      const MeanInterval& d = diffs[(k - 1) * nm + i].diff;
+      s += fmt::format("{:>36}", fmt::format("{} [{}, {}]", Signed(d.mean), Signed(d.low), Signed(d.high)));
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string HeldoutCsv(const std::vector<PolicyRun>& runs) {
+  std::string s = "policy,measure,mean,sem,ci_low,ci_high\n";
+  for (const PolicyRun& r : runs) {
+    for (const EvalMeasure& m : Measures()) {
+      const std::vector<double> v = Values(r, m);
+      const MeanInterval t = TInterval(v);
+      const double sem = t.n > 1 ? t.sd / std::sqrt(t.n) : 0;
+      s += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g}\n", r.label, m.key, t.mean, sem, t.low, t.high);
+    }
+  }
+  return s;
+}
+
+std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs) {
+  if (runs.size() == 1) {
+    return "{" + PolicyMembers(set, runs[0]) +
+           fmt::format(", \"area_km2\": {}, \"scenarios\": {}}}\n",
+                       JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
+  }
+  std::string s = fmt::format(
+      "{{\"scenarios\": {{\"seed\": {}, \"episodes\": {}, \"profile\": \"{}\", \"aircraft\": {}, "
+      "\"area_km2\": {}, \"description\": {}}}, \"interval\": \"paired t over scenarios, 95 %\", "
+      "\"policies\": [",
+      set.seed, set.episodes, sim::ProfileName(set.params.profile), set.params.num_aircraft,
+      JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
+  for (size_t k = 0; k < runs.size(); ++k) {
+    s += (k ? ", {" : "{") + PolicyMembers(set, runs[k]) + "}";
+  }
+  s += "], \"paired\": [";
+  const std::vector<PairedDiff> diffs = PairAgainstFirst(runs);
+  for (size_t i = 0; i < diffs.size(); ++i) {
+    const PairedDiff& d = diffs[i];
+    s += fmt::format("{}{{\"policy\": {}, \"against\": {}, \"measure\": \"{}\", "
+                     "\"mean_diff\": {}, \"ci95\": [{}, {}]}}",
+                     i ? ", " : "", Quoted(d.policy), Quoted(d.against), d.measure, JsonNumber(d.diff.mean),
+                     JsonNumber(d.diff.low), JsonNumber(d.diff.high));
+  }
+  s += "]}\n";
+  return s;
+}
+
+}  // namespace skysep::cli

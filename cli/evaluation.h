@@ -1,0 +1,99 @@
+// Evaluation of frozen policies on fixed scenario sets: the measures, policies built from their
+// command-line names, paired comparisons and their table and JSON forms (eval, sweep and
+// experiment's held-out comparison share them).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/sim/metrics.h"
+#include "common/sim/params.h"
+#include "common/sim/policy.h"
+#include "common/stats.h"
+#include "proto/config.pb.h"
+
+namespace skysep::cli {
+
+// A per-episode measure; tables show its mean over the scenario set (docs/simulator.md).
+struct EvalMeasure {
+  const char* key;    // JSON key and CSV column
+  const char* label;  // table row
+  double (*of)(const sim::EpisodeMetrics&);
+};
+// reward, intrusions, drift_deg (the paper's), then los_per_aircraft_hour, min_separation_frac,
+// intrusion_free_share, extra_path_pct, heading_change_deg, speed_change_mps.
+const std::vector<EvalMeasure>& Measures();
+
+// A policy named on the command line: no-drift, random, mvp[:SECONDS] or checkpoint:DIR (a
+// run directory or a checkpoint file).
+struct PolicySpec {
+  std::string name;
+  bool trained = false;
+  std::string checkpoint;  // the file, for trained policies
+  pb::Config config;       // the checkpoint's config, for trained policies
+  std::string display;     // a shorter label for tables (e.g. "rel-fnn-s1"); empty: the name
+};
+// Throws Error(kInvalidArgument) for an unknown name and what reading a checkpoint throws.
+PolicySpec ParsePolicy(const std::string& name);
+
+// A policy built for one env: owns what it acts through.
+class EvalPolicy {
+ public:
+  virtual ~EvalPolicy() = default;
+  virtual sim::Policy* policy() = 0;
+};
+// `seed` seeds the policy's own draws (random, and stochastic checkpoints). Throws
+// Error(kInvalidArgument) when a checkpoint's observations do not fit `params` (another
+// profile).
+std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvParams& params,
+                                        uint64_t seed, bool deterministic);
+
+// The label tables and JSON use: `display` when set, else the name, plus "(deterministic)" or
+// "(stochastic)" for checkpoints.
+std::string PolicyLabel(const PolicySpec& spec, bool deterministic);
+
+// One fixed scenario set: `episodes` scenarios from the env stream of `seed`.
+struct ScenarioSet {
+  sim::EnvParams params;
+  uint64_t seed = 1;
+  int episodes = 100;
+  std::string Describe() const;  // "seed 1, 500 scenarios, paper profile, 20 aircraft, ..."
+};
+
+struct PolicyRun {
+  std::string label;
+  std::vector<sim::EpisodeMetrics> episodes;
+  double agent_steps_per_s = 0;
+};
+
+// Runs every policy on the same scenarios, logging progress. Throws what BuildPolicy throws.
+std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
+                                        const ScenarioSet& set, bool deterministic,
+                                        const std::string& logger_name);
+
+// The per-episode values of one measure.
+std::vector<double> Values(const PolicyRun& run, const EvalMeasure& m);
+
+// One paired difference: mean over scenarios of policy - against, with its 95 % t interval.
+struct PairedDiff {
+  std::string policy, against, measure;
+  MeanInterval diff;
+};
+// Every policy after the first against the first, for every measure.
+std::vector<PairedDiff> PairAgainstFirst(const std::vector<PolicyRun>& runs);
+
+// eval's outputs. One policy: the table and JSON object eval always printed, with the new
+// measures added; several: a table per policy side by side, then the paired differences;
+// JSON {"scenarios", "interval", "policies": [...], "paired": [...]}.
+std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs);
+std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs);
+
+// policy,measure,mean,sem,ci_low,ci_high (t interval over scenarios), one row per policy and
+// measure: what `report` reads back from an experiment's held-out comparison.
+std::string HeldoutCsv(const std::vector<PolicyRun>& runs);
+
+// A JSON number, or null when not finite.
+std::string JsonNumber(double v);
+
+}  // namespace skysep::cli

@@ -1,0 +1,140 @@
+#include "cli/sweep.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "cli/report.h"
+#include "cli/sweep_plots_py.h"
+#include "common/checkpoint_file.h"
+#include "common/error.h"
+#include "common/log.h"
+
+namespace skysep::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+void WriteFile(const fs::path& path, const std::string& text) { WriteFileAtomic(path.string(), text); }
+
+std::string Num(double v) { return JsonNumber(v) == "null" ? "" : fmt::format("{:.6g}", v); }
+
+// Rounding noise (an extra path of -1e-13 %) prints as 0.000, not -0.000.
+double Clean(double v) { return std::abs(v) < 5e-4 ? 0.0 : v; }
+
+}  // namespace
+
+std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const SweepPlan& plan,
+                               const std::string& out_dir) {
+  auto logger = log::Get("sweep");
+  const sim::EnvParams base = sim::ResolveEnvParams(plan.base.env());
+  struct Cell {
+    std::string kind;
+    int n;
+    double density;
+  };
+  std::vector<Cell> cells;
+  for (int n : plan.aircraft) cells.push_back({"aircraft", n, 1.0});
+  for (double d : plan.density) cells.push_back({"density", base.num_aircraft, d});
+  if (cells.empty()) throw Error(ErrorCode::kInvalidArgument, "--aircraft and --density are both empty: nothing to sweep");
+  fs::create_directories(out_dir);
+  std::vector<SweepRow> rows;
+  for (size_t c = 0; c < cells.size(); ++c) {
+    const Cell& cell = cells[c];
+    pb::EnvConfig env = plan.base.env();
+    env.set_num_aircraft(cell.n);
+    env.set_airspace_area_m2(base.area_m2 * cell.n / base.num_aircraft / cell.density);
+    ScenarioSet set;
+    set.params = sim::ResolveEnvParams(env);
+    set.seed = plan.base.run().seed();
+    set.episodes = plan.episodes;
+    logger->info("cell {}/{} ({} sweep): {}", c + 1, cells.size(), cell.kind, set.Describe());
+    const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, plan.deterministic, "sweep");
+    for (const PolicyRun& r : runs) {
+      SweepRow row;
+      row.kind = cell.kind;
+      row.aircraft = cell.n;
+      row.density_rel = cell.density;
+      row.area_km2 = set.params.area_m2 / 1e6;
+      row.policy = r.label;
+      row.episodes = static_cast<int>(r.episodes.size());
+      for (const EvalMeasure& m : Measures()) row.measures.push_back(TInterval(Values(r, m)));
+      rows.push_back(std::move(row));
+    }
+  }
+  const fs::path dir(out_dir);
+  WriteFile(dir / "sweep.csv", SweepCsv(rows));
+  WriteFile(dir / "sweep.md", SweepMarkdown(rows, plan));
+  RunPlotScript(kSweepPlotsPy, "plot_sweep", {(dir / "sweep.csv").string(), out_dir}, out_dir);
+  logger->info("wrote {}: sweep.csv, sweep.md, sweep_aircraft.png{}", out_dir,
+               plan.density.empty() ? "" : ", sweep_density.png");
+  return rows;
+}
+
+std::string SweepCsv(const std::vector<SweepRow>& rows) {
+  std::string s = "kind,aircraft,density_rel,aircraft_per_10k_km2,area_km2,policy,episodes";
+  for (const EvalMeasure& m : Measures()) s += fmt::format(",{0},{0}_ci_low,{0}_ci_high", m.key);
+  s += "\n";
+  for (const SweepRow& r : rows) {
+    std::string policy = r.policy;
+    for (char& ch : policy) {
+      if (ch == ',' || ch == '"') ch = ';';
+    }
+    s += fmt::format("{},{},{},{},{},{},{}", r.kind, r.aircraft, Num(r.density_rel),
+                     Num(r.aircraft / (r.area_km2 / 1e4)), Num(r.area_km2), policy, r.episodes);
+    for (const MeanInterval& m : r.measures) {
+      s += fmt::format(",{},{},{}", Num(m.mean), Num(m.low), Num(m.high));
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& plan) {
+  const sim::EnvParams base = sim::ResolveEnvParams(plan.base.env());
+  std::string s = fmt::format(
+      "# Traffic sweep\n\n{} scenarios per cell (seed {}, {} profile); base: {} aircraft in "
+      "{:.0f} km^2. Each cell: mean over its scenarios and a 95 % t interval. Aircraft cells "
+      "keep the base density (area grows with N); density cells keep {} aircraft and shrink or "
+      "grow the area. Measures: docs/simulator.md.\n",
+      plan.episodes, plan.base.run().seed(), sim::ProfileName(base.profile), base.num_aircraft,
+      base.area_m2 / 1e6, base.num_aircraft);
+  const std::vector<std::pair<const char*, const char*>> shown = {
+      {"intrusions", "intrusions"},
+      {"los_per_aircraft_hour", "LoS / aircraft-hour"},
+      {"min_separation_frac", "min sep (x S)"},
+      {"intrusion_free_share", "no-intrusion share"},
+      {"extra_path_pct", "extra path %"},
+      {"reward", "reward"}};
+  for (const char* kind : {"aircraft", "density"}) {
+    bool any = false;
+    for (const auto& r : rows) any |= r.kind == kind;
+    if (!any) continue;
+    s += fmt::format("\n## {}\n\n| {} | area km^2 | policy |", std::string(kind) == "aircraft"
+                         ? "Aircraft count at the base density" : "Density at the base count",
+                     std::string(kind) == "aircraft" ? "N" : "density (x base)");
+    for (const auto& [key, label] : shown) s += fmt::format(" {} |", label);
+    s += "\n|---|---|---|";
+    for (size_t i = 0; i < shown.size(); ++i) s += "---|";
+    s += "\n";
+    for (const auto& r : rows) {
+      if (r.kind != kind) continue;
+      s += fmt::format("| {} | {:.0f} | {} |",
+                       std::string(kind) == "aircraft" ? std::to_string(r.aircraft) : Num(r.density_rel),
+                       r.area_km2, r.policy);
+      for (const auto& [key, label] : shown) {
+        for (size_t m = 0; m < Measures().size(); ++m) {
+          if (std::string(Measures()[m].key) != key) continue;
+          const MeanInterval& v = r.measures[m];
+          s += v.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", Clean(v.mean), Clean(v.low), Clean(v.high))
+                       : fmt::format(" {:.3f} |", Clean(v.mean));
+        }
+      }
+      s += "\n";
+    }
+  }
+  s += "\nFigures: `sweep_aircraft.png`";
+  s += plan.density.empty() ? ".\n" : ", `sweep_density.png`.\n";
+  return s;
+}
+
+}  // namespace skysep::cli

@@ -1,0 +1,117 @@
+#include "common/sim/mvp.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+
+namespace skysep::sim {
+namespace {
+
+// numpy's degrees(arctan2(x, y)) % 360: a compass angle in [0, 360).
+double CompassDeg(double x, double y) {
+  double d = std::fmod(std::atan2(x, y) * 180.0 / M_PI, 360.0);
+  if (d < 0) d += 360.0;
+  return d;
+}
+
+}  // namespace
+
+MvpPolicy::MvpPolicy(const EnvParams& params, MvpOptions options)
+    : params_(params), options_(options) {
+  SKYSEP_CHECK(options_.lookahead_s > 0 && std::isfinite(options_.lookahead_s),
+               "MVP look-ahead must be a positive number of seconds");
+}
+
+void MvpPolicy::BeginEpisode(const Scene& scene) {
+  const int n = scene.num_aircraft();
+  optimal_speed_.assign(scene.speed.data(), scene.speed.data() + n);
+  past_.assign(static_cast<size_t>(n), {});
+}
+
+void MvpPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double> actions) {
+  const int n = scene.num_aircraft();
+  SKYSEP_CHECK(static_cast<int>(optimal_speed_.size()) == n,
+               "MvpPolicy::Act needs BeginEpisode with this episode's initial scene first");
+  SKYSEP_CHECK(actions.size() == static_cast<size_t>(2 * n), "actions must hold 2 per aircraft");
+  const double sep = params_.separation_m;
+  const double detect = sep * options_.margin;
+  const size_t nn = static_cast<size_t>(n) * static_cast<size_t>(n);
+  tcpa_.resize(nn);
+  dcpa_.resize(nn);
+  raw_.resize(2 * static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const size_t ij = static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j);
+      const double dx = scene.x[i] - scene.x[j];
+      const double dy = scene.y[i] - scene.y[j];
+      const double dist2 = dx * dx + dy * dy;
+      const double dvx = kin.vx[i] - kin.vx[j];
+      const double dvy = kin.vy[i] - kin.vy[j];
+      double dv2 = dvx * dvx + dvy * dvy;
+      if (std::abs(dv2) < 1e-6) dv2 = 1e-6;
+      double tcpa = -(dvx * dx + dvy * dy) / dv2;
+      if (i == j) tcpa += 1e9;
+      tcpa_[ij] = tcpa;
+      dcpa_[ij] = std::sqrt(std::abs(dist2 - tcpa * tcpa * dv2));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    double dvx_sum = 0, dvy_sum = 0;
+    std::vector<int>& past = past_[static_cast<size_t>(i)];
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const size_t ij = static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j);
+      const double dx = scene.x[i] - scene.x[j];
+      const double dy = scene.y[i] - scene.y[j];
+      const double dist = std::sqrt(dx * dx + dy * dy);
+      const double tcpa = tcpa_[ij];
+      double dcpa = dcpa_[ij];
+      const bool conflict =
+          (tcpa > 0 && tcpa < options_.lookahead_s && dcpa < detect) || dist < detect;
+      if (!conflict) continue;
+      const double dvx = kin.vx[i] - kin.vx[j];
+      const double dvy = kin.vy[i] - kin.vy[j];
+      double dcpa_x = dx + dvx * tcpa;
+      double dcpa_y = dy + dvy * tcpa;
+      if (std::find(past.begin(), past.end(), j) == past.end()) past.push_back(j);
+      const double intrusion = sep - dcpa;  // iH: before the head-on clamp, without margin
+      if (dcpa <= 0.1) {  // head-on: resolve sideways, perpendicular to the line of sight
+        dcpa = 0.1;
+        dcpa_x = dy / dist * dcpa;
+        dcpa_y = -dx / dist * dcpa;
+      }
+      double scale;
+      if (sep < dist && dcpa < dist) {
+        const double e = std::cos(std::asin(sep / dist) - std::asin(dcpa / dist));
+        scale = (sep / e - dcpa) / (std::abs(tcpa) * dcpa);
+      } else {
+        scale = intrusion / (std::abs(tcpa) * dcpa);
+      }
+      const double ddx = scale * dcpa_x;
+      const double ddy = scale * dcpa_y;
+      if (!std::isfinite(ddx) || !std::isfinite(ddy)) continue;  // see the header
+      dvx_sum -= ddx;
+      dvy_sum -= ddy;
+    }
+    const double new_x = kin.vx[i] + dvx_sum;
+    const double new_y = kin.vy[i] + dvy_sum;
+    const double old_track = CompassDeg(kin.vx[i], kin.vy[i]);
+    const double new_track = CompassDeg(new_x, new_y);
+    double heading = (old_track - new_track) * M_PI / 180.0;
+    double speed = std::hypot(kin.vx[i], kin.vy[i]) - std::hypot(new_x, new_y);
+    std::erase_if(past, [&](int j) {
+      return tcpa_[static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j)] < 0;
+    });
+    if (past.empty()) {
+      heading = kin.drift[i];
+      speed = optimal_speed_[static_cast<size_t>(i)] - scene.speed[i];
+    }
+    raw_[2 * static_cast<size_t>(i)] = heading;
+    raw_[2 * static_cast<size_t>(i) + 1] = speed;
+    actions[2 * static_cast<size_t>(i)] = heading / params_.max_heading_change_rad;
+    actions[2 * static_cast<size_t>(i) + 1] = speed / params_.max_speed_change_mps;
+  }
+}
+
+}  // namespace skysep::sim
