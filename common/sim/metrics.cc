@@ -9,7 +9,8 @@ namespace skysep::sim {
 
 namespace {
 double DistanceToTarget(const Scene& s, int i) {
-  return std::hypot(s.target_x[i] - s.x[i], s.target_y[i] - s.y[i]);
+  const double dx = s.target_x[i] - s.x[i], dy = s.target_y[i] - s.y[i];
+  return std::sqrt(dx * dx + dy * dy);  // not std::hypot: 3x slower, and no overflow here
 }
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include "common/sim/dynamics.h"
+#include "common/sim/metrics.h"
 #include "common/sim/normalization.h"
 #include "common/sim/observation.h"
 #include "common/sim/rng.h"
@@ -58,6 +59,23 @@ void BM_StepWithReward(benchmark::State& state) {
   SetRate(state, n);
 }
 
+// What the safety and efficiency measures add to a step (Env::Step runs both); compare with
+// BM_StepWithReward of the same run.
+void BM_StepRewardSafety(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture f(n);
+  SafetyAccumulator acc;
+  acc.Begin(f.params, f.scene, f.kin);
+  int64_t k = 0;
+  for (auto _ : state) {
+    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
+    acc.Add(f.scene, f.kin);
+  }
+  benchmark::DoNotOptimize(acc.Result().los_events);
+  SetRate(state, n);
+}
+
 void BM_StepRewardRelObs(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   Fixture f(n);
@@ -99,6 +117,7 @@ void BM_Observation(benchmark::State& state) {
 
 #define SKYSEP_SIZES ->Arg(10)->Arg(20)->Arg(40)
 BENCHMARK(BM_StepWithReward) SKYSEP_SIZES;
+BENCHMARK(BM_StepRewardSafety) SKYSEP_SIZES;
 BENCHMARK(BM_StepRewardRelObs) SKYSEP_SIZES;
 BENCHMARK(BM_Kinematics) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsFnn) SKYSEP_SIZES;
