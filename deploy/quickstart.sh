@@ -6,7 +6,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install-deps.sh"
-"$root/deploy/build.sh"
+SKYSEP_TARGET=skysep "$root/deploy/build.sh"  # only what it runs; deploy/test.sh builds the rest
 skysep="$root/build/skysep"
 out="$root/runs"
 run="quickstart-$(date +%Y%m%d-%H%M%S)"
