@@ -34,8 +34,9 @@ bool AnyTrained(const std::vector<PolicySpec>& specs) { return BaseConfig(specs)
 
 void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
   cmd->add_option("--policy", *policies,
-                  "no-drift, random, mvp (look-ahead 300 s), mvp:SECONDS or checkpoint:DIR; "
-                  "repeat or separate with commas to compare policies on the same scenarios")
+                  "no-drift, random, mvp (look-ahead 300 s), mvp:SECONDS or checkpoint:DIR, "
+                  "optionally LABEL=POLICY; repeat or separate with commas to compare policies "
+                  "on the same scenarios")
       ->delimiter(',')
       ->capture_default_str();
 }

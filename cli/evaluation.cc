@@ -142,7 +142,19 @@ const std::vector<EvalMeasure>& Measures() {
 
 std::string JsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 
-PolicySpec ParsePolicy(const std::string& name) {
+PolicySpec ParsePolicy(const std::string& given) {
+  // LABEL=POLICY names a policy for tables and plots.
+  const size_t eq = given.find('=');
+  if (eq != std::string::npos && given.find_first_of(":/") > eq) {
+    if (eq == 0 || eq + 1 == given.size()) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--policy = '" + given + "': LABEL=POLICY needs both, as in rel-fnn=checkpoint:runs/r1");
+    }
+    PolicySpec spec = ParsePolicy(given.substr(eq + 1));
+    spec.display = given.substr(0, eq);
+    return spec;
+  }
+  const std::string& name = given;
   PolicySpec spec;
   spec.name = name;
   if (name.rfind("checkpoint:", 0) == 0) {

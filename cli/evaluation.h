@@ -26,7 +26,7 @@ struct EvalMeasure {
 const std::vector<EvalMeasure>& Measures();
 
 // A policy named on the command line: no-drift, random, mvp[:SECONDS] or checkpoint:DIR (a
-// run directory or a checkpoint file).
+// run directory or a checkpoint file), optionally as LABEL=POLICY to name it in tables.
 struct PolicySpec {
   std::string name;
   bool trained = false;

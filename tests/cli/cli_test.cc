@@ -142,6 +142,9 @@ TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("scenario set: seed 7, 5 scenarios, paper profile, 4 aircraft"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("P2 = mvp:120"), std::string::npos) << r.output;
+  const CommandResult named = RunSkysep("eval --policy still=no-drift --episodes 2 --aircraft 4 --log-level warn");
+  ASSERT_EQ(named.exit_code, 0) << named.output;
+  EXPECT_NE(named.output.find("policy still\n"), std::string::npos) << named.output;
   EXPECT_NE(r.output.find("95 % paired t interval"), std::string::npos) << r.output;
   const CommandResult bad = RunSkysep("eval --policy mvp:soon --episodes 1 --log-level warn");
   EXPECT_NE(bad.exit_code, 0);
