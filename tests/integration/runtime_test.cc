@@ -195,7 +195,8 @@ TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
   const auto r = RunCommand(std::string(SKYSEP_BINARY) + " actor --set transport.domain_id=" +
                                 std::to_string(skysep::testing::kDomainRuntimeAlone) +
                                 " --set run.out_dir=" + dir.string(),
-                            /*timeout_s=*/20);  // the warning comes 10 s after start-up, which a loaded machine delays
+                            /*timeout_s=*/20,  // the warning comes 10 s after start-up, later on a loaded machine
+                            /*whole_group=*/false);
   EXPECT_EQ(r.exit_code, 124) << r.output;  // stopped by the timeout's SIGINT
   EXPECT_NE(r.output.find("actor-0: no weights from the learner after 10 s; is it running for run "
                           "'run' on DDS domain " +

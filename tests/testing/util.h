@@ -19,11 +19,16 @@ struct CommandResult {
 
 // Runs `command` (one simple command) through the shell and waits for it. With `timeout_s`,
 // a command still running then gets SIGINT (its whole process group, so a run stops as on
-// Ctrl-C and says where it was) and SIGKILL 20 s later; it then exits with 124.
-inline CommandResult RunCommand(const std::string& command, int timeout_s = 0) {
+// Ctrl-C and says where it was) and SIGKILL 20 s later; it then exits with 124. A single
+// process should pass `whole_group = false`: timeout signals both the group and the process,
+// and a second SIGINT that lands after the first was handled means "stop at once".
+inline CommandResult RunCommand(const std::string& command, int timeout_s = 0,
+                                bool whole_group = true) {
   CommandResult r;
   const std::string limited =
-      timeout_s > 0 ? "timeout -s INT -k 20 " + std::to_string(timeout_s) + " " + command : command;
+      timeout_s > 0 ? std::string("timeout ") + (whole_group ? "" : "--foreground ") + "-s INT -k 20 " +
+                          std::to_string(timeout_s) + " " + command
+                    : command;
   FILE* pipe = popen((limited + " 2>&1").c_str(), "r");
   if (pipe == nullptr) return r;
   std::array<char, 4096> buf;
