@@ -192,4 +192,27 @@ TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
   std::filesystem::remove_all(out);
 }
 
+TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
+  // Trained on 4 aircraft; evaluated with 2 (fewer than the FNNs' 3 neighbours) and 12.
+  const std::string out = ::testing::TempDir() + "skysep_anyn_" + std::to_string(::getpid());
+  for (const char* arch : {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"}) {
+    const CommandResult t = RunSkysep(
+        std::string("train --transport inproc --architecture ") + arch + " --run-id " + arch +
+        " --episodes 3 --set run.out_dir=" + out +
+        " --set env.num_aircraft=4 --set env.episode_steps=10 --set actor.num_envs=2"
+        " --set learner.batch_mode=agent_rows --set learner.batch_size=32 --set learner.hidden=16"
+        " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level warn");
+    ASSERT_EQ(t.exit_code, 0) << arch << "\n" << t.output;
+    for (int n : {2, 12}) {
+      const CommandResult e = RunSkysep("eval --policy checkpoint:" + out + "/" + arch + " --aircraft " +
+                                        std::to_string(n) + " --episodes 2 --json --log-level warn");
+      ASSERT_EQ(e.exit_code, 0) << arch << " at " << n << "\n" << e.output;
+      EXPECT_NE(e.output.find("\"aircraft\": " + std::to_string(n) + ","), std::string::npos) << e.output;
+      EXPECT_EQ(e.output.find("null, \"reward_sem\""), std::string::npos) << e.output;  // a finite reward
+    }
+  }
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
+
