@@ -277,8 +277,9 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
           continue;
         }
         const MeanInterval t = TInterval(per.at(key));
-        md += t.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", t.mean, t.low, t.high)
-                      : fmt::format(" {:.3f} |", t.mean);
+        const auto clean = [](double v) { return std::abs(v) < 5e-4 ? 0.0 : v; };  // no -0.000
+        md += t.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", clean(t.mean), clean(t.low), clean(t.high))
+                      : fmt::format(" {:.3f} |", clean(t.mean));
       }
       md += "\n";
     }

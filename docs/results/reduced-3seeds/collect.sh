@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Copies the finished runs of the 3-seed reduced experiment (runs/reduced3, see README.md) into
+# docs/results/reduced-3seeds/runs/ (per-episode logs and configs; checkpoints stay in runs/),
+# with the held-out comparison, then regenerates the report. Run from the repository root.
+set -euo pipefail
+src=${1:-runs/reduced3}
+dst=docs/results/reduced-3seeds
+mkdir -p "$dst/runs"
+for r in "$src"/*-s[0-9]*; do
+  [ -f "$r/episodes.csv" ] || continue
+  want=$(grep -oP 'episodes: \K[0-9]+' "$r/config.txtpb" | head -1)
+  have=$(( $(grep -c . "$r/episodes.csv") - 1 ))
+  if [ "$have" -lt "$want" ]; then echo "skip $(basename "$r"): $have of $want episodes"; continue; fi
+  d="$dst/runs/$(basename "$r")"; mkdir -p "$d"
+  cp "$r/episodes.csv" "$r/config.txtpb" "$d/"
+  cp "$r/reference_policy.txt" "$d/" 2>/dev/null || true
+done
+if [ -d "$src/heldout" ]; then mkdir -p "$dst/runs/heldout"; cp "$src"/heldout/heldout.{md,json,csv} "$dst/runs/heldout/"; fi
+build/skysep report "$dst/runs" --out "$dst" --log-level warn > /dev/null
+echo "collected into $dst"
