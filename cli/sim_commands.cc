@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/evaluation.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/env.h"
@@ -40,21 +41,28 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
     int steps = 0;
     std::string policy = "no-drift";
     std::string out;
+    bool deterministic = false;
   };
   auto f = std::make_shared<Flags>();
   AddSimFlags(cmd, f.get());
   cmd->add_option("--steps", f->steps, "Also draw the trajectories of this many steps")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  cmd->add_option("--policy", f->policy, "Policy for the trajectories: no-drift, random, mvp or mvp:SECONDS")
+  cmd->add_option("--policy", f->policy,
+                  "Policy for the trajectories: no-drift, random, mvp, mvp:SECONDS or checkpoint:DIR")
       ->capture_default_str();
+  cmd->add_flag("--deterministic", f->deterministic,
+                "Checkpoint policies: act with the mean action instead of sampling");
   cmd->add_option("--out", f->out, "Output file, .png or .svg")->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
-      const pb::Config config = Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
+      const PolicySpec spec = ParsePolicy(f->policy);
+      const pb::Config config = Prepare(*common, f->Overrides(), spec.trained,
+                                        spec.trained ? &spec.config : nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
-      auto policy = sim::MakeReferencePolicy(f->policy, PolicySeed(seed), params);
+      auto built = BuildPolicy(spec, params, PolicySeed(seed), f->deterministic);
+      sim::Policy* policy = built->policy();
       sim::Env env(params, sim::EnvSeed(seed, 0, 0));
       env.Reset();
       policy->BeginEpisode(env.scene());
@@ -73,7 +81,8 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
                                   sim::Area(initial.airspace) / 1e6,
                                   trajectory.empty() ? std::string()
                                                      : fmt::format(", {} steps of {}",
-                                                                   trajectory.size(), f->policy));
+                                                                   trajectory.size(),
+                                                                   PolicyLabel(spec, f->deterministic)));
       sim::RenderScene(params, initial, trajectory, options, f->out);
       log::Get("render")->info("wrote {}", f->out);
       return 0;

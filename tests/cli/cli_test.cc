@@ -211,6 +211,11 @@ TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
       EXPECT_EQ(e.output.find("null, \"reward_sem\""), std::string::npos) << e.output;  // a finite reward
     }
   }
+  // render draws a trained policy's trajectories too.
+  const CommandResult r = RunSkysep("render --policy checkpoint:" + out + "/rel-fnn --steps 5 --out " + out +
+                                    "/t.png --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(skysep::testing::ReadFile(out + "/t.png").substr(1, 3), "PNG");
   std::filesystem::remove_all(out);
 }
 
