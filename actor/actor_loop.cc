@@ -33,13 +33,16 @@ void ActorLoop::ApplyWeights(const pb::Weights& w) {
 }
 
 void ActorLoop::Step() {
-  const int n = params_.num_aircraft;
   const size_t e_count = envs_.size();
   std::vector<sim::Scene> scenes(e_count);
-  for (size_t e = 0; e < e_count; ++e) scenes[e] = envs_[e].scene();
-  std::vector<double> actions(e_count * 2 * static_cast<size_t>(n));
+  std::vector<size_t> offset(e_count + 1, 0);  // each env's first action (mixed traffic)
+  for (size_t e = 0; e < e_count; ++e) {
+    scenes[e] = envs_[e].scene();
+    offset[e + 1] = offset[e] + 2 * static_cast<size_t>(scenes[e].num_aircraft());
+  }
+  std::vector<double> actions(offset[e_count]);
   policy_->ActBatch(scenes, actions);
-  std::vector<float> packed(static_cast<size_t>(n * replay::kStateFloats));
+  std::vector<float> packed;
   pb::StepBatch batch;
   batch.set_schema_version(1);
   const auto add = [&](size_t e, const sim::Scene& s, int step) {
@@ -49,7 +52,8 @@ void ActorLoop::Step() {
     r->set_episode(episode_ids_[e]);
     r->set_step_index(step);
     r->set_policy_version(version_);
-    r->set_num_aircraft(n);
+    r->set_num_aircraft(s.num_aircraft());
+    packed.resize(static_cast<size_t>(s.num_aircraft() * replay::kStateFloats));
     replay::PackScene(s, packed);
     r->mutable_state()->Add(packed.begin(), packed.end());
     return r;
@@ -58,7 +62,7 @@ void ActorLoop::Step() {
   for (size_t e = 0; e < e_count; ++e) {
     sim::Env& env = envs_[e];
     const int step = env.step_index();
-    const std::span<const double> a(actions.data() + e * 2 * n, static_cast<size_t>(2 * n));
+    const std::span<const double> a(actions.data() + offset[e], offset[e + 1] - offset[e]);
     env.Step(a);
     pb::StepRecord* r = add(e, scenes[e], step);
     for (double v : a) r->add_action(static_cast<float>(std::clamp(v, -1.0, 1.0)));

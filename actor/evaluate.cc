@@ -10,7 +10,7 @@ EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy, int episo
                     uint64_t env_seed, const EvalProgress& progress) {
   using Clock = std::chrono::steady_clock;
   sim::Env env(params, env_seed);
-  std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
+  std::vector<double> actions;
   EvalResult result;
   const auto start = Clock::now();
   auto last_report = start;
@@ -22,10 +22,11 @@ EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy, int episo
   for (int e = 0; e < episodes; ++e) {
     env.Reset();
     policy->BeginEpisode(env.scene());
+    actions.resize(static_cast<size_t>(2 * env.num_aircraft()));
     while (!env.done()) {
       policy->Act(env.scene(), env.kinematics(), actions);
       env.Step(actions);
-      agent_steps += params.num_aircraft;
+      agent_steps += env.num_aircraft();
     }
     result.episodes.push_back(env.episode_metrics());
     if (progress && Clock::now() - last_report >= std::chrono::seconds(1)) {

@@ -201,10 +201,13 @@ std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvPa
 }
 
 std::string ScenarioSet::Describe() const {
+  const int lo = params.min_aircraft(), hi = params.num_aircraft;
+  const double mean = 0.5 * (lo + hi);
   return fmt::format("seed {}, {} scenarios, {} profile, {} aircraft, {:.0f} km^2 airspaces "
-                     "({:.2f} aircraft per 10,000 km^2)",
-                     seed, episodes, sim::ProfileName(params.profile), params.num_aircraft,
-                     params.area_m2 / 1e6, params.num_aircraft / (params.area_m2 / 1e10));
+                     "({}{:.2f} aircraft per 10,000 km^2)",
+                     seed, episodes, sim::ProfileName(params.profile),
+                     lo == hi ? std::to_string(hi) : fmt::format("{} to {} (uniform per scenario)", lo, hi),
+                     params.area_m2 / 1e6, lo == hi ? "" : "mean ", mean / (params.area_m2 / 1e10));
 }
 
 std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,

@@ -181,6 +181,7 @@ int RunReplay(const pb::Config& c, bool resume) {
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
   replay::RecordLimits limits;
   limits.num_aircraft = c.env().num_aircraft();
+  limits.min_aircraft = c.env().has_num_aircraft_min() ? c.env().num_aircraft_min() : 0;
   limits.episode_steps = c.env().episode_steps();
   replay::ReplayService service(rc, limits, c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
   // The table is saved when the service stops and restored by --resume.

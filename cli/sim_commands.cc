@@ -18,7 +18,11 @@ namespace skysep::cli {
 std::vector<std::string> SimFlags::Overrides() const {
   std::vector<std::string> o;
   if (!profile.empty()) o.push_back("env.profile=" + profile);
-  if (aircraft != 0) o.push_back("env.num_aircraft=" + std::to_string(aircraft));
+  if (aircraft != 0) {  // also over a mixed-traffic range (a checkpoint's): exactly N
+    for (const char* f : {"env.num_aircraft_min=", "env.num_aircraft_max=", "env.num_aircraft="}) {
+      o.push_back(f + std::to_string(aircraft));
+    }
+  }
   if (seed >= 0) o.push_back("run.seed=" + std::to_string(seed));
   return o;
 }

@@ -42,6 +42,8 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
     const Cell& cell = cells[c];
     pb::EnvConfig env = plan.base.env();
     env.set_num_aircraft(cell.n);
+    env.clear_num_aircraft_min();  // a mixed-traffic base: each cell has exactly its N
+    env.clear_num_aircraft_max();
     env.set_airspace_area_m2(base.area_m2 * cell.n / base.num_aircraft / cell.density);
     ScenarioSet set;
     set.params = sim::ResolveEnvParams(env);

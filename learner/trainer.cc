@@ -81,7 +81,7 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden()));
   policy_ = std::make_unique<actor::TorchPolicy>(sac_->actor(), featurizer_.get(), false);
   buffer_ = std::make_unique<replay::SceneBuffer>(config.replay().capacity_transitions(),
-                                                  params_.num_aircraft);
+                                                  params_.num_aircraft, params_.min_aircraft());
   for (int e = 0; e < config.actor().num_envs(); ++e) {
     envs_.emplace_back(params_, sim::EnvSeed(config.run().seed(), 0, static_cast<uint64_t>(e)));
   }
@@ -143,14 +143,17 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
 }
 
 void InprocTrainer::RunEpisodes() {
-  const int n = params_.num_aircraft;
   const size_t e_count = envs_.size();
   std::vector<sim::Scene> scenes(e_count);
-  std::vector<double> actions(e_count * 2 * static_cast<size_t>(n));
-  std::vector<float> state(static_cast<size_t>(n * replay::kStateFloats));
-  std::vector<float> act(static_cast<size_t>(2 * n));
+  std::vector<double> actions;
+  std::vector<size_t> offset(e_count + 1, 0);  // each env's first action (mixed traffic)
+  std::vector<float> state, act;
   const int64_t first_episode = counters_.episodes;
   for (auto& env : envs_) env.Reset();
+  for (size_t e = 0; e < e_count; ++e) {
+    offset[e + 1] = offset[e] + 2 * static_cast<size_t>(envs_[e].num_aircraft());
+  }
+  actions.resize(offset[e_count]);
   const int update_every = config_.learner().update_every_env_steps();
   while (!envs_[0].done()) {
     for (size_t e = 0; e < e_count; ++e) scenes[e] = envs_[e].scene();
@@ -158,8 +161,11 @@ void InprocTrainer::RunEpisodes() {
     for (size_t e = 0; e < e_count; ++e) {
       sim::Env& env = envs_[e];
       const int step = env.step_index();
-      const std::span<const double> a(actions.data() + e * 2 * n, static_cast<size_t>(2 * n));
+      const int n = env.num_aircraft();
+      const std::span<const double> a(actions.data() + offset[e], offset[e + 1] - offset[e]);
       env.Step(a);
+      state.resize(static_cast<size_t>(n * replay::kStateFloats));
+      act.resize(static_cast<size_t>(2 * n));
       for (size_t k = 0; k < act.size(); ++k) act[k] = static_cast<float>(std::clamp(a[k], -1.0, 1.0));
       replay::PackScene(scenes[e], state);
       replay::StepRecordView rec;
@@ -216,7 +222,8 @@ void InprocTrainer::SaveTable() {
 void InprocTrainer::RestoreTable() {
   const std::string path = run_dir_ + "/" + replay::kTableFile;
   if (!std::filesystem::exists(path)) return;
-  replay::SceneBuffer restored(config_.replay().capacity_transitions(), params_.num_aircraft);
+  replay::SceneBuffer restored(config_.replay().capacity_transitions(), params_.num_aircraft,
+                               params_.min_aircraft());
   const Sections extra = replay::ReadTableFile(path, &restored);
   const auto it = extra.find("trainer.env_steps");
   if (it == extra.end() || it->second != std::to_string(counters_.env_steps)) {

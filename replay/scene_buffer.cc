@@ -37,8 +37,9 @@ void UnpackScene(std::span<const float> packed, sim::Scene* s) {
   }
 }
 
-SceneBuffer::SceneBuffer(int64_t capacity_transitions, int num_aircraft)
+SceneBuffer::SceneBuffer(int64_t capacity_transitions, int num_aircraft, int min_aircraft)
     : n_(num_aircraft),
+      min_n_(min_aircraft > 0 ? std::min(min_aircraft, num_aircraft) : num_aircraft),
       capacity_(std::max<int64_t>(2, capacity_transitions / std::max(1, num_aircraft))),
       floats_per_record_(static_cast<int64_t>(num_aircraft) * (kStateFloats + 3)) {
   SKYSEP_CHECK(num_aircraft >= 1, "SceneBuffer needs at least one aircraft");
@@ -49,8 +50,10 @@ float* SceneBuffer::Floats(int64_t slot) const {
 }
 
 bool SceneBuffer::Insert(const StepRecordView& r) {
-  const size_t n = static_cast<size_t>(n_);
-  if (r.num_aircraft != n_ || r.state.size() != n * kStateFloats ||
+  if (r.num_aircraft < min_n_ || r.num_aircraft > n_) return false;
+  const size_t n = static_cast<size_t>(r.num_aircraft);
+  const size_t cap = static_cast<size_t>(n_);  // slot layout: state, actions, rewards of n_
+  if (r.state.size() != n * kStateFloats ||
       (!r.action.empty() && (r.action.size() != 2 * n || r.reward.size() != n))) {
     return false;
   }
@@ -62,19 +65,23 @@ bool SceneBuffer::Insert(const StepRecordView& r) {
     meta_.resize(static_cast<size_t>(std::min(capacity_, static_cast<int64_t>(chunks_.size()) * kChunk)));
   }
   Meta& m = meta_[static_cast<size_t>(slot)];
-  if (m.id >= 0 && m.next_id >= 0) --linked_;
+  if (m.id >= 0 && m.next_id >= 0) {
+    --linked_;
+    linked_agents_ -= m.n;
+  }
   m = Meta();
   m.id = id;
   m.stream = r.stream;
   m.episode = r.episode;
   m.step = r.step_index;
+  m.n = r.num_aircraft;
   m.policy_version = r.policy_version;
   m.has_action = !r.action.empty();
   float* f = Floats(slot);
   std::copy(r.state.begin(), r.state.end(), f);
   if (m.has_action) {
-    std::copy(r.action.begin(), r.action.end(), f + n * kStateFloats);
-    std::copy(r.reward.begin(), r.reward.end(), f + n * (kStateFloats + 2));
+    std::copy(r.action.begin(), r.action.end(), f + cap * kStateFloats);
+    std::copy(r.reward.begin(), r.reward.end(), f + cap * (kStateFloats + 2));
   }
   auto tail = std::find_if(tails_.begin(), tails_.end(),
                            [&](const StreamTail& t) { return t.stream == r.stream; });
@@ -82,9 +89,10 @@ bool SceneBuffer::Insert(const StepRecordView& r) {
     const bool follows = tail->episode == r.episode && tail->step + 1 == r.step_index;
     if (follows && tail->id > id - capacity_) {
       Meta& prev = meta_[static_cast<size_t>(tail->id % capacity_)];
-      if (prev.id == tail->id && prev.has_action) {
+      if (prev.id == tail->id && prev.has_action && prev.n == m.n) {
         prev.next_id = id;
         ++linked_;
+        linked_agents_ += prev.n;
       }
     }
     *tail = {r.stream, r.episode, r.step_index, id};
@@ -100,7 +108,9 @@ bool SceneBuffer::IsTransition(int64_t slot) const {
          m.next_id < inserted_;
 }
 
-int64_t SceneBuffer::transitions() const { return linked_ * n_; }
+int64_t SceneBuffer::transitions() const { return linked_agents_; }
+
+int SceneBuffer::RecordAircraft(int64_t slot) const { return meta_[static_cast<size_t>(slot)].n; }
 
 int64_t SceneBuffer::Pick(sim::Rng* rng) const {
   const int64_t held = records();
@@ -126,15 +136,34 @@ std::vector<SampleRef> SceneBuffer::SampleJointSteps(int count, sim::Rng* rng) c
 }
 
 std::vector<SampleRef> SceneBuffer::SampleAgentRows(int count, sim::Rng* rng) const {
-  std::vector<SampleRef> out = SampleJointSteps(count, rng);
-  for (auto& s : out) {
-    s.agent = std::min(n_ - 1, static_cast<int32_t>(rng->Uniform() * n_));
+  if (min_n_ == n_) {  // one aircraft count: a uniform record, then a uniform aircraft
+    std::vector<SampleRef> out = SampleJointSteps(count, rng);
+    for (auto& s : out) s.agent = std::min(n_ - 1, static_cast<int32_t>(rng->Uniform() * n_));
+    return out;
+  }
+  // Mixed traffic: an aircraft slot uniform in [0, n_) of a uniform record, redrawn when the
+  // record has fewer aircraft, is uniform over all aircraft transitions.
+  std::vector<SampleRef> out;
+  if (linked_ == 0) return out;
+  out.reserve(static_cast<size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    int64_t slot = -1;
+    int32_t agent = 0;
+    for (int tries = 0; tries < 1000 && slot < 0; ++tries) {
+      const int64_t s = Pick(rng);
+      if (s < 0) return {};
+      agent = std::min(n_ - 1, static_cast<int32_t>(rng->Uniform() * n_));
+      if (agent < meta_[static_cast<size_t>(s)].n) slot = s;
+    }
+    if (slot < 0) return {};
+    out.push_back({slot, agent});
   }
   return out;
 }
 
 void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const {
-  UnpackScene({Floats(slot), static_cast<size_t>(n_ * kStateFloats)}, s);
+  const int n = meta_[static_cast<size_t>(slot)].n;
+  UnpackScene({Floats(slot), static_cast<size_t>(n * kStateFloats)}, s);
 }
 
 void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {
@@ -144,11 +173,13 @@ void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {
 }
 
 std::span<const float> SceneBuffer::Action(int64_t slot) const {
-  return {Floats(slot) + n_ * kStateFloats, static_cast<size_t>(2 * n_)};
+  const int n = meta_[static_cast<size_t>(slot)].n;
+  return {Floats(slot) + n_ * kStateFloats, static_cast<size_t>(2 * n)};
 }
 
 std::span<const float> SceneBuffer::Reward(int64_t slot) const {
-  return {Floats(slot) + n_ * (kStateFloats + 2), static_cast<size_t>(n_)};
+  const int n = meta_[static_cast<size_t>(slot)].n;
+  return {Floats(slot) + n_ * (kStateFloats + 2), static_cast<size_t>(n)};
 }
 
 uint64_t SceneBuffer::PolicyVersion(int64_t slot) const {
@@ -233,6 +264,11 @@ void SceneBuffer::Save(Sections* out) const {
     floats.append(reinterpret_cast<const char*>(chunks_[c].get()),
                   static_cast<size_t>(records * floats_per_record_) * sizeof(float));
   }
+  // Aircraft per record (a section of its own: tables saved before mixed traffic lack it,
+  // and every record of theirs has num_aircraft aircraft).
+  std::string counts;
+  counts.reserve(meta_.size() * sizeof(int32_t));
+  for (const Meta& m : meta_) Put<int32_t>(&counts, m.n);
   std::string tails;
   for (const StreamTail& t : tails_) {
     Put<uint64_t>(&tails, t.stream);
@@ -244,6 +280,7 @@ void SceneBuffer::Save(Sections* out) const {
   (*out)["table.meta"] = std::move(meta);
   (*out)["table.records"] = std::move(floats);
   (*out)["table.tails"] = std::move(tails);
+  (*out)["table.counts"] = std::move(counts);
 }
 
 void SceneBuffer::Restore(const Sections& sections) {
@@ -286,6 +323,25 @@ void SceneBuffer::Restore(const Sections& sections) {
     if (m.id >= inserted || m.next_id >= inserted) {  // ids are insertion numbers
       throw Error(ErrorCode::kCorrupt, "replay table: a record id beyond the inserted count");
     }
+    m.n = n_;
+  }
+  int64_t linked_agents = 0;
+  if (const auto it = sections.find("table.counts"); it != sections.end()) {
+    if (it->second.size() != static_cast<size_t>(slots) * sizeof(int32_t)) {
+      throw Error(ErrorCode::kCorrupt, "replay table: section 'table.counts' does not match its shape");
+    }
+    Reader cr(it->second, "table.counts");
+    for (Meta& m : meta) {
+      m.n = cr.Get<int32_t>();
+      if (m.id >= 0 && (m.n < min_n_ || m.n > n_)) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("replay table: a record of {} aircraft; this run has {} to {} "
+                                "(env.num_aircraft_min / _max)", m.n, min_n_, n_));
+      }
+    }
+  }
+  for (const Meta& m : meta) {
+    if (m.id >= 0 && m.next_id >= 0) linked_agents += m.n;
   }
   std::vector<StreamTail> tails;
   Reader tr(Section(sections, "table.tails"), "table.tails");
@@ -309,6 +365,7 @@ void SceneBuffer::Restore(const Sections& sections) {
   }
   inserted_ = inserted;
   linked_ = linked;
+  linked_agents_ = linked_agents;
   meta_ = std::move(meta);
   chunks_ = std::move(chunks);
   tails_ = std::move(tails);

@@ -44,17 +44,19 @@ struct SampleRef {
 // Not thread-safe: the replay service guards it with its own lock.
 class SceneBuffer {
  public:
-  // Capacity in agent transitions; records hold num_aircraft aircraft each. Memory is
-  // allocated in chunks as the buffer fills.
-  SceneBuffer(int64_t capacity_transitions, int num_aircraft);
+  // Capacity in agent transitions; records hold up to num_aircraft aircraft each (mixed
+  // traffic: fewer, down to min_aircraft; a slot holds the largest). Memory is allocated in
+  // chunks as the buffer fills.
+  SceneBuffer(int64_t capacity_transitions, int num_aircraft, int min_aircraft = 0);
 
   // Stores a record and links it as the next state of the stream's previous record when that
   // is step_index - 1 of the same episode. Returns false (storing nothing) when the record's
   // shape does not match the buffer.
   bool Insert(const StepRecordView& record);
 
-  // Uniform over stored transitions (records with actions whose next state is still held).
-  // Empty until a transition exists.
+  // Uniform over stored transitions (records with actions whose next state is still held):
+  // joint steps uniform over records, agent rows uniform over aircraft transitions (a record
+  // of n aircraft is picked with weight n). Empty until a transition exists.
   std::vector<SampleRef> SampleJointSteps(int count, sim::Rng* rng) const;
   std::vector<SampleRef> SampleAgentRows(int count, sim::Rng* rng) const;
 
@@ -65,11 +67,13 @@ class SceneBuffer {
   std::span<const float> Reward(int64_t slot) const;
   uint64_t PolicyVersion(int64_t slot) const;
 
-  int num_aircraft() const { return n_; }
+  int num_aircraft() const { return n_; }  // the largest record
+  int min_aircraft() const { return min_n_; }
+  int RecordAircraft(int64_t slot) const;
   int64_t capacity_records() const { return capacity_; }
   int64_t records() const { return std::min(inserted_, capacity_); }
   int64_t inserted_records() const { return inserted_; }
-  // Agent transitions currently sampleable (records with a held next state, times N).
+  // Agent transitions currently sampleable (the aircraft of records with a held next state).
   int64_t transitions() const;
   // Bytes allocated for records.
   int64_t allocated_bytes() const;
@@ -86,6 +90,7 @@ class SceneBuffer {
     int64_t next_id = -1;  // id of the next state's record, -1 until it arrives
     uint64_t stream = 0, episode = 0, policy_version = 0;
     int32_t step = 0;
+    int32_t n = 0;  // aircraft in this record
     bool has_action = false;
   };
   float* Floats(int64_t slot) const;
@@ -93,10 +98,12 @@ class SceneBuffer {
   int64_t Pick(sim::Rng* rng) const;
 
   int n_;
+  int min_n_;
   int64_t capacity_;
   int64_t floats_per_record_;
   int64_t inserted_ = 0;
   int64_t linked_ = 0;  // records with a linked next state (some may be overwritten)
+  int64_t linked_agents_ = 0;  // their aircraft
   static constexpr int64_t kChunk = 4096;
   std::vector<std::unique_ptr<float[]>> chunks_;
   std::vector<Meta> meta_;

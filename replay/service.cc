@@ -11,7 +11,7 @@ namespace skysep::replay {
 ReplayService::ReplayService(const pb::ReplayConfig& c, const RecordLimits& limits, uint64_t seed)
     : limits_(limits),
       limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
-      buffer_(c.capacity_transitions(), limits.num_aircraft),
+      buffer_(c.capacity_transitions(), limits.num_aircraft, limits.min_aircraft),
       rng_(seed) {}
 
 int ReplayService::Insert(const pb::StepBatch& batch, std::chrono::milliseconds timeout) {
@@ -57,7 +57,7 @@ int ReplayService::Store(const pb::StepBatch& batch) {
 
 void ReplayService::Fill(int64_t slot, pb::StepRecord* s, pb::StepRecord* next) const {
   sim::Scene scene;
-  const int n = buffer_.num_aircraft();
+  const int n = buffer_.RecordAircraft(slot);
   std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
   buffer_.ReadScene(slot, &scene);
   PackScene(scene, packed);
@@ -134,7 +134,8 @@ void ReplayService::Save(const std::string& path) const {
 
 int64_t ReplayService::Restore(const std::string& path) {
   std::unique_lock<std::mutex> lock(mu_);
-  SceneBuffer restored(buffer_.capacity_records() * buffer_.num_aircraft(), buffer_.num_aircraft());
+  SceneBuffer restored(buffer_.capacity_records() * buffer_.num_aircraft(), buffer_.num_aircraft(),
+                       buffer_.min_aircraft());
   const Sections extra = ReadTableFile(path, &restored);
   const auto fixed = [&](const char* name, size_t size) -> const std::string& {
     const auto it = extra.find(name);

@@ -9,13 +9,18 @@
 namespace skysep::replay {
 
 std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& l) {
-  if (r.num_aircraft() != l.num_aircraft) {
+  if (l.min_aircraft > 0 && l.min_aircraft < l.num_aircraft) {
+    if (r.num_aircraft() < l.min_aircraft || r.num_aircraft() > l.num_aircraft) {
+      return fmt::format("num_aircraft = {}: this run has {} to {}", r.num_aircraft(),
+                         l.min_aircraft, l.num_aircraft);
+    }
+  } else if (r.num_aircraft() != l.num_aircraft) {
     return fmt::format("num_aircraft = {}: this run has {}", r.num_aircraft(), l.num_aircraft);
   }
   if (r.step_index() < 0 || r.step_index() > l.episode_steps) {
     return fmt::format("step_index = {}: must be in [0, {}]", r.step_index(), l.episode_steps);
   }
-  const int n = l.num_aircraft;
+  const int n = r.num_aircraft();
   if (r.state_size() != n * kStateFloats) {
     return fmt::format("state has {} values: must have {}", r.state_size(), n * kStateFloats);
   }

@@ -19,8 +19,11 @@ class Env {
  public:
   Env(const EnvParams& params, uint64_t seed);
 
-  // Draws the next scenario. Throws Error(kInvalidArgument) when none fits the params.
+  // Draws the next scenario (with mixed traffic, first its aircraft count, uniform in
+  // [num_aircraft_min, num_aircraft]). Throws Error(kInvalidArgument) when none fits.
   void Reset();
+  // Aircraft in the current scenario (params().num_aircraft unless the traffic is mixed).
+  int num_aircraft() const { return scene_.num_aircraft(); }
   // Applies 2 actions per aircraft (see StepDynamics), then computes rewards and metrics of
   // the new state. Must not be called before Reset or once done().
   const StepOutcome& Step(std::span<const double> actions);

@@ -21,6 +21,22 @@ const char* ProfileName(pb::Profile profile) {
 void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
   errors->Require(c.num_aircraft() >= 1 && c.num_aircraft() <= 1000, "env.num_aircraft",
                   c.num_aircraft(), "must be in [1, 1000]");
+  if (c.has_num_aircraft_min() || c.has_num_aircraft_max()) {
+    errors->Require(c.has_num_aircraft_min() && c.has_num_aircraft_max(),
+                    c.has_num_aircraft_min() ? "env.num_aircraft_min" : "env.num_aircraft_max",
+                    c.has_num_aircraft_min() ? c.num_aircraft_min() : c.num_aircraft_max(),
+                    "needs its partner: set env.num_aircraft_min and env.num_aircraft_max together");
+    if (c.has_num_aircraft_min() && c.has_num_aircraft_max()) {
+      errors->Require(c.num_aircraft_min() >= 1 && c.num_aircraft_min() <= 1000,
+                      "env.num_aircraft_min", c.num_aircraft_min(), "must be in [1, 1000]");
+      errors->Require(c.num_aircraft_max() >= c.num_aircraft_min() && c.num_aircraft_max() <= 1000,
+                      "env.num_aircraft_max", c.num_aircraft_max(),
+                      fmt::format("must be in [env.num_aircraft_min ({}), 1000]", c.num_aircraft_min()));
+      errors->Require(c.num_aircraft() == c.num_aircraft_max(), "env.num_aircraft", c.num_aircraft(),
+                      fmt::format("must equal env.num_aircraft_max ({}) with a range (it is set "
+                                  "from it when the config is built)", c.num_aircraft_max()));
+    }
+  }
   errors->Require(c.episode_steps() >= 1 && c.episode_steps() <= 1000000, "env.episode_steps",
                   c.episode_steps(), "must be in [1, 1000000]");
   errors->Require(c.dt_s() > 0 && c.dt_s() <= 3600, "env.dt_s", c.dt_s(),
@@ -54,6 +70,7 @@ void FillProfileDefaults(pb::EnvConfig* c) {
   const ProfileDefaults d = ProfileDefaultsFor(c->profile());
   if (!c->has_area_margin()) c->set_area_margin(d.area_margin);
   if (!c->has_separation_m()) c->set_separation_m(d.separation_m);
+  if (c->has_num_aircraft_max()) c->set_num_aircraft(c->num_aircraft_max());
 }
 
 EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
@@ -64,6 +81,7 @@ EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
   EnvParams p;
   p.profile = c.profile();
   p.num_aircraft = c.num_aircraft();
+  p.num_aircraft_min = c.has_num_aircraft_min() ? c.num_aircraft_min() : 0;
   p.episode_steps = c.episode_steps();
   p.dt_s = c.dt_s();
   p.area_m2 = c.airspace_area_m2();

@@ -47,7 +47,10 @@ const char* ProfileName(pb::Profile profile);
 // Everything the simulator needs, in SI units (metres, seconds, radians, m/s).
 struct EnvParams {
   pb::Profile profile = pb::PAPER;
-  int num_aircraft = 20;
+  int num_aircraft = 20;     // per episode, or the largest count with a range
+  int num_aircraft_min = 0;  // > 0: each episode draws its count from [min, num_aircraft]
+  bool mixed_traffic() const { return num_aircraft_min > 0 && num_aircraft_min < num_aircraft; }
+  int min_aircraft() const { return mixed_traffic() ? num_aircraft_min : num_aircraft; }
   int episode_steps = 150;
   double dt_s = 5.0;
   double area_m2 = 1e10;

@@ -219,5 +219,29 @@ TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
   std::filesystem::remove_all(out);
 }
 
+TEST(CliTest, TrainsAndEvaluatesOnMixedTraffic) {
+  const std::string out = ::testing::TempDir() + "skysep_mixed_" + std::to_string(::getpid());
+  const std::string range = " --set env.num_aircraft_min=2 --set env.num_aircraft_max=7";
+  const CommandResult t = RunSkysep(
+      "train --transport inproc --architecture rel-transformer --run-id mixed --episodes 4 --set run.out_dir=" + out +
+      range + " --set env.episode_steps=10 --set actor.num_envs=2 --set learner.batch_mode=agent_rows"
+      " --set learner.batch_size=32 --set learner.hidden=16 --set learner.update_every_env_steps=2"
+      " --set replay.min_size_transitions=40 --log-level warn");
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  const CommandResult e = RunSkysep("eval --policy mvp,checkpoint:" + out + "/mixed --episodes 6 --log-level warn");
+  ASSERT_EQ(e.exit_code, 0) << e.output;  // the checkpoint's env: the same range
+  EXPECT_NE(e.output.find("2 to 7 (uniform per scenario) aircraft"), std::string::npos) << e.output;
+  const CommandResult fixed = RunSkysep("eval --policy checkpoint:" + out + "/mixed --aircraft 5 --episodes 2 --log-level warn");
+  ASSERT_EQ(fixed.exit_code, 0) << fixed.output;
+  EXPECT_NE(fixed.output.find(", 5 aircraft, "), std::string::npos) << fixed.output;
+  const CommandResult sweep = RunSkysep("sweep --policy checkpoint:" + out + "/mixed --aircraft 3 --episodes 1 --out " +
+                                        out + "/sweep --log-level warn");
+  EXPECT_EQ(sweep.exit_code, 0) << sweep.output;
+  const CommandResult half = RunSkysep("config --set env.num_aircraft_max=7");
+  EXPECT_NE(half.exit_code, 0);
+  EXPECT_NE(half.output.find("env.num_aircraft_max = 7: needs its partner"), std::string::npos) << half.output;
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
 

@@ -14,23 +14,99 @@
 namespace skysep::replay {
 namespace {
 
-// Inserts one episode of `steps` transitions of 2 aircraft on `stream`; state x = a tag.
-void InsertEpisode(SceneBuffer* b, uint64_t stream, uint64_t episode, int steps, float tag) {
-  std::vector<float> state(2 * kStateFloats), action(4, 0.5f), reward(2, -1.f);
+// Inserts one episode of `steps` transitions of `n` aircraft on `stream`: `state` with its x of
+// aircraft 0 raised by `x_per_step` each step, then a final state.
+void InsertSteps(SceneBuffer* b, uint64_t stream, uint64_t episode, int n, int steps,
+                 std::vector<float> state, const std::vector<float>& action,
+                 const std::vector<float>& reward, float x_per_step) {
   for (int t = 0; t <= steps; ++t) {
-    state[0] = tag + t;
     StepRecordView r;
     r.stream = stream;
     r.episode = episode;
     r.step_index = t;
-    r.num_aircraft = 2;
+    r.num_aircraft = n;
     r.state = state;
     if (t < steps) {
       r.action = action;
       r.reward = reward;
     }
     ASSERT_TRUE(b->Insert(r));
+    state[0] += x_per_step;
   }
+}
+
+// 2 aircraft; state x = a tag + the step.
+void InsertEpisode(SceneBuffer* b, uint64_t stream, uint64_t episode, int steps, float tag) {
+  std::vector<float> state(2 * kStateFloats);
+  state[0] = tag;
+  InsertSteps(b, stream, episode, 2, steps, state, std::vector<float>(4, 0.5f),
+              std::vector<float>(2, -1.f), 1.f);
+}
+
+// `n` aircraft; state x of aircraft i = tag + i, reward of aircraft i = -i, every step.
+void InsertSized(SceneBuffer* b, uint64_t stream, uint64_t episode, int n, int steps, float tag) {
+  std::vector<float> state(static_cast<size_t>(n * kStateFloats)), reward(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    state[static_cast<size_t>(i * kStateFloats)] = tag + static_cast<float>(i);
+    reward[static_cast<size_t>(i)] = -static_cast<float>(i);
+  }
+  InsertSteps(b, stream, episode, n, steps, state, std::vector<float>(static_cast<size_t>(2 * n), 0.5f),
+              reward, 0.f);
+}
+
+TEST(SceneBufferTest, MixedTrafficStoresEachRecordsOwnCount) {
+  SceneBuffer b(10000, 6, 2);
+  InsertSized(&b, 0, 0, 2, 10, 100.f);  // 10 transitions of 2 aircraft
+  InsertSized(&b, 1, 0, 6, 10, 200.f);  // 10 of 6
+  EXPECT_EQ(b.transitions(), 10 * 2 + 10 * 6);
+  std::vector<float> big(7 * kStateFloats);
+  EXPECT_FALSE(b.Insert({3, 0, 0, 7, big, {}, {}, 0}));  // above the largest count
+  EXPECT_FALSE(b.Insert({3, 0, 0, 1, {big.data(), kStateFloats}, {}, {}, 0}));  // below the smallest
+  // Agent rows are uniform over aircraft transitions: 60 of the 80 belong to 6-aircraft records.
+  sim::Rng rng(3);
+  const auto rows = b.SampleAgentRows(8000, &rng);
+  ASSERT_EQ(rows.size(), 8000u);
+  int six = 0;
+  for (const auto& ref : rows) {
+    const int n = b.RecordAircraft(ref.slot);
+    ASSERT_LT(ref.agent, n);
+    sim::Scene s, next;
+    b.ReadScene(ref.slot, &s);
+    b.ReadNextScene(ref.slot, &next);
+    ASSERT_EQ(s.num_aircraft(), n);
+    ASSERT_EQ(next.num_aircraft(), n);
+    EXPECT_EQ(b.Action(ref.slot).size(), static_cast<size_t>(2 * n));
+    EXPECT_FLOAT_EQ(b.Reward(ref.slot)[static_cast<size_t>(n - 1)], -static_cast<float>(n - 1));
+    six += n == 6;
+  }
+  EXPECT_NEAR(six / 8000.0, 0.75, 0.02);
+  // Joint steps are uniform over records: half of each.
+  int six_joint = 0;
+  for (const auto& ref : b.SampleJointSteps(4000, &rng)) six_joint += b.RecordAircraft(ref.slot) == 6;
+  EXPECT_NEAR(six_joint / 4000.0, 0.5, 0.03);
+  // The counts survive a save and restore; a run with a narrower range refuses the table.
+  Sections sections;
+  b.Save(&sections);
+  SceneBuffer back(10000, 6, 2);
+  back.Restore(sections);
+  EXPECT_EQ(back.transitions(), b.transitions());
+  sim::Scene s;
+  back.ReadScene(rows[0].slot, &s);
+  EXPECT_EQ(s.num_aircraft(), b.RecordAircraft(rows[0].slot));
+  SceneBuffer narrow(10000, 6, 4);
+  EXPECT_THROW(narrow.Restore(sections), Error);
+}
+
+TEST(SceneBufferTest, ATableSavedBeforeMixedTrafficRestores) {
+  SceneBuffer b(1000, 2);
+  InsertEpisode(&b, 0, 0, 3, 100.f);
+  Sections sections;
+  b.Save(&sections);
+  sections.erase("table.counts");  // what a table of the earlier format holds
+  SceneBuffer back(1000, 2);
+  back.Restore(sections);
+  EXPECT_EQ(back.transitions(), 3 * 2);
+  EXPECT_EQ(back.RecordAircraft(0), 2);
 }
 
 TEST(SceneBufferTest, LinksNextStatesWithoutStoringThemTwice) {

@@ -30,6 +30,18 @@ TEST(ValidateTest, WellFormedRecordsPass) {
   EXPECT_EQ(CheckStepRecord(final_state, l), "");
 }
 
+TEST(ValidateTest, MixedTrafficAcceptsEveryCountInItsRange) {
+  RecordLimits l;
+  l.num_aircraft = 6;
+  l.min_aircraft = 3;
+  for (int n : {3, 4, 6}) EXPECT_EQ(CheckStepRecord(Good(n), l), "") << n;
+  EXPECT_EQ(CheckStepRecord(Good(2), l), "num_aircraft = 2: this run has 3 to 6");
+  EXPECT_EQ(CheckStepRecord(Good(7), l), "num_aircraft = 7: this run has 3 to 6");
+  pb::StepRecord short_state = Good(4);
+  short_state.mutable_state()->RemoveLast();
+  EXPECT_NE(CheckStepRecord(short_state, l).find("state has 23 values: must have 24"), std::string::npos);
+}
+
 TEST(ValidateTest, EachKindOfBadRecordIsNamed) {
   RecordLimits l;
   l.num_aircraft = 3;

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "common/sim/reference_policies.h"
+#include "common/sim/scenario.h"
 #include "tests/common/sim/sim_test_util.h"
 
 namespace skysep::sim {
@@ -52,6 +54,65 @@ TEST(EnvTest, SameSeedGivesBitIdenticalEpisodes) {
               0);
     EXPECT_EQ(a.episodes[1].reward, b.episodes[1].reward);
   }
+}
+
+TEST(EnvTest, MixedTrafficDrawsEachEpisodesCountFromItsRange) {
+  pb::EnvConfig c;
+  c.set_num_aircraft_min(3);
+  c.set_num_aircraft_max(7);
+  FillProfileDefaults(&c);
+  EXPECT_EQ(c.num_aircraft(), 7);  // the largest scene
+  c.set_episode_steps(2);
+  const EnvParams p = ResolveEnvParams(c);
+  ASSERT_TRUE(p.mixed_traffic());
+  Env a(p, 11), b(p, 11);
+  std::vector<int> seen(8, 0);
+  for (int e = 0; e < 200; ++e) {
+    a.Reset();
+    b.Reset();
+    const int n = a.num_aircraft();
+    ASSERT_EQ(n, b.num_aircraft());  // one seed, one sequence of counts and scenes
+    ASSERT_GE(n, 3);
+    ASSERT_LE(n, 7);
+    ++seen[static_cast<size_t>(n)];
+    std::vector<double> actions(static_cast<size_t>(2 * n), 0.0);
+    while (!a.done()) a.Step(actions);
+    EXPECT_EQ(a.rewards().size(), static_cast<size_t>(n));
+    EXPECT_EQ(a.episode_metrics().safety.agent_steps, 2 * n);
+  }
+  for (int n = 3; n <= 7; ++n) EXPECT_GT(seen[static_cast<size_t>(n)], 20) << n;  // ~40 each
+
+  // Without a range the scenario stream is what it always was (no extra draw).
+  pb::EnvConfig fixed;
+  fixed.set_num_aircraft(7);
+  const EnvParams q = ResolveEnvParams(fixed);
+  EXPECT_FALSE(q.mixed_traffic());
+  Env f(q, 11);
+  f.Reset();
+  EXPECT_EQ(f.num_aircraft(), 7);
+  Rng rng(11);
+  const Scene direct = GenerateScenario(q, &rng);
+  EXPECT_EQ(f.scene().x[0], direct.x[0]);
+}
+
+TEST(EnvTest, MixedTrafficConfigErrorsNameTheFields) {
+  pb::EnvConfig c;
+  c.set_num_aircraft_min(3);
+  ConfigErrors errors;
+  ValidateEnvConfig(c, &errors);
+  try {
+    errors.ThrowIfAny();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("env.num_aircraft_min = 3: needs its partner"), std::string::npos) << e.what();
+  }
+  pb::EnvConfig d;
+  d.set_num_aircraft_min(9);
+  d.set_num_aircraft_max(4);
+  FillProfileDefaults(&d);
+  ConfigErrors e2;
+  ValidateEnvConfig(d, &e2);
+  EXPECT_THROW(e2.ThrowIfAny(), Error);
 }
 
 TEST(EnvTest, DifferentEnvIdsGiveDifferentScenarios) {
