@@ -64,6 +64,7 @@ struct ExperimentFlags {
   std::string transport = "dds";
   int actors = 1;
   int heldout_episodes = 500;
+  bool heldout_only = false;
   uint64_t heldout_seed = 1000;
 };
 
@@ -218,6 +219,10 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
       logger->info("{}: done ({} episodes), skipped", head, have);
       continue;
     }
+    if (f.heldout_only) {
+      logger->info("{}: {} of {} episodes, not finished: left out (--heldout-only)", head, have, want);
+      continue;
+    }
     const bool resume = !it.reference && fs::exists(dir / learner::kCheckpointFile);
     logger->info("{}: {} {} episodes{}", head, it.reference ? "evaluating" : "training", want,
                  resume ? fmt::format(" (resuming after {} logged)", have) : "");
@@ -249,7 +254,8 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
     logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now, elapsed);
   }
-  if (f.heldout_episodes > 0) RunHeldout(common, f, plan, finished);
+  if (f.heldout_episodes > 0 || f.heldout_only) RunHeldout(common, f, plan, finished);
+  if (f.heldout_only) return 0;
   if (!failed.empty()) {
     logger->error("{} of {} runs failed: {}; run the same command again to resume them",
                   failed.size(), plan.size(), fmt::join(failed, ", "));
@@ -319,6 +325,8 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
                     "Scenarios of the held-out comparison of the final policies (0: none)")
         ->check(CLI::Range(0, 1000000))
         ->capture_default_str();
+    cmd->add_flag("--heldout-only", f->heldout_only,
+                  "Train nothing: compare the runs finished so far on the held-out set");
     cmd->add_option("--heldout-seed", f->heldout_seed,
                     "Seed of the held-out scenario set (keep it apart from the training seeds)")
         ->capture_default_str();

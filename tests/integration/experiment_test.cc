@@ -93,6 +93,13 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   EXPECT_NE(third.output.find("rel-fnn-s3: done (10 episodes), skipped"), std::string::npos)
       << third.output;
   EXPECT_NE(third.output.find("held-out comparison up to date"), std::string::npos) << third.output;
+  // --heldout-only trains nothing: abs-fnn (its log removed above) is left out, not retrained.
+  const CommandResult only = RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --heldout-only");
+  EXPECT_EQ(only.exit_code, 0) << only.output;
+  EXPECT_NE(only.output.find("abs-fnn-s3: 0 of 10 episodes, not finished: left out (--heldout-only)"),
+            std::string::npos) << only.output;
+  EXPECT_FALSE(fs::exists(dir / "abs-fnn-s3" / "episodes.csv"));
+  EXPECT_EQ(skysep::testing::ReadFile(dir / "heldout" / "policies.txt"), "no-drift\nrel-fnn-s3\n");
   fs::remove_all(dir);
 }
 
