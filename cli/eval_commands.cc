@@ -1,6 +1,4 @@
 // eval and sweep: frozen policies on fixed scenario sets (cli/evaluation.h).
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -12,8 +10,6 @@
 
 namespace skysep::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 std::vector<PolicySpec> ParsePolicies(const std::vector<std::string>& names) {
   if (names.empty()) throw Error(ErrorCode::kInvalidArgument, "--policy: name at least one policy");

@@ -75,8 +75,6 @@ struct PlanItem {
   std::string run_id() const { return name + "-s" + std::to_string(seed); }
 };
 
-void WriteText(const fs::path& path, const std::string& text) { WriteFileAtomic(path.string(), text); }
-
 // Every finished run's final policy (deterministic) and the references on one held-out
 // scenario set, paired against the first reference (MVP when it is one): out/heldout/.
 // Skipped when heldout/ is newer than every checkpoint and lists the same policies.
@@ -126,15 +124,15 @@ void RunHeldout(const CommonOptions& common, const ExperimentFlags& f,
   logger->info("held-out comparison of {} policies on {}", specs.size(), set.Describe());
   const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, /*deterministic=*/true, "experiment");
   fs::create_directories(dir);
-  WriteText(json, EvalJson(set, runs));
-  WriteText(dir / "heldout.md",
+  WriteFileAtomic(json.string(), EvalJson(set, runs));
+  WriteFileAtomic((dir / "heldout.md").string(),
             "# Held-out comparison\n\nEach run's final checkpoint (deterministic: the mean action) "
             "and the reference policies on the same scenarios, never seen in training (scenario "
             "set: " + set.Describe() + "). Paired differences against P1 with 95 % paired t "
             "intervals over scenarios; measures in docs/simulator.md.\n\n```\n" +
             EvalTable(set, runs) + "```\n");
-  WriteText(dir / "heldout.csv", HeldoutCsv(runs));
-  WriteText(dir / "policies.txt", listing);
+  WriteFileAtomic((dir / "heldout.csv").string(), HeldoutCsv(runs));
+  WriteFileAtomic((dir / "policies.txt").string(), listing);
   logger->info("held-out comparison in {}: heldout.md, heldout.json, heldout.csv", dir.string());
 }
 

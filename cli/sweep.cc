@@ -14,8 +14,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void WriteFile(const fs::path& path, const std::string& text) { WriteFileAtomic(path.string(), text); }
-
 std::string Num(double v) { return JsonNumber(v) == "null" ? "" : fmt::format("{:.6g}", v); }
 
 // Rounding noise (an extra path of -1e-13 %) prints as 0.000, not -0.000.
@@ -64,8 +62,8 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
     }
   }
   const fs::path dir(out_dir);
-  WriteFile(dir / "sweep.csv", SweepCsv(rows));
-  WriteFile(dir / "sweep.md", SweepMarkdown(rows, plan));
+  WriteFileAtomic((dir / "sweep.csv").string(), SweepCsv(rows));
+  WriteFileAtomic((dir / "sweep.md").string(), SweepMarkdown(rows, plan));
   RunPlotScript(kSweepPlotsPy, "plot_sweep", {(dir / "sweep.csv").string(), out_dir}, out_dir);
   logger->info("wrote {}: sweep.csv, sweep.md, sweep_aircraft.png{}", out_dir,
                plan.density.empty() ? "" : ", sweep_density.png");

@@ -121,7 +121,6 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
   auto logger = log::Get("train");
   episodes_at_start_ = counters_.episodes;
   updates_at_start_ = counters_.updates;
-  steps_at_start_ = counters_.env_steps;
   started_s_ = last_report_s_ = NowS();
   logger->info("training {} on profile {}: {} episodes of {} aircraft, {} envs, batch {} {}, "
                "one update per {} env steps",
@@ -186,6 +185,7 @@ void InprocTrainer::RunEpisodes() {
         buffer_->Insert(rec);
       }
       ++counters_.env_steps;
+      agent_steps_ += n;
       if (counters_.env_steps % update_every == 0 &&
           buffer_->transitions() >= config_.replay().min_size_transitions()) {
         auto batch = SampleBatch(*buffer_, *featurizer_, config_.learner().batch_mode(),
@@ -270,7 +270,7 @@ void InprocTrainer::Report(bool final) {
     d += history_[k].drift_deg;
   }
   const double w = std::max<size_t>(1, window);
-  const double agent_steps = static_cast<double>(counters_.env_steps - steps_at_start_) * params_.num_aircraft;
+  const double agent_steps = static_cast<double>(agent_steps_);
   log::Get("train")->info(
       "{}episode {}/{} | last {}: reward {:.2f}, intrusions {:.2f}, drift {:.1f} deg | alpha "
       "{:.3g} | {:.1f} updates/s | {:.0f} agent-steps/s | {}",

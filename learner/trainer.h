@@ -65,7 +65,7 @@ class InprocTrainer {
   std::ofstream csv_;
   int64_t episodes_at_start_ = 0;
   int64_t updates_at_start_ = 0;
-  int64_t steps_at_start_ = 0;
+  int64_t agent_steps_ = 0;  // aircraft x env steps this session (scenes differ with mixed traffic)
   double started_s_ = 0;
   double last_report_s_ = 0;
   int64_t last_checkpoint_updates_ = 0;

@@ -117,6 +117,23 @@ TEST_F(ReportTest, MalformedEpisodesNameFileLineAndColumn) {
   }
 }
 
+TEST_F(ReportTest, AMalformedHeldoutTableNamesFileAndLine) {
+  fs::create_directories(dir_ / "exp" / "heldout");
+  std::ofstream(dir_ / "exp" / "heldout" / "heldout.csv")
+      << "policy,measure,mean,sem,ci_low,ci_high\nmvp,reward,-4.8,0.1,-5,-4.6\nmvp,intrusions\n";
+  try {
+    HeldoutMarkdown({(dir_ / "exp").string()});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("heldout.csv:3: malformed row"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir_ / "exp" / "heldout" / "heldout.csv") << "policy,measure,mean,sem,ci_low,ci_high\n"
+                                                          << "rel-fnn-s1,reward,-2,0,0,0\nrel-fnn-s2,reward,-4,0,0,0\n";
+  const std::string md = HeldoutMarkdown({(dir_ / "exp").string()});
+  EXPECT_NE(md.find("| rel-fnn | 2 | -3.000 [-15.706, 9.706] |"), std::string::npos) << md;
+  fs::remove_all(dir_ / "exp" / "heldout");
+}
+
 TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   const fs::path out = dir_ / "report";
   const std::string cmd = std::string(SKYSEP_BINARY) + " report " + (dir_ / "exp").string() +

@@ -95,6 +95,11 @@ TEST(SceneBufferTest, MixedTrafficStoresEachRecordsOwnCount) {
   EXPECT_EQ(s.num_aircraft(), b.RecordAircraft(rows[0].slot));
   SceneBuffer narrow(10000, 6, 4);
   EXPECT_THROW(narrow.Restore(sections), Error);
+  Sections cut = sections;
+  cut["table.counts"].resize(cut["table.counts"].size() - 1);  // a damaged counts section
+  SceneBuffer damaged(10000, 6, 2);
+  EXPECT_THROW(damaged.Restore(cut), Error);
+  EXPECT_EQ(damaged.transitions(), 0);  // unchanged
 }
 
 TEST(SceneBufferTest, ATableSavedBeforeMixedTrafficRestores) {
