@@ -2,7 +2,11 @@
 
 #include <algorithm>
 
+#include <fmt/format.h>
+
+#include "common/error.h"
 #include "common/nets/weights.h"
+#include "common/wire_checks.h"
 #include "common/sim/rng.h"
 #include "replay/scene_buffer.h"
 
@@ -26,7 +30,12 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
 }
 
 void ActorLoop::ApplyWeights(const pb::Weights& w) {
-  if (has_weights_ && w.version() <= version_) return;
+  if (w.version() > wire::kMaxWeightsVersion) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("weights version {}: above {} (2^40), more updates than any run makes",
+                            w.version(), wire::kMaxWeightsVersion));
+  }
+  if (has_weights_ && w.version() == version_) return;
   nets::ImportActorWeights(w.blob(), &actor_);
   version_ = w.version();
   has_weights_ = true;

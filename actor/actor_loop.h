@@ -23,8 +23,11 @@ class ActorLoop {
   ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::StepBatch>* steps,
             Publisher<pb::EpisodeReport>* episodes);
 
-  // Loads `w` when it is newer than the weights in use. Throws what nets::ImportActorWeights
-  // throws for a blob of another architecture or a damaged one.
+  // Loads `w` unless it is the version in use. The newest arrival wins (the transport drops a
+  // writer's repeated or old samples), so forged weights with a huge version cannot lock the
+  // learner's out. Throws Error(kInvalidArgument) for a version above wire::kMaxWeightsVersion and
+  // what nets::ImportActorWeights throws (another architecture, damaged, non-finite); the
+  // weights in use then stay.
   void ApplyWeights(const pb::Weights& w);
   bool has_weights() const { return has_weights_; }
   uint64_t policy_version() const { return version_; }

@@ -58,7 +58,7 @@ double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mod
   rc.set_capacity_transitions(int64_t{1000} * config.env().num_aircraft());
   rc.set_min_size_transitions(1);
   rc.set_samples_per_insert(0);  // unthrottled
-  replay::RecordLimits limits;
+  wire::RecordLimits limits;
   limits.num_aircraft = config.env().num_aircraft();
   limits.episode_steps = config.env().episode_steps();
   replay::ReplayService service(rc, limits, 3);

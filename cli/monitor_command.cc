@@ -4,6 +4,7 @@
 #include <csignal>
 #include <deque>
 #include <fstream>
+#include <limits>
 #include <iostream>
 #include <map>
 #include <set>
@@ -12,6 +13,7 @@
 #include "common/dds_transport.h"
 #include "common/error.h"
 #include "common/topics.h"
+#include "common/wire_checks.h"
 #include "proto/wire.pb.h"
 
 namespace skysep::cli {
@@ -57,10 +59,25 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
     ctx->action = [common, f] {
       const pb::Config c = Prepare(*common, {}, false);
       dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file());
-      dds::DdsSubscriber<pb::EpisodeReport> episodes(p, topics::kEpisodes, dds::TopicKind::kData, f->run);
-      dds::DdsSubscriber<pb::ReplayStatus> replay(p, topics::kReplayStatus, dds::TopicKind::kStatus, f->run);
-      dds::DdsSubscriber<pb::LearnerStatus> learner(p, topics::kLearnerStatus, dds::TopicKind::kStatus, f->run);
-      dds::DdsSubscriber<pb::RunControl> control(p, topics::kControl, dds::TopicKind::kLatest, f->run);
+      // The watched runs' configs are not known here: episodes are checked for what any run
+      // allows (finite, from an actor, within the largest env and step counts).
+      wire::RunLimits any_run;
+      any_run.num_envs = 1024;
+      any_run.record.episode_steps = std::numeric_limits<int32_t>::max();
+      dds::TopicLimits small;
+      small.max_payload_bytes = 64 << 10;
+      dds::DdsSubscriber<pb::EpisodeReport> episodes(
+          p, topics::kEpisodes, dds::TopicKind::kData, f->run, small,
+          [any_run](const pb::EpisodeReport& m, std::string_view sender) {
+            return wire::CheckEpisodeReport(m, sender, any_run);
+          });
+      dds::DdsSubscriber<pb::ReplayStatus> replay(p, topics::kReplayStatus, dds::TopicKind::kStatus,
+                                                  f->run, small, &wire::CheckReplayStatus);
+      dds::DdsSubscriber<pb::LearnerStatus> learner(p, topics::kLearnerStatus,
+                                                    dds::TopicKind::kStatus, f->run, small,
+                                                    &wire::CheckLearnerStatus);
+      dds::DdsSubscriber<pb::RunControl> control(p, topics::kControl, dds::TopicKind::kLatest,
+                                                 f->run, small, &wire::CheckRunControl);
       bool run_done = false;
       std::ofstream csv;
       if (!f->csv.empty()) {

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <fmt/format.h>
@@ -27,6 +28,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/topics.h"
+#include "common/wire_checks.h"
 #include "common/torch_runtime.h"
 #include "learner/checkpoint.h"
 #include "learner/learner_loop.h"
@@ -68,9 +70,45 @@ void WriteLedger(const pb::Config& c, const std::string& name, const google::pro
   WriteFileAtomic(RunDir(c) + "/" + name, text);
 }
 
+// The largest sample of the run: a sampled batch of learner.batch_size transitions (two records
+// of every aircraft each) with room to spare, or the default limit, whichever is larger.
+size_t MaxSampleBytes(const pb::Config& c) {
+  const size_t per_record = 64 + size_t{4} * (wire::kStateFloats + 3) * c.env().num_aircraft();
+  return std::max(dds::kDefaultMaxSampleBytes,
+                  4 * per_record * static_cast<size_t>(c.learner().batch_size()));
+}
+
 std::unique_ptr<dds::Participant> Join(const pb::Config& c) {
   return std::make_unique<dds::Participant>(c.transport().domain_id(),
-                                            c.transport().dds_config_file());
+                                            c.transport().dds_config_file(), MaxSampleBytes(c));
+}
+
+// A topic's content check from a wire_checks function (common/wire_checks.h).
+template <class M>
+dds::Validator<M> Check(std::string (*check)(const M&, std::string_view)) {
+  return [check](const M& m, std::string_view sender) { return check(m, sender); };
+}
+template <class M>
+dds::Validator<M> Check(std::string (*check)(const M&, std::string_view, const wire::RunLimits&),
+                        const pb::Config& c) {
+  return [check, l = wire::RunLimitsFor(c)](const M& m, std::string_view sender) {
+    return check(m, sender, l);
+  };
+}
+
+// Small messages: anything larger is refused before it is parsed.
+dds::TopicLimits SmallMessages() {
+  dds::TopicLimits l;
+  l.max_payload_bytes = 64 << 10;
+  return l;
+}
+
+// The run's control topic, as every process reads it: only the learner's messages count.
+std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> ControlReader(const dds::Participant& p,
+                                                                   const pb::Config& c) {
+  return std::make_unique<dds::DdsSubscriber<pb::RunControl>>(
+      p, topics::kControl, dds::TopicKind::kLatest, c.run().run_id(), SmallMessages(),
+      Check(&wire::CheckRunControl));
 }
 
 // True once the learner has said stop (or a signal came).
@@ -109,7 +147,8 @@ class DdsBatchSource : public learner::BatchSource {
  public:
   DdsBatchSource(const dds::Participant& p, const pb::Config& c, int prefetch)
       : requests_(p, topics::kBatchRequests, dds::TopicKind::kData, c.run().run_id(), "learner"),
-        batches_(p, topics::kBatches, dds::TopicKind::kData, c.run().run_id()),
+        batches_(p, topics::kBatches, dds::TopicKind::kData, c.run().run_id(),
+                 dds::TopicLimits{1, p.max_sample_bytes()}, Check(&wire::CheckSampledBatch, c)),
         config_(c),
         prefetch_(prefetch) {}
   std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) override {
@@ -125,26 +164,41 @@ class DdsBatchSource : public learner::BatchSource {
       }
       return std::nullopt;
     }
-    if (outstanding_ > 0 && Clock::now() - last_answer_ > 5s) {
+    if (!outstanding_.empty() && Clock::now() - last_answer_ > 5s) {
       log::Get("learner")->warn("no batch for 5 s; requesting again");
-      outstanding_ = 0;
+      outstanding_.clear();
       last_answer_ = Clock::now();
     }
-    while (outstanding_ < prefetch_) {
+    while (static_cast<int>(outstanding_.size()) < prefetch_) {
       pb::BatchRequest r;
       r.set_schema_version(1);
       r.set_request_id(++next_id_);
       r.set_batch_mode(config_.learner().batch_mode());
       r.set_batch_size(config_.learner().batch_size());
       requests_.Publish(r);
-      ++outstanding_;
+      outstanding_.insert(r.request_id());
       log::Get("learner")->debug("requested batch {}", r.request_id());
     }
     const auto deadline = Clock::now() + timeout;
     while (ready_.empty() && Clock::now() < deadline) {
       for (auto& b : batches_.Take(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()))) {
+        // Only answers to this learner's requests, as asked: a batch nobody asked for is
+        // dropped (one answer per request; requests given up after 5 s may still be answered).
+        const pb::SampledBatch& m = b.message;
+        const bool asked = m.request_id() >= 1 && m.request_id() <= next_id_ &&
+                           answered_.insert(m.request_id()).second;
+        if (!asked || m.batch_mode() != config_.learner().batch_mode() ||
+            m.states_size() != config_.learner().batch_size()) {
+          if (unsolicited_++ == 0) {
+            log::Get("learner")->warn(
+                "dropped a batch from '{}' that answers no request of this learner (request {}, "
+                "{} transitions, mode {}); further ones are only counted", b.sender,
+                m.request_id(), m.states_size(), m.batch_mode());
+          }
+          continue;
+        }
+        outstanding_.erase(m.request_id());
         ready_.push_back(std::move(b.message));
-        outstanding_ = std::max(0, outstanding_ - 1);
         last_answer_ = Clock::now();
       }
     }
@@ -159,7 +213,9 @@ class DdsBatchSource : public learner::BatchSource {
   dds::DdsSubscriber<pb::SampledBatch> batches_;
   pb::Config config_;
   int prefetch_;
-  int outstanding_ = 0;
+  std::set<uint64_t> outstanding_;
+  std::set<uint64_t> answered_;
+  int64_t unsolicited_ = 0;
   uint64_t next_id_ = 0;
   Clock::time_point last_answer_ = Clock::now();
   const Clock::time_point created_ = Clock::now();
@@ -171,19 +227,20 @@ int RunReplay(const pb::Config& c, bool resume) {
   auto logger = log::Get("replay");
   auto p = Join(c);
   const std::string run = c.run().run_id();
-  dds::DdsSubscriber<pb::StepBatch> steps(*p, topics::kSteps, dds::TopicKind::kData, run);
-  dds::DdsSubscriber<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData, run);
+  dds::DdsSubscriber<pb::StepBatch> steps(*p, topics::kSteps, dds::TopicKind::kData, run,
+                                          dds::TopicLimits{1, p->max_sample_bytes()},
+                                          Check(&wire::CheckStepBatch, c));
+  dds::DdsSubscriber<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData,
+                                                run, SmallMessages(),
+                                                Check(&wire::CheckBatchRequest, c));
   dds::DdsPublisher<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run, "replay");
   dds::DdsPublisher<pb::ReplayStatus> status(*p, topics::kReplayStatus, dds::TopicKind::kStatus, run, "replay");
-  dds::DdsSubscriber<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run);
+  auto control = ControlReader(*p, c);
   dds::DdsPublisher<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run, "replay");
   pb::ReplayConfig rc = c.replay();
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
-  replay::RecordLimits limits;
-  limits.num_aircraft = c.env().num_aircraft();
-  limits.min_aircraft = c.env().has_num_aircraft_min() ? c.env().num_aircraft_min() : 0;
-  limits.episode_steps = c.env().episode_steps();
-  replay::ReplayService service(rc, limits, c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+  replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
+                                c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
   // The table is saved when the service stops and restored by --resume.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
   if (resume && std::filesystem::exists(table_path)) {
@@ -236,7 +293,7 @@ int RunReplay(const pb::Config& c, bool resume) {
     l.set_records(l.records() + stored);
     l.set_rejected_records(l.rejected_records() + b.message.records_size() - stored);
   };
-  while (!Stopped(control)) {
+  while (!Stopped(*control)) {
     for (const auto& b : steps.Take(20ms)) insert(b);
     const bool now = service.Accepting(step_transitions);
     if (now != accepting || Clock::now() - last_permit >= 1s) {
@@ -302,14 +359,28 @@ int RunLearner(const pb::Config& c, bool resume) {
   dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
   dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
   dds::DdsPublisher<pb::LearnerStatus> status(*p, topics::kLearnerStatus, dds::TopicKind::kStatus, run, "learner");
-  dds::DdsSubscriber<pb::EpisodeReport> episodes(*p, topics::kEpisodes, dds::TopicKind::kData, run);
+  dds::DdsSubscriber<pb::EpisodeReport> episodes(*p, topics::kEpisodes, dds::TopicKind::kData,
+                                                 run, SmallMessages(),
+                                                 Check(&wire::CheckEpisodeReport, c));
+  // Stop (with a checkpoint) when the run's learner says so: a stop this process sent in an
+  // earlier life, or one from an operator's tool speaking as the learner.
+  auto stop_reader = ControlReader(*p, c);
   DdsBatchSource source(*p, c, /*prefetch=*/2);
   learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights);
   loop.PublishWeights();
   logger->info("learner up: {} episodes to train, weights every {} updates",
                c.run().episodes(), c.learner().publish_every_updates());
   auto last_status = Clock::now(), last_log = Clock::now();
+  bool told_to_stop = false;
   while (!loop.done() && !g_stop.load()) {
+    for (const auto& m : stop_reader->Take(0ms)) {
+      if (m.message.stop() && !told_to_stop) {
+        told_to_stop = true;
+        logger->warn("a stop message from '{}' on the control topic: stopping with a checkpoint",
+                     m.sender);
+      }
+    }
+    if (told_to_stop) break;
     loop.Step(200ms);
     for (const auto& e : episodes.Take(0ms)) loop.OnEpisode(e.message);
     if (Clock::now() - last_status >= 1s) {
@@ -346,7 +417,7 @@ int RunLearner(const pb::Config& c, bool resume) {
     logger->warn("the stop message was not acknowledged by every process within 5 s");
   }
   std::this_thread::sleep_for(200ms);
-  return g_stop.load() && !loop.done() ? 130 : 0;
+  return (g_stop.load() || told_to_stop) && !loop.done() ? 130 : 0;
 }
 
 int RunActor(const pb::Config& c, uint32_t actor_id) {
@@ -358,9 +429,12 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   dds::DdsPublisher<pb::EpisodeReport> episodes_dds(*p, topics::kEpisodes, dds::TopicKind::kData, run, me);
   RetryingPublisher<pb::StepBatch> steps(&steps_dds);
   RetryingPublisher<pb::EpisodeReport> episodes(&episodes_dds);
-  dds::DdsSubscriber<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run);
-  dds::DdsSubscriber<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run);
-  dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run);
+  dds::DdsSubscriber<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run,
+                                          dds::TopicLimits{1, p->max_sample_bytes()},
+                                          Check(&wire::CheckWeights));
+  auto control = ControlReader(*p, c);
+  dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run,
+                                              SmallMessages(), Check(&wire::CheckInsertPermit));
   actor::ActorLoop loop(c, actor_id, &steps, &episodes);
   // Step records are volatile: none may be sent before the replay's reader is matched. The
   // replay's first permit says it is up; the writer match says this actor's records reach it.
@@ -387,11 +461,11 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     logger->warn("{}: {} after 10 s; is it running for run '{}' on DDS domain {}?", me, what, run,
                  c.transport().domain_id());
   };
-  while (!loop.has_weights() && !Stopped(control)) {
+  while (!loop.has_weights() && !Stopped(*control)) {
     apply(200ms);
     warn_waiting("no weights from the learner");
   }
-  while (!steps_dds.writer().WaitForReaders(1, 200ms) && !Stopped(control)) {
+  while (!steps_dds.writer().WaitForReaders(1, 200ms) && !Stopped(*control)) {
     warn_waiting("no replay service has matched");
   }
   pb::ActorLedger ledger;
@@ -402,12 +476,12 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     logger->info("{} acting with policy version {} ({:.2f} s after joining)", me,
                  ledger.first_weights_version(), ledger.first_weights_after_s());
   }
-  while (!Stopped(control)) {
+  while (!Stopped(*control)) {
     apply(0ms);
     read_permit(0ms);
     // The replay holds the actors back while the learner lags (its rate limiter).
     const auto t0 = Clock::now();
-    while (!accepting && !Stopped(control)) read_permit(50ms);
+    while (!accepting && !Stopped(*control)) read_permit(50ms);
     waited_s += std::chrono::duration<double>(Clock::now() - t0).count();
     if (g_stop.load()) break;
     loop.Step();

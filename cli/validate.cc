@@ -9,6 +9,7 @@ namespace skysep::cli {
 
 void ValidateConfig(const pb::Config& c, ConfigScope scope) {
   ConfigErrors errors;
+  RequireFiniteNumbers(c, &errors);
   ValidateRunConfig(c.run(), &errors);
   ValidateRuntimeConfig(c.runtime(), &errors);
   sim::ValidateEnvConfig(c.env(), &errors);

@@ -16,6 +16,11 @@ skysep_library(NAME torch_runtime
 add_subdirectory(sim)
 add_subdirectory(nets)
 
+# Checks of every message type on the bus (the limits come from a run's config).
+skysep_library(NAME wire
+  SRCS wire_checks.cc
+  DEPS skysep::sim skysep::proto)
+
 # The heap every program runs on (see allocator.cc).
 add_library(skysep_allocator OBJECT allocator.cc)
 target_link_libraries(skysep_allocator INTERFACE ${SKYSEP_JEMALLOC})

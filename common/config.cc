@@ -257,6 +257,43 @@ void SaveConfig(const pb::Config& config, const std::string& path) {
   if (!out) throw Error(ErrorCode::kIo, "cannot write config to '" + path + "'");
 }
 
+namespace {
+void RequireFiniteIn(const gp::Message& msg, const std::string& prefix, ConfigErrors* errors) {
+  const gp::Reflection* r = msg.GetReflection();
+  std::vector<const gp::FieldDescriptor*> fields;
+  r->ListFields(msg, &fields);
+  for (const gp::FieldDescriptor* f : fields) {
+    const std::string name = prefix + f->name();
+    const int n = f->is_repeated() ? r->FieldSize(msg, f) : 1;
+    for (int i = 0; i < n; ++i) {
+      const std::string at = f->is_repeated() ? fmt::format("{}[{}]", name, i) : name;
+      switch (f->cpp_type()) {
+        case gp::FieldDescriptor::CPPTYPE_MESSAGE:
+          RequireFiniteIn(f->is_repeated() ? r->GetRepeatedMessage(msg, f, i) : r->GetMessage(msg, f),
+                          at + ".", errors);
+          break;
+        case gp::FieldDescriptor::CPPTYPE_DOUBLE: {
+          const double v = f->is_repeated() ? r->GetRepeatedDouble(msg, f, i) : r->GetDouble(msg, f);
+          errors->Require(std::isfinite(v), at, v, "must be a finite number");
+          break;
+        }
+        case gp::FieldDescriptor::CPPTYPE_FLOAT: {
+          const float v = f->is_repeated() ? r->GetRepeatedFloat(msg, f, i) : r->GetFloat(msg, f);
+          errors->Require(std::isfinite(v), at, v, "must be a finite number");
+          break;
+        }
+        default:
+          break;
+      }
+    }
+  }
+}
+}  // namespace
+
+void RequireFiniteNumbers(const gp::Message& config, ConfigErrors* errors) {
+  RequireFiniteIn(config, "", errors);
+}
+
 void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors) {
   bool id_ok = !c.run_id().empty() && c.run_id().size() <= 64;
   for (char ch : c.run_id()) {

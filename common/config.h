@@ -57,6 +57,10 @@ std::string ConfigToText(const pb::Config& config);
 // Writes ConfigToText to `path`; throws Error(kIo) on failure.
 void SaveConfig(const pb::Config& config, const std::string& path);
 
+// Every float and double field that is set, in every section and list, must be finite (a
+// config file can write nan and inf; --set refuses them already).
+void RequireFiniteNumbers(const google::protobuf::Message& config, ConfigErrors* errors);
+
 // Rules of the sections common/ owns.
 void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors);
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors);

@@ -1,5 +1,7 @@
 #include "common/dds.h"
 
+#include <algorithm>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -16,6 +18,9 @@
 
 namespace skysep::dds {
 namespace {
+
+// Sample buffers up to this size are reused from one take to the next.
+constexpr uint32_t kKeepSampleBufferBytes = 1u << 20;
 
 [[noreturn]] void Fail(const std::string& what, dds_return_t rc) {
   throw Error(ErrorCode::kUnavailable, "DDS: " + what + ": " + dds_strretcode(rc));
@@ -108,12 +113,26 @@ std::map<int, DomainEntry>& Domains() {
   return *domains;
 }
 
-void AcquireDomain(int domain_id, const std::string& config_file) {
+// `xml` with Internal/MaxSampleSize set to `bytes`, unless it sets one itself.
+std::string WithMaxSampleSize(std::string xml, size_t bytes) {
+  if (xml.find("MaxSampleSize") != std::string::npos) return xml;
+  const std::string setting = "<MaxSampleSize>" + std::to_string(bytes) + "B</MaxSampleSize>";
+  if (const size_t at = xml.find("</Internal>"); at != std::string::npos) {
+    return xml.insert(at, setting);
+  }
+  if (const size_t at = xml.find("</Domain>"); at != std::string::npos) {
+    return xml.insert(at, "<Internal>" + setting + "</Internal>");
+  }
+  return xml;
+}
+
+void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sample_bytes) {
   std::lock_guard<std::mutex> lock(g_domains_mu);
   DomainEntry& entry = Domains()[domain_id];
   if (entry.users == 0) {
-    const std::string xml =
-        config_file.empty() ? std::string(kLoopbackXml) : ReadConfigFile(config_file);
+    const std::string xml = WithMaxSampleSize(
+        config_file.empty() ? std::string(kLoopbackXml) : ReadConfigFile(config_file),
+        max_sample_bytes);
     const int32_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
     if (d < 0) {
       Domains().erase(domain_id);
@@ -157,14 +176,15 @@ const char* TopicQosDescription(TopicKind kind) {
   return "";
 }
 
-Participant::Participant(int domain_id, const std::string& config_file) : domain_id_(domain_id) {
+Participant::Participant(int domain_id, const std::string& config_file, size_t max_sample_bytes)
+    : domain_id_(domain_id), max_sample_bytes_(max_sample_bytes) {
   auto logger = log::Get("dds");
   if (std::getenv("CYCLONEDDS_URI") != nullptr) {
     logger->warn("CYCLONEDDS_URI is set but not used: skysep applies {} (set "
                  "transport.dds_config_file to choose a configuration)",
                  config_file.empty() ? "its loopback configuration" : config_file);
   }
-  AcquireDomain(domain_id, config_file);
+  AcquireDomain(domain_id, config_file, max_sample_bytes);
   participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr);
   if (participant_ < 0) {
     const dds_return_t rc = participant_;
@@ -183,7 +203,12 @@ Participant::~Participant() {
 EnvelopeWriter::EnvelopeWriter(const Participant& participant, const std::string& topic,
                                TopicKind kind, const std::string& run_id,
                                const std::string& sender, const std::string& envelope_run_id)
-    : run_id_(envelope_run_id.empty() ? run_id : envelope_run_id), sender_(sender) {
+    : topic_(topic),
+      // The envelope's strings and CDR framing around the payload.
+      max_payload_bytes_(participant.max_sample_bytes() - std::min<size_t>(
+                             participant.max_sample_bytes(), 1024 + run_id.size() + sender.size())),
+      run_id_(envelope_run_id.empty() ? run_id : envelope_run_id),
+      sender_(sender) {
   const int32_t t = MakeTopic(participant, topic, kind);
   dds_qos_t* pqos = PartitionQos(run_id);
   publisher_ = dds_create_publisher(participant.handle(), pqos, nullptr);
@@ -209,6 +234,12 @@ void EnvelopeWriter::Write(const google::protobuf::MessageLite& message,
 }
 
 void EnvelopeWriter::WriteBytes(const std::string& payload, uint32_t schema_version) {
+  if (payload.size() > max_payload_bytes_) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "DDS: a " + std::to_string(payload.size()) + "-byte message on '" + topic_ +
+                    "' is above the transport's sample size limit (" +
+                    std::to_string(max_payload_bytes_) + " bytes of payload); readers would drop it");
+  }
   skysep_wire_Envelope sample{};
   sample.run_id = const_cast<char*>(run_id_.c_str());
   sample.sender = const_cast<char*>(sender_.c_str());
@@ -256,8 +287,8 @@ EnvelopeReader::~EnvelopeReader() {
 std::vector<Envelope> EnvelopeReader::Take(std::chrono::milliseconds timeout, int max) {
   std::vector<Envelope> out;
   TakeEach(timeout, [&](const EnvelopeView& v) {
-    out.push_back({std::string(v.run_id), std::string(v.sender), v.seq, v.schema_version,
-                   std::string(v.payload)});
+    out.push_back({std::string(v.run_id), std::string(v.sender), v.writer, v.seq,
+                   v.schema_version, std::string(v.payload)});
   }, max);
   return out;
 }
@@ -281,11 +312,21 @@ int EnvelopeReader::TakeEach(std::chrono::milliseconds timeout,
     EnvelopeView v;
     v.run_id = s->run_id ? s->run_id : "";
     v.sender = s->sender ? s->sender : "";
+    v.writer = infos_[static_cast<size_t>(i)].publication_handle;
     v.seq = s->seq;
     v.schema_version = s->schema_version;
     v.payload = {reinterpret_cast<const char*>(s->payload._buffer), s->payload._length};
     fn(v);
     ++count;
+  }
+  // A large sample's buffer is freed, not kept for the next take: memory comes back after a
+  // burst (or a hostile oversized message), at the cost of one allocation per large sample.
+  for (int i = 0; i < n; ++i) {
+    auto* s = static_cast<skysep_wire_Envelope*>(samples_[static_cast<size_t>(i)]);
+    if (s->payload._maximum > kKeepSampleBufferBytes) {
+      dds_sample_free(s, &skysep_wire_Envelope_desc, DDS_FREE_CONTENTS);
+      std::memset(s, 0, sizeof(*s));
+    }
   }
   return count;
 }

@@ -32,20 +32,29 @@ enum class TopicKind {
 };
 const char* TopicQosDescription(TopicKind kind);
 
+// The largest sample (envelope and payload) a domain of this process sends or accepts unless
+// told otherwise: Cyclone discards larger ones on arrival, before reassembling them.
+inline constexpr size_t kDefaultMaxSampleBytes = size_t{16} << 20;
+
 // One DDS domain and a participant in it. `config_file` empty = the loopback configuration;
-// otherwise a Cyclone XML file the user chose on purpose. Not thread-safe to construct;
-// writers and readers made from it may be used from one thread each.
+// otherwise a Cyclone XML file the user chose on purpose. `max_sample_bytes` becomes the
+// domain's Internal/MaxSampleSize unless the file sets one (the first participant of a domain
+// in the process decides). Not thread-safe to construct; writers and readers made from it may
+// be used from one thread each.
 class Participant {
  public:
-  Participant(int domain_id, const std::string& config_file);
+  Participant(int domain_id, const std::string& config_file,
+              size_t max_sample_bytes = kDefaultMaxSampleBytes);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
   int32_t handle() const { return participant_; }
   int domain_id() const { return domain_id_; }
+  size_t max_sample_bytes() const { return max_sample_bytes_; }
 
  private:
   int domain_id_;
+  size_t max_sample_bytes_;
   int32_t participant_ = 0;
 };
 
@@ -53,6 +62,7 @@ class Participant {
 struct Envelope {
   std::string run_id;
   std::string sender;
+  uint64_t writer = 0;  // DDS's handle of the writing endpoint: unique per writer, not forgeable
   uint64_t seq = 0;
   uint32_t schema_version = 0;
   std::string payload;
@@ -62,6 +72,7 @@ struct Envelope {
 struct EnvelopeView {
   std::string_view run_id;
   std::string_view sender;
+  uint64_t writer = 0;
   uint64_t seq = 0;
   uint32_t schema_version = 0;
   std::string_view payload;
@@ -78,7 +89,9 @@ class EnvelopeWriter {
   EnvelopeWriter(const EnvelopeWriter&) = delete;
   EnvelopeWriter& operator=(const EnvelopeWriter&) = delete;
 
-  // Serialises and writes `message`; throws Error(kUnavailable) when DDS refuses.
+  // Serialises and writes `message`; throws Error(kUnavailable) when DDS refuses and
+  // Error(kInvalidArgument) for a payload above the participant's max_sample_bytes (DDS would
+  // drop it on the reader's side without a word).
   void Write(const google::protobuf::MessageLite& message, uint32_t schema_version);
   // Writes raw payload bytes (tests send malformed payloads this way).
   void WriteBytes(const std::string& payload, uint32_t schema_version);
@@ -95,6 +108,8 @@ class EnvelopeWriter {
  private:
   int32_t publisher_ = 0;
   int32_t writer_ = 0;
+  std::string topic_;
+  size_t max_payload_bytes_;
   std::string run_id_;
   std::string sender_;
   uint64_t seq_ = 0;

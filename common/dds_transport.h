@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "common/dds.h"
 #include "common/log.h"
@@ -13,13 +14,14 @@
 
 namespace skysep::dds {
 
-// The content check of a topic: "" when acceptable, else the reason.
+// The content check of a topic, given the envelope's sender name: "" when acceptable, else the
+// reason (common/wire_checks.h has one per message type).
 template <class M>
-using Validator = std::function<std::string(const M&)>;
+using Validator = std::function<std::string(const M&, std::string_view sender)>;
 
 struct TopicLimits {
   uint32_t schema_version = 1;   // the only version accepted
-  size_t max_payload_bytes = 64 << 20;
+  size_t max_payload_bytes = kDefaultMaxSampleBytes;
 };
 
 template <class M>
@@ -36,9 +38,12 @@ class DdsPublisher : public Publisher<M> {
   uint32_t version_;
 };
 
-// Drops and counts what fails any check (a sequence number already seen from a sender too);
-// logs the first drop of each reason once. A run id of "*" subscribes to every run on the
-// domain (a wildcard partition; monitors).
+// Drops and counts what fails any check; logs the first drop of each reason once. Checks run
+// in order: run id, schema version, size, parse, content; only then is the sequence number
+// counted, per writer (DDS's writer handle, which a sender cannot forge), so a forged message
+// under a real sender's name can neither be taken for a duplicate nor make the real sender's
+// messages look like ones. A run id of "*" subscribes to every run on the domain (a wildcard
+// partition; monitors).
 template <class M>
 class DdsSubscriber : public Subscriber<M> {
  public:
@@ -65,24 +70,25 @@ class DdsSubscriber : public Subscriber<M> {
         Drop(&stats_.oversized, std::to_string(e.payload.size()) + "-byte payload", e);
         return;
       }
-      if (!CountSequence(e)) {
-        Drop(&stats_.duplicates, "sequence number seen before", e);
-        return;
-      }
       Received<M> r;
       if (!r.message.ParseFromArray(e.payload.data(), static_cast<int>(e.payload.size()))) {
-        Drop(&stats_.malformed, "payload that does not parse", e);
+        DropContent(&stats_.malformed, "payload that does not parse", e);
         return;
       }
       if (validator_) {
-        const std::string why = validator_(r.message);
+        const std::string why = validator_(r.message, e.sender);
         if (!why.empty()) {
-          Drop(&stats_.invalid, why, e);
+          DropContent(&stats_.invalid, why, e);
           return;
         }
       }
+      if (!CountSequence(e)) {
+        Drop(&stats_.duplicates, "sequence number seen before from this writer", e);
+        return;
+      }
       r.run_id = e.run_id;
       r.sender = e.sender;
+      r.writer = e.writer;
       r.seq = e.seq;
       ++stats_.accepted;
       out.push_back(std::move(r));
@@ -91,11 +97,18 @@ class DdsSubscriber : public Subscriber<M> {
   }
 
   const ReceiveStats& stats() const { return stats_; }
-  // Per sender name: messages that passed the envelope checks, gaps and duplicates.
+  // Per sender name: messages accepted, gaps and duplicates.
   const std::map<std::string, SenderStats, std::less<>>& senders() const { return senders_; }
   EnvelopeReader& reader() { return reader_; }
 
  private:
+  // A message of a writer dropped for its content still used its sequence number: the next
+  // one is not a gap (the drop is counted as what it was).
+  void DropContent(int64_t* counter, const std::string& why, const EnvelopeView& e) {
+    const auto [w, fresh] = last_seq_.try_emplace(e.writer, e.seq);
+    if (!fresh && e.seq > w->second) w->second = e.seq;
+    Drop(counter, why, e);
+  }
   void Drop(int64_t* counter, const std::string& why, const EnvelopeView& e) {
     if ((*counter)++ == 0) {
       log::Get("dds")->warn("{}: dropped a message from '{}' (seq {}): {}; further drops of this "
@@ -103,23 +116,25 @@ class DdsSubscriber : public Subscriber<M> {
                             topic_, e.sender, e.seq, why);
     }
   }
-  // Sequence numbers are per writer and start at 1, so seq 1 again is a restarted sender.
-  // False for a duplicate (counted by the caller).
+  // Sequence numbers are per writer and start at 1. False for a duplicate (counted by the
+  // caller). A writer's first accepted message sets its start: its earlier ones, if any, were
+  // dropped above or sent before this reader matched, and are not gaps.
   bool CountSequence(const EnvelopeView& e) {
     auto it = senders_.find(e.sender);
-    const bool fresh = it == senders_.end();
-    if (fresh) it = senders_.emplace(std::string(e.sender), SenderStats{}).first;
+    if (it == senders_.end()) it = senders_.emplace(std::string(e.sender), SenderStats{}).first;
     SenderStats& s = it->second;
-    if (!fresh && e.seq != 1 && e.seq <= s.last_seq) {
+    const auto [w, fresh] = last_seq_.try_emplace(e.writer, 0);
+    if (!fresh && e.seq <= w->second) {
       ++s.duplicates;
       return false;
     }
-    ++s.messages;
-    if (!fresh && e.seq > s.last_seq + 1) {
-      const auto skipped = static_cast<int64_t>(e.seq - s.last_seq - 1);
+    if (!fresh && e.seq > w->second + 1) {
+      const auto skipped = static_cast<int64_t>(e.seq - w->second - 1);
       s.gaps += skipped;
       stats_.gaps += skipped;
     }
+    w->second = e.seq;
+    ++s.messages;
     s.last_seq = e.seq;
     return true;
   }
@@ -131,6 +146,7 @@ class DdsSubscriber : public Subscriber<M> {
   Validator<M> validator_;
   ReceiveStats stats_;
   std::map<std::string, SenderStats, std::less<>> senders_;
+  std::map<uint64_t, uint64_t> last_seq_;  // per writer handle
 };
 
 }  // namespace skysep::dds

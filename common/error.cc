@@ -13,6 +13,7 @@ const char* ErrorCodeName(ErrorCode code) {
     case ErrorCode::kIo: return "I/O error";
     case ErrorCode::kCorrupt: return "corrupt data";
     case ErrorCode::kUnavailable: return "unavailable";
+    case ErrorCode::kDiverged: return "diverged";
     case ErrorCode::kNotImplemented: return "not built yet";
     case ErrorCode::kInternal: return "internal error";
   }

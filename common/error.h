@@ -19,6 +19,7 @@ enum class ErrorCode {
   kIo,               // reading or writing failed
   kCorrupt,          // data failed a checksum or consistency check
   kUnavailable,      // a service or transport could not be reached or started
+  kDiverged,         // training produced a non-finite loss, gradient or parameter
   kNotImplemented,   // the capability is not built yet
   kInternal,         // anything else
 };

@@ -15,6 +15,7 @@ template <class M>
 struct Received {
   std::string run_id;
   std::string sender;
+  uint64_t writer = 0;  // the transport's id of the writing endpoint (0 when it has none)
   uint64_t seq = 0;
   M message;
 };
@@ -46,17 +47,18 @@ struct ReceiveStats {
   int64_t oversized = 0;        // payload above the topic's size limit
   int64_t malformed = 0;        // payload does not parse
   int64_t invalid = 0;          // parses, but fails the topic's content check
-  int64_t gaps = 0;             // sequence numbers skipped (messages lost) across senders
-  int64_t duplicates = 0;       // sequence number seen before from the same sender (dropped)
+  int64_t gaps = 0;             // sequence numbers skipped (messages lost) across writers
+  int64_t duplicates = 0;       // sequence number seen before from the same writer (dropped)
   int64_t dropped() const {
     return foreign_run + bad_version + oversized + malformed + invalid + duplicates;
   }
 };
 
-// What one subscriber saw of one sender.
+// What one subscriber saw of one sender name (summed over its writers: a restarted process is
+// a new writer whose sequence starts again at 1).
 struct SenderStats {
-  int64_t messages = 0;  // accepted past the envelope checks (not duplicates)
-  uint64_t last_seq = 0;
+  int64_t messages = 0;  // accepted: parsed, valid, not duplicates
+  uint64_t last_seq = 0;  // of the sender's latest writer
   int64_t gaps = 0;
   int64_t duplicates = 0;
 };

@@ -43,6 +43,10 @@ void CheckSpec(const Sections& s, const nets::NetSpec& spec, const std::string& 
 }  // namespace
 
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac) {
+  if (const std::string bad = sac.NonFiniteParameter(); !bad.empty()) {
+    throw Error(ErrorCode::kDiverged, "not writing checkpoint '" + path + "': parameter '" + bad +
+                                          "' is not finite (an existing checkpoint is kept)");
+  }
   Sections s;
   google::protobuf::TextFormat::PrintToString(meta.config, &s["config"]);
   google::protobuf::TextFormat::PrintToString(meta.normstats, &s["normstats"]);

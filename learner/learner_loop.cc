@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "common/config.h"
+#include "common/error.h"
 #include "common/nets/weights.h"
 #include "common/sim/render.h"
 #include "learner/batch.h"
@@ -54,7 +55,16 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
   wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!wire) return false;
   const SampledBatch b = BatchFromWire(*wire, *featurizer_);
-  last_ = sac_->Update(b.batch);
+  try {
+    last_ = sac_->Update(b.batch);
+  } catch (const Error& e) {
+    if (e.code() != ErrorCode::kDiverged) throw;
+    throw Error(ErrorCode::kDiverged,
+                fmt::format("{}; training stopped: no weights or checkpoint written after it (the "
+                            "last checkpoint in {} holds update {}); lower the learning rates or "
+                            "check the config's rewards and normalisation",
+                            e.what(), run_dir_, last_checkpoint_));
+  }
   lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
   ++lag_count_;
   if (sac_->updates() % config_.learner().publish_every_updates() == 0) PublishWeights();

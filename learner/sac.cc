@@ -1,5 +1,6 @@
 #include "learner/sac.h"
 
+#include <cmath>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -21,6 +22,14 @@ double GradNorm(const std::vector<torch::Tensor>& params) {
 
 void SetRequiresGrad(torch::nn::Module& m, bool on) {
   for (auto& p : m.parameters()) p.set_requires_grad(on);
+}
+
+// Stops an update before an optimiser step would write a non-finite value into the networks.
+void RequireFinite(double v, const char* what, int64_t update) {
+  if (!std::isfinite(v)) {
+    throw Error(ErrorCode::kDiverged,
+                fmt::format("SAC update {} diverged: {} = {}", update, what, v));
+  }
 }
 
 std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a, const std::vector<torch::Tensor>& b) {
@@ -102,6 +111,9 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   critic_opt_->zero_grad();
   critic_loss.backward();
   m.critic_grad_norm = GradNorm(Concat(q1_->parameters(), q2_->parameters()));
+  const int64_t n = updates_ + 1;
+  RequireFinite(critic_loss.item<double>(), "critic loss", n);
+  RequireFinite(m.critic_grad_norm, "critic gradient norm", n);
   critic_opt_->step();
 
   // Actor: minimise alpha log pi - min Q(s, a~pi). The critics' weights are frozen for this
@@ -121,6 +133,8 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   SetRequiresGrad(*q1_, true);
   SetRequiresGrad(*q2_, true);
   m.actor_grad_norm = GradNorm(actor_->parameters());
+  RequireFinite(actor_loss.item<double>(), "actor loss", n);
+  RequireFinite(m.actor_grad_norm, "actor gradient norm", n);
   actor_opt_->step();
 
   // Temperature: towards the target entropy.
@@ -128,6 +142,8 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   const auto alpha_loss = -(log_alpha_ * (log_pi + config_.target_entropy())).mean();
   alpha_opt_->zero_grad();
   alpha_loss.backward();
+  RequireFinite(alpha_loss.item<double>(), "alpha loss", n);
+  RequireFinite(log_alpha_.grad().item<double>(), "alpha gradient", n);
   alpha_opt_->step();
 
   PolyakUpdate(*q1_target_, *q1_, config_.tau());
@@ -141,6 +157,24 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   m.entropy = -log_pi.mean().item<double>();
   m.q_mean = q1.mean().item<double>();
   return m;
+}
+
+std::string Sac::NonFiniteParameter() const {
+  torch::NoGradGuard g;
+  const auto first_bad = [](const char* net, const torch::nn::Module& mod) -> std::string {
+    for (const auto& p : mod.named_parameters()) {
+      if (!torch::isfinite(p.value()).all().item<bool>()) return std::string(net) + "." + p.key();
+    }
+    return "";
+  };
+  for (const auto& [net, mod] : {std::pair<const char*, const torch::nn::Module*>{"actor", actor_.get()},
+                                 {"q1", q1_.get()}, {"q2", q2_.get()},
+                                 {"q1_target", q1_target_.get()}, {"q2_target", q2_target_.get()}}) {
+    std::string bad = first_bad(net, *mod);
+    if (!bad.empty()) return bad;
+  }
+  if (!torch::isfinite(log_alpha_).all().item<bool>()) return "log_alpha";
+  return "";
 }
 
 void Sac::Save(torch::serialize::OutputArchive* a) const {

@@ -41,8 +41,13 @@ class Sac {
   Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
       const nets::PrecisionChoice& precision);
 
-  // One gradient step of the critics, the actor and alpha, then one Polyak update.
+  // One gradient step of the critics, the actor and alpha, then one Polyak update. Throws
+  // Error(kDiverged) before an optimiser step whose loss or gradient is not finite, so the
+  // networks keep their last finite values.
   UpdateMetrics Update(const Batch& batch);
+  // The first network parameter (or log alpha) holding a non-finite value, "net.name"; "" when
+  // all are finite.
+  std::string NonFiniteParameter() const;
 
   nets::Actor actor() const { return actor_; }
   const nets::NetSpec& spec() const { return spec_; }

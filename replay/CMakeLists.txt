@@ -1,4 +1,4 @@
 # The replay-buffer service.
 skysep_library(NAME replay
-  SRCS replay_config.cc scene_buffer.cc table_file.cc validate.cc rate_limiter.cc service.cc
-  DEPS skysep::common skysep::sim)
+  SRCS replay_config.cc scene_buffer.cc table_file.cc rate_limiter.cc service.cc
+  DEPS skysep::common skysep::sim skysep::wire)

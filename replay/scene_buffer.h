@@ -9,13 +9,13 @@
 #include <vector>
 
 #include "common/checkpoint_file.h"
+#include "common/wire_checks.h"
 #include "common/sim/rng.h"
 #include "common/sim/scene.h"
 
 namespace skysep::replay {
 
-// Per aircraft, float32: x, y (m), track (rad), speed (m/s), target x, target y (m).
-inline constexpr int kStateFloats = 6;
+using wire::kStateFloats;
 
 // Writes `scene` as num_aircraft * kStateFloats floats (the layout of StepRecordView::state),
 // and reads it back.

@@ -8,7 +8,7 @@
 
 namespace skysep::replay {
 
-ReplayService::ReplayService(const pb::ReplayConfig& c, const RecordLimits& limits, uint64_t seed)
+ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits& limits, uint64_t seed)
     : limits_(limits),
       limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
       buffer_(c.capacity_transitions(), limits.num_aircraft, limits.min_aircraft),
@@ -33,7 +33,7 @@ int ReplayService::Store(const pb::StepBatch& batch) {
   std::lock_guard<std::mutex> lock(mu_);
   int stored = 0;
   for (const auto& r : batch.records()) {
-    const std::string why = CheckStepRecord(r, limits_);
+    const std::string why = wire::CheckStepRecord(r, limits_);
     if (!why.empty()) {
       if (dropped_++ == 0) {
         log::Get("replay")->warn("dropped a step record (actor {}, env {}): {}; further bad "
@@ -84,7 +84,7 @@ std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int co
                                             : buffer_.SampleAgentRows(count, &rng_);
   if (refs.empty()) return std::nullopt;
   pb::SampledBatch out;
-  out.set_schema_version(kWireSchemaVersion);
+  out.set_schema_version(wire::kSchemaVersion);
   out.set_batch_mode(mode);
   for (const auto& ref : refs) {
     Fill(ref.slot, out.add_states(), out.add_next_states());
@@ -102,7 +102,7 @@ pb::ReplayStatus ReplayService::Status() const {
   const RateLimiter::Stats ls = limiter_.stats();
   std::lock_guard<std::mutex> lock(mu_);
   pb::ReplayStatus s;
-  s.set_schema_version(kWireSchemaVersion);
+  s.set_schema_version(wire::kSchemaVersion);
   s.set_transitions(buffer_.transitions());
   s.set_capacity_transitions(buffer_.capacity_records() * buffer_.num_aircraft());
   const auto now = std::chrono::steady_clock::now();

@@ -13,13 +13,13 @@
 #include "proto/wire.pb.h"
 #include "replay/rate_limiter.h"
 #include "replay/scene_buffer.h"
-#include "replay/validate.h"
+#include "common/wire_checks.h"
 
 namespace skysep::replay {
 
 class ReplayService {
  public:
-  ReplayService(const pb::ReplayConfig& config, const RecordLimits& limits, uint64_t seed);
+  ReplayService(const pb::ReplayConfig& config, const wire::RecordLimits& limits, uint64_t seed);
 
   // Stores every valid record of `batch` (invalid ones are dropped and counted, never fatal).
   // Waits up to `timeout` while the rate limiter holds the actors back; returns the number of
@@ -56,7 +56,7 @@ class ReplayService {
   int Store(const pb::StepBatch& batch);
   void Fill(int64_t slot, pb::StepRecord* state, pb::StepRecord* next) const;
 
-  RecordLimits limits_;
+  wire::RecordLimits limits_;
   RateLimiter limiter_;
   mutable std::mutex mu_;
   SceneBuffer buffer_;

@@ -11,9 +11,23 @@ namespace {
 constexpr const char* kWeightsMagic = "SKYSEPWT";
 constexpr uint32_t kWeightsFormat = 1;
 
+// The first parameter of `actor` with a non-finite value; "" when there is none.
+std::string NonFiniteParameter(const Actor& actor) {
+  torch::NoGradGuard g;
+  for (const auto& p : actor->named_parameters()) {
+    if (!torch::isfinite(p.value()).all().item<bool>()) return p.key();
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string ExportActorWeights(const Actor& actor, uint64_t version) {
+  if (const std::string bad = NonFiniteParameter(actor); !bad.empty()) {
+    throw Error(ErrorCode::kDiverged, "not exporting actor weights version " +
+                                          std::to_string(version) + ": parameter '" + bad +
+                                          "' is not finite");
+  }
   std::ostringstream os;
   torch::serialize::OutputArchive archive;
   actor->save(archive);
@@ -34,15 +48,38 @@ uint64_t ImportActorWeights(const std::string& blob, Actor* actor) {
     throw Error(ErrorCode::kInvalidArgument,
                 "weights are for " + s.at("spec") + ", this policy is " + want);
   }
+  // What the actor holds now, put back when the new weights fail to load or are not finite.
+  std::vector<std::pair<torch::Tensor, torch::Tensor>> saved;  // (live, copy)
+  {
+    torch::NoGradGuard g;
+    for (auto& p : (*actor)->parameters()) saved.emplace_back(p, p.detach().clone());
+    for (auto& b : (*actor)->buffers()) saved.emplace_back(b, b.detach().clone());
+  }
+  const auto restore = [&] {
+    torch::NoGradGuard g;
+    for (auto& [live, copy] : saved) live.copy_(copy);
+  };
   std::istringstream is(s.at("actor"));
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(is);
     (*actor)->load(archive);
   } catch (const c10::Error& e) {
+    restore();
     throw Error(ErrorCode::kCorrupt, std::string("weights: cannot load the actor: ") + e.what_without_backtrace());
   }
-  return std::stoull(s.at("version"));
+  if (const std::string bad = NonFiniteParameter(*actor); !bad.empty()) {
+    restore();
+    throw Error(ErrorCode::kInvalidArgument, "weights: parameter '" + bad + "' is not finite");
+  }
+  uint64_t version = 0;
+  try {
+    version = std::stoull(s.at("version"));
+  } catch (const std::exception&) {
+    restore();
+    throw Error(ErrorCode::kCorrupt, "weights: version '" + s.at("version") + "' is not a number");
+  }
+  return version;
 }
 
 }  // namespace skysep::nets

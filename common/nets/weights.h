@@ -10,9 +10,10 @@
 namespace skysep::nets {
 
 std::string ExportActorWeights(const Actor& actor, uint64_t version);
-// Returns the blob's version. Refuses a blob of another architecture or size with
-// Error(kInvalidArgument) and a damaged one with Error(kCorrupt); `actor` is then unchanged
-// or, for a damaged payload that fails mid-load, must not be used.
+// Throws Error(kDiverged) when a parameter of `actor` is not finite.
+// Returns the blob's version. Refuses a blob of another architecture or size, or one holding a
+// non-finite value, with Error(kInvalidArgument) and a damaged one with Error(kCorrupt);
+// `actor` is then unchanged.
 uint64_t ImportActorWeights(const std::string& blob, Actor* actor);
 
 }  // namespace skysep::nets

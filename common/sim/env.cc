@@ -1,6 +1,9 @@
 #include "common/sim/env.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
 
 #include "common/error.h"
 #include "common/sim/scenario.h"
@@ -29,6 +32,16 @@ void Env::Reset() {
 
 const StepOutcome& Env::Step(std::span<const double> actions) {
   SKYSEP_CHECK(step_ >= 0 && !done(), "Env::Step needs Reset first and not after done()");
+  // A non-finite action would make every position NaN, and NaN distances compare as "no
+  // intrusion": a diverged policy would score as perfect.
+  for (size_t k = 0; k < actions.size(); ++k) {
+    if (!std::isfinite(actions[k])) {
+      throw Error(ErrorCode::kDiverged,
+                  fmt::format("the policy's action {} of aircraft {} at step {} is {}: a "
+                              "diverged policy (non-finite weights or observations)",
+                              k % 2 == 0 ? "heading" : "speed", k / 2, step_, actions[k]));
+    }
+  }
   StepDynamics(params_, actions, &scene_, &kin_);
   last_ = ComputeRewards(params_, kin_, rewards_);
   acc_.Add(last_, scene_.num_aircraft());

@@ -25,7 +25,8 @@ class Env {
   // Aircraft in the current scenario (params().num_aircraft unless the traffic is mixed).
   int num_aircraft() const { return scene_.num_aircraft(); }
   // Applies 2 actions per aircraft (see StepDynamics), then computes rewards and metrics of
-  // the new state. Must not be called before Reset or once done().
+  // the new state. Must not be called before Reset or once done(). Throws Error(kDiverged)
+  // for a non-finite action, before changing anything.
   const StepOutcome& Step(std::span<const double> actions);
 
   bool done() const { return step_ >= params_.episode_steps; }

@@ -1,6 +1,7 @@
 #include "common/sim/normalization.h"
 
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -50,9 +51,16 @@ Normalizer::Normalizer(const pb::NormStats& stats, const EnvParams& params,
     for (int c = 0; c < width; ++c) {
       const double m = vs->mean(c);
       const double sd = vs->std(c);
-      if (!std::isfinite(m)) corrupt(fmt::format("{}.mean[{}] = {}: must be finite", name, c, m));
-      if (!std::isfinite(sd) || sd <= 0) {
-        corrupt(fmt::format("{}.std[{}] = {}: must be finite and > 0", name, c, sd));
+      // Observations are scaled in float32: the mean, the std and 1/std must be finite floats.
+      const float mf = static_cast<float>(m), sf = static_cast<float>(sd);
+      if (!std::isfinite(mf)) {
+        corrupt(fmt::format("{}.mean[{}] = {}: must be a finite float (|x| <= {:.3g})", name, c, m,
+                            std::numeric_limits<float>::max()));
+      }
+      if (!std::isfinite(sf) || !(sf > 0) || !std::isfinite(1.0f / sf)) {
+        corrupt(fmt::format("{}.std[{}] = {}: must be a float in [{:.3g}, {:.3g}]", name, c, sd,
+                            1.0f / std::numeric_limits<float>::max(),
+                            std::numeric_limits<float>::max()));
       }
       s.mean.push_back(static_cast<float>(m));
       s.inv_std.push_back(static_cast<float>(1.0 / sd));

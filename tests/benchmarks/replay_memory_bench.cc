@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   const int64_t joint_steps = argc > 1 ? std::atoll(argv[1]) : 1'100'000;
   pb::ReplayConfig rc;  // defaults: 20,000,000 transitions
   rc.set_samples_per_insert(0);
-  replay::RecordLimits limits;  // 20 aircraft, 150-step episodes
+  wire::RecordLimits limits;  // 20 aircraft, 150-step episodes
   const double rss0 = StatusBytes("VmRSS");
   replay::ReplayService service(rc, limits, 1);
   const int n = limits.num_aircraft, envs = 4;

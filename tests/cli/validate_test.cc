@@ -19,6 +19,18 @@ std::string ValidationError(const pb::Config& c) {
 
 TEST(ValidateConfigTest, DefaultsValidate) { EXPECT_NO_THROW(ValidateConfig(DefaultConfig())); }
 
+// A config file can write nan and inf (protobuf text format); --set cannot.
+TEST(ValidateConfigTest, NonFiniteNumbersFromAFileAreRefusedByName) {
+  const pb::Config c = ParseConfigText(
+      "learner { target_entropy: nan }\nenv { max_speed_mps: inf drift_weight: -inf }", "x.txtpb");
+  const std::string msg = ValidationError(c);
+  EXPECT_NE(msg.find("learner.target_entropy = nan: must be a finite number"), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("env.max_speed_mps = inf: must be a finite number"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("env.drift_weight = -inf: must be a finite number"), std::string::npos) << msg;
+  EXPECT_NO_THROW(ValidateConfig(ParseConfigText("learner { target_entropy: -3 }", "y.txtpb")));
+}
+
 TEST(ValidateConfigTest, OutOfRangeValueNamesFieldValueAndLimit) {
   pb::Config c = DefaultConfig();
   c.mutable_learner()->set_batch_size(0);

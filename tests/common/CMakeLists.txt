@@ -2,6 +2,10 @@ skysep_test(NAME common_test
   SRCS config_test.cc blas_env_test.cc stats_test.cc
   DEPS skysep::common)
 
+skysep_test(NAME wire_test
+  SRCS wire_checks_test.cc
+  DEPS skysep::wire)
+
 skysep_test(NAME sim_test
   SRCS sim/geometry_test.cc sim/scenario_test.cc sim/dynamics_test.cc sim/observation_test.cc
        sim/metrics_test.cc sim/mvp_test.cc sim/env_test.cc sim/normalization_test.cc sim/render_test.cc

@@ -40,3 +40,11 @@ skysep_test(NAME experiment_integration_test
   TIMEOUT 240)
 target_compile_definitions(experiment_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
 add_dependencies(experiment_integration_test skysep)
+
+skysep_test(NAME hostile_integration_test
+  SRCS hostile_test.cc
+  DEPS skysep::dds
+  LABELS integration
+  TIMEOUT 240)
+target_compile_definitions(hostile_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
+add_dependencies(hostile_integration_test skysep)

@@ -18,6 +18,8 @@ enum TestDomain : int {
   kDomainRuntimeSupervision = 110,
   kDomainRuntimeOrphans = 111,
   kDomainRuntimeAlone = 112,
+  kDomainTransportForgery = 113,
+  kDomainRuntimeHostile = 114,
 };
 
 }  // namespace skysep::testing

@@ -1,4 +1,7 @@
+#include <algorithm>
 #include <chrono>
+#include <map>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -48,7 +51,9 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   limits.max_payload_bytes = 1000;
   DdsSubscriber<pb::EpisodeReport> sub(
       p, "skysep/test/drops", TopicKind::kData, "run", limits,
-      [](const pb::EpisodeReport& m) { return m.reward() > 0 ? "reward must be <= 0" : ""; });
+      [](const pb::EpisodeReport& m, std::string_view) {
+        return m.reward() > 0 ? "reward must be <= 0" : "";
+      });
   DdsPublisher<pb::EpisodeReport> good(p, "skysep/test/drops", TopicKind::kData, "run", "good");
   // Same partition, but the envelope names another run (a misconfigured or hostile sender).
   EnvelopeWriter foreign(p, "skysep/test/drops", TopicKind::kData, "run", "foreign", "other-run");
@@ -85,9 +90,47 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   EXPECT_EQ(s.duplicates, 2);
   EXPECT_EQ(s.accepted, 3);
   const SenderStats& g = sub.senders().at("good");
-  EXPECT_EQ(g.messages, 4);  // seq 1 (invalid content), 2, 6, 7
+  EXPECT_EQ(g.messages, 3);  // seq 2, 6, 7: seq 1 failed the content check before counting
   EXPECT_EQ(g.gaps, 3);
   EXPECT_EQ(g.duplicates, 2);
+}
+
+// A second writer under a real sender's name, with a sequence number far ahead, neither makes
+// the real writer's messages duplicates nor is itself accepted when its content is invalid.
+TEST(TransportTest, AForgedWriterCannotPoisonTheRealSendersSequence) {
+  Participant p(testing::kDomainTransportForgery, "");
+  DdsSubscriber<pb::EpisodeReport> sub(
+      p, "skysep/test/forgery", TopicKind::kData, "run", {},
+      [](const pb::EpisodeReport& m, std::string_view) {
+        return m.reward() > 0 ? "reward must be <= 0" : "";
+      });
+  DdsPublisher<pb::EpisodeReport> real(p, "skysep/test/forgery", TopicKind::kData, "run", "actor-0");
+  EnvelopeWriter forged(p, "skysep/test/forgery", TopicKind::kData, "run", "actor-0");
+  ASSERT_TRUE(real.writer().WaitForReaders(1, 5s));
+  ASSERT_TRUE(forged.WaitForReaders(1, 5s));
+  pb::EpisodeReport m;
+  m.set_reward(-1);
+  real.Publish(m);                              // seq 1
+  pb::EpisodeReport garbage;
+  garbage.set_reward(5);
+  forged.AdvanceSequence(~uint64_t{0} - 3);
+  forged.Write(garbage, 1);                     // seq 2^64-3, invalid: never counted
+  forged.Write(m, 1);                           // seq 2^64-2, valid: its own writer's
+  for (int i = 0; i < 5; ++i) real.Publish(m);  // seq 2..6
+  const auto got = TakeUntil(sub, 7, 1);
+  const ReceiveStats& s = sub.stats();
+  EXPECT_EQ(s.accepted, 7);
+  EXPECT_EQ(s.invalid, 1);
+  EXPECT_EQ(s.duplicates, 0);
+  EXPECT_EQ(s.gaps, 0);
+  ASSERT_EQ(got.size(), 7u);
+  std::map<uint64_t, int> per_writer;
+  for (const auto& r : got) ++per_writer[r.writer];
+  ASSERT_EQ(per_writer.size(), 2u);
+  std::vector<int> counts;
+  for (const auto& [w, n] : per_writer) counts.push_back(n);
+  std::sort(counts.begin(), counts.end());
+  EXPECT_EQ(counts, (std::vector<int>{1, 6}));
 }
 
 }  // namespace

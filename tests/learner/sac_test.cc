@@ -1,9 +1,13 @@
 #include "learner/sac.h"
 
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "learner/checkpoint.h"
 #include "tests/common/nets/nets_test_util.h"
@@ -114,6 +118,78 @@ TEST(SacTest, Bf16UpdateMatchesFp32WithinTolerances) {
     // Checkpoints stay fp32 whatever the precision.
     for (const auto& p : b.actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
   }
+}
+
+// A NaN in a batch stops the update before any optimiser step: the networks keep their last
+// finite values, so the last good checkpoint and weights stay good.
+TEST(SacTest, ANonFiniteLossStopsTheUpdateBeforeItTouchesTheNetworks) {
+  const NetFixture s(pb::REL_FNN);
+  torch::manual_seed(1);
+  Sac sac(Config(), s.spec);
+  sac.Update(FixedBatch(s, 4, 1));
+  std::vector<torch::Tensor> before;
+  for (const auto& p : sac.actor()->parameters()) before.push_back(p.detach().clone());
+  Batch bad = FixedBatch(s, 4, 2);
+  bad.reward[3][0] = std::nan("");
+  try {
+    sac.Update(bad);
+    FAIL() << "a NaN reward trained";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kDiverged);
+    EXPECT_NE(std::string(e.what()).find("SAC update 2 diverged: critic loss = nan"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(sac.updates(), 1);
+  EXPECT_EQ(sac.NonFiniteParameter(), "");
+  size_t k = 0;
+  for (const auto& p : sac.actor()->parameters()) EXPECT_TRUE(torch::equal(p, before[k++]));
+  // A checkpoint of a network that did go non-finite is refused, naming the parameter.
+  {
+    torch::NoGradGuard g;
+    sac.actor()->parameters()[1][0] = INFINITY;
+  }
+  EXPECT_NE(sac.NonFiniteParameter().find("actor."), std::string::npos) << sac.NonFiniteParameter();
+  const std::string path = ::testing::TempDir() + "/diverged.ckpt";
+  std::remove(path.c_str());
+  CheckpointMeta meta;
+  try {
+    SaveCheckpoint(path, meta, sac);
+    FAIL() << "a non-finite checkpoint was written";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kDiverged);
+  }
+  EXPECT_FALSE(std::ifstream(path).good());
+  EXPECT_THROW(nets::ExportActorWeights(sac.actor(), 2), Error);
+}
+
+TEST(WeightsTest, NonFiniteWeightsAreRefusedAndTheActorKeepsItsOwn) {
+  const NetFixture s(pb::REL_FNN);
+  torch::manual_seed(4);
+  nets::Actor a(s.spec), b(s.spec);
+  std::vector<torch::Tensor> before;
+  for (const auto& p : b->parameters()) before.push_back(p.detach().clone());
+  {
+    torch::NoGradGuard g;
+    a->parameters()[0][0][0] = std::nan("");
+  }
+  // Built by hand: the export itself refuses a non-finite actor.
+  std::ostringstream os;
+  torch::serialize::OutputArchive archive;
+  a->save(archive);
+  archive.save_to(os);
+  const std::string blob = PackSections("SKYSEPWT", 1, {{"spec", nets::DescribeSpec(a->spec())},
+                                                        {"version", "9"},
+                                                        {"actor", os.str()}});
+  try {
+    nets::ImportActorWeights(blob, &b);
+    FAIL() << "NaN weights were loaded";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("is not finite"), std::string::npos) << e.what();
+  }
+  size_t k = 0;
+  for (const auto& p : b->parameters()) EXPECT_TRUE(torch::equal(p, before[k++]));
 }
 
 TEST(WeightsTest, ExportImportRoundTripsAndRefusesMismatches) {

@@ -26,7 +26,7 @@ pb::StepBatch Episode(uint32_t actor, uint64_t episode, int n = 4, int steps = 1
   std::vector<double> a(static_cast<size_t>(2 * n));
   std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
   pb::StepBatch out;
-  out.set_schema_version(kWireSchemaVersion);
+  out.set_schema_version(wire::kSchemaVersion);
   env.Reset();
   while (true) {
     pb::StepRecord* r = out.add_records();
@@ -54,8 +54,8 @@ pb::ReplayConfig Config(int64_t min_size, double spi = 0, double error_buffer = 
   return c;
 }
 
-RecordLimits Limits() {
-  RecordLimits l;
+wire::RecordLimits Limits() {
+  wire::RecordLimits l;
   l.num_aircraft = 4;
   l.episode_steps = 10;
   return l;
@@ -143,7 +143,7 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
   EXPECT_EQ(b.InsertedTransitions(), 40);
 
   ReplayService other(Config(40, 1.0, 50), [] {
-    RecordLimits l = Limits();
+    wire::RecordLimits l = Limits();
     l.num_aircraft = 5;
     return l;
   }(), 1);

@@ -1,5 +1,6 @@
 #include "common/sim/env.h"
 
+#include <cmath>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -42,6 +43,27 @@ Trace RunTrace(pb::Profile profile, uint64_t env_seed, uint64_t policy_seed, int
     t.episodes.push_back(env.episode_metrics());
   }
   return t;
+}
+
+// A diverged policy's NaN action must not score as a perfect, intrusion-free step.
+TEST(EnvTest, ANonFiniteActionIsAnErrorNotAScore) {
+  Env env(testing::Params(pb::PAPER), 3);
+  env.Reset();
+  std::vector<double> actions(2 * static_cast<size_t>(env.scene().num_aircraft()), 0.0);
+  env.Step(actions);
+  actions[5] = std::nan("");
+  try {
+    env.Step(actions);
+    FAIL() << "a NaN action was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kDiverged);
+    EXPECT_NE(std::string(e.what()).find("action speed of aircraft 2 at step 1 is nan"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(env.step_index(), 1) << "the failed step changed nothing";
+  actions[5] = INFINITY;
+  EXPECT_THROW(env.Step(actions), Error);
 }
 
 TEST(EnvTest, SameSeedGivesBitIdenticalEpisodes) {

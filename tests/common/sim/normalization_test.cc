@@ -102,8 +102,19 @@ TEST(NormalizationTest, BadStatisticsAreRefusedWithTheReason) {
   EXPECT_NE(NormalizerError(v, pb::PAPER).find("version = 9"), std::string::npos);
   pb::NormStats z = s;
   z.mutable_views(1)->set_std(4, 0.0);
-  EXPECT_NE(NormalizerError(z, pb::PAPER).find("rel_fnn.std[4] = 0: must be finite and > 0"),
+  EXPECT_NE(NormalizerError(z, pb::PAPER).find("rel_fnn.std[4] = 0: must be a float in"),
             std::string::npos);
+  // Finite as a double, but 0 as a float (1/std infinite) or infinite as one.
+  for (double bad : {1e-300, 1e-40, 1e39}) {
+    pb::NormStats f = s;
+    f.mutable_views(1)->set_std(2, bad);
+    EXPECT_NE(NormalizerError(f, pb::PAPER).find("rel_fnn.std[2] = "), std::string::npos) << bad;
+  }
+  pb::NormStats big_mean = s;
+  big_mean.mutable_views(1)->set_mean(0, 1e39);
+  EXPECT_NE(NormalizerError(big_mean, pb::PAPER).find("rel_fnn.mean[0] = 1e+39: must be a finite float"),
+            std::string::npos)
+      << NormalizerError(big_mean, pb::PAPER);
   pb::NormStats w = s;
   w.mutable_views(0)->mutable_mean()->RemoveLast();
   EXPECT_NE(NormalizerError(w, pb::PAPER).find("view 'abs_fnn' has 18 means"), std::string::npos);

@@ -1,0 +1,256 @@
+#include "common/wire_checks.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "common/sim/params.h"
+
+namespace skysep::wire {
+
+std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& l) {
+  if (l.min_aircraft > 0 && l.min_aircraft < l.num_aircraft) {
+    if (r.num_aircraft() < l.min_aircraft || r.num_aircraft() > l.num_aircraft) {
+      return fmt::format("num_aircraft = {}: this run has {} to {}", r.num_aircraft(),
+                         l.min_aircraft, l.num_aircraft);
+    }
+  } else if (r.num_aircraft() != l.num_aircraft) {
+    return fmt::format("num_aircraft = {}: this run has {}", r.num_aircraft(), l.num_aircraft);
+  }
+  if (r.step_index() < 0 || r.step_index() > l.episode_steps) {
+    return fmt::format("step_index = {}: must be in [0, {}]", r.step_index(), l.episode_steps);
+  }
+  const int n = r.num_aircraft();
+  if (r.state_size() != n * kStateFloats) {
+    return fmt::format("state has {} values: must have {}", r.state_size(), n * kStateFloats);
+  }
+  const bool final_state = r.action_size() == 0;
+  if (!final_state && (r.action_size() != 2 * n || r.reward_size() != n)) {
+    return fmt::format("action has {} and reward {} values: must have {} and {}", r.action_size(),
+                       r.reward_size(), 2 * n, n);
+  }
+  if (final_state && r.reward_size() != 0) return "reward without action";
+  for (int k = 0; k < r.state_size(); ++k) {
+    const float v = r.state(k);
+    const int c = k % kStateFloats;
+    if (!std::isfinite(v)) return fmt::format("state[{}] = {}: must be finite", k, v);
+    if ((c == 0 || c == 1 || c == 4 || c == 5) && std::abs(v) > l.max_abs_position_m) {
+      return fmt::format("state[{}] = {}: |position| must be <= {} m", k, v, l.max_abs_position_m);
+    }
+    if (c == 2 && (v < 0 || v > 2 * M_PI + 1e-3)) {
+      return fmt::format("state[{}] = {}: track must be in [0, 2 pi]", k, v);
+    }
+    if (c == 3 && (v < 0 || v > l.max_speed_mps)) {
+      return fmt::format("state[{}] = {}: speed must be in [0, {}] m/s", k, v, l.max_speed_mps);
+    }
+  }
+  for (int k = 0; k < r.action_size(); ++k) {
+    const float v = r.action(k);
+    if (!(v >= -1.f && v <= 1.f)) return fmt::format("action[{}] = {}: must be in [-1, 1]", k, v);
+  }
+  for (int k = 0; k < r.reward_size(); ++k) {
+    const float v = r.reward(k);
+    if (!std::isfinite(v) || std::abs(v) > l.max_abs_reward) {
+      return fmt::format("reward[{}] = {}: must be finite, |r| <= {:.6g}", k, v, l.max_abs_reward);
+    }
+  }
+  return "";
+}
+
+namespace {
+
+std::string NotFrom(std::string_view sender, std::string_view role) {
+  return fmt::format("sender '{}': only the run's {} sends this", sender, role);
+}
+
+std::string RequireFinite(std::initializer_list<std::pair<const char*, double>> fields) {
+  for (const auto& [name, v] : fields) {
+    if (!std::isfinite(v)) return fmt::format("{} = {}: must be finite", name, v);
+  }
+  return "";
+}
+
+std::string RequireNonNegative(std::initializer_list<std::pair<const char*, int64_t>> fields) {
+  for (const auto& [name, v] : fields) {
+    if (v < 0) return fmt::format("{} = {}: must be >= 0", name, v);
+  }
+  return "";
+}
+
+}  // namespace
+
+RunLimits RunLimitsFor(const pb::Config& c) {
+  const sim::EnvParams p = sim::ResolveEnvParams(c.env());
+  RunLimits l;
+  l.record.num_aircraft = p.num_aircraft;
+  l.record.min_aircraft = p.mixed_traffic() ? p.num_aircraft_min : 0;
+  l.record.episode_steps = p.episode_steps;
+  // r_i = drift_weight |drift| + intrusion_weight * (intruders, or 1), |drift| <= pi.
+  l.record.max_abs_reward = 1e-3 + 1.001 * (std::abs(p.drift_weight) * M_PI +
+                                            std::abs(p.intrusion_weight) * (p.num_aircraft - 1));
+  l.max_batch_size = c.learner().batch_size();
+  l.num_envs = c.actor().num_envs();
+  return l;
+}
+
+int64_t ActorIdOf(std::string_view sender) {
+  constexpr std::string_view kPrefix = "actor-";
+  if (sender.size() <= kPrefix.size() || sender.size() > kPrefix.size() + 6 ||
+      sender.substr(0, kPrefix.size()) != kPrefix) {
+    return -1;
+  }
+  int64_t id = 0;
+  for (char ch : sender.substr(kPrefix.size())) {
+    if (ch < '0' || ch > '9') return -1;
+    id = id * 10 + (ch - '0');
+  }
+  return id <= kMaxActorId ? id : -1;
+}
+
+std::string CheckStepBatch(const pb::StepBatch& m, std::string_view sender, const RunLimits&) {
+  const int64_t id = ActorIdOf(sender);
+  if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
+  if (m.records_size() < 1 || m.records_size() > kMaxRecordsPerBatch) {
+    return fmt::format("records has {} entries: must be in [1, {}]", m.records_size(),
+                       kMaxRecordsPerBatch);
+  }
+  for (int k = 0; k < m.records_size(); ++k) {
+    if (m.records(k).actor_id() != id) {
+      return fmt::format("records[{}].actor_id = {}: the sender is {}", k, m.records(k).actor_id(),
+                         sender);
+    }
+  }
+  return "";
+}
+
+std::string CheckBatchRequest(const pb::BatchRequest& m, std::string_view sender,
+                              const RunLimits& l) {
+  if (sender != "learner") return NotFrom(sender, "learner");
+  if (m.batch_mode() != pb::JOINT_STEPS && m.batch_mode() != pb::AGENT_ROWS) {
+    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)", m.batch_mode());
+  }
+  if (m.batch_size() < 1 || m.batch_size() > l.max_batch_size) {
+    return fmt::format("batch_size = {}: must be in [1, {}] (learner.batch_size)", m.batch_size(),
+                       l.max_batch_size);
+  }
+  return "";
+}
+
+std::string CheckSampledBatch(const pb::SampledBatch& m, std::string_view sender,
+                              const RunLimits& l) {
+  if (sender != "replay") return NotFrom(sender, "replay service");
+  const bool rows = m.batch_mode() == pb::AGENT_ROWS;
+  if (!rows && m.batch_mode() != pb::JOINT_STEPS) {
+    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)", m.batch_mode());
+  }
+  const int count = m.states_size();
+  if (count < 1 || count > l.max_batch_size) {
+    return fmt::format("states has {} transitions: must be in [1, {}]", count, l.max_batch_size);
+  }
+  if (m.next_states_size() != count || m.agents_size() != (rows ? count : 0)) {
+    return fmt::format("{} states, {} next states and {} agents: must be {}, {} and {}", count,
+                       m.next_states_size(), m.agents_size(), count, count, rows ? count : 0);
+  }
+  for (int k = 0; k < count; ++k) {
+    const pb::StepRecord& s = m.states(k);
+    if (std::string why = CheckStepRecord(s, l.record); !why.empty()) {
+      return fmt::format("states[{}]: {}", k, why);
+    }
+    if (s.action_size() == 0) return fmt::format("states[{}]: a final state has no action", k);
+    const pb::StepRecord& n = m.next_states(k);
+    if (std::string why = CheckStepRecord(n, l.record); !why.empty()) {
+      return fmt::format("next_states[{}]: {}", k, why);
+    }
+    if (n.num_aircraft() != s.num_aircraft()) {
+      return fmt::format("next_states[{}].num_aircraft = {}: the state has {}", k, n.num_aircraft(),
+                         s.num_aircraft());
+    }
+    if (rows && (m.agents(k) < 0 || m.agents(k) >= s.num_aircraft())) {
+      return fmt::format("agents[{}] = {}: must be in [0, {})", k, m.agents(k), s.num_aircraft());
+    }
+  }
+  return "";
+}
+
+std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view sender,
+                               const RunLimits& l) {
+  const int64_t id = ActorIdOf(sender);
+  if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
+  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  if (m.env_id() >= static_cast<uint32_t>(l.num_envs)) {
+    return fmt::format("env_id = {}: must be < {} (actor.num_envs)", m.env_id(), l.num_envs);
+  }
+  if (std::string why = RequireFinite({{"reward", m.reward()}, {"intrusions", m.intrusions()},
+                                       {"drift_deg", m.drift_deg()}});
+      !why.empty()) {
+    return why;
+  }
+  const double max_reward = l.record.episode_steps * l.record.max_abs_reward;
+  if (std::abs(m.reward()) > max_reward) {
+    return fmt::format("reward = {}: an episode of this run scores within +-{:.6g}", m.reward(),
+                       max_reward);
+  }
+  if (m.intrusions() < 0 || m.intrusions() > l.record.episode_steps) {
+    return fmt::format("intrusions = {}: must be in [0, {}] (env.episode_steps)", m.intrusions(),
+                       l.record.episode_steps);
+  }
+  if (m.drift_deg() < 0 || m.drift_deg() > 180) {
+    return fmt::format("drift_deg = {}: must be in [0, 180]", m.drift_deg());
+  }
+  if (m.policy_version() > kMaxWeightsVersion) {
+    return fmt::format("policy_version = {}: must be <= 2^40", m.policy_version());
+  }
+  return "";
+}
+
+std::string CheckWeights(const pb::Weights& m, std::string_view sender) {
+  if (sender != "learner") return NotFrom(sender, "learner");
+  if (m.version() > kMaxWeightsVersion) {
+    return fmt::format("version = {}: must be <= 2^40 (more updates than any run makes)",
+                       m.version());
+  }
+  if (m.blob().empty()) return "blob is empty";
+  return "";
+}
+
+std::string CheckRunControl(const pb::RunControl&, std::string_view sender) {
+  return sender == "learner" ? "" : NotFrom(sender, "learner");
+}
+
+std::string CheckInsertPermit(const pb::InsertPermit& m, std::string_view sender) {
+  if (sender != "replay") return NotFrom(sender, "replay service");
+  return RequireNonNegative({{"inserted_transitions", m.inserted_transitions()}});
+}
+
+std::string CheckReplayStatus(const pb::ReplayStatus& m, std::string_view sender) {
+  if (sender != "replay") return NotFrom(sender, "replay service");
+  if (std::string why = RequireFinite({{"inserts_per_s", m.inserts_per_s()},
+                                       {"samples_per_s", m.samples_per_s()},
+                                       {"insert_wait_s", m.insert_wait_s()},
+                                       {"sample_wait_s", m.sample_wait_s()}});
+      !why.empty()) {
+    return why;
+  }
+  return RequireNonNegative({{"transitions", m.transitions()},
+                             {"capacity_transitions", m.capacity_transitions()},
+                             {"dropped_records", m.dropped_records()},
+                             {"resident_bytes", m.resident_bytes()}});
+}
+
+std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view sender) {
+  if (sender != "learner") return NotFrom(sender, "learner");
+  // Losses may legitimately be anything finite; a diverged learner stops instead of reporting.
+  if (std::string why = RequireFinite({{"updates_per_s", m.updates_per_s()},
+                                       {"critic_loss", m.critic_loss()},
+                                       {"actor_loss", m.actor_loss()},
+                                       {"alpha", m.alpha()},
+                                       {"entropy", m.entropy()},
+                                       {"policy_lag", m.policy_lag()},
+                                       {"wait_fraction", m.wait_fraction()}});
+      !why.empty()) {
+    return why;
+  }
+  return RequireNonNegative({{"updates", m.updates()}, {"episodes", m.episodes()}});
+}
+
+}  // namespace skysep::wire
