@@ -309,16 +309,17 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
         ->check(CLI::IsMember({"paper", "atcenv"}, CLI::ignore_case));
     cmd->add_option("--episodes", f->episodes, "Episodes per run (= --set run.episodes=N)")
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--seeds", f->seeds, "Seeds; each method runs once per seed")
+    cmd->add_option("--seeds", f->seeds, "Seeds; each method runs once per seed (1 2 3 or 1,2,3)")
+        ->delimiter(',')
         ->capture_default_str();
     cmd->add_option("--out", f->out, "Experiment directory: one run directory per method and seed")
         ->required();
     cmd->add_option("--transport", f->transport, "dds (all-in-one runtime) or inproc")
         ->check(CLI::IsMember({"inproc", "dds"}, CLI::ignore_case))
         ->capture_default_str();
-    cmd->add_option("--actors", f->actors, "Actor processes per run (dds)")
-        ->check(CLI::Range(1, 64))
-        ->capture_default_str();
+    CLI::Option* actors = cmd->add_option("--actors", f->actors, "Actor processes per run (dds)")
+                              ->check(CLI::Range(1, 64))
+                              ->capture_default_str();
     cmd->add_option("--heldout-episodes", f->heldout_episodes,
                     "Scenarios of the held-out comparison of the final policies (0: none)")
         ->check(CLI::Range(0, 1000000))
@@ -328,8 +329,15 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
     cmd->add_option("--heldout-seed", f->heldout_seed,
                     "Seed of the held-out scenario set (keep it apart from the training seeds)")
         ->capture_default_str();
-    cmd->callback([ctx, common, f] {
-      ctx->action = [common, f] { return RunExperiment(*common, *f); };
+    cmd->callback([ctx, common, f, actors] {
+      ctx->action = [common, f, actors] {
+        if (actors->count() > 0 && (f->transport == "inproc" || f->transport == "INPROC")) {
+          throw Error(ErrorCode::kInvalidArgument,
+                      fmt::format("--actors = {}: only --transport dds starts actor processes",
+                                  f->actors));
+        }
+        return RunExperiment(*common, *f);
+      };
     });
   }
   {

@@ -3,6 +3,8 @@
 #include <csignal>
 #include <filesystem>
 
+#include <fmt/format.h>
+
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -32,9 +34,9 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
     int actors = 1;
   };
   auto f = std::make_shared<Flags>();
-  cmd->add_option("--actors", f->actors, "Actor processes (DDS transport)")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
+  CLI::Option* actors = cmd->add_option("--actors", f->actors, "Actor processes (DDS transport)")
+                            ->check(CLI::Range(1, 64))
+                            ->capture_default_str();
   cmd->add_option("--transport", f->transport, "inproc or dds (= --set transport.kind=...)")
       ->check(CLI::IsMember({"inproc", "dds"}, CLI::ignore_case));
   cmd->add_option("--episodes", f->episodes, "Episodes to train (= --set run.episodes=N)")
@@ -46,8 +48,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                             CLI::ignore_case));
   cmd->add_flag("--resume", f->resume, "Continue the run from its checkpoint");
   AddSimFlags(cmd, f.get());
-  cmd->callback([ctx, common, f] {
-    ctx->action = [common, f] {
+  cmd->callback([ctx, common, f, actors] {
+    ctx->action = [common, f, actors] {
       std::vector<std::string> extra = f->Overrides();
       if (!f->transport.empty()) extra.push_back("transport.kind=" + f->transport);
       if (f->episodes > 0) extra.push_back("run.episodes=" + std::to_string(f->episodes));
@@ -61,6 +63,11 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     "it, or choose another --run-id");
       }
       if (config.transport().kind() == pb::DDS) return TrainOverDds(config, *common, f->actors, f->resume);
+      if (actors->count() > 0) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("--actors = {}: only --transport dds starts actor processes (this "
+                                "run is in process: transport.kind = inproc)", f->actors));
+      }
       learner::InprocTrainer trainer(config, run_dir, f->resume);
       std::signal(SIGINT, OnSigint);
       std::signal(SIGTERM, OnSigint);

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "cli/commands.h"
+#include "cli/security.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
 #include "common/topics.h"
@@ -58,7 +59,17 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       const pb::Config c = Prepare(*common, {}, false);
-      dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file());
+      // With DDS Security, a monitor holds the credentials of the run it watches (or of a lab
+      // CA), so "every run" needs a shared CA.
+      if (f->run == "*" && c.transport().security() != pb::OFF &&
+          c.transport().security_dir().empty()) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    "--run '*' (every run) with DDS Security needs the runs' shared CA: give "
+                    "--run ID (the run's own credentials, in run.out_dir/ID/security), set "
+                    "transport.security_dir, or transport.security=off");
+      }
+      dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
+                         dds::kDefaultMaxSampleBytes, RunCredentials(c, f->run, "monitor"));
       // The watched runs' configs are not known here: episodes are checked for what any run
       // allows (finite, from an actor, within the largest env and step counts).
       wire::RunLimits any_run;

@@ -1,4 +1,5 @@
 #include "cli/report.h"
+#include "cli/script.h"
 
 #include <algorithm>
 #include <cmath>
@@ -311,28 +312,12 @@ void RunPlotScript(const char* script_text, const std::string& name,
   } else if (fs::exists("/usr/bin/python3")) {
     python = "/usr/bin/python3";
   }
-  const std::string script = out_dir + "/." + name + ".py";
-  {
-    std::ofstream s(script, std::ios::trunc);
-    s << script_text;
-    if (!s) throw Error(ErrorCode::kIo, "cannot write '" + script + "'");
-  }
-  std::string cmd = fmt::format("'{}' '{}'", python, script);
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) throw Error(ErrorCode::kUnavailable, "cannot start " + python);
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  fs::remove(script);
-  if (status != 0) {
+  const ScriptResult r = RunScript(python, script_text, out_dir + "/." + name + ".py", args);
+  if (r.status != 0) {
     throw Error(ErrorCode::kUnavailable,
                 fmt::format("plotting with {} failed (it needs matplotlib: apt-get install "
                             "python3-matplotlib; set SKYSEP_PYTHON to use another python):\n{}",
-                            python, out));
+                            python, r.output));
   }
 }
 

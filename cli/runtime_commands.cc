@@ -22,6 +22,7 @@
 
 #include "actor/actor_loop.h"
 #include "cli/commands.h"
+#include "cli/security.h"
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
@@ -78,9 +79,11 @@ size_t MaxSampleBytes(const pb::Config& c) {
                   4 * per_record * static_cast<size_t>(c.learner().batch_size()));
 }
 
-std::unique_ptr<dds::Participant> Join(const pb::Config& c) {
+// This process's participant in the run, as `role` (its DDS Security identity).
+std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const std::string& role) {
   return std::make_unique<dds::Participant>(c.transport().domain_id(),
-                                            c.transport().dds_config_file(), MaxSampleBytes(c));
+                                            c.transport().dds_config_file(), MaxSampleBytes(c),
+                                            RunCredentials(c, c.run().run_id(), role));
 }
 
 // A topic's content check from a wire_checks function (common/wire_checks.h).
@@ -225,7 +228,7 @@ class DdsBatchSource : public learner::BatchSource {
 
 int RunReplay(const pb::Config& c, bool resume) {
   auto logger = log::Get("replay");
-  auto p = Join(c);
+  auto p = JoinRun(c, "replay");
   const std::string run = c.run().run_id();
   dds::DdsSubscriber<pb::StepBatch> steps(*p, topics::kSteps, dds::TopicKind::kData, run,
                                           dds::TopicLimits{1, p->max_sample_bytes()},
@@ -354,7 +357,7 @@ int RunReplay(const pb::Config& c, bool resume) {
 
 int RunLearner(const pb::Config& c, bool resume) {
   auto logger = log::Get("learner");
-  auto p = Join(c);
+  auto p = JoinRun(c, "learner");
   const std::string run = c.run().run_id();
   dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
   dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
@@ -422,7 +425,7 @@ int RunLearner(const pb::Config& c, bool resume) {
 
 int RunActor(const pb::Config& c, uint32_t actor_id) {
   auto logger = log::Get("actor");
-  auto p = Join(c);
+  auto p = JoinRun(c, "actor");
   const std::string run = c.run().run_id();
   const std::string me = "actor-" + std::to_string(actor_id);
   dds::DdsPublisher<pb::StepBatch> steps_dds(*p, topics::kSteps, dds::TopicKind::kData, run, me);

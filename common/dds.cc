@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -9,6 +10,7 @@
 #include <thread>
 
 #include <dds/dds.h>
+#include <fmt/format.h>
 #include <google/protobuf/message_lite.h>
 
 #include "common/dds_loopback_xml.h"
@@ -126,13 +128,57 @@ std::string WithMaxSampleSize(std::string xml, size_t bytes) {
   return xml;
 }
 
-void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sample_bytes) {
+// Where Debian's libddsc0debian keeps Cyclone's security plugins (not on the library path).
+constexpr const char* kSecurityPluginDir = "/usr/lib/x86_64-linux-gnu/libddsc0debian";
+
+// `xml` with a Security section for `cred`, unless it has one.
+std::string WithSecurity(std::string xml, const Credentials& cred) {
+  if (xml.find("<Security") != std::string::npos) return xml;
+  const std::string dir = std::filesystem::absolute(cred.dir).string();
+  for (const std::string& f : std::vector<std::string>{"ca.pem", "governance.p7s", "permissions.p7s",
+                                                      cred.role + ".pem", cred.role + ".key"}) {
+    if (!std::filesystem::exists(dir + "/" + f)) {
+      throw Error(ErrorCode::kNotFound, "DDS Security: '" + dir + "/" + f + "' does not exist");
+    }
+  }
+  const auto lib = [](const char* name, const char* fn) {
+    return fmt::format(R"(<Library path="{}/libdds_security_{}.so" initFunction="init_{}" finalizeFunction="finalize_{}"/>)",
+                       kSecurityPluginDir, name, fn, fn);
+  };
+  const std::string section = fmt::format(
+      "<Security><Authentication>{}<IdentityCA>file:{}/ca.pem</IdentityCA>"
+      "<IdentityCertificate>file:{}/{}.pem</IdentityCertificate>"
+      "<PrivateKey>file:{}/{}.key</PrivateKey></Authentication>"
+      "<AccessControl>{}<PermissionsCA>file:{}/ca.pem</PermissionsCA>"
+      "<Governance>file:{}/governance.p7s</Governance>"
+      "<Permissions>file:{}/permissions.p7s</Permissions></AccessControl>"
+      "<Cryptographic>{}</Cryptographic></Security>",
+      lib("auth", "authentication"), dir, dir, cred.role, dir, cred.role,
+      lib("ac", "access_control"), dir, dir, dir, lib("crypto", "crypto"));
+  if (const size_t at = xml.find("</Domain>"); at != std::string::npos) {
+    return xml.insert(at, section);
+  }
+  throw Error(ErrorCode::kInvalidArgument, "DDS Security: the configuration has no <Domain> element");
+}
+
+void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sample_bytes,
+                   const std::optional<Credentials>& security) {
   std::lock_guard<std::mutex> lock(g_domains_mu);
   DomainEntry& entry = Domains()[domain_id];
+  const std::string identity =
+      config_file + (security ? "|" + security->dir + "|" + security->role : std::string());
   if (entry.users == 0) {
-    const std::string xml = WithMaxSampleSize(
+    std::string xml = WithMaxSampleSize(
         config_file.empty() ? std::string(kLoopbackXml) : ReadConfigFile(config_file),
         max_sample_bytes);
+    if (security) {
+      try {
+        xml = WithSecurity(std::move(xml), *security);
+      } catch (...) {
+        Domains().erase(domain_id);
+        throw;
+      }
+    }
     const int32_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
     if (d < 0) {
       Domains().erase(domain_id);
@@ -141,8 +187,8 @@ void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sam
            d);
     }
     entry.entity = d;
-    entry.config_file = config_file;
-  } else if (entry.config_file != config_file) {
+    entry.config_file = identity;
+  } else if (entry.config_file != identity) {
     throw Error(ErrorCode::kInvalidArgument,
                 "DDS domain " + std::to_string(domain_id) + " is already open in this process " +
                     "with another configuration ('" + entry.config_file + "')");
@@ -176,7 +222,8 @@ const char* TopicQosDescription(TopicKind kind) {
   return "";
 }
 
-Participant::Participant(int domain_id, const std::string& config_file, size_t max_sample_bytes)
+Participant::Participant(int domain_id, const std::string& config_file, size_t max_sample_bytes,
+                         const std::optional<Credentials>& security)
     : domain_id_(domain_id), max_sample_bytes_(max_sample_bytes) {
   auto logger = log::Get("dds");
   if (std::getenv("CYCLONEDDS_URI") != nullptr) {
@@ -184,15 +231,16 @@ Participant::Participant(int domain_id, const std::string& config_file, size_t m
                  "transport.dds_config_file to choose a configuration)",
                  config_file.empty() ? "its loopback configuration" : config_file);
   }
-  AcquireDomain(domain_id, config_file, max_sample_bytes);
+  AcquireDomain(domain_id, config_file, max_sample_bytes, security);
   participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr);
   if (participant_ < 0) {
     const dds_return_t rc = participant_;
     ReleaseDomain(domain_id);
     Fail("create participant on domain " + std::to_string(domain_id), rc);
   }
-  logger->debug("participant on domain {} ({})", domain_id,
-                config_file.empty() ? "loopback" : config_file);
+  logger->debug("participant on domain {} ({}{})", domain_id,
+                config_file.empty() ? "loopback" : config_file,
+                security ? ", DDS Security as " + security->role : std::string());
 }
 
 Participant::~Participant() {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,15 +37,26 @@ const char* TopicQosDescription(TopicKind kind);
 // told otherwise: Cyclone discards larger ones on arrival, before reassembling them.
 inline constexpr size_t kDefaultMaxSampleBytes = size_t{16} << 20;
 
+// DDS Security credentials of one participant: a directory made by
+// deploy/security/make-credentials.sh (ca.pem, governance.p7s, permissions.p7s and
+// <role>.pem / <role>.key) and the role whose identity this participant takes.
+struct Credentials {
+  std::string dir;
+  std::string role;  // learner, replay, actor or monitor
+};
+
 // One DDS domain and a participant in it. `config_file` empty = the loopback configuration;
 // otherwise a Cyclone XML file the user chose on purpose. `max_sample_bytes` becomes the
 // domain's Internal/MaxSampleSize unless the file sets one (the first participant of a domain
-// in the process decides). Not thread-safe to construct; writers and readers made from it may
-// be used from one thread each.
+// in the process decides). With `security`, the domain runs Cyclone's DDS Security plugins with
+// those credentials (unless the file has its own Security section): only participants of the
+// same CA match, each within its role's permissions. Not thread-safe to construct; writers and
+// readers made from it may be used from one thread each.
 class Participant {
  public:
   Participant(int domain_id, const std::string& config_file,
-              size_t max_sample_bytes = kDefaultMaxSampleBytes);
+              size_t max_sample_bytes = kDefaultMaxSampleBytes,
+              const std::optional<Credentials>& security = std::nullopt);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

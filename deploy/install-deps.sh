@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev
   libcairo2-dev libjemalloc-dev
   python3-matplotlib   # skysep report: figures 6-8
+  openssl              # DDS Security: the run's certificates (deploy/security)
 )
 
 missing=()

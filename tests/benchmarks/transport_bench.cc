@@ -1,18 +1,22 @@
 // Throughput of skysep's transport (protobuf in the DDS envelope, validated on arrival) for the
 // two heavy messages: step batches as an actor publishes them and the learner's weights.
 // Two processes, like ddsperf's pub and sub (transport_bench.sh runs both and ddsperf):
-//   transport_bench sub --kind steps|weights --domain D --seconds S
-//   transport_bench pub --kind steps|weights --domain D --seconds S
+//   transport_bench sub --kind steps|weights --domain D --seconds S [--security DIR]
+//   transport_bench pub --kind steps|weights --domain D --seconds S [--security DIR]
+// With --security, both run DDS Security with the credentials in DIR
+// (deploy/security/make-credentials.sh DIR --partition bench), as the roles that use each topic.
 // `pub` prints the payload size; `sub` prints messages/s and MB/s over the seconds after the
 // first message.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "common/dds_transport.h"
+#include "common/topics.h"
 #include "common/nets/networks.h"
 #include "common/nets/weights.h"
 #include "proto/wire.pb.h"
@@ -52,9 +56,17 @@ pb::Weights MakeWeights() {
   return w;
 }
 
+// The participant of a benchmark process: DDS Security as `role` when `security_dir` is set.
+dds::Participant Join(int domain, const std::string& security_dir, const std::string& role) {
+  std::optional<dds::Credentials> cred;
+  if (!security_dir.empty()) cred = dds::Credentials{security_dir, role};
+  return dds::Participant(domain, "", dds::kDefaultMaxSampleBytes, cred);
+}
+
 template <class M>
-int Sub(int domain, const char* topic, dds::TopicKind kind, double seconds) {
-  dds::Participant p(domain, "");
+int Sub(int domain, const char* topic, dds::TopicKind kind, double seconds,
+        const std::string& security_dir, const std::string& role) {
+  dds::Participant p = Join(domain, security_dir, role);
   dds::DdsSubscriber<M> sub(p, topic, kind, "bench");
   int64_t n = 0, bytes = 0, takes = 0;
   Clock::time_point first{};
@@ -82,8 +94,9 @@ int Sub(int domain, const char* topic, dds::TopicKind kind, double seconds) {
 }
 
 template <class M>
-int Pub(int domain, const char* topic, dds::TopicKind kind, double seconds, double rate, const M& m) {
-  dds::Participant p(domain, "");
+int Pub(int domain, const char* topic, dds::TopicKind kind, double seconds, double rate, const M& m,
+        const std::string& security_dir, const std::string& role) {
+  dds::Participant p = Join(domain, security_dir, role);
   dds::DdsPublisher<M> pub(p, topic, kind, "bench", "bench-pub");
   if (!pub.writer().WaitForReaders(1, std::chrono::seconds(10))) {
     std::fprintf(stderr, "transport_bench pub: no subscriber in 10 s\n");
@@ -109,7 +122,7 @@ int Pub(int domain, const char* topic, dds::TopicKind kind, double seconds, doub
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string mode = argc > 1 ? argv[1] : "", kind = "steps";
+  std::string mode = argc > 1 ? argv[1] : "", kind = "steps", security;
   int domain = 110;
   double seconds = 5, rate = 0;
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -117,17 +130,19 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--domain")) domain = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--rate")) rate = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--security")) security = argv[i + 1];
   }
   if ((mode != "pub" && mode != "sub") || (kind != "steps" && kind != "weights")) {
-    std::fprintf(stderr, "usage: transport_bench pub|sub --kind steps|weights [--domain D] [--seconds S] [--rate MSG_PER_S]\n");
+    std::fprintf(stderr, "usage: transport_bench pub|sub --kind steps|weights [--domain D] [--seconds S] [--rate MSG_PER_S] [--security DIR]\n");
     return 2;
   }
   // Weights use keep-all here too, so every message counts, as ddsperf -k all does.
   const auto k = skysep::dds::TopicKind::kData;
+  // The run's topic names, so that the run's permissions apply.
   if (kind == "steps") {
-    return mode == "sub" ? Sub<pb::StepBatch>(domain, "bench/steps", k, seconds)
-                         : Pub(domain, "bench/steps", k, seconds, rate, MakeSteps());
+    return mode == "sub" ? Sub<pb::StepBatch>(domain, topics::kSteps, k, seconds, security, "replay")
+                         : Pub(domain, topics::kSteps, k, seconds, rate, MakeSteps(), security, "actor");
   }
-  return mode == "sub" ? Sub<pb::Weights>(domain, "bench/weights", k, seconds)
-                       : Pub(domain, "bench/weights", k, seconds, rate, MakeWeights());
+  return mode == "sub" ? Sub<pb::Weights>(domain, topics::kWeights, k, seconds, security, "actor")
+                       : Pub(domain, topics::kWeights, k, seconds, rate, MakeWeights(), security, "learner");
 }

@@ -84,6 +84,21 @@ TEST(CliTest, ExperimentRefusesAnUnknownMethod) {
   EXPECT_NE(r.output.find("'big-cnn' is not one of"), std::string::npos) << r.output;
 }
 
+// A flag that would have no effect is refused, not ignored.
+TEST(CliTest, ActorsWithTheInProcessTransportAreAUsageError) {
+  const CommandResult r = RunSkysep("train --transport inproc --actors 2 --episodes 1 --run-id x "
+                                    "--set run.out_dir=/tmp/skysep_cli_actors_unused");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--actors = 2: only --transport dds starts actor processes"),
+            std::string::npos)
+      << r.output;
+  const CommandResult e = RunSkysep("experiment --transport inproc --actors 2 --seeds 1,2 "
+                                    "--out /tmp/skysep_cli_exp_unused");
+  EXPECT_EQ(e.exit_code, 2) << e.output;
+  EXPECT_NE(e.output.find("--actors = 2"), std::string::npos) << e.output;
+  EXPECT_EQ(e.output.find("Could not convert"), std::string::npos) << "--seeds 1,2: " << e.output;
+}
+
 TEST(CliTest, ConfigPrintsEffectiveValues) {
   const CommandResult r = RunSkysep("config --set learner.batch_size=512 --set env.profile=atcenv");
   EXPECT_EQ(r.exit_code, 0) << r.output;

@@ -2,8 +2,10 @@
 // a stranger can send without credentials it does not have, and the run must finish with all
 // its episodes, a checkpoint, and its real actors' records stored exactly once.
 //
-// Two attacks are left out: a stop or plausible weights under the sender name "learner". Only
-// authentication tells them from the learner's own (DDS Security; see the README).
+// With transport.security off, the message checks hold on their own; two attacks are left out
+// there: a stop or plausible weights under the sender name "learner", which only authentication
+// tells from the learner's own. With DDS Security on (the default), the stranger is not even
+// matched.
 #include <google/protobuf/text_format.h>
 
 #include <chrono>
@@ -104,25 +106,87 @@ class Attacker {
   }
 
   bool RunIsUp() const { return steps_.WaitForReaders(1, 0ms) && weights_learner_.WaitForReaders(2, 0ms); }
+  // Whether any of the run's readers matched any of this participant's writers.
+  bool AnyoneMatched() const {
+    for (const EnvelopeWriter* w : {&weights_learner_, &steps_, &requests_, &batches_,
+                                    &episodes_actor_, &control_, &permit_}) {
+      if (w->WaitForReaders(1, 0ms)) return true;
+    }
+    return false;
+  }
 
  private:
   EnvelopeWriter weights_learner_, weights_mallory_, steps_, steps_mallory_, requests_, batches_, episodes_mallory_,
       episodes_actor_, control_, permit_;
 };
 
+// The small all-in-one run both tests attack.
+std::string RunCommandLine(int domain, const fs::path& dir, const std::string& security) {
+  return std::string(SKYSEP_BINARY) +
+         " train --transport dds --actors 2 --run-id hostile --episodes 40 --log-level warn"
+         " --set env.num_aircraft=6 --set env.episode_steps=40 --set actor.num_envs=2"
+         " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
+         " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
+         " --set replay.error_buffer=5000 --set transport.domain_id=" + std::to_string(domain) +
+         " --set transport.security=" + security + " --set run.out_dir=" + dir.string();
+}
+
+// The real actors' records, each stored exactly once, and the run complete.
+void ExpectACompleteRun(const fs::path& r, const std::string& out) {
+  EXPECT_EQ(skysep::testing::CountLines(r / "episodes.csv"), 1 + 40) << out;
+  EXPECT_TRUE(fs::exists(r / "checkpoint.skyckpt"));
+  const auto replay = ReadText<pb::ReplayLedger>(r / "replay_ledger.txtpb");
+  for (int id : {0, 1}) {
+    const std::string name = "actor-" + std::to_string(id);
+    const auto actor = ReadText<pb::ActorLedger>(r / (name + "_ledger.txtpb"));
+    const pb::SenderLedger* got = Find(replay, name);
+    ASSERT_NE(got, nullptr) << name;
+    EXPECT_GT(actor.records(), 0);
+    EXPECT_EQ(got->records(), actor.records()) << name;
+    EXPECT_EQ(got->duplicates(), 0) << name;
+    EXPECT_EQ(got->gaps(), 0) << name;
+  }
+}
+
+TEST(HostileParticipantTest, WithSecurityTheStrangerIsNeverMatched) {
+  const fs::path dir = fs::temp_directory_path() / ("skysep_hostile_sec_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const int domain = skysep::testing::kDomainRuntimeHostileSecure;
+  skysep::testing::CommandResult result;
+  std::thread run([&] { result = skysep::testing::RunCommand(RunCommandLine(domain, dir, "sign"), 170); });
+  bool ever_matched = false;
+  {
+    skysep::dds::Participant p(domain, "");
+    Attacker attacker(p, "hostile");
+    // Until the run has made its credentials and is under way, then on while it runs.
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
+    while (!fs::exists(dir / "hostile" / "episodes.csv") &&
+           std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(100ms);
+    }
+    for (int k = 0; k < 50 && !ever_matched; ++k) {
+      ever_matched = attacker.AnyoneMatched();
+      attacker.Round(/*oversized=*/false);
+      std::this_thread::sleep_for(100ms);
+    }
+    run.join();
+  }
+  const std::string& out = result.output;
+  ASSERT_EQ(result.exit_code, 0) << out;
+  EXPECT_FALSE(ever_matched) << "an unauthenticated participant matched a secured run";
+  EXPECT_EQ(out.find("dropped a message"), std::string::npos) << "nothing of it arrived:\n" << out;
+  EXPECT_TRUE(fs::exists(dir / "hostile" / "security" / "learner.pem"));
+  ExpectACompleteRun(dir / "hostile", out);
+  fs::remove_all(dir);
+}
+
 TEST(HostileParticipantTest, MessageChecksHoldWithoutAuthentication) {
   const fs::path dir = fs::temp_directory_path() / ("skysep_hostile_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const int domain = skysep::testing::kDomainRuntimeHostile;
-  const std::string cmd =
-      std::string(SKYSEP_BINARY) +
-      " train --transport dds --actors 2 --run-id hostile --episodes 40 --log-level warn"
-      " --set env.num_aircraft=6 --set env.episode_steps=40 --set actor.num_envs=2"
-      " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
-      " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
-      " --set replay.error_buffer=5000 --set transport.domain_id=" + std::to_string(domain) +
-      " --set run.out_dir=" + dir.string();
+  const std::string cmd = RunCommandLine(domain, dir, "off");
   skysep::testing::CommandResult result;
   std::thread run([&] { result = skysep::testing::RunCommand(cmd, 170); });
   {
@@ -143,9 +207,7 @@ TEST(HostileParticipantTest, MessageChecksHoldWithoutAuthentication) {
   }
   const std::string& out = result.output;
   ASSERT_EQ(result.exit_code, 0) << out;
-  const fs::path r = dir / "hostile";
-  EXPECT_EQ(skysep::testing::CountLines(r / "episodes.csv"), 1 + 40) << out;
-  EXPECT_TRUE(fs::exists(r / "checkpoint.skyckpt"));
+  EXPECT_NE(out.find("transport.security = off"), std::string::npos) << "no warning:\n" << out;
   // The first drop of each kind on each topic was logged, naming the sender and the reason.
   for (const char* said : {"skysep/weights: dropped a message from 'mallory'",
                            "skysep/steps: dropped a message from 'actor-0'",
@@ -156,18 +218,7 @@ TEST(HostileParticipantTest, MessageChecksHoldWithoutAuthentication) {
                            "skysep/permit: dropped a message from 'mallory'"}) {
     EXPECT_NE(out.find(said), std::string::npos) << said << "\n" << out;
   }
-  // The real actors' records, each stored exactly once.
-  const auto replay = ReadText<pb::ReplayLedger>(r / "replay_ledger.txtpb");
-  for (int id : {0, 1}) {
-    const std::string name = "actor-" + std::to_string(id);
-    const auto actor = ReadText<pb::ActorLedger>(r / (name + "_ledger.txtpb"));
-    const pb::SenderLedger* got = Find(replay, name);
-    ASSERT_NE(got, nullptr) << name;
-    EXPECT_GT(actor.records(), 0);
-    EXPECT_EQ(got->records(), actor.records()) << name;
-    EXPECT_EQ(got->duplicates(), 0) << name;
-    EXPECT_EQ(got->gaps(), 0) << name;
-  }
+  ExpectACompleteRun(dir / "hostile", out);
   fs::remove_all(dir);
 }
 

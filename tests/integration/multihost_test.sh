@@ -48,9 +48,12 @@ for n in "${nodes[@]}"; do
   "$root/deploy/dds/multihost-config.sh" --self "${addr[$n]}" --peers "$peers" > "$work/$n.xml" || fail "dds config"
 done
 
+# A lab's CA and identities, as docs/security.md sets up several machines (here shared by the
+# namespaces' processes through the filesystem).
+bash "$root/deploy/security/make-credentials.sh" "$work/ca" --domain "$domain" || fail "credentials"
 cat > "$work/run.txtpb" <<CFG
 run { run_id: "mh" out_dir: "$work/out" episodes: 120 }
-transport { domain_id: $domain }
+transport { domain_id: $domain security_dir: "$work/ca" }
 env { num_aircraft: 6 episode_steps: 40 }
 actor { num_envs: 2 }
 learner { batch_mode: AGENT_ROWS batch_size: 64 hidden: 32 update_every_env_steps: 1 }

@@ -64,8 +64,11 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
   const std::string domain = std::to_string(skysep::testing::kDomainRuntimeAllInOne);
   // A monitor watching every run on the domain while the run goes on.
   const std::string monitor_csv = (dir / "monitor.csv").string();
-  FILE* monitor = popen((std::string(SKYSEP_BINARY) + " monitor --exit-when-done --duration 120 --interval 0.5 --csv " +
-                         monitor_csv + " --set transport.domain_id=" + domain + " 2>&1").c_str(),
+  // With DDS Security (the default) a monitor takes the credentials of the run it watches; the
+  // first process of the run makes them, here the monitor.
+  FILE* monitor = popen((std::string(SKYSEP_BINARY) + " monitor --run rt --exit-when-done --duration 120 --interval 0.5 --csv " +
+                         monitor_csv + " --set transport.domain_id=" + domain +
+                         " --set run.out_dir=" + dir.string() + " 2>&1").c_str(),
                         "r");
   ASSERT_NE(monitor, nullptr);
   const std::string cmd =

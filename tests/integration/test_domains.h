@@ -20,6 +20,7 @@ enum TestDomain : int {
   kDomainRuntimeAlone = 112,
   kDomainTransportForgery = 113,
   kDomainRuntimeHostile = 114,
+  kDomainRuntimeHostileSecure = 115,
 };
 
 }  // namespace skysep::testing
