@@ -61,6 +61,7 @@ void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
 // experiment and report (the paper's experiment, tables and figures).
 void AddExperimentCommands(CLI::App* app, CommandContext* ctx);
 // Starts replay, learner and `actors` actors on this machine and waits for the run to end.
-int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume);
+int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,
+                 bool accept_older_table = false);
 
 }  // namespace skysep::cli

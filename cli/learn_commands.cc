@@ -31,6 +31,7 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
     std::string run_id;
     std::string architecture;
     bool resume = false;
+    bool accept_older_table = false;
     int actors = 1;
   };
   auto f = std::make_shared<Flags>();
@@ -47,6 +48,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"},
                             CLI::ignore_case));
   cmd->add_flag("--resume", f->resume, "Continue the run from its checkpoint");
+  cmd->add_flag("--accept-older-table", f->accept_older_table,
+                "With --resume over DDS: restore a replay table saved before the checkpoint");
   AddSimFlags(cmd, f.get());
   cmd->callback([ctx, common, f, actors] {
     ctx->action = [common, f, actors] {
@@ -62,7 +65,9 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     "run '" + run_dir + "' already has a checkpoint: pass --resume to continue "
                     "it, or choose another --run-id");
       }
-      if (config.transport().kind() == pb::DDS) return TrainOverDds(config, *common, f->actors, f->resume);
+      if (config.transport().kind() == pb::DDS) {
+        return TrainOverDds(config, *common, f->actors, f->resume, f->accept_older_table);
+      }
       if (actors->count() > 0) {
         throw Error(ErrorCode::kInvalidArgument,
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "

@@ -226,7 +226,7 @@ class DdsBatchSource : public learner::BatchSource {
   std::deque<pb::SampledBatch> ready_;
 };
 
-int RunReplay(const pb::Config& c, bool resume) {
+int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   auto logger = log::Get("replay");
   auto p = JoinRun(c, "replay");
   const std::string run = c.run().run_id();
@@ -246,6 +246,21 @@ int RunReplay(const pb::Config& c, bool resume) {
                                 c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
   // The table is saved when the service stops and restored by --resume.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
+  const std::string checkpoint = RunDir(c) + "/" + learner::kCheckpointFile;
+  if (resume && std::filesystem::exists(table_path) && std::filesystem::exists(checkpoint) &&
+      std::filesystem::last_write_time(table_path) < std::filesystem::last_write_time(checkpoint)) {
+    // A clean stop saves the table after the learner's last checkpoint; an older table lacks
+    // the transitions the learner had trained on by then.
+    if (!accept_older_table) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("--resume: the replay table {} was saved before the checkpoint {} "
+                              "(the replay did not save at the run's last stop), so it lacks the "
+                              "latest transitions; pass --accept-older-table to go on with it, or "
+                              "delete it to refill the table from scratch", table_path, checkpoint));
+    }
+    logger->warn("restoring a replay table older than the checkpoint (--accept-older-table): it "
+                 "lacks the transitions between its save and the checkpoint");
+  }
   if (resume && std::filesystem::exists(table_path)) {
     const auto t0 = Clock::now();
     const int64_t restored = service.Restore(table_path);
@@ -346,8 +361,11 @@ int RunReplay(const pb::Config& c, bool resume) {
     logger->info("replay table saved for a resume: {} ({:.0f} MB, {:.1f} s)", table_path,
                  static_cast<double>(std::filesystem::file_size(table_path)) / 1e6,
                  std::chrono::duration<double>(Clock::now() - t0).count());
-  } catch (const Error& e) {  // the table is a cache of the run: a resume without it refills
-    logger->error("replay table not saved ({}); a resume will refill the table", e.what());
+  } catch (const Error& e) {
+    // The previous table (if any) is left as it was; the exit status says the save failed.
+    logger->error("replay table not saved ({}); a resume would restore an older table or none",
+                  e.what());
+    return 1;
   }
   const pb::ReplayStatus s = service.Status();
   logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
@@ -536,11 +554,13 @@ extern "C" void OnOrchestratorSignal(int) { g_orchestrator_interrupted = true; }
 struct ProcessFlags {
   uint32_t actor_id = 0;
   bool resume = false;
+  bool accept_older_table = false;
 };
 
 }  // namespace
 
-int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume) {
+int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,
+                 bool accept_older_table) {
   auto logger = log::Get("train");
   const std::string run_dir = RunDir(config);
   std::filesystem::create_directories(run_dir);
@@ -559,6 +579,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
     std::string name;
     pid_t pid;
     bool running = true;
+    int status = 0;  // waitpid's, once it has ended
   };
   // Ctrl-C reaches the children themselves (same process group); here it only marks the run
   // as interrupted, so that children stopping for it are not taken for failures.
@@ -566,7 +587,9 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   std::signal(SIGINT, OnOrchestratorSignal);
   std::signal(SIGTERM, OnOrchestratorSignal);
   std::vector<Child> others;
-  others.push_back({"replay", Spawn(args({"replay"}, resume))});
+  std::vector<std::string> replay_args = {"replay"};
+  if (resume && accept_older_table) replay_args.push_back("--accept-older-table");
+  others.push_back({"replay", Spawn(args(replay_args, resume))});
   const pid_t learner_pid = Spawn(args({"learner"}, resume));
   for (int i = 0; i < actors; ++i) others.push_back({"actor-" + std::to_string(i), Spawn(actor_args(i))});
   logger->info("started replay, learner and {} actor(s) on DDS domain {} (run '{}')", actors,
@@ -589,6 +612,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       int st = 0;
       if (!c.running || waitpid(c.pid, &st, WNOHANG) != c.pid) continue;
       c.running = false;
+      c.status = st;
       // Exit status 0 only follows a stop (the learner's or a signal).
       if (g_orchestrator_interrupted.load() || !failure.empty() || (WIFEXITED(st) && WEXITSTATUS(st) == 0)) continue;
       const bool is_actor = c.name != "replay";
@@ -634,11 +658,13 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
         int st = 0;
         if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
           c.running = false;
+          c.status = st;
         } else if (Clock::now() > kill_at) {
           logger->warn("{} did not stop after SIGTERM; killed", c.name);
           kill(c.pid, SIGKILL);
           waitpid(c.pid, &st, 0);
           c.running = false;
+          c.status = st;
         } else {
           left = true;
           if (!termed && Clock::now() > term_at) kill(c.pid, SIGTERM);
@@ -656,6 +682,17 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   stop_children(/*actors_now=*/false, grace, 120s);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  // The replay's last act is saving its table: a failed or cut-short save is a failed run
+  // (a resume would restore an older table), whatever the learner did.
+  if (failure.empty()) {
+    for (const Child& c : others) {
+      if (c.name == "replay" && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
+        failure = fmt::format("the replay service ended with {} after the run, so its table in {} "
+                              "is not this run's latest (see its log above)",
+                              DescribeExit(c.status), run_dir);
+      }
+    }
+  }
   if (!failure.empty() || learner_hung) {
     logger->error("run '{}' failed: {}; outputs in {}", config.run().run_id(),
                   learner_hung ? "the learner hung after the run" : failure, run_dir);
@@ -683,11 +720,13 @@ void AddRuntimeCommands(CLI::App* app, CommandContext* ctx) {
     cmd->add_flag("--resume", f->resume,
                   std::string("Restore the run's replay table (") + replay::kTableFile +
                       ", saved when the service stops)");
+    cmd->add_flag("--accept-older-table", f->accept_older_table,
+                  "With --resume: restore a table saved before the checkpoint (warned)");
     cmd->callback([ctx, common, f] {
       ctx->action = [common, f] {
         const pb::Config c = Prepare(*common, {}, false);
         InstallStopHandlers();
-        return RunReplay(c, f->resume);
+        return RunReplay(c, f->resume, f->accept_older_table);
       };
     });
   }

@@ -1,5 +1,9 @@
 #include "common/checkpoint_file.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -83,17 +87,44 @@ Sections UnpackSections(const std::string& bytes, const std::string& magic, uint
   return sections;
 }
 
+namespace {
+
+// "cannot write 'path': <reason>", naming a full disk as such.
+[[noreturn]] void WriteFailed(const std::string& what, const std::string& path, int err) {
+  std::string reason = std::strerror(err);
+  if (err == ENOSPC || err == EDQUOT) reason += " (the disk is full: free space and run again)";
+  throw Error(ErrorCode::kIo, "cannot " + what + " '" + path + "': " + reason);
+}
+
+}  // namespace
+
 void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw Error(ErrorCode::kIo, "cannot write '" + tmp + "'");
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) WriteFailed("create", tmp, errno);
+  const auto fail = [&](const char* what, int err) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    WriteFailed(what, tmp, err);
+  };
+  for (size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("write", errno);
+    done += static_cast<size_t>(n);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(ErrorCode::kIo, "cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+  // On disk before the rename: a crash leaves the old file or the new one, never a torn one.
+  if (::fsync(fd) != 0) fail("write", errno);
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    WriteFailed("write", tmp, err);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw Error(ErrorCode::kIo, "cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(err));
+  }
 }
 
 std::string ReadFile(const std::string& path) {

@@ -21,7 +21,8 @@ std::string PackSections(const std::string& magic, uint32_t version, const Secti
 Sections UnpackSections(const std::string& bytes, const std::string& magic, uint32_t version,
                         const std::string& source);
 
-// Writes atomically (temporary file, then rename); throws Error(kIo).
+// Writes atomically: `path`.tmp, fsync, rename. On failure the temporary is removed, `path` is
+// unchanged, and Error(kIo) names the file and the reason (a full disk as such).
 void WriteFileAtomic(const std::string& path, const std::string& bytes);
 // Throws Error(kNotFound / kIo).
 std::string ReadFile(const std::string& path);

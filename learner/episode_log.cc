@@ -6,6 +6,9 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
+
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 
 namespace skysep::learner {
@@ -24,10 +27,21 @@ std::vector<std::string> Cells(const std::string& line) {
 std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int64_t episodes,
                                                     int episode_steps) {
   std::vector<sim::EpisodeMetrics> history;
-  if (!std::filesystem::exists(path)) return history;
+  const std::string how_to_go_on =
+      "restore it (its header and first " + std::to_string(episodes) +
+      " rows) from a copy, or train a new run with another --run-id";
+  if (!std::filesystem::exists(path)) {
+    if (episodes == 0) return history;
+    throw Error(ErrorCode::kNotFound,
+                fmt::format("'{}' is missing, but the checkpoint was written after {} episodes: {}",
+                            path, episodes, how_to_go_on));
+  }
   std::ifstream in(path);
   std::string header;
-  if (!std::getline(in, header)) return history;
+  if (!std::getline(in, header) || header.empty()) {
+    if (episodes == 0) return history;
+    throw Error(ErrorCode::kCorrupt, fmt::format("'{}' has no header: {}", path, how_to_go_on));
+  }
   const std::vector<std::string> names = Cells(header);
   const auto column = [&](const char* name) {
     const auto it = std::find(names.begin(), names.end(), name);
@@ -37,21 +51,38 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
     }
     return static_cast<size_t>(it - names.begin());
   };
-  const size_t reward = column("reward"), intrusions = column("intrusions"),
-               drift = column("drift_deg");
-  const size_t needed = std::max({reward, intrusions, drift});
+  const size_t episode = column("episode"), reward = column("reward"),
+               intrusions = column("intrusions"), drift = column("drift_deg");
+  const size_t needed = std::max({episode, reward, intrusions, drift});
   std::string kept = header + "\n", line;
+  int64_t line_no = 1;
   while (static_cast<int64_t>(history.size()) < episodes && std::getline(in, line)) {
+    ++line_no;
     const std::vector<std::string> v = Cells(line);
-    if (v.size() <= needed) continue;  // a row cut short by a crash mid-write
+    if (v.size() <= needed) {
+      // A row cut short by a crash mid-write is repaired (dropped) only as the last line.
+      if (in.peek() == std::char_traits<char>::eof()) break;
+      throw Error(ErrorCode::kCorrupt,
+                  fmt::format("'{}' line {}: a row cut short ('{}') before other rows: {}", path,
+                              line_no, line, how_to_go_on));
+    }
+    const int64_t want = static_cast<int64_t>(history.size()) + 1;
+    if (std::atoll(v[episode].c_str()) != want) {
+      throw Error(ErrorCode::kCorrupt,
+                  fmt::format("'{}' line {}: episode {} where episode {} belongs: the log has a "
+                              "gap; {}", path, line_no, v[episode], want, how_to_go_on));
+    }
     kept += line + "\n";
     history.push_back({std::atof(v[reward].c_str()), std::atof(v[intrusions].c_str()),
                        std::atof(v[drift].c_str()), episode_steps, {}});
   }
   in.close();
-  std::ofstream out(path, std::ios::trunc);
-  out << kept;
-  if (!out) throw Error(ErrorCode::kIo, "cannot rewrite '" + path + "'");
+  if (static_cast<int64_t>(history.size()) < episodes) {
+    throw Error(ErrorCode::kCorrupt,
+                fmt::format("'{}' has {} complete episode rows, but the checkpoint was written "
+                            "after {} episodes: {}", path, history.size(), episodes, how_to_go_on));
+  }
+  WriteFileAtomic(path, kept);
   return history;
 }
 

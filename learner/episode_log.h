@@ -11,8 +11,11 @@
 namespace skysep::learner {
 
 // Truncates `path` to its header and first `episodes` rows and returns their reward,
-// intrusions and drift_deg columns (found by header name; `episode_steps` fills steps). A
-// missing file gives no rows; a header without those columns throws Error(kCorrupt).
+// intrusions and drift_deg columns (found by header name; `episode_steps` fills steps). A last
+// row cut short by a crash is dropped. The checkpoint's `episodes` rows must all be there,
+// numbered 1, 2, ...: a missing file (with episodes > 0) throws Error(kNotFound), a gap, a cut
+// row before others, or a header without those columns Error(kCorrupt), each saying how to go
+// on; the file is then left as it was.
 std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int64_t episodes,
                                                     int episode_steps);
 

@@ -192,6 +192,56 @@ TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
   std::filesystem::remove_all(dir);
 }
 
+// A run over DDS resumed: the replay restores its table, the episode log goes on without a
+// gap; a resume with the log deleted, or with a table older than the checkpoint, is refused
+// with a message that says how to go on.
+TEST(RuntimeTest, AResumedRunGoesOnAndADamagedOneIsRefused) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("skysep_resume_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const fs::path run = dir / "rs";
+  const auto train = [&](int episodes, const std::string& extra) {
+    return RunCommand(std::string(SKYSEP_BINARY) + " train --transport dds --actors 1 --run-id rs" +
+                          " --episodes " + std::to_string(episodes) + " --log-level warn" + extra +
+                          " --set env.num_aircraft=6 --set env.episode_steps=30"
+                          " --set actor.num_envs=2 --set learner.batch_mode=agent_rows"
+                          " --set learner.batch_size=64 --set learner.hidden=32"
+                          " --set learner.update_every_env_steps=2"
+                          " --set replay.min_size_transitions=240 --set transport.domain_id=" +
+                          std::to_string(skysep::testing::kDomainRuntimeResume) +
+                          " --set run.out_dir=" + dir.string(),
+                      /*timeout_s=*/120);
+  };
+  const auto first = train(20, "");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  ASSERT_TRUE(fs::exists(run / "replay_table.skyrt"));
+  const auto second = train(40, " --resume");
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_EQ(CountLines(run / "episodes.csv"), 1 + 40) << second.output;
+  // Episodes numbered 1..40 without a gap.
+  std::ifstream in(run / "episodes.csv");
+  std::string line;
+  std::getline(in, line);
+  for (int k = 1; std::getline(in, line); ++k) ASSERT_EQ(std::stoi(line), k) << line;
+
+  // A table saved before the checkpoint (as if the replay had not saved at the last stop).
+  fs::last_write_time(run / "replay_table.skyrt",
+                      fs::last_write_time(run / "checkpoint.skyckpt") - std::chrono::hours(1));
+  const auto older = train(60, " --resume");
+  EXPECT_NE(older.exit_code, 0) << older.output;
+  EXPECT_NE(older.output.find("was saved before the checkpoint"), std::string::npos) << older.output;
+  EXPECT_NE(older.output.find("--accept-older-table"), std::string::npos) << older.output;
+
+  fs::remove(run / "episodes.csv");
+  const auto no_log = train(60, " --resume --accept-older-table");
+  EXPECT_NE(no_log.exit_code, 0) << no_log.output;
+  EXPECT_NE(no_log.output.find("episodes.csv' is missing, but the checkpoint was written after 40 "
+                               "episodes"),
+            std::string::npos)
+      << no_log.output;
+  fs::remove_all(dir);
+}
+
 // A process whose peers never come says so (a stalled start is visible in its log).
 TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
   const auto dir = std::filesystem::temp_directory_path() / ("skysep_alone_" + std::to_string(::getpid()));

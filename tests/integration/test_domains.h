@@ -21,6 +21,7 @@ enum TestDomain : int {
   kDomainTransportForgery = 113,
   kDomainRuntimeHostile = 114,
   kDomainRuntimeHostileSecure = 115,
+  kDomainRuntimeResume = 116,
 };
 
 }  // namespace skysep::testing

@@ -39,12 +39,12 @@ TEST(EpisodeLogTest, KeepsRowsUpToTheCheckpointAndReadsThemBack) {
   fs::remove(p);
 }
 
-TEST(EpisodeLogTest, ReadsTheSingleProcessTrainersColumnsAndSkipsACutRow) {
+TEST(EpisodeLogTest, ReadsTheSingleProcessTrainersColumnsAndRepairsACutLastRow) {
   const fs::path p = Write("episode_log_inproc",
                            "episode,env_steps,updates,reward,intrusions,drift_deg,alpha\n"
                            "1,150,0,-3,0.5,9,0.2\n"
-                           "2,300,4,-2\n");  // cut short mid-write
-  const auto h = TruncateEpisodeLog(p.string(), 5, 150);
+                           "2,300,4,-2\n");  // cut short mid-write, after the checkpoint
+  const auto h = TruncateEpisodeLog(p.string(), 1, 150);
   ASSERT_EQ(h.size(), 1u);
   EXPECT_DOUBLE_EQ(h[0].reward, -3);
   EXPECT_DOUBLE_EQ(h[0].drift_deg, 9);
@@ -52,16 +52,42 @@ TEST(EpisodeLogTest, ReadsTheSingleProcessTrainersColumnsAndSkipsACutRow) {
   fs::remove(p);
 }
 
-TEST(EpisodeLogTest, MissingFileGivesNoRowsAndAForeignHeaderIsAnError) {
-  EXPECT_TRUE(TruncateEpisodeLog("/nonexistent/episodes.csv", 10, 150).empty());
-  const fs::path p = Write("episode_log_bad", "episode,score\n1,5\n");
+// The error of TruncateEpisodeLog, and that it left the file alone.
+std::string Refusal(const fs::path& p, int64_t episodes) {
+  const std::string before = fs::exists(p) ? testing::ReadFile(p) : "";
   try {
-    TruncateEpisodeLog(p.string(), 1, 150);
-    ADD_FAILURE() << "no error";
+    TruncateEpisodeLog(p.string(), episodes, 150);
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no column 'reward'"), std::string::npos) << e.what();
+    EXPECT_EQ(fs::exists(p) ? testing::ReadFile(p) : "", before) << "the log was changed";
+    return e.what();
   }
-  EXPECT_EQ(testing::ReadFile(p), "episode,score\n1,5\n");  // left as it was
+  return "";
+}
+
+TEST(EpisodeLogTest, AResumeRefusesALogWithoutTheCheckpointsEpisodes) {
+  EXPECT_TRUE(TruncateEpisodeLog("/nonexistent/episodes.csv", 0, 150).empty());
+  EXPECT_NE(Refusal("/nonexistent/episodes.csv", 10).find("is missing, but the checkpoint was "
+                                                          "written after 10 episodes: restore it"),
+            std::string::npos);
+  const std::string header = "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n";
+  const fs::path few = Write("episode_log_few", header + "1,0,0,0,0,-1,0,1\n2,0,0,0,0,-1,0,1\n");
+  EXPECT_NE(Refusal(few, 5).find("has 2 complete episode rows, but the checkpoint was written after "
+                                 "5 episodes"),
+            std::string::npos);
+  const fs::path gap = Write("episode_log_gap", header + "1,0,0,0,0,-1,0,1\n3,0,0,0,0,-1,0,1\n");
+  EXPECT_NE(Refusal(gap, 2).find("line 3: episode 3 where episode 2 belongs: the log has a gap"),
+            std::string::npos)
+      << Refusal(gap, 2);
+  const fs::path torn = Write("episode_log_torn", header + "1,0,0,0\n2,0,0,0,0,-1,0,1\n");
+  EXPECT_NE(Refusal(torn, 2).find("line 2: a row cut short"), std::string::npos);
+  const fs::path empty = Write("episode_log_empty", "");
+  EXPECT_NE(Refusal(empty, 1).find("has no header"), std::string::npos);
+  for (const auto& f : {few, gap, torn, empty}) fs::remove(f);
+}
+
+TEST(EpisodeLogTest, AForeignHeaderIsAnError) {
+  const fs::path p = Write("episode_log_bad", "episode,score\n1,5\n");
+  EXPECT_NE(Refusal(p, 1).find("no column 'reward'"), std::string::npos);
   fs::remove(p);
 }
 
