@@ -1,0 +1,21 @@
+# libFuzzer targets (SKYSEP_FUZZ=ON with clang; tests/fuzz/run.sh builds and runs them). Every
+# library of this build is compiled with coverage instrumentation and AddressSanitizer.
+add_library(skysep_fuzz_validate STATIC ${PROJECT_SOURCE_DIR}/cli/validate.cc)
+target_include_directories(skysep_fuzz_validate PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+target_link_libraries(skysep_fuzz_validate PUBLIC skysep::actor skysep::replay skysep::learner)
+
+add_library(skysep_fuzz_episode_log STATIC ${PROJECT_SOURCE_DIR}/learner/episode_log.cc)
+target_include_directories(skysep_fuzz_episode_log PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+target_link_libraries(skysep_fuzz_episode_log PUBLIC skysep::sim)
+
+foreach(t fuzz_wire fuzz_config fuzz_files)
+  add_executable(${t} ${t}.cc)
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer,address)
+endforeach()
+target_link_libraries(fuzz_wire PRIVATE skysep::replay skysep::wire)
+target_link_libraries(fuzz_config PRIVATE skysep_fuzz_validate)
+target_link_libraries(fuzz_files PRIVATE skysep::replay skysep_fuzz_episode_log)
+
+add_executable(make_seeds make_seeds.cc)
+target_link_options(make_seeds PRIVATE -fsanitize=address)
+target_link_libraries(make_seeds PRIVATE skysep::replay)

@@ -1,0 +1,63 @@
+// libFuzzer target: the readers of files a run writes and a resume reads. Byte 0 picks the
+// reader: the checkpoint / weights / table container (magic, layout, checksum); the replay
+// table's sections (past the checksum, as if the file had been rewritten with a valid one);
+// a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes. LibTorch's
+// own archive reader (a checkpoint's model section) is not covered.
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <fstream>
+#include <string>
+
+#include <google/protobuf/text_format.h>
+
+#include "common/checkpoint_file.h"
+#include "common/error.h"
+#include "common/sim/normalization.h"
+#include "common/sim/params.h"
+#include "learner/episode_log.h"
+#include "replay/scene_buffer.h"
+#include "tests/fuzz/fuzz_common.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace skysep;
+  if (size < 2) return 0;
+  const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
+  static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
+  try {
+    switch (data[0] % 4) {
+      case 0:
+        for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
+          try {
+            (void)UnpackSections(rest, magic, 1, "fuzz");
+          } catch (const Error&) {
+          }
+        }
+        break;
+      case 1: {
+        replay::SceneBuffer buffer(4000, 4, data[1] % 2 ? 2 : 0);
+        buffer.Restore(fuzz::DecodeTableSections(data + 2, size - 2));
+        sim::Rng rng(1);
+        (void)buffer.SampleJointSteps(4, &rng);
+        (void)buffer.SampleAgentRows(4, &rng);
+        break;
+      }
+      case 2: {
+        pb::NormStats stats;
+        if (google::protobuf::TextFormat::ParseFromString(rest, &stats)) {
+          pb::EnvConfig env;
+          sim::Normalizer(stats, sim::ResolveEnvParams(env), "fuzz");
+        }
+        break;
+      }
+      case 3: {
+        std::ofstream(csv, std::ios::trunc | std::ios::binary) << rest;
+        (void)learner::TruncateEpisodeLog(csv, data[1] % 8, 10);
+        break;
+      }
+    }
+  } catch (const Error&) {
+  }
+  return 0;
+}
