@@ -244,8 +244,15 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
   replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
                                 c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
-  // The table is saved when the service stops and restored by --resume.
+  // The table is saved every replay.snapshot_every_s and when the service stops, and restored
+  // by --resume. A save cut short (SIGKILL) leaves its temporary and the previous table.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
+  if (std::filesystem::exists(table_path + ".tmp")) {
+    logger->warn("removed {}.tmp, the remains of a save that was cut short; {}", table_path,
+                 std::filesystem::exists(table_path) ? "the table saved before it is intact"
+                                                     : "there is no earlier table");
+    std::filesystem::remove(table_path + ".tmp");
+  }
   const std::string checkpoint = RunDir(c) + "/" + learner::kCheckpointFile;
   if (resume && std::filesystem::exists(table_path) && std::filesystem::exists(checkpoint) &&
       std::filesystem::last_write_time(table_path) < std::filesystem::last_write_time(checkpoint)) {
@@ -254,9 +261,11 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
     if (!accept_older_table) {
       throw Error(ErrorCode::kInvalidArgument,
                   fmt::format("--resume: the replay table {} was saved before the checkpoint {} "
-                              "(the replay did not save at the run's last stop), so it lacks the "
-                              "latest transitions; pass --accept-older-table to go on with it, or "
-                              "delete it to refill the table from scratch", table_path, checkpoint));
+                              "(the replay's last save, a snapshot or the one at its stop, came "
+                              "before the learner's last checkpoint: the replay was killed or its "
+                              "save failed), so it lacks the latest transitions; pass "
+                              "--accept-older-table to go on with it, or delete it to refill the "
+                              "table from scratch", table_path, checkpoint));
     }
     logger->warn("restoring a replay table older than the checkpoint (--accept-older-table): it "
                  "lacks the transitions between its save and the checkpoint");
@@ -311,7 +320,29 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
     l.set_records(l.records() + stored);
     l.set_rejected_records(l.rejected_records() + b.message.records_size() - stored);
   };
+  // Saves the table; false (logged) when it could not.
+  const auto save_table = [&](const char* why) {
+    try {
+      const auto t0 = Clock::now();
+      service.Save(table_path);
+      logger->info("replay table saved ({}): {} ({:.0f} MB, {:.1f} s)", why, table_path,
+                   static_cast<double>(std::filesystem::file_size(table_path)) / 1e6,
+                   std::chrono::duration<double>(Clock::now() - t0).count());
+      return true;
+    } catch (const Error& e) {
+      // The previous table (if any) is left as it was.
+      logger->error("replay table not saved ({}): {}; a resume would restore an older table or "
+                    "none", why, e.what());
+      return false;
+    }
+  };
+  const auto snapshot_every = std::chrono::duration<double>(c.replay().snapshot_every_s());
+  auto last_snapshot = Clock::now();
   while (!Stopped(*control)) {
+    if (snapshot_every.count() > 0 && Clock::now() - last_snapshot >= snapshot_every) {
+      save_table("snapshot");
+      last_snapshot = Clock::now();
+    }
     for (const auto& b : steps.Take(20ms)) insert(b);
     const bool now = service.Accepting(step_transitions);
     if (now != accepting || Clock::now() - last_permit >= 1s) {
@@ -355,18 +386,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   out.set_transitions_inserted(service.InsertedTransitions());
   out.set_dropped_messages(steps.stats().dropped());
   WriteLedger(c, "replay_ledger.txtpb", out);
-  try {
-    const auto t0 = Clock::now();
-    service.Save(table_path);
-    logger->info("replay table saved for a resume: {} ({:.0f} MB, {:.1f} s)", table_path,
-                 static_cast<double>(std::filesystem::file_size(table_path)) / 1e6,
-                 std::chrono::duration<double>(Clock::now() - t0).count());
-  } catch (const Error& e) {
-    // The previous table (if any) is left as it was; the exit status says the save failed.
-    logger->error("replay table not saved ({}); a resume would restore an older table or none",
-                  e.what());
-    return 1;
-  }
+  if (!save_table("for a resume")) return 1;
   const pb::ReplayStatus s = service.Status();
   logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
                s.transitions(), s.dropped_records() + steps.stats().dropped(), steps.stats().gaps);

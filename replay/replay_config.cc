@@ -15,6 +15,9 @@ void ValidateReplayConfig(const pb::ReplayConfig& c, ConfigErrors* errors) {
   errors->Require(c.samples_per_insert() >= 0 || c.samples_per_insert() == -1,
                   "replay.samples_per_insert", c.samples_per_insert(),
                   "must be >= 0 (0 = unthrottled) or -1 (the learner's ratio)");
+  errors->Require(c.snapshot_every_s() == 0 || c.snapshot_every_s() >= 1,
+                  "replay.snapshot_every_s", c.snapshot_every_s(),
+                  "must be 0 (save only at stop) or >= 1 s");
   errors->Require(c.error_buffer() >= 0, "replay.error_buffer", c.error_buffer(),
                   "must be >= 0");
 }

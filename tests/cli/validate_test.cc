@@ -31,6 +31,16 @@ TEST(ValidateConfigTest, NonFiniteNumbersFromAFileAreRefusedByName) {
   EXPECT_NO_THROW(ValidateConfig(ParseConfigText("learner { target_entropy: -3 }", "y.txtpb")));
 }
 
+TEST(ValidateConfigTest, SnapshotIntervalIsZeroOrAtLeastASecond) {
+  pb::Config c = DefaultConfig();
+  c.mutable_replay()->set_snapshot_every_s(0.5);
+  EXPECT_NE(ValidationError(c).find("replay.snapshot_every_s = 0.5: must be 0 (save only at stop) "
+                                    "or >= 1 s"),
+            std::string::npos);
+  c.mutable_replay()->set_snapshot_every_s(0);
+  EXPECT_NO_THROW(ValidateConfig(c));
+}
+
 TEST(ValidateConfigTest, OutOfRangeValueNamesFieldValueAndLimit) {
   pb::Config c = DefaultConfig();
   c.mutable_learner()->set_batch_size(0);

@@ -242,6 +242,51 @@ TEST(RuntimeTest, AResumedRunGoesOnAndADamagedOneIsRefused) {
   fs::remove_all(dir);
 }
 
+// The replay saves its table every replay.snapshot_every_s: killed, it loses at most that
+// interval. Its cut-short save (a leftover .tmp) is removed, and the run resumes from the last
+// snapshot once the user accepts that it is older than the learner's checkpoint.
+TEST(RuntimeTest, AReplayKilledAfterASnapshotResumesFromIt) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("skysep_snapshot_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const fs::path run = dir / "sn";
+  const std::string cfg = (run / "config.txtpb").string();
+  const auto command = [&](int episodes, const std::string& extra) {
+    return std::string(SKYSEP_BINARY) + " train --transport dds --actors 1 --run-id sn" +
+           " --episodes " + std::to_string(episodes) + " --log-level info" + extra +
+           " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
+           " --set learner.batch_mode=agent_rows --set learner.batch_size=64"
+           " --set learner.hidden=32 --set learner.update_every_env_steps=2"
+           " --set replay.min_size_transitions=240 --set replay.snapshot_every_s=1"
+           " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainRuntimeSnapshot) +
+           " --set run.out_dir=" + dir.string();
+  };
+  skysep::testing::CommandResult first;
+  std::thread runner([&] { first = RunCommand(command(100000, ""), /*timeout_s=*/120); });
+  const bool snapshotted = WaitFor([&] {
+    return fs::exists(run / "replay_table.skyrt") && CountLines(run / "episodes.csv") > 6;
+  }, 90);
+  pid_t replay = 0;
+  if (snapshotted) WaitFor([&] { return (replay = FindProcess("/proc/self/exe replay", cfg)) != 0; }, 10);
+  if (replay != 0) kill(replay, SIGKILL);
+  runner.join();
+  ASSERT_TRUE(snapshotted) << first.output;
+  ASSERT_NE(replay, 0) << first.output;
+  EXPECT_EQ(first.exit_code, 1) << first.output;  // the replay died: the run failed, said so
+  EXPECT_NE(first.output.find("replay table saved (snapshot)"), std::string::npos) << first.output;
+  ASSERT_TRUE(fs::exists(run / "checkpoint.skyckpt")) << first.output;
+  { std::ofstream(run / "replay_table.skyrt.tmp") << "a save cut short"; }
+  const int done = CountLines(run / "episodes.csv") - 1;
+  const auto second = RunCommand(command(done + 10, " --resume --accept-older-table"), 120);
+  EXPECT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_NE(second.output.find("the remains of a save that was cut short"), std::string::npos)
+      << second.output;
+  EXPECT_NE(second.output.find("replay table restored"), std::string::npos) << second.output;
+  EXPECT_FALSE(fs::exists(run / "replay_table.skyrt.tmp"));
+  EXPECT_EQ(CountLines(run / "episodes.csv"), 1 + done + 10) << second.output;
+  fs::remove_all(dir);
+}
+
 // A process whose peers never come says so (a stalled start is visible in its log).
 TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
   const auto dir = std::filesystem::temp_directory_path() / ("skysep_alone_" + std::to_string(::getpid()));

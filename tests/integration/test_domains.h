@@ -22,6 +22,7 @@ enum TestDomain : int {
   kDomainRuntimeHostile = 114,
   kDomainRuntimeHostileSecure = 115,
   kDomainRuntimeResume = 116,
+  kDomainRuntimeSnapshot = 121,  // 117-119: the benchmark scripts
 };
 
 }  // namespace skysep::testing
