@@ -65,6 +65,18 @@ pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra
   return config;
 }
 
+void RefuseNonSimulationOverrides(const CommonOptions& o, const std::string& command) {
+  for (const std::string& assignment : o.overrides) {
+    const std::string section = assignment.substr(0, assignment.find_first_of(".="));
+    if (section != "run" && section != "runtime" && section != "env") {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--set " + assignment + ": `" + command + "` reads only the run, runtime and "
+                  "env sections (a checkpoint fixes the learner's settings), so this override "
+                  "would have no effect");
+    }
+  }
+}
+
 void AddConfigCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd =
       app->add_subcommand("config", "Print the effective configuration (after --config and --set)");

@@ -36,6 +36,11 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd);
 pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
                    bool uses_torch, const pb::Config* base = nullptr, bool training = true);
 
+// Simulation commands (eval, sweep, render) read only the run, runtime and env sections (a
+// checkpoint fixes the learner's): throws Error(kInvalidArgument) for a --set of any other
+// section, which would have no effect.
+void RefuseNonSimulationOverrides(const CommonOptions& o, const std::string& command);
+
 // Shortcut flags of the simulator commands; each becomes an env/run override.
 struct SimFlags {
   std::string profile;

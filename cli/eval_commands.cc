@@ -60,6 +60,7 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
+      RefuseNonSimulationOverrides(*common, "eval");
       const std::vector<PolicySpec> specs = ParsePolicies(f->policies);
       const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
                                         BaseConfig(specs), /*training=*/false);
@@ -115,6 +116,7 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
                 "Checkpoint policies: act with the mean action instead of sampling");
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
+      RefuseNonSimulationOverrides(*common, "sweep");
       const std::vector<PolicySpec> specs = ParsePolicies(f->policies);
       std::vector<std::string> extra;
       if (!f->profile.empty()) extra.push_back("env.profile=" + f->profile);

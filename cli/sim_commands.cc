@@ -60,6 +60,7 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_option("--out", f->out, "Output file, .png or .svg")->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
+      RefuseNonSimulationOverrides(*common, "render");
       const PolicySpec spec = ParsePolicy(f->policy);
       const pb::Config config = Prepare(*common, f->Overrides(), spec.trained,
                                         spec.trained ? &spec.config : nullptr, /*training=*/false);

@@ -1,9 +1,10 @@
 // Runs the real `skysep` binary as a user would.
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <string>
-
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -170,9 +171,19 @@ TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
 TEST(CliTest, EvalValidatesOnlyTheSectionsItUses) {
   // 40 aircraft break a training rule (replay.min_size_transitions >= batch x 40 in joint-step
   // batches) that evaluation has nothing to do with.
-  const CommandResult r = RunSkysep(
-      "eval --policy mvp --episodes 1 --aircraft 40 --set learner.batch_mode=joint_steps --log-level warn");
+  // A run's config file holds every section; eval reads the ones it uses.
+  const std::string cfg = ::testing::TempDir() + "/eval_sections.txtpb";
+  std::ofstream(cfg) << "learner { batch_mode: JOINT_STEPS }\n";
+  const CommandResult r = RunSkysep("eval --policy mvp --episodes 1 --aircraft 40 --config " + cfg +
+                                    " --log-level warn");
   EXPECT_EQ(r.exit_code, 0) << r.output;
+  // An override of a section it does not read would have no effect: refused.
+  const CommandResult unused = RunSkysep("eval --policy mvp --episodes 1 --set learner.hidden=64");
+  EXPECT_EQ(unused.exit_code, 2) << unused.output;
+  EXPECT_NE(unused.output.find("--set learner.hidden=64: `eval` reads only the run, runtime and env "
+                               "sections"),
+            std::string::npos)
+      << unused.output;
   const CommandResult train = RunSkysep(
       "config --set env.num_aircraft=40 --set learner.batch_mode=joint_steps");
   EXPECT_NE(train.exit_code, 0);
