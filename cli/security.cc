@@ -94,7 +94,7 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
     }
     return dds::Credentials{t.security_dir(), role};
   }
-  const std::string run_dir = c.run().out_dir() + "/" + run_id;
+  const std::string run_dir = fs::absolute(c.run().out_dir() + "/" + run_id).string();
   const std::string dir = run_dir + "/security";
   const std::string protection = ProtectionName(t.security());
   fs::create_directories(run_dir);

@@ -45,6 +45,7 @@ command -v openssl > /dev/null || { echo "make-credentials: openssl is not insta
 [ -f "$dir/complete" ] && exit 0
 umask 077
 mkdir -p "$dir"
+dir=$(cd "$dir" && pwd)  # absolute: the files are made in a temporary directory below it
 tmp=$(mktemp -d "$dir/.new.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp"

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/integration/test_domains.h"
 #include "tests/testing/util.h"
 
 namespace {
@@ -83,6 +84,22 @@ TEST(CliTest, ExperimentRefusesAnUnknownMethod) {
   const CommandResult r = RunSkysep("experiment --methods rel-fnn,big-cnn --out /tmp/skysep_cli_exp_unused");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("'big-cnn' is not one of"), std::string::npos) << r.output;
+}
+
+// A run's credentials are made wherever run.out_dir points, relative paths included (the
+// default, runs/, is one).
+TEST(CliTest, RunCredentialsAreMadeUnderARelativeOutDir) {
+  namespace fs = std::filesystem;
+  const fs::path cwd = fs::path(::testing::TempDir()) / ("skysep_cli_rel_" + std::to_string(::getpid()));
+  fs::remove_all(cwd);
+  fs::create_directories(cwd);
+  const CommandResult r = skysep::testing::RunCommand(
+      "cd " + cwd.string() + " && " + SKYSEP_BINARY + " monitor --run r1 --duration 1 --set run.out_dir=rel" +
+      " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainCliCredentials));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(cwd / "rel" / "r1" / "security" / "complete")) << r.output;
+  EXPECT_TRUE(fs::exists(cwd / "rel" / "r1" / "security" / "monitor.key")) << r.output;
+  fs::remove_all(cwd);
 }
 
 // A flag that would have no effect is refused, not ignored.

@@ -23,6 +23,7 @@ enum TestDomain : int {
   kDomainRuntimeHostileSecure = 115,
   kDomainRuntimeResume = 116,
   kDomainRuntimeSnapshot = 121,  // 117-119: the benchmark scripts
+  kDomainCliCredentials = 122,
 };
 
 }  // namespace skysep::testing
