@@ -75,8 +75,7 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       wire::RunLimits any_run;
       any_run.num_envs = 1024;
       any_run.record.episode_steps = std::numeric_limits<int32_t>::max();
-      dds::TopicLimits small;
-      small.max_payload_bytes = 64 << 10;
+      const dds::TopicLimits small = dds::kSmallMessages;
       dds::DdsSubscriber<pb::EpisodeReport> episodes(
           p, topics::kEpisodes, dds::TopicKind::kData, f->run, small,
           [any_run](const pb::EpisodeReport& m, std::string_view sender) {

@@ -99,18 +99,11 @@ dds::Validator<M> Check(std::string (*check)(const M&, std::string_view, const w
   };
 }
 
-// Small messages: anything larger is refused before it is parsed.
-dds::TopicLimits SmallMessages() {
-  dds::TopicLimits l;
-  l.max_payload_bytes = 64 << 10;
-  return l;
-}
-
 // The run's control topic, as every process reads it: only the learner's messages count.
 std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> ControlReader(const dds::Participant& p,
                                                                    const pb::Config& c) {
   return std::make_unique<dds::DdsSubscriber<pb::RunControl>>(
-      p, topics::kControl, dds::TopicKind::kLatest, c.run().run_id(), SmallMessages(),
+      p, topics::kControl, dds::TopicKind::kLatest, c.run().run_id(), dds::kSmallMessages,
       Check(&wire::CheckRunControl));
 }
 
@@ -234,7 +227,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
                                           dds::TopicLimits{1, p->max_sample_bytes()},
                                           Check(&wire::CheckStepBatch, c));
   dds::DdsSubscriber<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData,
-                                                run, SmallMessages(),
+                                                run, dds::kSmallMessages,
                                                 Check(&wire::CheckBatchRequest, c));
   dds::DdsPublisher<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run, "replay");
   dds::DdsPublisher<pb::ReplayStatus> status(*p, topics::kReplayStatus, dds::TopicKind::kStatus, run, "replay");
@@ -401,7 +394,7 @@ int RunLearner(const pb::Config& c, bool resume) {
   dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
   dds::DdsPublisher<pb::LearnerStatus> status(*p, topics::kLearnerStatus, dds::TopicKind::kStatus, run, "learner");
   dds::DdsSubscriber<pb::EpisodeReport> episodes(*p, topics::kEpisodes, dds::TopicKind::kData,
-                                                 run, SmallMessages(),
+                                                 run, dds::kSmallMessages,
                                                  Check(&wire::CheckEpisodeReport, c));
   // Stop (with a checkpoint) when the run's learner says so: a stop this process sent in an
   // earlier life, or one from an operator's tool speaking as the learner.
@@ -475,7 +468,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
                                           Check(&wire::CheckWeights));
   auto control = ControlReader(*p, c);
   dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run,
-                                              SmallMessages(), Check(&wire::CheckInsertPermit));
+                                              dds::kSmallMessages, Check(&wire::CheckInsertPermit));
   actor::ActorLoop loop(c, actor_id, &steps, &episodes);
   // Step records are volatile: none may be sent before the replay's reader is matched. The
   // replay's first permit says it is up; the writer match says this actor's records reach it.

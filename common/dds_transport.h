@@ -23,6 +23,9 @@ struct TopicLimits {
   uint32_t schema_version = 1;   // the only version accepted
   size_t max_payload_bytes = kDefaultMaxSampleBytes;
 };
+// Topics of small messages (requests, reports, control, permits, status): anything above 64 KB
+// is refused before it is parsed.
+inline constexpr TopicLimits kSmallMessages{1, size_t{64} << 10};
 
 template <class M>
 class DdsPublisher : public Publisher<M> {
