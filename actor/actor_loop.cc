@@ -8,7 +8,7 @@
 #include "common/nets/weights.h"
 #include "common/wire_checks.h"
 #include "common/sim/rng.h"
-#include "replay/scene_buffer.h"
+#include "common/step_codec.h"
 
 namespace skysep::actor {
 
@@ -24,8 +24,22 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
   policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);
   for (int e = 0; e < config.actor().num_envs(); ++e) {
     envs_.emplace_back(params_, sim::EnvSeed(config.run().seed(), actor_id, static_cast<uint64_t>(e)));
+    episode_rng_.push_back(envs_.back().rng_state());
     envs_.back().Reset();
     episode_ids_.push_back(0);
+  }
+}
+
+void ActorLoop::RestartEpisodes(const std::vector<sim::Rng::State>& states, uint64_t episode) {
+  if (states.size() != envs_.size()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("{} env RNG states for {} envs", states.size(), envs_.size()));
+  }
+  for (size_t e = 0; e < envs_.size(); ++e) {
+    envs_[e].set_rng_state(states[e]);
+    episode_rng_[e] = states[e];
+    envs_[e].Reset();
+    episode_ids_[e] = episode;
   }
 }
 
@@ -51,34 +65,20 @@ void ActorLoop::Step() {
   }
   std::vector<double> actions(offset[e_count]);
   policy_->ActBatch(scenes, actions);
-  std::vector<float> packed;
   pb::StepBatch batch;
-  batch.set_schema_version(1);
-  const auto add = [&](size_t e, const sim::Scene& s, int step) {
-    pb::StepRecord* r = batch.add_records();
-    r->set_actor_id(actor_id_);
-    r->set_env_id(static_cast<uint32_t>(e));
-    r->set_episode(episode_ids_[e]);
-    r->set_step_index(step);
-    r->set_policy_version(version_);
-    r->set_num_aircraft(s.num_aircraft());
-    packed.resize(static_cast<size_t>(s.num_aircraft() * replay::kStateFloats));
-    replay::PackScene(s, packed);
-    r->mutable_state()->Add(packed.begin(), packed.end());
-    return r;
-  };
   bool ended = false;
   for (size_t e = 0; e < e_count; ++e) {
     sim::Env& env = envs_[e];
     const int step = env.step_index();
     const std::span<const double> a(actions.data() + offset[e], offset[e + 1] - offset[e]);
     env.Step(a);
-    pb::StepRecord* r = add(e, scenes[e], step);
-    for (double v : a) r->add_action(static_cast<float>(std::clamp(v, -1.0, 1.0)));
-    r->mutable_reward()->Add(env.rewards().begin(), env.rewards().end());
+    const uint32_t env_id = static_cast<uint32_t>(e);
+    wire::AppendRecord(&batch, actor_id_, env_id, episode_ids_[e], step, version_, scenes[e], a,
+                       env.rewards());
     ++env_steps_;
     if (env.done()) {
-      add(e, env.scene(), step + 1);
+      wire::AppendRecord(&batch, actor_id_, env_id, episode_ids_[e], step + 1, version_,
+                         env.scene());
       ended = true;
     }
   }
@@ -91,7 +91,6 @@ void ActorLoop::Step() {
     if (!env.done()) continue;
     const sim::EpisodeMetrics m = env.episode_metrics();
     pb::EpisodeReport rep;
-    rep.set_schema_version(1);
     rep.set_actor_id(actor_id_);
     rep.set_env_id(static_cast<uint32_t>(e));
     rep.set_episode(episode_ids_[e]);
@@ -102,6 +101,7 @@ void ActorLoop::Step() {
     episodes_out_->Publish(rep);
     ++episodes_;
     ++episode_ids_[e];
+    episode_rng_[e] = env.rng_state();
     env.Reset();
   }
 }

@@ -11,6 +11,7 @@
 #include "common/nets/featurize.h"
 #include "common/sim/env.h"
 #include "common/sim/normalization.h"
+#include "common/sim/rng.h"
 #include "common/transport.h"
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
@@ -30,6 +31,8 @@ class ActorLoop {
   // weights in use then stay.
   void ApplyWeights(const pb::Weights& w);
   bool has_weights() const { return has_weights_; }
+  uint32_t actor_id() const { return actor_id_; }
+  int num_envs() const { return static_cast<int>(envs_.size()); }
   uint64_t policy_version() const { return version_; }
 
   // One step of every env; publishes their records (and, when the episodes end, the final
@@ -41,6 +44,12 @@ class ActorLoop {
   int64_t messages_published() const { return messages_published_; }
   int64_t records_published() const { return records_published_; }
 
+  // Each env's RNG state from which its current episode was drawn, and a restart from such
+  // states: each env draws that episode again, numbered `episode` (the single-process
+  // trainer's resume, taken between episodes).
+  const std::vector<sim::Rng::State>& EpisodeRngStates() const { return episode_rng_; }
+  void RestartEpisodes(const std::vector<sim::Rng::State>& states, uint64_t episode);
+
  private:
   pb::Config config_;
   uint32_t actor_id_;
@@ -51,6 +60,7 @@ class ActorLoop {
   std::unique_ptr<TorchPolicy> policy_;
   std::vector<sim::Env> envs_;
   std::vector<uint64_t> episode_ids_;
+  std::vector<sim::Rng::State> episode_rng_;
   Publisher<pb::StepBatch>* steps_;
   Publisher<pb::EpisodeReport>* episodes_out_;
   bool has_weights_ = false;

@@ -1,9 +1,11 @@
-# The `skysep` program: parses the command line and wires the components together.
+# The `skysep` program: the commands, the wiring of the components (to DDS: runtime_commands.cc;
+# in memory: inproc_trainer.h), the supervisor of an all-in-one run (supervisor.cc), reports.
 skysep_library(NAME cli
-  SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc monitor_command.cc security.cc script.cc
-       experiment_commands.cc report.cc bench_command.cc evaluation.cc eval_commands.cc sweep.cc
+  SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc supervisor.cc
+       inproc_trainer.cc monitor_command.cc security.cc script.cc experiment_commands.cc report.cc
+       bench_command.cc evaluation.cc eval_commands.cc sweep.cc
   DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
-       skysep::torch_runtime skysep::sac CLI11::CLI11)
+       skysep::torch_runtime CLI11::CLI11)
 file(READ report_plots.py SKYSEP_REPORT_PLOTS_PY)
 configure_file(report_plots_py.h.in ${PROJECT_BINARY_DIR}/cli/report_plots_py.h @ONLY)
 file(READ sweep_plots.py SKYSEP_SWEEP_PLOTS_PY)

@@ -19,18 +19,14 @@
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
 #include "learner/checkpoint.h"
-#include "learner/trainer.h"
+#include "cli/inproc_trainer.h"
+#include "common/stop.h"
 
 namespace skysep::cli {
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-std::atomic<bool> g_stop{false};
-extern "C" void OnExperimentStop(int) {
-  if (g_stop.exchange(true)) std::_Exit(130);
-}
 
 std::vector<std::string> SplitCommas(const std::string& s) {
   std::vector<std::string> out;
@@ -192,8 +188,9 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     for (const auto& r : references) plan.push_back({r, true, s});
     for (const auto& m : methods) plan.push_back({m, false, s});
   }
-  std::signal(SIGINT, OnExperimentStop);
-  std::signal(SIGTERM, OnExperimentStop);
+  // A stop ends the run under way cleanly (a resume continues it); over DDS the supervisor
+  // passes it on to the run's processes.
+  stop::InstallHandlers(/*supervise=*/f.transport == "dds" || f.transport == "DDS");
   const auto started = Clock::now();
   int done_now = 0;
   std::vector<std::string> failed;
@@ -228,8 +225,6 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
       RunReference(config, it.name, dir);
     } else if (config.transport().kind() == pb::DDS) {
       const int code = TrainOverDds(config, common, f.actors, resume);
-      std::signal(SIGINT, OnExperimentStop);  // TrainOverDds installs its own handlers
-      std::signal(SIGTERM, OnExperimentStop);
       if (code == 130) {
         logger->warn("{}: interrupted; run the same command again to resume", head);
         return 130;
@@ -240,10 +235,10 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
         continue;
       }
     } else {
-      learner::InprocTrainer trainer(config, dir.string(), resume);
-      trainer.Run(&g_stop);
+      InprocTrainer trainer(config, dir.string(), resume);
+      trainer.Run(stop::Flag());
     }
-    if (g_stop.load()) {
+    if (stop::Requested()) {
       logger->warn("{}: interrupted; run the same command again to resume", head);
       return 130;
     }

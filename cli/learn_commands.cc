@@ -9,17 +9,10 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "learner/checkpoint.h"
-#include "learner/trainer.h"
+#include "cli/inproc_trainer.h"
+#include "common/stop.h"
 
 namespace skysep::cli {
-namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void OnSigint(int) {
-  if (g_stop.exchange(true)) std::_Exit(130);  // a second Ctrl-C stops at once
-}
-
-}  // namespace
 
 void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd =
@@ -73,13 +66,12 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "
                                 "run is in process: transport.kind = inproc)", f->actors));
       }
-      learner::InprocTrainer trainer(config, run_dir, f->resume);
-      std::signal(SIGINT, OnSigint);
-      std::signal(SIGTERM, OnSigint);
-      trainer.Run(&g_stop);
+      InprocTrainer trainer(config, run_dir, f->resume);
+      stop::InstallHandlers();
+      trainer.Run(stop::Flag());
       log::Get("train")->info("outputs in {}: episodes.csv, config.txtpb, {}", run_dir,
                               learner::kCheckpointFile);
-      return g_stop.load() ? 130 : 0;
+      return stop::Requested() ? 130 : 0;
     };
   });
 }

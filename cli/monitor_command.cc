@@ -13,6 +13,7 @@
 #include "cli/security.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
+#include "common/stop.h"
 #include "common/topics.h"
 #include "common/wire_checks.h"
 #include "proto/wire.pb.h"
@@ -21,9 +22,6 @@ namespace skysep::cli {
 namespace {
 
 using namespace std::chrono_literals;
-
-std::atomic<bool> g_monitor_stop{false};
-extern "C" void OnMonitorStop(int) { g_monitor_stop = true; }
 
 struct RunView {
   std::set<std::string> actors;
@@ -100,15 +98,14 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
                  "updates_per_s,critic_loss,alpha,policy_lag,learner_wait_fraction\n";
         }
       }
-      std::signal(SIGINT, OnMonitorStop);
-      std::signal(SIGTERM, OnMonitorStop);
+      stop::InstallHandlers();
       std::map<std::string, RunView> runs;
       const auto start = std::chrono::steady_clock::now();
       auto next = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(f->interval_s));
       std::cout << "skysep monitor: domain " << c.transport().domain_id() << ", run "
                 << (f->run == "*" ? "any" : f->run) << " (Ctrl-C to stop)\n";
-      while (!g_monitor_stop.load()) {
+      while (!stop::Requested()) {
         for (auto& e : episodes.Take(50ms)) {
           RunView& v = runs[e.run_id];
           v.actors.insert(e.sender);

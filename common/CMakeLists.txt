@@ -3,7 +3,7 @@ file(READ ${PROJECT_SOURCE_DIR}/deploy/dds/loopback.xml SKYSEP_LOOPBACK_XML)
 configure_file(dds_loopback_xml.h.in ${PROJECT_BINARY_DIR}/common/dds_loopback_xml.h @ONLY)
 
 skysep_library(NAME common
-  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc
+  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc stop.cc
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})
 
 skysep_library(NAME dds
@@ -16,9 +16,10 @@ skysep_library(NAME torch_runtime
 add_subdirectory(sim)
 add_subdirectory(nets)
 
-# Checks of every message type on the bus (the limits come from a run's config).
+# The step record's layout (step_codec.h) and the checks of every message type on the bus (the
+# limits come from a run's config).
 skysep_library(NAME wire
-  SRCS wire_checks.cc
+  SRCS step_codec.cc wire_checks.cc
   DEPS skysep::sim skysep::proto)
 
 # The heap every program runs on (see allocator.cc).

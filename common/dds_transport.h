@@ -34,6 +34,9 @@ class DdsPublisher : public Publisher<M> {
                const std::string& run_id, const std::string& sender, uint32_t schema_version = 1)
       : writer_(p, topic, kind, run_id, sender), version_(schema_version) {}
   void Publish(const M& message) override { writer_.Write(message, version_); }
+  bool WaitForReaders(int count, std::chrono::milliseconds timeout) override {
+    return writer_.WaitForReaders(count, timeout);
+  }
   EnvelopeWriter& writer() { return writer_; }
 
  private:
@@ -85,8 +88,8 @@ class DdsSubscriber : public Subscriber<M> {
           return;
         }
       }
-      if (!CountSequence(e)) {
-        Drop(&stats_.duplicates, "sequence number seen before from this writer", e);
+      if (!sequences_.Accept(std::string(e.sender), e.writer, e.seq)) {
+        LogDrop(stats_.duplicates++, "sequence number seen before from this writer", e);
         return;
       }
       r.run_id = e.run_id;
@@ -99,57 +102,42 @@ class DdsSubscriber : public Subscriber<M> {
     return out;
   }
 
-  const ReceiveStats& stats() const { return stats_; }
+  ReceiveStats stats() const override {
+    ReceiveStats s = stats_;
+    s.gaps = sequences_.gaps();
+    return s;
+  }
   // Per sender name: messages accepted, gaps and duplicates.
-  const std::map<std::string, SenderStats, std::less<>>& senders() const { return senders_; }
+  std::map<std::string, SenderStats, std::less<>> senders() const override {
+    return sequences_.senders();
+  }
   EnvelopeReader& reader() { return reader_; }
 
  private:
   // A message of a writer dropped for its content still used its sequence number: the next
   // one is not a gap (the drop is counted as what it was).
   void DropContent(int64_t* counter, const std::string& why, const EnvelopeView& e) {
-    const auto [w, fresh] = last_seq_.try_emplace(e.writer, e.seq);
-    if (!fresh && e.seq > w->second) w->second = e.seq;
+    sequences_.Skip(e.writer, e.seq);
     Drop(counter, why, e);
   }
   void Drop(int64_t* counter, const std::string& why, const EnvelopeView& e) {
-    if ((*counter)++ == 0) {
+    LogDrop((*counter)++, why, e);
+  }
+  // Logs the first drop of a kind (`count`: how many came before).
+  void LogDrop(int64_t count, const std::string& why, const EnvelopeView& e) {
+    if (count == 0) {
       log::Get("dds")->warn("{}: dropped a message from '{}' (seq {}): {}; further drops of this "
                             "kind are only counted",
                             topic_, e.sender, e.seq, why);
     }
   }
-  // Sequence numbers are per writer and start at 1. False for a duplicate (counted by the
-  // caller). A writer's first accepted message sets its start: its earlier ones, if any, were
-  // dropped above or sent before this reader matched, and are not gaps.
-  bool CountSequence(const EnvelopeView& e) {
-    auto it = senders_.find(e.sender);
-    if (it == senders_.end()) it = senders_.emplace(std::string(e.sender), SenderStats{}).first;
-    SenderStats& s = it->second;
-    const auto [w, fresh] = last_seq_.try_emplace(e.writer, 0);
-    if (!fresh && e.seq <= w->second) {
-      ++s.duplicates;
-      return false;
-    }
-    if (!fresh && e.seq > w->second + 1) {
-      const auto skipped = static_cast<int64_t>(e.seq - w->second - 1);
-      s.gaps += skipped;
-      stats_.gaps += skipped;
-    }
-    w->second = e.seq;
-    ++s.messages;
-    s.last_seq = e.seq;
-    return true;
-  }
-
   EnvelopeReader reader_;
   std::string topic_;
   std::string run_id_;
   TopicLimits limits_;
   Validator<M> validator_;
   ReceiveStats stats_;
-  std::map<std::string, SenderStats, std::less<>> senders_;
-  std::map<uint64_t, uint64_t> last_seq_;  // per writer handle
+  SequenceCounter sequences_;
 };
 
 }  // namespace skysep::dds

@@ -10,14 +10,14 @@
 #include <string>
 #include <string_view>
 
+#include "common/step_codec.h"
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
 
 namespace skysep::wire {
 
+// The envelope's schema version (every payload message of proto/wire.proto).
 inline constexpr uint32_t kSchemaVersion = 1;
-// Per aircraft in StepRecord.state, float32: x, y (m), track (rad), speed (m/s), target x, y (m).
-inline constexpr int kStateFloats = 6;
 // No run makes 2^40 updates (35 years at 1,000/s): a larger weights version is not trusted.
 inline constexpr uint64_t kMaxWeightsVersion = uint64_t{1} << 40;
 // Actor ids the CLI accepts (`actor --actor-id`).

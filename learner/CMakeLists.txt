@@ -1,7 +1,7 @@
-# The SAC learner: the algorithm, checkpoints and the single-process trainer.
-skysep_library(NAME learner SRCS learner_config.cc DEPS skysep::common)
-
-skysep_library(NAME sac
-  SRCS sac.cc batch.cc checkpoint.cc trainer.cc learner_loop.cc episode_log.cc speed.cc
-  DEPS skysep::learner skysep::nets skysep::replay skysep::torch_actor skysep::render)
-target_precompile_headers(skysep_sac REUSE_FROM skysep_nets)
+# The SAC learner: the algorithm, batches, checkpoints, the learner loop and its runner over the
+# transport seam (learner_runner.h).
+skysep_library(NAME learner
+  SRCS learner_config.cc sac.cc batch.cc checkpoint.cc batch_source.cc learner_loop.cc
+       learner_runner.cc episode_log.cc speed.cc
+  DEPS skysep::common skysep::nets skysep::wire skysep::render)
+target_precompile_headers(skysep_learner REUSE_FROM skysep_nets)

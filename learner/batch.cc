@@ -2,12 +2,12 @@
 
 #include <vector>
 
-#include "common/error.h"
+#include "common/step_codec.h"
 
 namespace skysep::learner {
 namespace {
 
-// Transitions as scenes plus per-aircraft actions and rewards, whichever source they come from.
+// Transitions as scenes plus per-aircraft actions and rewards.
 struct Transitions {
   std::vector<sim::Scene> s, s2;
   std::vector<int> agents;  // empty for joint steps
@@ -15,10 +15,10 @@ struct Transitions {
   double version = 0;
 };
 
-SampledBatch Assemble(const Transitions& t, const nets::Featurizer& f) {
+TrainingBatch Assemble(const Transitions& t, const nets::Featurizer& f) {
   const bool rows = !t.agents.empty();
   const int64_t r = static_cast<int64_t>(t.reward.size());
-  SampledBatch out;
+  TrainingBatch out;
   out.batch.action = torch::from_blob(const_cast<float*>(t.action.data()), {r, 2}).clone();
   out.batch.reward = torch::from_blob(const_cast<float*>(t.reward.data()), {r, 1}).clone();
   out.batch.not_done = torch::ones({r, 1});
@@ -41,52 +41,20 @@ void AddRewardsAndActions(std::span<const float> act, std::span<const float> rw,
 }
 
 void Unpack(const pb::StepRecord& r, sim::Scene* s) {
-  replay::UnpackScene({r.state().data(), static_cast<size_t>(r.state_size())}, s);
+  wire::UnpackScene({r.state().data(), static_cast<size_t>(r.state_size())}, s);
 }
 
 }  // namespace
 
-std::optional<SampledBatch> SampleBatch(const replay::SceneBuffer& buffer,
-                                        const nets::Featurizer& featurizer, pb::BatchMode mode,
-                                        int batch_size, sim::Rng* rng) {
-  const bool rows = mode == pb::AGENT_ROWS;
-  const auto refs = rows ? buffer.SampleAgentRows(batch_size, rng)
-                         : buffer.SampleJointSteps(batch_size, rng);
-  if (refs.empty()) return std::nullopt;
-  Transitions t;
-  t.s.resize(refs.size());
-  t.s2.resize(refs.size());
-  for (size_t k = 0; k < refs.size(); ++k) {
-    const int64_t slot = refs[k].slot;
-    buffer.ReadScene(slot, &t.s[k]);
-    buffer.ReadNextScene(slot, &t.s2[k]);
-    t.version += static_cast<double>(buffer.PolicyVersion(slot));
-    if (rows) t.agents.push_back(refs[k].agent);
-    AddRewardsAndActions(buffer.Action(slot), buffer.Reward(slot), rows ? refs[k].agent : -1, &t);
-  }
-  return Assemble(t, featurizer);
-}
-
-SampledBatch BatchFromWire(const pb::SampledBatch& w, const nets::Featurizer& featurizer) {
+TrainingBatch BatchFromWire(const pb::SampledBatch& w, const nets::Featurizer& featurizer) {
   const bool rows = w.batch_mode() == pb::AGENT_ROWS;
   const int count = w.states_size();
-  if (w.next_states_size() != count || (rows && w.agents_size() != count) || count == 0) {
-    throw Error(ErrorCode::kInvalidArgument, "sampled batch: inconsistent sizes");
-  }
   Transitions t;
   t.s.resize(static_cast<size_t>(count));
   t.s2.resize(static_cast<size_t>(count));
   for (int k = 0; k < count; ++k) {
     const pb::StepRecord& r = w.states(k);
-    const int n = r.num_aircraft();
-    if (r.state_size() != n * replay::kStateFloats || r.action_size() != 2 * n ||
-        r.reward_size() != n || w.next_states(k).state_size() != n * replay::kStateFloats) {
-      throw Error(ErrorCode::kInvalidArgument, "sampled batch: a record has the wrong shape");
-    }
     const int agent = rows ? w.agents(k) : -1;
-    if (rows && (agent < 0 || agent >= n)) {
-      throw Error(ErrorCode::kInvalidArgument, "sampled batch: agent index out of range");
-    }
     Unpack(r, &t.s[static_cast<size_t>(k)]);
     Unpack(w.next_states(k), &t.s2[static_cast<size_t>(k)]);
     t.version += static_cast<double>(r.policy_version());

@@ -25,7 +25,7 @@ std::vector<std::string> Cells(const std::string& line) {
 }  // namespace
 
 std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int64_t episodes,
-                                                    int episode_steps) {
+                                                    int episode_steps, const std::string& want) {
   std::vector<sim::EpisodeMetrics> history;
   const std::string how_to_go_on =
       "restore it (its header and first " + std::to_string(episodes) +
@@ -41,6 +41,12 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
   if (!std::getline(in, header) || header.empty()) {
     if (episodes == 0) return history;
     throw Error(ErrorCode::kCorrupt, fmt::format("'{}' has no header: {}", path, how_to_go_on));
+  }
+  if (!want.empty() && header != want) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("'{}' has the columns '{}', this skysep writes '{}' (the run was "
+                            "started by an older skysep): resume it with that version, or train "
+                            "a new run with another --run-id", path, header, want));
   }
   const std::vector<std::string> names = Cells(header);
   const auto column = [&](const char* name) {

@@ -14,11 +14,44 @@
 
 namespace skysep::learner {
 
+namespace {
+
+// The networks a config asks for must match a checkpoint's exactly.
+void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::string& path) {
+  const auto& la = a.learner();
+  const auto& lb = b.learner();
+  if (la.architecture() != lb.architecture() || la.hidden() != lb.hidden() ||
+      a.env().profile() != b.env().profile()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("checkpoint '{}' was trained with {} (hidden {}, profile {}); the "
+                            "config asks for {} (hidden {}, profile {})",
+                            path, nets::ArchitectureName(lb.architecture()), lb.hidden(),
+                            sim::ProfileName(b.env().profile()),
+                            nets::ArchitectureName(la.architecture()), la.hidden(),
+                            sim::ProfileName(a.env().profile())));
+  }
+}
+
+}  // namespace
+
 LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
-                         BatchSource* source, Publisher<pb::Weights>* weights)
-    : config_(config), run_dir_(run_dir), source_(source), weights_(weights) {
+                         BatchSource* source, Publisher<pb::Weights>* weights,
+                         LearnerOptions options)
+    : config_(config),
+      run_dir_(run_dir),
+      source_(source),
+      weights_(weights),
+      options_(std::move(options)) {
   params_ = sim::ResolveEnvParams(config.env());
-  normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
+  const std::string ckpt = run_dir + "/" + kCheckpointFile;
+  CheckpointMeta meta;
+  if (resume) {
+    meta = ReadCheckpointMeta(ckpt);
+    CheckSameNetworks(config, meta.config, ckpt);
+    normalizer_ = std::make_unique<sim::Normalizer>(meta.normstats, params_, ckpt);
+  } else {
+    normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
+  }
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
   torch::manual_seed(config.run().seed());
@@ -26,26 +59,25 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   std::filesystem::create_directories(run_dir);
   const std::string csv = run_dir + "/episodes.csv";
   if (resume) {
-    const std::string ckpt = run_dir + "/" + kCheckpointFile;
-    const CheckpointMeta meta = ReadCheckpointMeta(ckpt);
     LoadCheckpointModel(ckpt, sac_.get());
     episodes_ = meta.counters.episodes;
-    history_ = TruncateEpisodeLog(csv, episodes_, params_.episode_steps);
+    history_ = TruncateEpisodeLog(csv, episodes_, params_.episode_steps, kEpisodeLogHeader);
+  }
+  if (resume && std::filesystem::exists(csv) && std::filesystem::file_size(csv) > 0) {
     csv_.open(csv, std::ios::app);
   } else {
     csv_.open(csv, std::ios::trunc);
-    csv_ << "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha,"
-            "critic_loss,wall_s\n";
+    csv_ << kEpisodeLogHeader << "\n";
   }
+  if (!csv_) throw Error(ErrorCode::kIo, "cannot write '" + csv + "'");
   SaveConfig(config, run_dir + "/config.txtpb");
   last_checkpoint_ = sac_->updates();
 }
 
 void LearnerLoop::PublishWeights() {
   pb::Weights w;
-  w.set_schema_version(1);
   w.set_version(static_cast<uint64_t>(sac_->updates()));
-  w.set_blob(nets::ExportActorWeights(sac_->actor(), w.version()));
+  w.set_blob(nets::ExportActorWeights(sac_->actor()));
   weights_->Publish(w);
 }
 
@@ -54,7 +86,7 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
   const auto wire = source_->Next(timeout);
   wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!wire) return false;
-  const SampledBatch b = BatchFromWire(*wire, *featurizer_);
+  const TrainingBatch b = BatchFromWire(*wire, *featurizer_);
   try {
     last_ = sac_->Update(b.batch);
   } catch (const Error& e) {
@@ -68,7 +100,8 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
   lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
   ++lag_count_;
   if (sac_->updates() % config_.learner().publish_every_updates() == 0) PublishWeights();
-  if (sac_->updates() - last_checkpoint_ >= config_.learner().checkpoint_every_updates()) {
+  if (options_.periodic_checkpoints &&
+      sac_->updates() - last_checkpoint_ >= config_.learner().checkpoint_every_updates()) {
     Checkpoint();
   }
   return true;
@@ -91,6 +124,7 @@ void LearnerLoop::Checkpoint() {
   meta.normstats = normalizer_->stats();
   meta.counters.episodes = episodes_;
   meta.counters.updates = sac_->updates();
+  if (options_.checkpoint_extras) options_.checkpoint_extras(&meta);
   SaveCheckpoint(run_dir_ + "/" + kCheckpointFile, meta, *sac_);
   last_checkpoint_ = sac_->updates();
   if (!history_.empty()) {
@@ -106,7 +140,6 @@ pb::LearnerStatus LearnerLoop::Status() {
   const auto now = std::chrono::steady_clock::now();
   const double dt = std::max(1e-9, std::chrono::duration<double>(now - status_time_).count());
   pb::LearnerStatus s;
-  s.set_schema_version(1);
   s.set_updates(sac_->updates());
   s.set_updates_per_s(static_cast<double>(sac_->updates() - status_updates_) / dt);
   s.set_critic_loss(last_.critic_loss);

@@ -1,11 +1,12 @@
-// The learner process's work, transport-free: batches from a BatchSource, SAC updates, weights
+// The learner's work, transport-free: batches from a BatchSource, SAC updates, weights
 // published every learner.publish_every_updates updates, checkpoints every
-// learner.checkpoint_every_updates, and the run's episode log from the actors' reports.
-// Not thread-safe.
+// learner.checkpoint_every_updates, and the run's episode log (episodes.csv, one schema for
+// every way of training) from the actors' reports. Not thread-safe.
 #pragma once
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,26 +16,29 @@
 #include "common/sim/metrics.h"
 #include "common/sim/normalization.h"
 #include "common/transport.h"
+#include "learner/batch_source.h"
+#include "learner/checkpoint.h"
 #include "learner/sac.h"
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
 
 namespace skysep::learner {
 
-// Where batches come from (the replay service over DDS, or a fake). Not thread-safe.
-class BatchSource {
- public:
-  virtual ~BatchSource() = default;
-  // A batch, or nullopt when none came within `timeout`.
-  virtual std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) = 0;
+// How a loop checkpoints. The distributed learner takes checkpoints as updates come; the
+// single-process trainer only between episodes, with its own state added.
+struct LearnerOptions {
+  bool periodic_checkpoints = true;  // every learner.checkpoint_every_updates, within Step
+  std::function<void(CheckpointMeta*)> checkpoint_extras;  // fills what else the meta holds
 };
 
 class LearnerLoop {
  public:
   // Writes config.txtpb and episodes.csv in `run_dir`; with `resume`, loads the checkpoint
-  // there (networks, optimisers, counters) and keeps the CSV rows up to it.
+  // there (networks, optimisers, counters, normalisation) and keeps the CSV rows up to it.
+  // Throws Error(kNotFound) without a checkpoint, Error(kInvalidArgument) when its networks
+  // differ from the config's, Error(kCorrupt) when it is damaged.
   LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
-              BatchSource* source, Publisher<pb::Weights>* weights);
+              BatchSource* source, Publisher<pb::Weights>* weights, LearnerOptions options = {});
 
   // Publishes the current actor weights (version = updates).
   void PublishWeights();
@@ -49,6 +53,7 @@ class LearnerLoop {
   pb::LearnerStatus Status();
 
   int64_t updates() const { return sac_->updates(); }
+  const Sac& sac() const { return *sac_; }
   int64_t episodes() const { return episodes_; }
   const std::vector<sim::EpisodeMetrics>& history() const { return history_; }
 
@@ -61,6 +66,7 @@ class LearnerLoop {
   std::unique_ptr<Sac> sac_;
   BatchSource* source_;
   Publisher<pb::Weights>* weights_;
+  LearnerOptions options_;
   std::ofstream csv_;
   std::vector<sim::EpisodeMetrics> history_;
   UpdateMetrics last_;

@@ -9,34 +9,6 @@
 
 namespace skysep::replay {
 
-void PackScene(const sim::Scene& s, std::span<float> out) {
-  SKYSEP_CHECK(out.size() == static_cast<size_t>(s.num_aircraft() * kStateFloats),
-               "PackScene: wrong buffer size");
-  for (int i = 0; i < s.num_aircraft(); ++i) {
-    float* a = out.data() + i * kStateFloats;
-    a[0] = static_cast<float>(s.x[i]);
-    a[1] = static_cast<float>(s.y[i]);
-    a[2] = static_cast<float>(s.track[i]);
-    a[3] = static_cast<float>(s.speed[i]);
-    a[4] = static_cast<float>(s.target_x[i]);
-    a[5] = static_cast<float>(s.target_y[i]);
-  }
-}
-
-void UnpackScene(std::span<const float> packed, sim::Scene* s) {
-  const int n = static_cast<int>(packed.size() / kStateFloats);
-  s->Resize(n);
-  for (int i = 0; i < n; ++i) {
-    const float* a = packed.data() + i * kStateFloats;
-    s->x[i] = a[0];
-    s->y[i] = a[1];
-    s->track[i] = a[2];
-    s->speed[i] = a[3];
-    s->target_x[i] = a[4];
-    s->target_y[i] = a[5];
-  }
-}
-
 SceneBuffer::SceneBuffer(int64_t capacity_transitions, int num_aircraft, int min_aircraft)
     : n_(num_aircraft),
       min_n_(min_aircraft > 0 ? std::min(min_aircraft, num_aircraft) : num_aircraft),
@@ -51,10 +23,8 @@ float* SceneBuffer::Floats(int64_t slot) const {
 
 bool SceneBuffer::Insert(const StepRecordView& r) {
   if (r.num_aircraft < min_n_ || r.num_aircraft > n_) return false;
-  const size_t n = static_cast<size_t>(r.num_aircraft);
   const size_t cap = static_cast<size_t>(n_);  // slot layout: state, actions, rewards of n_
-  if (r.state.size() != n * kStateFloats ||
-      (!r.action.empty() && (r.action.size() != 2 * n || r.reward.size() != n))) {
+  if (!wire::CheckShape(r.num_aircraft, r.state.size(), r.action.size(), r.reward.size()).empty()) {
     return false;
   }
   const int64_t id = inserted_++;
@@ -161,15 +131,21 @@ std::vector<SampleRef> SceneBuffer::SampleAgentRows(int count, sim::Rng* rng) co
   return out;
 }
 
-void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const {
+std::span<const float> SceneBuffer::State(int64_t slot) const {
   const int n = meta_[static_cast<size_t>(slot)].n;
-  UnpackScene({Floats(slot), static_cast<size_t>(n * kStateFloats)}, s);
+  return {Floats(slot), static_cast<size_t>(n * kStateFloats)};
 }
 
-void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {
+std::span<const float> SceneBuffer::NextState(int64_t slot) const {
   const Meta& m = meta_[static_cast<size_t>(slot)];
-  SKYSEP_CHECK(IsTransition(slot), "ReadNextScene of a record without a held next state");
-  ReadScene(m.next_id % capacity_, s);
+  SKYSEP_CHECK(IsTransition(slot), "NextState of a record without a held next state");
+  return State(m.next_id % capacity_);
+}
+
+void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const { wire::UnpackScene(State(slot), s); }
+
+void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {
+  wire::UnpackScene(NextState(slot), s);
 }
 
 std::span<const float> SceneBuffer::Action(int64_t slot) const {

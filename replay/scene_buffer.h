@@ -9,31 +9,14 @@
 #include <vector>
 
 #include "common/checkpoint_file.h"
-#include "common/wire_checks.h"
 #include "common/sim/rng.h"
 #include "common/sim/scene.h"
+#include "common/step_codec.h"
 
 namespace skysep::replay {
 
 using wire::kStateFloats;
-
-// Writes `scene` as num_aircraft * kStateFloats floats (the layout of StepRecordView::state),
-// and reads it back.
-void PackScene(const sim::Scene& scene, std::span<float> out);
-void UnpackScene(std::span<const float> packed, sim::Scene* scene);
-
-// One step record as it arrives: the scene state after `step_index` steps of an episode and,
-// unless it is the episode's last state, the actions taken from it and the rewards they got.
-struct StepRecordView {
-  uint64_t stream = 0;   // actor and env, unique per run
-  uint64_t episode = 0;  // per stream
-  int32_t step_index = 0;
-  int32_t num_aircraft = 0;
-  std::span<const float> state;   // num_aircraft * kStateFloats
-  std::span<const float> action;  // num_aircraft * 2 in [-1, 1], or empty for a final state
-  std::span<const float> reward;  // num_aircraft, or empty
-  uint64_t policy_version = 0;
-};
+using wire::StepRecordView;
 
 // A sampled transition: (record, aircraft), aircraft = -1 for a whole joint step.
 struct SampleRef {
@@ -50,8 +33,8 @@ class SceneBuffer {
   SceneBuffer(int64_t capacity_transitions, int num_aircraft, int min_aircraft = 0);
 
   // Stores a record and links it as the next state of the stream's previous record when that
-  // is step_index - 1 of the same episode. Returns false (storing nothing) when the record's
-  // shape does not match the buffer.
+  // is step_index - 1 of the same episode. Returns false (storing nothing) when the record
+  // breaks wire::CheckShape or has more aircraft than a slot (or fewer than min_aircraft).
   bool Insert(const StepRecordView& record);
 
   // Uniform over stored transitions (records with actions whose next state is still held):
@@ -60,9 +43,11 @@ class SceneBuffer {
   std::vector<SampleRef> SampleJointSteps(int count, sim::Rng* rng) const;
   std::vector<SampleRef> SampleAgentRows(int count, sim::Rng* rng) const;
 
-  // The scene of a record and of its next state.
+  // The scene of a record and of its next state, unpacked and as stored (wire layout).
   void ReadScene(int64_t slot, sim::Scene* out) const;
   void ReadNextScene(int64_t slot, sim::Scene* out) const;
+  std::span<const float> State(int64_t slot) const;
+  std::span<const float> NextState(int64_t slot) const;
   std::span<const float> Action(int64_t slot) const;
   std::span<const float> Reward(int64_t slot) const;
   uint64_t PolicyVersion(int64_t slot) const;

@@ -41,37 +41,25 @@ int ReplayService::Store(const pb::StepBatch& batch) {
       }
       continue;
     }
-    StepRecordView v;
-    v.stream = (static_cast<uint64_t>(r.actor_id()) << 32) | r.env_id();
-    v.episode = r.episode();
-    v.step_index = r.step_index();
-    v.num_aircraft = r.num_aircraft();
-    v.state = {r.state().data(), static_cast<size_t>(r.state_size())};
-    v.action = {r.action().data(), static_cast<size_t>(r.action_size())};
-    v.reward = {r.reward().data(), static_cast<size_t>(r.reward_size())};
-    v.policy_version = r.policy_version();
-    stored += buffer_.Insert(v) ? 1 : 0;
+    stored += buffer_.Insert(wire::ViewOf(r)) ? 1 : 0;
   }
   return stored;
 }
 
 void ReplayService::Fill(int64_t slot, pb::StepRecord* s, pb::StepRecord* next) const {
-  sim::Scene scene;
+  // The table stores the wire layout: floats are copied as they are.
   const int n = buffer_.RecordAircraft(slot);
-  std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
-  buffer_.ReadScene(slot, &scene);
-  PackScene(scene, packed);
+  const auto state = buffer_.State(slot);
+  const auto next_state = buffer_.NextState(slot);
   s->set_num_aircraft(n);
   s->set_policy_version(buffer_.PolicyVersion(slot));
-  s->mutable_state()->Add(packed.begin(), packed.end());
+  s->mutable_state()->Add(state.begin(), state.end());
   const auto a = buffer_.Action(slot);
   const auto r = buffer_.Reward(slot);
   s->mutable_action()->Add(a.begin(), a.end());
   s->mutable_reward()->Add(r.begin(), r.end());
-  buffer_.ReadNextScene(slot, &scene);
-  PackScene(scene, packed);
   next->set_num_aircraft(n);
-  next->mutable_state()->Add(packed.begin(), packed.end());
+  next->mutable_state()->Add(next_state.begin(), next_state.end());
 }
 
 std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int count,
@@ -84,7 +72,6 @@ std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int co
                                             : buffer_.SampleAgentRows(count, &rng_);
   if (refs.empty()) return std::nullopt;
   pb::SampledBatch out;
-  out.set_schema_version(wire::kSchemaVersion);
   out.set_batch_mode(mode);
   for (const auto& ref : refs) {
     Fill(ref.slot, out.add_states(), out.add_next_states());
@@ -102,7 +89,6 @@ pb::ReplayStatus ReplayService::Status() const {
   const RateLimiter::Stats ls = limiter_.stats();
   std::lock_guard<std::mutex> lock(mu_);
   pb::ReplayStatus s;
-  s.set_schema_version(wire::kSchemaVersion);
   s.set_transitions(buffer_.transitions());
   s.set_capacity_transitions(buffer_.capacity_records() * buffer_.num_aircraft());
   const auto now = std::chrono::steady_clock::now();

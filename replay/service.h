@@ -49,6 +49,15 @@ class ReplayService {
   // before the first insert.
   void Save(const std::string& path) const;
   int64_t Restore(const std::string& path);
+  // The sampling RNG (the single-process trainer's checkpoints hold it).
+  sim::Rng::State rng_state() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return rng_.GetState();
+  }
+  void set_rng_state(const sim::Rng::State& s) {
+    std::lock_guard<std::mutex> lock(mu_);
+    rng_.SetState(s);
+  }
   // Releases every waiter (shutdown).
   void Cancel() { limiter_.Cancel(); }
 

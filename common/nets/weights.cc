@@ -22,25 +22,22 @@ std::string NonFiniteParameter(const Actor& actor) {
 
 }  // namespace
 
-std::string ExportActorWeights(const Actor& actor, uint64_t version) {
+std::string ExportActorWeights(const Actor& actor) {
   if (const std::string bad = NonFiniteParameter(actor); !bad.empty()) {
-    throw Error(ErrorCode::kDiverged, "not exporting actor weights version " +
-                                          std::to_string(version) + ": parameter '" + bad +
-                                          "' is not finite");
+    throw Error(ErrorCode::kDiverged,
+                "not exporting actor weights: parameter '" + bad + "' is not finite");
   }
   std::ostringstream os;
   torch::serialize::OutputArchive archive;
   actor->save(archive);
   archive.save_to(os);
   return PackSections(kWeightsMagic, kWeightsFormat,
-                      {{"spec", DescribeSpec(actor->spec())},
-                       {"version", std::to_string(version)},
-                       {"actor", os.str()}});
+                      {{"spec", DescribeSpec(actor->spec())}, {"actor", os.str()}});
 }
 
-uint64_t ImportActorWeights(const std::string& blob, Actor* actor) {
+void ImportActorWeights(const std::string& blob, Actor* actor) {
   const Sections s = UnpackSections(blob, kWeightsMagic, kWeightsFormat, "weights");
-  for (const char* key : {"spec", "version", "actor"}) {
+  for (const char* key : {"spec", "actor"}) {
     if (!s.count(key)) throw Error(ErrorCode::kCorrupt, std::string("weights: no '") + key + "' section");
   }
   const std::string want = DescribeSpec((*actor)->spec());
@@ -72,14 +69,6 @@ uint64_t ImportActorWeights(const std::string& blob, Actor* actor) {
     restore();
     throw Error(ErrorCode::kInvalidArgument, "weights: parameter '" + bad + "' is not finite");
   }
-  uint64_t version = 0;
-  try {
-    version = std::stoull(s.at("version"));
-  } catch (const std::exception&) {
-    restore();
-    throw Error(ErrorCode::kCorrupt, "weights: version '" + s.at("version") + "' is not a number");
-  }
-  return version;
 }
 
 }  // namespace skysep::nets

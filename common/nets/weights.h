@@ -1,5 +1,5 @@
-// The actor's weights as a versioned, checksummed blob: what the learner broadcasts and the
-// actors load.
+// The actor's weights as a checksummed blob: what the learner broadcasts (its version is the
+// message's, pb::Weights.version) and the actors load.
 #pragma once
 
 #include <cstdint>
@@ -9,11 +9,10 @@
 
 namespace skysep::nets {
 
-std::string ExportActorWeights(const Actor& actor, uint64_t version);
 // Throws Error(kDiverged) when a parameter of `actor` is not finite.
-// Returns the blob's version. Refuses a blob of another architecture or size, or one holding a
-// non-finite value, with Error(kInvalidArgument) and a damaged one with Error(kCorrupt);
-// `actor` is then unchanged.
-uint64_t ImportActorWeights(const std::string& blob, Actor* actor);
+std::string ExportActorWeights(const Actor& actor);
+// Refuses a blob of another architecture or size, or one holding a non-finite value, with
+// Error(kInvalidArgument) and a damaged one with Error(kCorrupt); `actor` is then unchanged.
+void ImportActorWeights(const std::string& blob, Actor* actor);
 
 }  // namespace skysep::nets

@@ -45,7 +45,6 @@ int main(int argc, char** argv) {
   replay::ReplayService service(rc, limits, 1);
   const int n = limits.num_aircraft, envs = 4;
   pb::StepBatch b;
-  b.set_schema_version(1);
   for (int e = 0; e < envs; ++e) {
     pb::StepRecord* r = b.add_records();
     r->set_env_id(e);

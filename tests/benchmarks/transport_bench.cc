@@ -26,11 +26,10 @@ namespace {
 using namespace skysep;
 using Clock = std::chrono::steady_clock;
 
-// A step batch as the default actor sends it: 4 envs x 20 aircraft (replay::kStateFloats = 6
+// A step batch as the default actor sends it: 4 envs x 20 aircraft (wire::kStateFloats = 6
 // floats per aircraft, 2 actions, 1 reward).
 pb::StepBatch MakeSteps() {
   pb::StepBatch b;
-  b.set_schema_version(1);
   for (int e = 0; e < 4; ++e) {
     pb::StepRecord* r = b.add_records();
     r->set_actor_id(1);
@@ -50,9 +49,8 @@ pb::Weights MakeWeights() {
   nets::NetSpec spec;  // the default architecture (rel-fnn) at hidden 256
   nets::Actor actor(spec);
   pb::Weights w;
-  w.set_schema_version(1);
   w.set_version(1);
-  w.set_blob(nets::ExportActorWeights(actor, 1));
+  w.set_blob(nets::ExportActorWeights(actor));
   return w;
 }
 

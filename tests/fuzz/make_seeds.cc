@@ -109,15 +109,7 @@ int main(int argc, char** argv) {
   replay::SceneBuffer buffer(4000, 4);
   for (int k = 0; k < 3; ++k) {
     const pb::StepRecord r = Record(0, k, k == 2);
-    replay::StepRecordView v;
-    v.stream = 0;
-    v.episode = 0;
-    v.step_index = k;
-    v.num_aircraft = 4;
-    v.state = {r.state().data(), static_cast<size_t>(r.state_size())};
-    v.action = {r.action().data(), static_cast<size_t>(r.action_size())};
-    v.reward = {r.reward().data(), static_cast<size_t>(r.reward_size())};
-    buffer.Insert(v);
+    buffer.Insert(wire::ViewOf(r));
   }
   Sections table;
   buffer.Save(&table);

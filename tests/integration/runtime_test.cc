@@ -192,6 +192,36 @@ TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
   std::filesystem::remove_all(dir);
 }
 
+// A SIGTERM to `train` alone (not its process group: a service manager's stop) reaches every
+// process of the run through it: the learner checkpoints, the replay saves its table, `train`
+// exits 130 and no process outlives it.
+TEST(RuntimeTest, AllInOneRunStopsCleanlyOnASignalToTrainAlone) {
+  const auto dir = std::filesystem::temp_directory_path() / ("skysep_signal_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const auto run = dir / "sg";
+  const std::string cfg = (run / "config.txtpb").string();
+  const std::string cmd =
+      EndlessTrainCommand("sg", skysep::testing::kDomainRuntimeSignal, dir, "info");
+  skysep::testing::CommandResult r;
+  std::thread runner([&] { r = RunCommand(cmd, /*timeout_s=*/150); });
+  const bool worked = WaitFor([&] { return CountLines(run / "episodes.csv") >= 3; }, 90);
+  const pid_t train = FindProcess(std::string(SKYSEP_BINARY) + " train", dir.string());
+  if (train > 0) kill(train, SIGTERM);
+  const bool all_gone = WaitFor([&] { return FindProcess("/proc/self/exe", cfg) == 0; }, 60);
+  for (pid_t p; (p = FindProcess("/proc/self/exe", cfg)) != 0;) kill(p, SIGKILL);
+  runner.join();
+  EXPECT_TRUE(worked) << r.output;
+  ASSERT_GT(train, 0);
+  EXPECT_TRUE(all_gone) << "processes of the run outlived `train`";
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("stop requested: passing it on"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("replay table saved (for a resume)"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "checkpoint.skyckpt")) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "replay_ledger.txtpb")) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run / "actor-0_ledger.txtpb")) << r.output;
+  std::filesystem::remove_all(dir);
+}
+
 // A run over DDS resumed: the replay restores its table, the episode log goes on without a
 // gap; a resume with the log deleted, or with a table older than the checkpoint, is refused
 // with a message that says how to go on.

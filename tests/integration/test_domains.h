@@ -24,6 +24,7 @@ enum TestDomain : int {
   kDomainRuntimeResume = 116,
   kDomainRuntimeSnapshot = 121,  // 117-119: the benchmark scripts
   kDomainCliCredentials = 122,
+  kDomainRuntimeSignal = 123,
 };
 
 }  // namespace skysep::testing

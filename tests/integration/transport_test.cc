@@ -31,7 +31,6 @@ TEST(TransportTest, TypedRoundTripOnLoopback) {
   DdsPublisher<pb::EpisodeReport> pub(p, "skysep/test/episodes", TopicKind::kData, "run", "actor-3");
   ASSERT_TRUE(pub.writer().WaitForReaders(1, 5s));
   pb::EpisodeReport m;
-  m.set_schema_version(1);
   m.set_actor_id(3);
   m.set_reward(-12.5);
   pub.Publish(m);

@@ -39,6 +39,26 @@ TEST(EpisodeLogTest, KeepsRowsUpToTheCheckpointAndReadsThemBack) {
   fs::remove(p);
 }
 
+TEST(EpisodeLogTest, AnotherSchemaIsRefusedWhenOneIsAskedFor) {
+  // The single-process trainer's columns before it wrote the one schema (kEpisodeLogHeader).
+  const std::string old = "episode,env_steps,updates,reward,intrusions,drift_deg,alpha\n"
+                          "1,150,0,-3,0.5,9,0.2\n";
+  const fs::path p = Write("episode_log_schema", old);
+  try {
+    TruncateEpisodeLog(p.string(), 1, 150, kEpisodeLogHeader);
+    ADD_FAILURE() << "an older schema was accepted for appending";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("started by an older skysep"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(testing::ReadFile(p), old) << "the refused file was changed";
+  const fs::path q = Write("episode_log_schema_ok", std::string(kEpisodeLogHeader) +
+                                                        "\n1,0,0,0,0,-3,0.5,9,0.2,1.5,3.25\n");
+  EXPECT_EQ(TruncateEpisodeLog(q.string(), 1, 150, kEpisodeLogHeader).size(), 1u);
+  fs::remove(p);
+  fs::remove(q);
+}
+
 TEST(EpisodeLogTest, ReadsTheSingleProcessTrainersColumnsAndRepairsACutLastRow) {
   const fs::path p = Write("episode_log_inproc",
                            "episode,env_steps,updates,reward,intrusions,drift_deg,alpha\n"

@@ -1,7 +1,7 @@
 // The learner's footprint must stay flat over updates. Under jemalloc with page decay off and
 // its default extent-fit limit, the relative transformer's learner grew ~3 MB per update
-// (common/allocator.cc); this test takes batches the learner's way (replay table, SampleBatch)
-// and measures the resident set of its own process.
+// (common/allocator.cc); this test takes batches the learner's way (the replay service's
+// sample, BatchFromWire) and measures the resident set of its own process.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,6 +9,7 @@
 
 #include "learner/batch.h"
 #include "learner/sac.h"
+#include "replay/service.h"
 #include "tests/common/nets/nets_test_util.h"
 
 namespace skysep::learner {
@@ -27,30 +28,36 @@ double ResidentMb() {
 TEST(LearnerMemoryTest, RelativeTransformerFootprintStaysFlatOverUpdates) {
   const nets::testing::NetFixture s(pb::REL_TRANSFORMER);
   constexpr int kN = 20, kSteps = 150;
-  replay::SceneBuffer buffer(1'000'000, kN);
-  std::vector<float> state(kN * replay::kStateFloats), action(2 * kN, 0.1f), reward(kN, -1.f);
+  pb::ReplayConfig rc;
+  rc.set_capacity_transitions(1'000'000);
+  rc.set_min_size_transitions(1);
+  wire::RecordLimits limits;
+  limits.num_aircraft = kN;
+  limits.episode_steps = kSteps;
+  replay::ReplayService service(rc, limits, 7);
+  std::vector<float> state(kN * wire::kStateFloats);
   for (uint64_t episode = 0; episode < 8; ++episode) {
+    pb::StepBatch b;
     for (int t = 0; t <= kSteps; ++t) {
-      replay::PackScene(s.Scene(episode * 1000 + static_cast<uint64_t>(t)), state);
-      replay::StepRecordView r;
-      r.episode = episode;
-      r.step_index = t;
-      r.num_aircraft = kN;
-      r.state = state;
+      wire::PackScene(s.Scene(episode * 1000 + static_cast<uint64_t>(t)), state);
+      pb::StepRecord* r = b.add_records();
+      r->set_episode(episode);
+      r->set_step_index(t);
+      r->set_num_aircraft(kN);
+      r->mutable_state()->Add(state.begin(), state.end());
       if (t < kSteps) {
-        r.action = action;
-        r.reward = reward;
+        for (int k = 0; k < 2 * kN; ++k) r->add_action(0.1f);
+        for (int k = 0; k < kN; ++k) r->add_reward(-1.f);
       }
-      ASSERT_TRUE(buffer.Insert(r));
     }
+    ASSERT_EQ(service.InsertNow(b), kSteps + 1);
   }
   torch::manual_seed(1);
   Sac sac(pb::LearnerConfig(), s.spec);
-  sim::Rng rng(7);
   const auto update = [&] {
-    auto b = SampleBatch(buffer, *s.featurizer, pb::AGENT_ROWS, 2048, &rng);
-    ASSERT_TRUE(b.has_value());
-    sac.Update(b->batch);
+    const auto w = service.Sample(pb::AGENT_ROWS, 2048, std::chrono::milliseconds(0));
+    ASSERT_TRUE(w.has_value());
+    sac.Update(BatchFromWire(*w, *s.featurizer).batch);
   };
   for (int i = 0; i < 20; ++i) update();  // warm-up: Adam state, the allocator's caches
   const double before = ResidentMb();

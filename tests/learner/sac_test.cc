@@ -160,7 +160,7 @@ TEST(SacTest, ANonFiniteLossStopsTheUpdateBeforeItTouchesTheNetworks) {
     EXPECT_EQ(e.code(), ErrorCode::kDiverged);
   }
   EXPECT_FALSE(std::ifstream(path).good());
-  EXPECT_THROW(nets::ExportActorWeights(sac.actor(), 2), Error);
+  EXPECT_THROW(nets::ExportActorWeights(sac.actor()), Error);
 }
 
 TEST(WeightsTest, NonFiniteWeightsAreRefusedAndTheActorKeepsItsOwn) {
@@ -196,8 +196,8 @@ TEST(WeightsTest, ExportImportRoundTripsAndRefusesMismatches) {
   const NetFixture s(pb::REL_TRANSFORMER);
   torch::manual_seed(4);
   nets::Actor a(s.spec), b(s.spec);
-  const std::string blob = nets::ExportActorWeights(a, 17);
-  EXPECT_EQ(nets::ImportActorWeights(blob, &b), 17u);
+  const std::string blob = nets::ExportActorWeights(a);
+  nets::ImportActorWeights(blob, &b);
   for (const auto& p : a->named_parameters()) {
     EXPECT_TRUE(torch::equal(p.value(), b->named_parameters()[p.key()])) << p.key();
   }

@@ -9,40 +9,15 @@
 #include "common/error.h"
 #include "common/sim/env.h"
 #include "common/sim/reference_policies.h"
+#include "tests/testing/episodes.h"
 
 namespace skysep::replay {
 namespace {
 
 using namespace std::chrono_literals;
 
-// One episode of a real env (4 aircraft, 10 steps) as step records.
 pb::StepBatch Episode(uint32_t actor, uint64_t episode, int n = 4, int steps = 10) {
-  pb::EnvConfig c;
-  c.set_num_aircraft(n);
-  c.set_episode_steps(steps);
-  const sim::EnvParams p = sim::ResolveEnvParams(c);
-  sim::Env env(p, 100 + episode);
-  sim::RandomPolicy policy(episode);
-  std::vector<double> a(static_cast<size_t>(2 * n));
-  std::vector<float> packed(static_cast<size_t>(n * kStateFloats));
-  pb::StepBatch out;
-  out.set_schema_version(wire::kSchemaVersion);
-  env.Reset();
-  while (true) {
-    pb::StepRecord* r = out.add_records();
-    r->set_actor_id(actor);
-    r->set_episode(episode);
-    r->set_step_index(env.step_index());
-    r->set_num_aircraft(n);
-    PackScene(env.scene(), packed);
-    r->mutable_state()->Add(packed.begin(), packed.end());
-    if (env.done()) break;
-    policy.Act(env.scene(), env.kinematics(), a);
-    env.Step(a);
-    for (double v : a) r->add_action(static_cast<float>(std::clamp(v, -1.0, 1.0)));
-    r->mutable_reward()->Add(env.rewards().begin(), env.rewards().end());
-  }
-  return out;
+  return testing::EpisodeBatch(actor, episode, n, steps);
 }
 
 pb::ReplayConfig Config(int64_t min_size, double spi = 0, double error_buffer = 10) {

@@ -1,4 +1,4 @@
-#include "learner/trainer.h"
+#include "cli/inproc_trainer.h"
 
 #include <filesystem>
 #include <fstream>
@@ -11,8 +11,12 @@
 #include "common/torch_runtime.h"
 #include "replay/table_file.h"
 
-namespace skysep::learner {
+namespace skysep::cli {
 namespace {
+
+using learner::CheckpointMeta;
+using learner::kCheckpointFile;
+using learner::ReadCheckpointMeta;
 
 // A tiny but complete run: 6 aircraft, 20-step episodes, small batches and networks.
 pb::Config TinyConfig(const std::string& dir, pb::Architecture arch) {
@@ -194,4 +198,4 @@ TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {
 }
 
 }  // namespace
-}  // namespace skysep::learner
+}  // namespace skysep::cli

@@ -11,9 +11,9 @@
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
 #include "common/torch_runtime.h"
-#include "learner/trainer.h"
+#include "cli/inproc_trainer.h"
 
-namespace skysep::learner {
+namespace skysep::cli {
 namespace {
 
 TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
@@ -49,4 +49,4 @@ TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
 }
 
 }  // namespace
-}  // namespace skysep::learner
+}  // namespace skysep::cli

@@ -1,0 +1,59 @@
+// An actor process's work over the transport seam: it waits for the learner's first weights
+// and for the replay service, then steps its ActorLoop while the replay's permit says so,
+// applying new weights between steps, until the run stops (the learner's stop message on the
+// control topic, or the process's stop request). The single-process trainer calls Step.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <string>
+
+#include "actor/actor_loop.h"
+#include "common/transport.h"
+#include "proto/status.pb.h"
+
+namespace skysep::actor {
+
+struct ActorTopics {
+  Publisher<pb::StepBatch>* steps = nullptr;
+  Publisher<pb::EpisodeReport>* episodes = nullptr;
+  Subscriber<pb::Weights>* weights = nullptr;
+  Subscriber<pb::InsertPermit>* permit = nullptr;
+  Subscriber<pb::RunControl>* control = nullptr;
+};
+
+class ActorRunner {
+ public:
+  // `stop`: the process's stop request.
+  ActorRunner(const pb::Config& config, uint32_t actor_id, ActorTopics topics,
+              const std::atomic<bool>* stop);
+
+  // Until the run stops. Returns what this actor did.
+  pb::ActorLedger Run();
+
+  // Applies the newest weights that arrived within `timeout` (a rejected one is logged and
+  // the weights in use stay). Reads the permit. Steps once when the replay accepts. True when
+  // it stepped.
+  bool Step(std::chrono::milliseconds timeout);
+
+  bool Stopped();  // the control topic said stop, or the process's stop request is set
+  const ActorLoop& loop() const { return loop_; }
+  ActorLoop& loop() { return loop_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  void ApplyWeights(std::chrono::milliseconds timeout);
+  void ReadPermit(std::chrono::milliseconds timeout);
+
+  std::string name_;
+  std::string where_;  // "run 'R' on DDS domain D", for what it waits for
+  ActorTopics topics_;
+  const std::atomic<bool>* stop_;
+  bool told_to_stop_ = false;
+  ActorLoop loop_;
+  bool accepting_ = false;
+  bool permit_seen_ = false;
+  double held_back_s_ = 0;
+};
+
+}  // namespace skysep::actor

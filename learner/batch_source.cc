@@ -1,0 +1,74 @@
+#include "learner/batch_source.h"
+
+#include <fmt/format.h>
+
+#include "common/log.h"
+
+namespace skysep::learner {
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+RequestingBatchSource::RequestingBatchSource(const pb::Config& config,
+                                             Publisher<pb::BatchRequest>* requests,
+                                             Subscriber<pb::SampledBatch>* batches,
+                                             RequestOptions options)
+    : config_(config.learner()),
+      where_(fmt::format("run '{}' on DDS domain {}", config.run().run_id(),
+                         config.transport().domain_id())),
+      requests_(requests),
+      batches_(batches),
+      options_(options) {}
+
+std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::milliseconds timeout) {
+  auto logger = log::Get("learner");
+  if (!requests_->WaitForReaders(1, timeout)) {
+    if (!warned_unmatched_ && Clock::now() - created_ > 10s) {
+      warned_unmatched_ = true;
+      logger->warn("no replay service has matched after 10 s; is one running for {}?", where_);
+    }
+    return std::nullopt;
+  }
+  if (options_.resend_after.count() > 0 && !outstanding_.empty() &&
+      Clock::now() - last_answer_ > options_.resend_after) {
+    logger->warn("no batch for {} ms; requesting again", options_.resend_after.count());
+    outstanding_.clear();
+    last_answer_ = Clock::now();
+  }
+  while (static_cast<int>(outstanding_.size()) < options_.prefetch) {
+    pb::BatchRequest r;
+    r.set_request_id(++next_id_);
+    r.set_batch_mode(config_.batch_mode());
+    r.set_batch_size(config_.batch_size());
+    outstanding_.insert(r.request_id());
+    requests_->Publish(r);
+    logger->debug("requested batch {}", r.request_id());
+  }
+  const auto deadline = Clock::now() + timeout;
+  do {
+    const auto left = std::max(0ms, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                        deadline - Clock::now()));
+    for (auto& b : batches_->Take(left)) {
+      const pb::SampledBatch& m = b.message;
+      const bool asked = m.request_id() >= 1 && m.request_id() <= next_id_ &&
+                         answered_.insert(m.request_id()).second;
+      if (!asked || m.batch_mode() != config_.batch_mode() ||
+          m.states_size() != config_.batch_size()) {
+        if (unsolicited_++ == 0) {
+          logger->warn("dropped a batch from '{}' that answers no request of this learner "
+                       "(request {}, {} transitions, mode {}); further ones are only counted",
+                       b.sender, m.request_id(), m.states_size(), m.batch_mode());
+        }
+        continue;
+      }
+      outstanding_.erase(m.request_id());
+      ready_.push_back(std::move(b.message));
+      last_answer_ = Clock::now();
+    }
+  } while (ready_.empty() && Clock::now() < deadline);
+  if (ready_.empty()) return std::nullopt;
+  pb::SampledBatch b = std::move(ready_.front());
+  ready_.pop_front();
+  return b;
+}
+
+}  // namespace skysep::learner

@@ -1,0 +1,52 @@
+// The learner process's work over the transport seam: SAC updates from the batch source,
+// the actors' episode reports into the run's episode log, status each second, progress every
+// 5 s, until run.episodes are logged, the process's stop request, or a stop message on the
+// control topic (from an earlier life of this learner or an operator's tool speaking as it).
+// Ends with a checkpoint. The single-process trainer calls TakeEpisodes and Report.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+
+#include "common/transport.h"
+#include "learner/learner_loop.h"
+#include "proto/config.pb.h"
+#include "proto/status.pb.h"
+#include "proto/wire.pb.h"
+
+namespace skysep::learner {
+
+struct LearnerTopics {
+  Subscriber<pb::EpisodeReport>* episodes = nullptr;
+  Subscriber<pb::RunControl>* control = nullptr;
+  Publisher<pb::LearnerStatus>* status = nullptr;
+};
+
+class LearnerRunner {
+ public:
+  LearnerRunner(const pb::Config& config, LearnerLoop* loop, LearnerTopics topics,
+                const std::atomic<bool>* stop);
+
+  enum class Outcome { kDone, kStopped, kToldToStop };
+  // Publishes the current weights, trains until the run ends, writes a checkpoint.
+  Outcome Run();
+
+  // Logs the episode reports that arrived within `timeout`.
+  void TakeEpisodes(std::chrono::milliseconds timeout);
+  // Publishes the status (each second) and logs progress (every 5 s, or now with `final`):
+  // episodes, the last 100 episodes' means, updates/s, ETA.
+  void Report(bool final = false);
+
+ private:
+  pb::Config config_;
+  LearnerLoop* loop_;
+  LearnerTopics topics_;
+  const std::atomic<bool>* stop_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_status_ = started_, last_log_ = started_;
+  int64_t episodes_at_start_;
+  int64_t updates_at_start_;
+  pb::LearnerStatus status_;
+};
+
+}  // namespace skysep::learner

@@ -1,0 +1,180 @@
+// The learner loop and its runner at their seams: a fake batch source and fake topics, no DDS,
+// no subprocess.
+#include "learner/learner_loop.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "common/config.h"
+#include "common/nets/featurize.h"
+#include "common/nets/weights.h"
+#include "common/torch_runtime.h"
+#include "learner/checkpoint.h"
+#include "learner/learner_runner.h"
+#include "replay/service.h"
+#include "tests/testing/episodes.h"
+#include "tests/testing/fakes.h"
+
+namespace skysep::learner {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::FakeBatchSource;
+using testing::QueueSubscriber;
+using testing::RecordingPublisher;
+
+pb::Config SmallConfig(const std::string& dir) {
+  pb::Config c = DefaultConfig();
+  c.mutable_run()->set_out_dir(dir);
+  c.mutable_run()->set_run_id("loop");
+  c.mutable_run()->set_episodes(3);
+  c.mutable_env()->set_num_aircraft(4);
+  c.mutable_env()->set_episode_steps(10);
+  c.mutable_learner()->set_architecture(pb::REL_FNN);
+  c.mutable_learner()->set_hidden(16);
+  c.mutable_learner()->set_batch_mode(pb::AGENT_ROWS);
+  c.mutable_learner()->set_batch_size(16);
+  c.mutable_learner()->set_publish_every_updates(3);
+  c.mutable_learner()->set_checkpoint_every_updates(4);
+  return c;
+}
+
+class LearnerLoopTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    SetTorchThreads(1);
+    dir_ = std::filesystem::temp_directory_path() /
+           ("skysep_loop_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    config_ = SmallConfig(dir_.string());
+    pb::ReplayConfig rc;
+    rc.set_capacity_transitions(10000);
+    rc.set_min_size_transitions(1);
+    service_ = std::make_unique<replay::ReplayService>(rc, wire::RunLimitsFor(config_).record, 3);
+    service_->InsertNow(testing::EpisodeBatch(0, 0));
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string RunDir() const { return (dir_ / "loop").string(); }
+  std::optional<pb::SampledBatch> Sample() {
+    return service_->Sample(pb::AGENT_ROWS, config_.learner().batch_size(), 0ms);
+  }
+
+  std::filesystem::path dir_;
+  pb::Config config_;
+  std::unique_ptr<replay::ReplayService> service_;
+};
+
+pb::EpisodeReport Report(uint64_t episode) {
+  pb::EpisodeReport r;
+  r.set_episode(episode);
+  r.set_reward(-1.5);
+  r.set_intrusions(2);
+  r.set_drift_deg(3);
+  return r;
+}
+
+TEST_F(LearnerLoopTest, PublishesWeightsEveryKUpdates) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  for (int k = 0; k < 7; ++k) ASSERT_TRUE(loop.Step(0ms));
+  ASSERT_EQ(weights.messages.size(), 2u);
+  EXPECT_EQ(weights.messages[0].version(), 3u);
+  EXPECT_EQ(weights.messages[1].version(), 6u);
+  // The blob is the learner's actor: it loads into an actor of the same networks.
+  const sim::EnvParams params = sim::ResolveEnvParams(config_.env());
+  const sim::Normalizer norm = sim::LoadNormalizer(config_.env(), params);
+  nets::Actor a(nets::Featurizer(pb::REL_FNN, params, norm).Spec(16));
+  EXPECT_NO_THROW(nets::ImportActorWeights(weights.messages[1].blob(), &a));
+}
+
+TEST_F(LearnerLoopTest, NoBatchNoUpdate) {
+  FakeBatchSource source([] { return std::nullopt; });
+  RecordingPublisher<pb::Weights> weights;
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  EXPECT_FALSE(loop.Step(0ms));
+  EXPECT_EQ(loop.updates(), 0);
+  EXPECT_EQ(source.calls, 1);
+}
+
+TEST_F(LearnerLoopTest, CheckpointsEveryNUpdatesUnlessTheCallerDoes) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  const std::string ckpt = RunDir() + "/" + kCheckpointFile;
+  {
+    LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+    for (int k = 0; k < 3; ++k) loop.Step(0ms);
+    EXPECT_FALSE(std::filesystem::exists(ckpt));
+    loop.Step(0ms);
+    ASSERT_TRUE(std::filesystem::exists(ckpt));
+    EXPECT_EQ(ReadCheckpointMeta(ckpt).counters.updates, 4);
+  }
+  std::filesystem::remove_all(RunDir());
+  LearnerOptions options;
+  options.periodic_checkpoints = false;
+  options.checkpoint_extras = [](CheckpointMeta* m) { m->counters.env_steps = 1234; };
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights, options);
+  for (int k = 0; k < 5; ++k) loop.Step(0ms);
+  EXPECT_FALSE(std::filesystem::exists(ckpt));
+  loop.Checkpoint();
+  const CheckpointMeta meta = ReadCheckpointMeta(ckpt);
+  EXPECT_EQ(meta.counters.updates, 5);
+  EXPECT_EQ(meta.counters.env_steps, 1234);
+}
+
+TEST_F(LearnerLoopTest, EpisodesAreLoggedUpToTheRunsLength) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  for (uint64_t e = 0; e < 5; ++e) loop.OnEpisode(Report(e));
+  EXPECT_TRUE(loop.done());
+  EXPECT_EQ(loop.episodes(), 3);
+  std::ifstream in(RunDir() + "/episodes.csv");
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("episode,actor,env,policy_version,updates,reward,", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+}
+
+TEST_F(LearnerLoopTest, RunnerStopsOnTheControlTopicWithACheckpoint) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  QueueSubscriber<pb::EpisodeReport> episodes;
+  QueueSubscriber<pb::RunControl> control;
+  RecordingPublisher<pb::LearnerStatus> status;
+  std::atomic<bool> stop{false};
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  LearnerRunner runner(config_, &loop, {&episodes, &control, &status}, &stop);
+  pb::RunControl m;
+  m.set_stop(true);
+  control.Push(m, "learner");
+  EXPECT_EQ(runner.Run(), LearnerRunner::Outcome::kToldToStop);
+  EXPECT_EQ(weights.messages.size(), 1u) << "the first weights go out before any update";
+  EXPECT_TRUE(std::filesystem::exists(RunDir() + "/" + kCheckpointFile));
+  ASSERT_FALSE(status.messages.empty());
+}
+
+TEST_F(LearnerLoopTest, RunnerTrainsUntilTheRunsEpisodesAreLogged) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  QueueSubscriber<pb::EpisodeReport> episodes;
+  QueueSubscriber<pb::RunControl> control;
+  RecordingPublisher<pb::LearnerStatus> status;
+  std::atomic<bool> stop{false};
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  LearnerRunner runner(config_, &loop, {&episodes, &control, &status}, &stop);
+  for (uint64_t e = 0; e < 3; ++e) episodes.Push(Report(e), "actor-0");
+  EXPECT_EQ(runner.Run(), LearnerRunner::Outcome::kDone);
+  EXPECT_EQ(loop.episodes(), 3);
+  EXPECT_EQ(loop.updates(), 1) << "one update, then the reports end the run";
+  EXPECT_EQ(status.messages.back().episodes(), 3);
+}
+
+}  // namespace
+}  // namespace skysep::learner
