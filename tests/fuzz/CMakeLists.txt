@@ -1,8 +1,11 @@
 # libFuzzer targets (SKYSEP_FUZZ=ON with clang; tests/fuzz/run.sh builds and runs them). Every
 # library of this build is compiled with coverage instrumentation and AddressSanitizer.
-add_library(skysep_fuzz_validate STATIC ${PROJECT_SOURCE_DIR}/cli/validate.cc)
+# The config checks without the components' LibTorch code (torch-free, so the fuzz build stays
+# small): each component's config rules, compiled here on their own.
+add_library(skysep_fuzz_validate STATIC ${PROJECT_SOURCE_DIR}/cli/validate.cc
+            ${PROJECT_SOURCE_DIR}/actor/actor_config.cc ${PROJECT_SOURCE_DIR}/learner/learner_config.cc)
 target_include_directories(skysep_fuzz_validate PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-target_link_libraries(skysep_fuzz_validate PUBLIC skysep::actor skysep::replay skysep::learner)
+target_link_libraries(skysep_fuzz_validate PUBLIC skysep::replay skysep::sim)
 
 add_library(skysep_fuzz_episode_log STATIC ${PROJECT_SOURCE_DIR}/learner/episode_log.cc)
 target_include_directories(skysep_fuzz_episode_log PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

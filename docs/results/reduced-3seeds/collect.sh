@@ -15,6 +15,15 @@ for r in "$src"/*-s[0-9]*; do
   cp "$r/episodes.csv" "$r/config.txtpb" "$d/"
   cp "$r/reference_policy.txt" "$d/" 2>/dev/null || true
 done
-if [ -d "$src/heldout" ]; then mkdir -p "$dst/runs/heldout"; cp "$src"/heldout/heldout.{md,json,csv} "$dst/runs/heldout/"; fi
+# The committed held-out table may merge evaluations of several sessions (runs/heldout/heldout.md
+# says which): one with fewer policies is not copied over it.
+policies() { [ -f "$1" ] && cut -d, -f1 "$1" | sort -u | grep -vc '^policy$' || echo 0; }
+if [ -d "$src/heldout" ]; then
+  if [ "$(policies "$src/heldout/heldout.csv")" -lt "$(policies "$dst/runs/heldout/heldout.csv")" ]; then
+    echo "not copied: $src/heldout has fewer policies than $dst/runs/heldout (merge by hand)"
+  else
+    mkdir -p "$dst/runs/heldout"; cp "$src"/heldout/heldout.{md,json,csv} "$dst/runs/heldout/"
+  fi
+fi
 build/skysep report "$dst/runs" --out "$dst" --log-level warn > /dev/null
 echo "collected into $dst"
