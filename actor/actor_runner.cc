@@ -39,7 +39,6 @@ void ActorRunner::ApplyWeights(std::chrono::milliseconds timeout) {
 void ActorRunner::ReadPermit(std::chrono::milliseconds timeout) {
   for (const auto& m : topics_.permit->Take(timeout)) {
     accepting_ = m.message.accepting();
-    permit_seen_ = true;
   }
 }
 

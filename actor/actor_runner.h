@@ -52,7 +52,6 @@ class ActorRunner {
   bool told_to_stop_ = false;
   ActorLoop loop_;
   bool accepting_ = false;
-  bool permit_seen_ = false;
   double held_back_s_ = 0;
 };
 

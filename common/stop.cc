@@ -29,9 +29,5 @@ bool Requested() { return g_requested.load(); }
 void Request() { g_requested = true; }
 int Signals() { return g_signals.load(); }
 const std::atomic<bool>* Flag() { return &g_requested; }
-void Reset() {
-  g_requested = false;
-  g_signals = 0;
-}
 
 }  // namespace skysep::stop

@@ -18,7 +18,5 @@ void Request();
 int Signals();
 // The flag itself, for code that takes a `const std::atomic<bool>*`.
 const std::atomic<bool>* Flag();
-// Forgets a request and the signal count (a command that runs several stoppable jobs, tests).
-void Reset();
 
 }  // namespace skysep::stop

@@ -38,7 +38,6 @@ class RequestingBatchSource : public BatchSource {
   // learner's outstanding requests, of the mode and size asked for (one answer per request);
   // a batch nobody asked for is dropped and counted.
   std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) override;
-  int64_t unsolicited() const { return unsolicited_; }
 
  private:
   pb::LearnerConfig config_;

@@ -10,27 +10,19 @@
 #include <string>
 #include <vector>
 
-#include "common/error.h"
 #include "common/transport.h"
 #include "learner/batch_source.h"
 
 namespace skysep::testing {
 
-// Keeps every message it is given. `refuse` publishes make it throw as a full bus does.
+// Keeps every message it is given.
 template <class M>
 class RecordingPublisher : public Publisher<M> {
  public:
-  void Publish(const M& m) override {
-    if (refuse > 0) {
-      --refuse;
-      throw Error(ErrorCode::kUnavailable, "RecordingPublisher: refused");
-    }
-    messages.push_back(m);
-  }
+  void Publish(const M& m) override { messages.push_back(m); }
   bool WaitForReaders(int, std::chrono::milliseconds) override { return on_wait ? on_wait() : true; }
 
   std::vector<M> messages;
-  int refuse = 0;
   std::function<bool()> on_wait;  // what WaitForReaders answers (default: matched)
 };
 
@@ -56,7 +48,6 @@ class QueueSubscriber : public Subscriber<M> {
   }
   ReceiveStats stats() const override { return stats_; }
   std::map<std::string, SenderStats, std::less<>> senders() const override { return senders_; }
-  size_t pending() const { return queue_.size(); }
 
   ReceiveStats stats_;
   std::map<std::string, SenderStats, std::less<>> senders_;
