@@ -181,7 +181,7 @@ void InprocTrainer::Round() {
   const int64_t due = env_steps_ / update_every - before / update_every;
   for (int64_t k = 0; k < due; ++k) {
     if (p.service->Transitions() < config_.replay().min_size_transitions()) break;
-    if (!p.loop->Step(0ms)) {
+    if (p.loop->Step(0ms) != learner::LearnerLoop::StepResult::kUpdated) {
       throw Error(ErrorCode::kInternal, "in-process trainer: the replay answered no batch");
     }
   }

@@ -26,11 +26,15 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
     bool resume = false;
     bool accept_older_table = false;
     int actors = 1;
+    int learners = 0;
   };
   auto f = std::make_shared<Flags>();
   CLI::Option* actors = cmd->add_option("--actors", f->actors, "Actor processes (DDS transport)")
                             ->check(CLI::Range(1, 64))
                             ->capture_default_str();
+  cmd->add_option("--learners", f->learners,
+                  "Data-parallel learner processes (= --set learner.num_learners=K; DDS transport)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--transport", f->transport, "inproc or dds (= --set transport.kind=...)")
       ->check(CLI::IsMember({"inproc", "dds"}, CLI::ignore_case));
   cmd->add_option("--episodes", f->episodes, "Episodes to train (= --set run.episodes=N)")
@@ -51,6 +55,7 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       if (f->episodes > 0) extra.push_back("run.episodes=" + std::to_string(f->episodes));
       if (!f->run_id.empty()) extra.push_back("run.run_id=" + f->run_id);
       if (!f->architecture.empty()) extra.push_back("learner.architecture=" + f->architecture);
+      if (f->learners > 0) extra.push_back("learner.num_learners=" + std::to_string(f->learners));
       const pb::Config config = Prepare(*common, extra, /*uses_torch=*/true);
       const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
       if (!f->resume && std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile)) {
@@ -65,6 +70,12 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
         throw Error(ErrorCode::kInvalidArgument,
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "
                                 "run is in process: transport.kind = inproc)", f->actors));
+      }
+      if (config.learner().num_learners() > 1) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("learner.num_learners = {}: data-parallel learners are processes; "
+                                "use --transport dds (this run is in process: transport.kind = "
+                                "inproc)", config.learner().num_learners()));
       }
       InprocTrainer trainer(config, run_dir, f->resume);
       stop::InstallHandlers();

@@ -28,7 +28,8 @@ struct RunView {
   std::deque<pb::EpisodeReport> recent;  // last 100 episodes
   int64_t episodes = 0;
   pb::ReplayStatus replay;
-  pb::LearnerStatus learner;
+  pb::LearnerStatus learner;                 // rank 0's (the only one of a single learner)
+  std::map<int, pb::LearnerStatus> ranks;    // data-parallel learners' ranks 1..
   bool has_replay = false, has_learner = false;
 };
 
@@ -118,6 +119,10 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
           runs[s.run_id].has_replay = true;
         }
         for (auto& s : learner.Take(0ms)) {
+          if (s.message.rank() > 0) {
+            runs[s.run_id].ranks[s.message.rank()] = s.message;
+            continue;
+          }
           runs[s.run_id].learner = s.message;
           runs[s.run_id].has_learner = true;
         }
@@ -143,6 +148,18 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
               t, run, v.actors.size(), v.episodes, v.recent.size(), r, in, d, rs.transitions(),
               rs.inserts_per_s(), rs.samples_per_s(), rs.insert_wait_s(), ls.updates(),
               ls.updates_per_s(), ls.alpha(), ls.policy_lag(), 100 * ls.wait_fraction());
+          if (ls.num_learners() > 1 || !v.ranks.empty()) {
+            std::cout << fmt::format("           learner rank 0: in collectives {:.0f}% ({:.2f} MB/update)\n",
+                                     100 * ls.collective_fraction(),
+                                     ls.collective_bytes_per_update() / 1e6);
+            for (const auto& [rank, st] : v.ranks) {
+              std::cout << fmt::format(
+                  "           learner rank {}: {} updates, {:.1f}/s, in collectives {:.0f}% ({:.2f} "
+                  "MB/update), waiting for batches {:.0f}%\n",
+                  rank, st.updates(), st.updates_per_s(), 100 * st.collective_fraction(),
+                  st.collective_bytes_per_update() / 1e6, 100 * st.wait_fraction());
+            }
+          }
           if (csv) {
             csv << fmt::format("{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},"
                                "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n",

@@ -2,6 +2,7 @@
 // loop to DDS. The only place that does (with the monitor and the supervisor's children).
 #include <chrono>
 #include <filesystem>
+#include <regex>
 #include <thread>
 
 #include <fmt/format.h>
@@ -21,6 +22,7 @@
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
 #include "learner/checkpoint.h"
+#include "learner/gloo_group.h"
 #include "learner/learner_loop.h"
 #include "learner/learner_runner.h"
 #include "proto/status.pb.h"
@@ -157,8 +159,52 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   return 0;
 }
 
-int RunLearner(const pb::Config& c, bool resume) {
+// Where the learner group's Gloo connections go: loopback, or the interface (name or address)
+// that the user's DDS file names for this machine.
+void BindGlooLikeDds(const pb::Config& c, learner::GlooOptions* o) {
+  const std::string& file = c.transport().dds_config_file();
+  if (file.empty()) {
+    o->bind_interface = "lo";
+    return;
+  }
+  const std::string xml = ReadFile(file);
+  std::smatch m;
+  if (std::regex_search(xml, m, std::regex(R"re(<NetworkInterface\b[^>]*\baddress\s*=\s*"([^"]+)")re")) ||
+      std::regex_search(xml, m, std::regex(R"re(<NetworkInterfaceAddress>\s*([^<\s]+)\s*<)re"))) {
+    o->bind_address = m[1];
+  } else if (std::regex_search(xml, m, std::regex(R"re(<NetworkInterface\b[^>]*\bname\s*=\s*"([^"]+)")re"))) {
+    o->bind_interface = m[1];
+  } else {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("transport.dds_config_file '{}' names no <NetworkInterface address=...> "
+                            "or name=...: data-parallel learners bind their Gloo connections to "
+                            "the interface DDS uses, so the file must name one", file));
+  }
+}
+
+std::unique_ptr<learner::GlooGroup> JoinLearnerGroup(const pb::Config& c, int rank) {
+  const auto& l = c.learner();
+  learner::GlooOptions o;
+  o.rank = rank;
+  o.size = l.num_learners();
+  o.rendezvous_host = l.rendezvous_host();
+  o.port = l.rendezvous_port() > 0
+               ? l.rendezvous_port()
+               : learner::DerivedRendezvousPort(c.transport().domain_id(), c.run().run_id());
+  o.timeout = std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
+  BindGlooLikeDds(c, &o);
+  return std::make_unique<learner::GlooGroup>(o);
+}
+
+int RunLearner(const pb::Config& c, bool resume, int rank) {
   auto logger = log::Get("learner");
+  if (rank >= c.learner().num_learners()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("--rank = {}: must be < learner.num_learners = {}", rank,
+                            c.learner().num_learners()));
+  }
+  std::unique_ptr<learner::GlooGroup> group;
+  if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, rank);
   auto p = JoinRun(c, "learner");
   const std::string run = c.run().run_id();
   dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
@@ -173,10 +219,20 @@ int RunLearner(const pb::Config& c, bool resume) {
   dds::DdsSubscriber<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run,
                                                dds::TopicLimits{1, p->max_sample_bytes()},
                                                Check(&wire::CheckSampledBatch, c));
-  learner::RequestingBatchSource source(c, &requests, &batches);
-  learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights);
-  learner::LearnerRunner runner(c, &loop, {&episodes, stop_reader.get(), &status}, stop::Flag());
+  learner::RequestOptions ro;
+  ro.rank = rank;
+  ro.batch_size = learner::BatchShare(c.learner().batch_size(), c.learner().num_learners(), rank);
+  learner::RequestingBatchSource source(c, &requests, &batches, ro);
+  learner::LearnerOptions lo;
+  lo.collective = group.get();
+  learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights, lo);
+  learner::LearnerRunner runner(c, &loop, {rank == 0 ? &episodes : nullptr, stop_reader.get(), &status},
+                                stop::Flag());
   const auto outcome = runner.Run();
+  if (rank != 0) {
+    logger->info("learner rank {}: {} updates", rank, loop.updates());
+    return outcome != learner::LearnerRunner::Outcome::kDone ? 130 : 0;
+  }
   pb::RunControl stop;
   stop.set_stop(true);
   control.Publish(stop);
@@ -216,6 +272,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
 
 struct ProcessFlags {
   uint32_t actor_id = 0;
+  int rank = 0;
   bool resume = false;
   bool accept_older_table = false;
 };
@@ -245,11 +302,15 @@ void AddRuntimeCommands(CLI::App* app, CommandContext* ctx) {
     auto common = AddCommonOptions(cmd);
     auto f = std::make_shared<ProcessFlags>();
     cmd->add_flag("--resume", f->resume, "Continue from the run's checkpoint");
+    cmd->add_option("--rank", f->rank,
+                    "This process's rank among learner.num_learners data-parallel learners "
+                    "(rank 0 reads and writes the run directory)")
+        ->check(CLI::Range(0, 63));
     cmd->callback([ctx, common, f] {
       ctx->action = [common, f] {
         const pb::Config c = Prepare(*common, {}, true);
         stop::InstallHandlers();
-        return RunLearner(c, f->resume);
+        return RunLearner(c, f->resume, f->rank);
       };
     });
   }

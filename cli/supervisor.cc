@@ -94,10 +94,22 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   std::vector<std::string> replay_args = {"replay"};
   if (resume && accept_older_table) replay_args.push_back("--accept-older-table");
   others.push_back({"replay", Spawn(args(replay_args, resume))});
-  const pid_t learner_pid = Spawn(args({"learner"}, resume));
+  // Learner rank 0 is "the learner"; ranks 1.. are supervised with the others (their failure
+  // ends the run: rank 0 checkpoints and exits when the group breaks).
+  const int learners = config.learner().num_learners();
+  const auto learner_args = [&](int rank) {
+    std::vector<std::string> a = {"learner"};
+    if (learners > 1) a.insert(a.end(), {"--rank", std::to_string(rank)});
+    return args(a, resume);
+  };
+  const pid_t learner_pid = Spawn(learner_args(0));
   bool learner_running = true;
+  for (int r = 1; r < learners; ++r) {
+    others.push_back({"learner rank " + std::to_string(r), Spawn(learner_args(r))});
+  }
   for (int i = 0; i < actors; ++i) others.push_back({"actor-" + std::to_string(i), Spawn(actor_args(i))});
-  logger->info("started replay, learner and {} actor(s) on DDS domain {} (run '{}')", actors,
+  logger->info("started replay, {} and {} actor(s) on DDS domain {} (run '{}')",
+               learners > 1 ? fmt::format("{} learner ranks", learners) : "learner", actors,
                config.transport().domain_id(), config.run().run_id());
 
   // Until the learner ends: an actor that dies is replaced by a new one (new id, so ledgers stay
@@ -132,7 +144,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       c.status = st;
       // Exit status 0 only follows a stop (the learner's or a signal).
       if (stop::Requested() || !failure.empty() || (WIFEXITED(st) && WEXITSTATUS(st) == 0)) continue;
-      const bool is_actor = c.name != "replay";
+      const bool is_actor = c.name.rfind("actor-", 0) == 0;
       if (is_actor && restarts < kMaxActorRestarts) {
         ++restarts;
         const std::string name = "actor-" + std::to_string(next_actor_id);
@@ -143,6 +155,13 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       }
       failure = fmt::format("{} exited before the run ended ({}){}", c.name, DescribeExit(st),
                             is_actor ? fmt::format(" after {} actor restarts", restarts) : "");
+      if (c.name != "replay" && !is_actor) {
+        // A learner rank: rank 0 notices at its next collective, checkpoints and exits.
+        logger->error("run '{}': {}; the learner group stops (rank 0 writes a checkpoint)",
+                      config.run().run_id(), failure);
+        kill(learner_pid, SIGTERM);
+        continue;
+      }
       logger->error("run '{}': {}; stopping the learner (it writes a checkpoint)",
                     config.run().run_id(), failure);
       kill(learner_pid, SIGTERM);

@@ -86,6 +86,7 @@ RunLimits RunLimitsFor(const pb::Config& c) {
   l.record.max_abs_reward = 1e-3 + 1.001 * (std::abs(p.drift_weight) * M_PI +
                                             std::abs(p.intrusion_weight) * (p.num_aircraft - 1));
   l.max_batch_size = c.learner().batch_size();
+  l.num_learners = c.learner().num_learners();
   l.num_envs = c.actor().num_envs();
   return l;
 }
@@ -129,6 +130,10 @@ std::string CheckBatchRequest(const pb::BatchRequest& m, std::string_view sender
   if (m.batch_size() < 1 || m.batch_size() > l.max_batch_size) {
     return fmt::format("batch_size = {}: must be in [1, {}] (learner.batch_size)", m.batch_size(),
                        l.max_batch_size);
+  }
+  if (m.stream() >= static_cast<uint32_t>(l.num_learners)) {
+    return fmt::format("stream = {}: must be < {} (learner.num_learners)", m.stream(),
+                       l.num_learners);
   }
   return "";
 }
@@ -243,9 +248,16 @@ std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view send
                                        {"alpha", m.alpha()},
                                        {"entropy", m.entropy()},
                                        {"policy_lag", m.policy_lag()},
-                                       {"wait_fraction", m.wait_fraction()}});
+                                       {"wait_fraction", m.wait_fraction()},
+                                       {"collective_fraction", m.collective_fraction()},
+                                       {"collective_bytes_per_update", m.collective_bytes_per_update()}});
       !why.empty()) {
     return why;
+  }
+  if (m.num_learners() < 0 || m.num_learners() > 64 || m.rank() < 0 ||
+      m.rank() >= std::max(1, m.num_learners())) {
+    return fmt::format("rank = {}, num_learners = {}: need 0 <= rank < num_learners <= 64",
+                       m.rank(), m.num_learners());
   }
   return RequireNonNegative({{"updates", m.updates()}, {"episodes", m.episodes()}});
 }

@@ -41,6 +41,7 @@ std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& limits)
 struct RunLimits {
   RecordLimits record;
   int32_t max_batch_size = 2048;  // learner.batch_size: the most a request may ask for
+  int32_t num_learners = 1;       // learner.num_learners: requests name a stream below it
   int32_t num_envs = 1;           // actor.num_envs
 };
 RunLimits RunLimitsFor(const pb::Config& config);

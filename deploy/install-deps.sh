@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config
   libtorch-dev libopenblas0-openmp
+  libgloo-dev          # c10d's Gloo headers: data-parallel learners
   cyclonedds-dev cyclonedds-tools
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libeigen3-dev libcli11-dev

@@ -2,6 +2,15 @@
 # transport seam (learner_runner.h).
 skysep_library(NAME learner
   SRCS learner_config.cc sac.cc batch.cc checkpoint.cc batch_source.cc learner_loop.cc
-       learner_runner.cc episode_log.cc speed.cc
+       learner_runner.cc episode_log.cc speed.cc gloo_group.cc
   DEPS skysep::common skysep::nets skysep::wire skysep::render)
+# c10d's Gloo process group: Debian's LibTorch is built with it; its headers need Gloo's
+# (libgloo-dev) and USE_C10D_GLOO.
+find_path(SKYSEP_GLOO_INCLUDE gloo/config.h)
+if(NOT SKYSEP_GLOO_INCLUDE)
+  message(FATAL_ERROR "Gloo's headers not found: install the Debian package 'libgloo-dev' "
+                      "(deploy/install-deps.sh installs everything).")
+endif()
+set_source_files_properties(gloo_group.cc PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO
+                            SKIP_PRECOMPILE_HEADERS ON)
 target_precompile_headers(skysep_learner REUSE_FROM skysep_nets)

@@ -8,6 +8,14 @@ namespace skysep::learner {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+int BatchShare(int batch_size, int ranks, int rank) {
+  return batch_size / ranks + (rank < batch_size % ranks ? 1 : 0);
+}
+
+namespace {
+constexpr int kRankIdShift = 48;
+}  // namespace
+
 RequestingBatchSource::RequestingBatchSource(const pb::Config& config,
                                              Publisher<pb::BatchRequest>* requests,
                                              Subscriber<pb::SampledBatch>* batches,
@@ -17,7 +25,10 @@ RequestingBatchSource::RequestingBatchSource(const pb::Config& config,
                          config.transport().domain_id())),
       requests_(requests),
       batches_(batches),
-      options_(options) {}
+      options_(options),
+      batch_size_(options.batch_size > 0 ? options.batch_size : config.learner().batch_size()),
+      first_id_(static_cast<uint64_t>(options.rank) << kRankIdShift),
+      next_id_(first_id_) {}
 
 std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::milliseconds timeout) {
   auto logger = log::Get("learner");
@@ -38,7 +49,8 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
     pb::BatchRequest r;
     r.set_request_id(++next_id_);
     r.set_batch_mode(config_.batch_mode());
-    r.set_batch_size(config_.batch_size());
+    r.set_batch_size(batch_size_);
+    r.set_stream(static_cast<uint32_t>(options_.rank));
     outstanding_.insert(r.request_id());
     requests_->Publish(r);
     logger->debug("requested batch {}", r.request_id());
@@ -49,10 +61,13 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
                                         deadline - Clock::now()));
     for (auto& b : batches_->Take(left)) {
       const pb::SampledBatch& m = b.message;
-      const bool asked = m.request_id() >= 1 && m.request_id() <= next_id_ &&
+      if (config_.num_learners() > 1 && (m.request_id() >> kRankIdShift) != static_cast<uint64_t>(options_.rank) &&
+          (m.request_id() >> kRankIdShift) < static_cast<uint64_t>(config_.num_learners())) {
+        continue;  // another rank's answer on the shared topic
+      }
+      const bool asked = m.request_id() > first_id_ && m.request_id() <= next_id_ &&
                          answered_.insert(m.request_id()).second;
-      if (!asked || m.batch_mode() != config_.batch_mode() ||
-          m.states_size() != config_.batch_size()) {
+      if (!asked || m.batch_mode() != config_.batch_mode() || m.states_size() != batch_size_) {
         if (unsolicited_++ == 0) {
           logger->warn("dropped a batch from '{}' that answers no request of this learner "
                        "(request {}, {} transitions, mode {}); further ones are only counted",

@@ -28,7 +28,16 @@ struct RequestOptions {
   // Requests are volatile: when no answer came for this long (a request or a batch lost to a
   // restart), they are sent again; zero never does (in-memory transport: nothing is lost).
   std::chrono::milliseconds resend_after{5000};
+  // Data-parallel learners: this rank's share of learner.batch_size (0 = all of it) and its
+  // rank, which sets its request ids (rank << 48 onwards, so ranks sharing the batch topic
+  // skip each other's answers) and the replay's sampling stream.
+  int batch_size = 0;
+  int rank = 0;
 };
+
+// Rank `rank`'s share of `batch_size` among `ranks`: batch_size / ranks, and one more for the
+// first batch_size % ranks ranks.
+int BatchShare(int batch_size, int ranks, int rank);
 
 class RequestingBatchSource : public BatchSource {
  public:
@@ -48,7 +57,8 @@ class RequestingBatchSource : public BatchSource {
   std::set<uint64_t> outstanding_;
   std::set<uint64_t> answered_;
   int64_t unsolicited_ = 0;
-  uint64_t next_id_ = 0;
+  int batch_size_;
+  uint64_t first_id_, next_id_;
   std::chrono::steady_clock::time_point last_answer_ = std::chrono::steady_clock::now();
   const std::chrono::steady_clock::time_point created_ = std::chrono::steady_clock::now();
   bool warned_unmatched_ = false;

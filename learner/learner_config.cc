@@ -22,6 +22,19 @@ void ValidateLearnerConfig(const pb::LearnerConfig& c, ConfigErrors* errors) {
                   c.checkpoint_every_updates(), "must be >= 1");
   errors->Require(c.hidden() >= 1 && c.hidden() <= 8192, "learner.hidden", c.hidden(),
                   "must be in [1, 8192]");
+  errors->Require(c.num_learners() >= 1 && c.num_learners() <= 64, "learner.num_learners",
+                  c.num_learners(), "must be in [1, 64]");
+  errors->Require(c.num_learners() <= c.batch_size(), "learner.num_learners", c.num_learners(),
+                  "must be <= learner.batch_size (every rank samples at least one)");
+  errors->Require(!c.rendezvous_host().empty(), "learner.rendezvous_host", c.rendezvous_host(),
+                  "must name rank 0's address");
+  errors->Require(c.rendezvous_port() >= 0 && c.rendezvous_port() <= 65535,
+                  "learner.rendezvous_port", c.rendezvous_port(), "must be in [0, 65535]");
+  errors->Require(c.collective_timeout_s() >= 1 && c.collective_timeout_s() <= 86400,
+                  "learner.collective_timeout_s", c.collective_timeout_s(),
+                  "must be in [1, 86400]");
+  errors->Require(c.checksum_every_updates() >= 1, "learner.checksum_every_updates",
+                  c.checksum_every_updates(), "must be >= 1");
 }
 
 }  // namespace skysep::learner

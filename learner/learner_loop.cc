@@ -1,11 +1,13 @@
 #include "learner/learner_loop.h"
 
+#include <cstring>
 #include <filesystem>
 
 #include <fmt/format.h>
 
 #include "common/config.h"
 #include "common/error.h"
+#include "common/log.h"
 #include "common/nets/weights.h"
 #include "common/sim/render.h"
 #include "learner/batch.h"
@@ -32,6 +34,17 @@ void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::stri
   }
 }
 
+// Rank 0's `bytes` on every rank: the size, then the bytes, each a broadcast.
+std::string ShareBytes(Collective* c, const std::string& bytes) {
+  auto size = torch::tensor({static_cast<int64_t>(bytes.size())}, torch::kInt64);
+  c->Broadcast(size);
+  auto buf = torch::empty({size.item<int64_t>()}, torch::kUInt8);
+  if (c->rank() == 0) std::memcpy(buf.data_ptr(), bytes.data(), bytes.size());
+  c->Broadcast(buf);
+  return std::string(reinterpret_cast<const char*>(buf.data_ptr<uint8_t>()),
+                     static_cast<size_t>(buf.numel()));
+}
+
 }  // namespace
 
 LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
@@ -41,11 +54,20 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
       run_dir_(run_dir),
       source_(source),
       weights_(weights),
-      options_(std::move(options)) {
+      options_(std::move(options)),
+      collective_(options_.collective) {
   params_ = sim::ResolveEnvParams(config.env());
+  const bool lead = rank() == 0;
   const std::string ckpt = run_dir + "/" + kCheckpointFile;
   CheckpointMeta meta;
-  if (resume) {
+  if (!lead) {
+    // Everything else comes from rank 0, which alone reads the run directory.
+    pb::NormStats stats;
+    if (!stats.ParseFromString(ShareBytes(collective_, ""))) {
+      throw Error(ErrorCode::kCorrupt, "the normalisation sent by learner rank 0 does not parse");
+    }
+    normalizer_ = std::make_unique<sim::Normalizer>(stats, params_, "learner rank 0");
+  } else if (resume) {
     meta = ReadCheckpointMeta(ckpt);
     CheckSameNetworks(config, meta.config, ckpt);
     normalizer_ = std::make_unique<sim::Normalizer>(meta.normstats, params_, ckpt);
@@ -56,6 +78,14 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
                                                    *normalizer_);
   torch::manual_seed(config.run().seed());
   sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden()));
+  sac_->set_collective(collective_);
+  if (!lead) {
+    sac_->LoadFromString(ShareBytes(collective_, ""));
+    last_checkpoint_ = sac_->updates();
+    // Its own policy noise: the ranks' shards are different rows, their draws must differ too.
+    torch::manual_seed(config.run().seed() ^ (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(rank())));
+    return;
+  }
   std::filesystem::create_directories(run_dir);
   const std::string csv = run_dir + "/episodes.csv";
   if (resume) {
@@ -72,20 +102,70 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   if (!csv_) throw Error(ErrorCode::kIo, "cannot write '" + csv + "'");
   SaveConfig(config, run_dir + "/config.txtpb");
   last_checkpoint_ = sac_->updates();
+  if (collective_ != nullptr) {
+    ShareBytes(collective_, normalizer_->stats().SerializeAsString());
+    ShareBytes(collective_, sac_->SaveToString());
+    log::Get("learner")->info("learner rank 0: sent {} other rank(s) the networks at update {}",
+                              collective_->size() - 1, sac_->updates());
+  }
 }
 
 void LearnerLoop::PublishWeights() {
+  if (rank() != 0) return;
   pb::Weights w;
   w.set_version(static_cast<uint64_t>(sac_->updates()));
   w.set_blob(nets::ExportActorWeights(sac_->actor()));
   weights_->Publish(w);
 }
 
-bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto wire = source_->Next(timeout);
-  wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!wire) return false;
+bool LearnerLoop::Vote(StopVote vote) {
+  auto t = torch::zeros({collective_->size()}, torch::kInt64);
+  t[collective_->rank()] = static_cast<int64_t>(vote);
+  collective_->AllReduceSum(t);
+  votes_.clear();
+  bool stop = false;
+  for (int r = 0; r < collective_->size(); ++r) {
+    votes_.push_back(static_cast<StopVote>(t[r].item<int64_t>()));
+    stop = stop || votes_.back() != StopVote::kNone;
+  }
+  return stop;
+}
+
+void LearnerLoop::CompareChecksums() {
+  const auto names = Sac::NetworkNames();
+  const auto mine = sac_->Checksums();
+  const int64_t n = static_cast<int64_t>(mine.size());
+  auto t = torch::zeros({collective_->size(), n}, torch::kInt64);
+  for (int64_t k = 0; k < n; ++k) t[collective_->rank()][k] = mine[static_cast<size_t>(k)];
+  collective_->AllReduceSum(t);
+  for (int64_t k = 0; k < n; ++k) {
+    for (int r = 1; r < collective_->size(); ++r) {
+      if (t[r][k].item<int64_t>() != t[0][k].item<int64_t>()) {
+        throw Error(ErrorCode::kInternal,
+                    fmt::format("learner ranks disagree after update {}: rank {}'s {} differs from "
+                                "rank 0's (the ranks must run the same skysep build, config and "
+                                "learner.precision); the last checkpoint in {} holds update {}",
+                                sac_->updates(), r, names[static_cast<size_t>(k)], run_dir_,
+                                last_checkpoint_));
+      }
+    }
+  }
+}
+
+LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, StopVote vote) {
+  std::optional<pb::SampledBatch> wire;
+  if (vote == StopVote::kNone) {
+    const auto t0 = std::chrono::steady_clock::now();
+    wire = source_->Next(timeout);
+    wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!wire) return StepResult::kWaiting;
+  }
+  if (collective_ != nullptr) {
+    if (Vote(vote)) return StepResult::kStop;
+  } else if (vote != StopVote::kNone) {
+    votes_ = {vote};
+    return StepResult::kStop;
+  }
   const TrainingBatch b = BatchFromWire(*wire, *featurizer_);
   try {
     last_ = sac_->Update(b.batch);
@@ -99,12 +179,15 @@ bool LearnerLoop::Step(std::chrono::milliseconds timeout) {
   }
   lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
   ++lag_count_;
+  if (collective_ != nullptr && sac_->updates() % config_.learner().checksum_every_updates() == 0) {
+    CompareChecksums();
+  }
   if (sac_->updates() % config_.learner().publish_every_updates() == 0) PublishWeights();
   if (options_.periodic_checkpoints &&
       sac_->updates() - last_checkpoint_ >= config_.learner().checkpoint_every_updates()) {
     Checkpoint();
   }
-  return true;
+  return StepResult::kUpdated;
 }
 
 void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
@@ -119,6 +202,7 @@ void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
 }
 
 void LearnerLoop::Checkpoint() {
+  if (rank() != 0) return;
   CheckpointMeta meta;
   meta.config = config_;
   meta.normstats = normalizer_->stats();
@@ -149,6 +233,18 @@ pb::LearnerStatus LearnerLoop::Status() {
   s.set_policy_lag(lag_count_ > 0 ? lag_sum_ / static_cast<double>(lag_count_) : 0);
   s.set_wait_fraction(std::min(1.0, wait_s_ / dt));
   s.set_episodes(episodes_);
+  if (collective_ != nullptr) {
+    const Collective::Stats c = collective_->stats();
+    const int64_t du = sac_->updates() - status_updates_;
+    s.set_rank(collective_->rank());
+    s.set_num_learners(collective_->size());
+    s.set_collective_fraction(std::min(1.0, (c.seconds - status_collective_.seconds) / dt));
+    s.set_collective_bytes_per_update(
+        du > 0 ? static_cast<double>(c.bytes - status_collective_.bytes) / static_cast<double>(du) : 0);
+    status_collective_ = c;
+  } else {
+    s.set_num_learners(1);
+  }
   status_time_ = now;
   status_updates_ = sac_->updates();
   wait_s_ = 0;

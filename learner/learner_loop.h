@@ -29,7 +29,14 @@ namespace skysep::learner {
 struct LearnerOptions {
   bool periodic_checkpoints = true;  // every learner.checkpoint_every_updates, within Step
   std::function<void(CheckpointMeta*)> checkpoint_extras;  // fills what else the meta holds
+  // Data-parallel learners (learner.num_learners > 1); not owned. Rank 0 alone reads the
+  // checkpoint, publishes weights, writes checkpoints and the episode log; it sends every
+  // other rank its networks, optimiser states and normalisation at start.
+  Collective* collective = nullptr;
 };
+
+// Why a rank wants the learner group to stop (its vote in Step).
+enum class StopVote : int64_t { kNone = 0, kDone = 1, kStopRequested = 2, kToldToStop = 3 };
 
 class LearnerLoop {
  public:
@@ -42,8 +49,17 @@ class LearnerLoop {
 
   // Publishes the current actor weights (version = updates).
   void PublishWeights();
-  // Waits up to `timeout` for a batch and, when one comes, updates once. True when it updated.
-  bool Step(std::chrono::milliseconds timeout);
+  enum class StepResult { kWaiting, kUpdated, kStop };
+  // Waits up to `timeout` for a batch and, when one comes, updates once (kUpdated); kWaiting
+  // when none came. With a collective the ranks first vote, each once it has a batch or with
+  // `vote` at once: any vote to stop stops them all at the same update (kStop, votes()).
+  // Every learner.checksum_every_updates updates they compare their networks and throw
+  // Error(kInternal) naming the first that differs.
+  StepResult Step(std::chrono::milliseconds timeout, StopVote vote = StopVote::kNone);
+  // Each rank's vote at the last kStop.
+  const std::vector<StopVote>& votes() const { return votes_; }
+  int rank() const { return collective_ ? collective_->rank() : 0; }
+  Collective* collective() const { return collective_; }
   // Logs an actor's finished episode; once run.episodes are logged, further reports are not.
   void OnEpisode(const pb::EpisodeReport& report);
   // run.episodes episodes reported.
@@ -78,6 +94,13 @@ class LearnerLoop {
   std::chrono::steady_clock::time_point status_time_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   int64_t status_updates_ = 0;
+  Collective* collective_ = nullptr;
+  std::vector<StopVote> votes_;
+  Collective::Stats status_collective_;
+
+  bool Vote(StopVote vote);
+  void CompareChecksums();
+  void ShareState(pb::NormStats* normstats);
 };
 
 }  // namespace skysep::learner

@@ -3,7 +3,9 @@
 #include <algorithm>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include "common/error.h"
 #include "common/log.h"
 
 namespace skysep::learner {
@@ -43,6 +45,17 @@ void LearnerRunner::Report(bool final) {
   }
   if (!final && now - last_log_ < 5s) return;
   last_log_ = now;
+  const double since = std::max(1e-9, std::chrono::duration<double>(now - started_).count());
+  if (loop_->rank() != 0) {
+    log::Get("learner")->info(
+        "{}rank {}: {} updates, {:.1f}/s | in collectives {:.0f}% ({:.2f} MB/update) | waiting "
+        "for batches {:.0f}%",
+        final ? "done: " : "", loop_->rank(), loop_->updates(),
+        static_cast<double>(loop_->updates() - updates_at_start_) / since,
+        100 * status_.collective_fraction(), status_.collective_bytes_per_update() / 1e6,
+        100 * status_.wait_fraction());
+    return;
+  }
   const auto& h = loop_->history();
   const size_t w = std::min<size_t>(100, h.size());
   double r = 0, in = 0, d = 0;
@@ -69,30 +82,56 @@ void LearnerRunner::Report(bool final) {
 LearnerRunner::Outcome LearnerRunner::Run() {
   auto logger = log::Get("learner");
   loop_->PublishWeights();
-  logger->info("learner up: {} episodes to train, weights every {} updates",
-               config_.run().episodes(), config_.learner().publish_every_updates());
-  Outcome outcome = Outcome::kDone;
-  while (!loop_->done()) {
-    if (stop_->load()) {
-      outcome = Outcome::kStopped;
-      break;
-    }
-    bool told = false;
-    for (const auto& m : topics_.control->Take(0ms)) {
-      if (m.message.stop()) {
-        logger->warn("a stop message from '{}' on the control topic: stopping with a checkpoint",
-                     m.sender);
-        told = true;
-      }
-    }
-    if (told) {
-      outcome = Outcome::kToldToStop;
-      break;
-    }
-    loop_->Step(200ms);
-    TakeEpisodes(0ms);
-    Report();
+  if (loop_->rank() == 0) {
+    logger->info("learner up: {} episodes to train, weights every {} updates",
+                 config_.run().episodes(), config_.learner().publish_every_updates());
   }
+  try {
+    while (true) {
+      StopVote vote = StopVote::kNone;
+      if (loop_->rank() == 0 && loop_->done()) vote = StopVote::kDone;
+      if (stop_->load()) vote = StopVote::kStopRequested;
+      for (const auto& m : topics_.control->Take(0ms)) {
+        if (m.message.stop()) {
+          logger->warn("a stop message from '{}' on the control topic: stopping with a checkpoint",
+                       m.sender);
+          vote = StopVote::kToldToStop;
+        }
+      }
+      if (loop_->Step(200ms, vote) == LearnerLoop::StepResult::kStop) break;
+      if (topics_.episodes != nullptr) TakeEpisodes(0ms);
+      Report();
+    }
+  } catch (const Error& e) {
+    Collective* group = loop_->collective();
+    if (e.code() != ErrorCode::kUnavailable || group == nullptr) throw;
+    const std::vector<int> lost = group->LostRanks(3s);
+    std::string what = fmt::format("the learner group lost {} ({})",
+                                   lost.empty() ? std::string("a rank")
+                                                : fmt::format("rank {}", fmt::join(lost, ", rank ")),
+                                   e.what());
+    if (loop_->rank() == 0) {
+      loop_->Checkpoint();
+      what += fmt::format("; checkpoint written at update {} in {} (--resume continues, with any "
+                          "learner.num_learners)",
+                          loop_->updates(), config_.run().out_dir() + "/" + config_.run().run_id());
+    }
+    throw Error(ErrorCode::kUnavailable, what);
+  }
+  Outcome outcome = Outcome::kStopped;
+  const auto& votes = loop_->votes();
+  std::vector<std::string> why;
+  for (size_t r = 0; r < votes.size(); ++r) {
+    if (votes[r] == StopVote::kDone) outcome = Outcome::kDone;
+    if (votes[r] == StopVote::kToldToStop && outcome != Outcome::kDone) outcome = Outcome::kToldToStop;
+    if (votes.size() > 1 && votes[r] != StopVote::kNone) {
+      why.push_back(fmt::format("rank {} {}", r,
+                                votes[r] == StopVote::kDone          ? "logged the run's episodes"
+                                : votes[r] == StopVote::kToldToStop ? "was told to stop"
+                                                                    : "was asked to stop"));
+    }
+  }
+  if (!why.empty()) logger->info("the learner group stops: {}", fmt::join(why, "; "));
   loop_->Checkpoint();
   Report(/*final=*/true);
   return outcome;

@@ -28,7 +28,11 @@ class LearnerRunner {
                 const std::atomic<bool>* stop);
 
   enum class Outcome { kDone, kStopped, kToldToStop };
-  // Publishes the current weights, trains until the run ends, writes a checkpoint.
+  // Publishes the current weights, trains until the run ends, writes a checkpoint. With
+  // data-parallel learners every rank runs one; rank 0 decides when the run is done (episodes
+  // are its topic alone), any rank's stop request stops them all. When the group fails (a rank
+  // gone or hung past learner.collective_timeout_s), rank 0 writes a checkpoint and every
+  // survivor throws Error(kUnavailable) naming the lost ranks.
   Outcome Run();
 
   // Logs the episode reports that arrived within `timeout`.

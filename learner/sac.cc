@@ -37,6 +37,37 @@ std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a, const std::vecto
   return a;
 }
 
+// Sums rows * gradient and rows * loss over the ranks, then divides by the rows of all ranks:
+// each rank then holds the gradient and loss of the mean over the union of their batches. One
+// flat all-reduce for all of `params` and `losses`.
+void AverageOverRanks(Collective* c, const std::vector<torch::Tensor>& params,
+                      std::vector<double>* losses, double rows) {
+  std::vector<torch::Tensor> parts;
+  parts.reserve(params.size() + 1);
+  for (const auto& p : params) {
+    parts.push_back(p.grad().defined() ? p.grad().reshape({-1}) * rows
+                                       : torch::zeros({p.numel()}, torch::kFloat32));
+  }
+  std::vector<float> tail;
+  for (double l : *losses) tail.push_back(static_cast<float>(l * rows));
+  tail.push_back(static_cast<float>(rows));
+  parts.push_back(torch::tensor(tail, torch::kFloat32));
+  auto flat = torch::cat(parts);
+  c->AllReduceSum(flat);
+  const double total = flat[flat.numel() - 1].item<double>();
+  flat.div_(total);
+  torch::NoGradGuard g;
+  int64_t at = 0;
+  for (const auto& p : params) {
+    const auto n = p.numel();
+    if (p.grad().defined()) p.mutable_grad().copy_(flat.narrow(0, at, n).view_as(p));
+    at += n;
+  }
+  for (size_t k = 0; k < losses->size(); ++k) {
+    (*losses)[k] = flat[at + static_cast<int64_t>(k)].item<double>();
+  }
+}
+
 }  // namespace
 
 void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source) {
@@ -95,7 +126,7 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   {
     torch::NoGradGuard g;
     nets::LowPrecisionScope lp(bf16);
-    const auto next = actor_->forward(b.next_obs);
+    const auto next = actor_->forward(b.next_obs, false, b.noise_next);
     const auto q_next = torch::min(q1_target_->forward(b.next_obs, next.action),
                                    q2_target_->forward(b.next_obs, next.action)) -
                         alpha * next.log_prob;
@@ -110,9 +141,14 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   const auto critic_loss = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
   critic_opt_->zero_grad();
   critic_loss.backward();
+  const double rows = static_cast<double>(batch.action.size(0));
+  std::vector<double> critic_losses{critic_loss.item<double>()};
+  if (collective_ != nullptr) {
+    AverageOverRanks(collective_, Concat(q1_->parameters(), q2_->parameters()), &critic_losses, rows);
+  }
   m.critic_grad_norm = GradNorm(Concat(q1_->parameters(), q2_->parameters()));
   const int64_t n = updates_ + 1;
-  RequireFinite(critic_loss.item<double>(), "critic loss", n);
+  RequireFinite(critic_losses[0], "critic loss", n);
   RequireFinite(m.critic_grad_norm, "critic gradient norm", n);
   critic_opt_->step();
 
@@ -124,7 +160,7 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   torch::Tensor q_pi;
   {
     nets::LowPrecisionScope lp(bf16);
-    fresh = actor_->forward(b.obs);
+    fresh = actor_->forward(b.obs, false, b.noise_fresh);
     q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
   }
   const auto actor_loss = (alpha * fresh.log_prob - q_pi).mean();
@@ -132,27 +168,32 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   actor_loss.backward();
   SetRequiresGrad(*q1_, true);
   SetRequiresGrad(*q2_, true);
-  m.actor_grad_norm = GradNorm(actor_->parameters());
-  RequireFinite(actor_loss.item<double>(), "actor loss", n);
-  RequireFinite(m.actor_grad_norm, "actor gradient norm", n);
-  actor_opt_->step();
 
-  // Temperature: towards the target entropy.
+  // Temperature: towards the target entropy. Its gradient does not depend on the actor's step,
+  // so both are averaged over the ranks in one all-reduce.
   const auto log_pi = fresh.log_prob.detach();
   const auto alpha_loss = -(log_alpha_ * (log_pi + config_.target_entropy())).mean();
   alpha_opt_->zero_grad();
   alpha_loss.backward();
-  RequireFinite(alpha_loss.item<double>(), "alpha loss", n);
+  std::vector<double> losses{actor_loss.item<double>(), alpha_loss.item<double>()};
+  if (collective_ != nullptr) {
+    AverageOverRanks(collective_, Concat(actor_->parameters(), {log_alpha_}), &losses, rows);
+  }
+  m.actor_grad_norm = GradNorm(actor_->parameters());
+  RequireFinite(losses[0], "actor loss", n);
+  RequireFinite(m.actor_grad_norm, "actor gradient norm", n);
+  RequireFinite(losses[1], "alpha loss", n);
   RequireFinite(log_alpha_.grad().item<double>(), "alpha gradient", n);
+  actor_opt_->step();
   alpha_opt_->step();
 
   PolyakUpdate(*q1_target_, *q1_, config_.tau());
   PolyakUpdate(*q2_target_, *q2_, config_.tau());
   ++updates_;
 
-  m.critic_loss = critic_loss.item<double>() / 2;
-  m.actor_loss = actor_loss.item<double>();
-  m.alpha_loss = alpha_loss.item<double>();
+  m.critic_loss = critic_losses[0] / 2;
+  m.actor_loss = losses[0];
+  m.alpha_loss = losses[1];
   m.alpha = this->alpha();
   m.entropy = -log_pi.mean().item<double>();
   m.q_mean = q1.mean().item<double>();
@@ -198,6 +239,50 @@ void Sac::Save(torch::serialize::OutputArchive* a) const {
   save_opt("actor_opt", *actor_opt_);
   save_opt("critic_opt", *critic_opt_);
   save_opt("alpha_opt", *alpha_opt_);
+}
+
+std::string Sac::SaveToString() const {
+  torch::serialize::OutputArchive a;
+  Save(&a);
+  std::ostringstream out;
+  a.save_to(out);
+  return out.str();
+}
+
+void Sac::LoadFromString(const std::string& bytes) {
+  std::istringstream in(bytes);
+  torch::serialize::InputArchive a;
+  a.load_from(in);
+  Load(&a);
+}
+
+std::vector<std::string> Sac::NetworkNames() {
+  return {"actor", "q1", "q2", "q1_target", "q2_target", "log_alpha"};
+}
+
+std::vector<torch::Tensor> Sac::AllParameters() const {
+  std::vector<torch::Tensor> out;
+  for (const torch::nn::Module* m : std::initializer_list<const torch::nn::Module*>{
+           actor_.get(), q1_.get(), q2_.get(), q1_target_.get(), q2_target_.get()}) {
+    for (const auto& p : m->parameters()) out.push_back(p);
+  }
+  out.push_back(log_alpha_);
+  return out;
+}
+
+std::vector<int64_t> Sac::Checksums() const {
+  torch::NoGradGuard g;
+  const auto hash = [](const std::vector<torch::Tensor>& ts) {
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (const auto& t : ts) {
+      const auto c = t.contiguous();
+      h = Fnv1a64(c.data_ptr(), static_cast<size_t>(c.numel()) * c.element_size(), h);
+    }
+    return static_cast<int64_t>(h);
+  };
+  return {hash(actor_->parameters()),     hash(q1_->parameters()),
+          hash(q2_->parameters()),        hash(q1_target_->parameters()),
+          hash(q2_target_->parameters()), hash({log_alpha_})};
 }
 
 void Sac::Load(torch::serialize::InputArchive* a) {

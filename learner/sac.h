@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "common/nets/networks.h"
+#include "learner/collective.h"
 #include "common/nets/precision.h"
 #include "common/nets/weights.h"
 #include "proto/config.pb.h"
@@ -20,6 +21,9 @@ struct Batch {
   torch::Tensor action;    // (R, 2)
   torch::Tensor reward;    // (R, 1)
   torch::Tensor not_done;  // (R, 1): 0 only for a true terminal state (never in this MDP)
+  // The policy's standard normal draws (R, 2) for a' ~ pi(s') and a ~ pi(s); drawn from the
+  // torch generator when undefined (always, but in tests that fix them per row).
+  torch::Tensor noise_next, noise_fresh;
 };
 
 struct UpdateMetrics {
@@ -43,8 +47,22 @@ class Sac {
 
   // One gradient step of the critics, the actor and alpha, then one Polyak update. Throws
   // Error(kDiverged) before an optimiser step whose loss or gradient is not finite, so the
-  // networks keep their last finite values.
+  // networks keep their last finite values. With a collective, `batch` is this rank's share:
+  // before each optimiser step the gradients (and losses) are averaged over the union of the
+  // ranks' rows, in two all-reduces (the critics; the actor and alpha), so every rank takes the
+  // same step; the losses reported are the union's.
   UpdateMetrics Update(const Batch& batch);
+  // Data-parallel learners; nullptr (the default) trains alone. Not owned.
+  void set_collective(Collective* collective) { collective_ = collective; }
+
+  // Every learnable tensor and optimiser state, serialised (Save's archive) and restored.
+  std::string SaveToString() const;
+  void LoadFromString(const std::string& bytes);
+  // FNV-1a of each network's parameters' bytes, in NetworkNames() order ("log_alpha" last).
+  std::vector<int64_t> Checksums() const;
+  static std::vector<std::string> NetworkNames();
+  // Every network's parameters in NetworkNames() order, log alpha last.
+  std::vector<torch::Tensor> AllParameters() const;
   // The first network parameter (or log alpha) holding a non-finite value, "net.name"; "" when
   // all are finite.
   std::string NonFiniteParameter() const;
@@ -68,6 +86,7 @@ class Sac {
   torch::Tensor log_alpha_;
   std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_;
   int64_t updates_ = 0;
+  Collective* collective_ = nullptr;
 };
 
 // Copies `source`'s parameters and buffers into `target` (same architecture).

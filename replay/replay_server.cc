@@ -107,7 +107,7 @@ int ReplayServer::Serve(std::chrono::milliseconds timeout, const std::atomic<boo
     std::optional<pb::SampledBatch> b;
     do {
       b = service_->Sample(static_cast<pb::BatchMode>(req.message.batch_mode()),
-                           req.message.batch_size(), 500ms);
+                           req.message.batch_size(), 500ms, req.message.stream());
       if (!b) logger->debug("batch request {} waits for data", req.message.request_id());
     } while (!b && !stop.load());
     if (!b) break;

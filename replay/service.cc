@@ -12,7 +12,17 @@ ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits
     : limits_(limits),
       limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
       buffer_(c.capacity_transitions(), limits.num_aircraft, limits.min_aircraft),
-      rng_(seed) {}
+      rng_(seed),
+      seed_(seed) {}
+
+sim::Rng* ReplayService::Stream(uint32_t stream) {
+  if (stream == 0) return &rng_;
+  auto it = streams_.find(stream);
+  if (it == streams_.end()) {
+    it = streams_.emplace(stream, sim::Rng(seed_ ^ (0x9E3779B97F4A7C15ULL * stream))).first;
+  }
+  return &it->second;
+}
 
 int ReplayService::Insert(const pb::StepBatch& batch, std::chrono::milliseconds timeout) {
   // Transitions this batch adds: records with actions, N aircraft each.
@@ -63,13 +73,15 @@ void ReplayService::Fill(int64_t slot, pb::StepRecord* s, pb::StepRecord* next) 
 }
 
 std::optional<pb::SampledBatch> ReplayService::Sample(pb::BatchMode mode, int count,
-                                                      std::chrono::milliseconds timeout) {
+                                                      std::chrono::milliseconds timeout,
+                                                      uint32_t stream) {
   const int64_t transitions =
       mode == pb::JOINT_STEPS ? int64_t{count} * limits_.num_aircraft : int64_t{count};
   if (!limiter_.AwaitSample(transitions, timeout)) return std::nullopt;
   std::lock_guard<std::mutex> lock(mu_);
-  const auto refs = mode == pb::JOINT_STEPS ? buffer_.SampleJointSteps(count, &rng_)
-                                            : buffer_.SampleAgentRows(count, &rng_);
+  sim::Rng* rng = Stream(stream);
+  const auto refs = mode == pb::JOINT_STEPS ? buffer_.SampleJointSteps(count, rng)
+                                            : buffer_.SampleAgentRows(count, rng);
   if (refs.empty()) return std::nullopt;
   pb::SampledBatch out;
   out.set_batch_mode(mode);
@@ -115,6 +127,12 @@ void ReplayService::Save(const std::string& path) const {
   std::lock_guard<std::mutex> lock(mu_);
   const sim::Rng::State rs = rng_.GetState();
   extra["rng"].assign(reinterpret_cast<const char*>(&rs), sizeof rs);
+  std::string& streams = extra["rng_streams"];
+  for (const auto& [id, rng] : streams_) {
+    const sim::Rng::State st = rng.GetState();
+    streams.append(reinterpret_cast<const char*>(&id), sizeof id);
+    streams.append(reinterpret_cast<const char*>(&st), sizeof st);
+  }
   WriteTableFile(path, buffer_, std::move(extra));
 }
 
@@ -137,8 +155,25 @@ int64_t ReplayService::Restore(const std::string& path) {
   }
   sim::Rng::State rs;
   std::memcpy(&rs, fixed("rng", sizeof rs).data(), sizeof rs);
+  std::map<uint32_t, sim::Rng> streams;
+  if (const auto it = extra.find("rng_streams"); it != extra.end()) {  // absent before streams
+    constexpr size_t kEntry = sizeof(uint32_t) + sizeof(sim::Rng::State);
+    if (it->second.size() % kEntry != 0) {
+      throw Error(ErrorCode::kCorrupt, "'" + path + "': section 'rng_streams' is damaged");
+    }
+    for (size_t at = 0; at < it->second.size(); at += kEntry) {
+      uint32_t id;
+      sim::Rng::State st;
+      std::memcpy(&id, it->second.data() + at, sizeof id);
+      std::memcpy(&st, it->second.data() + at + sizeof id, sizeof st);
+      sim::Rng rng(0);
+      rng.SetState(st);
+      streams.emplace(id, rng);
+    }
+  }
   buffer_ = std::move(restored);
   rng_.SetState(rs);
+  streams_ = std::move(streams);
   restored_inserted_ = counts[0];
   last_inserted_ = counts[0];
   last_sampled_ = counts[1];

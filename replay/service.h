@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -33,8 +34,10 @@ class ReplayService {
 
   // A uniform sample; waits up to `timeout` for min_size and for the rate limiter. nullopt on
   // timeout (or before any transition exists).
+  // `stream` picks the generator (a data-parallel learner's rank; 0, the service's own, for
+  // one learner): each stream's draws depend only on its own requests.
   std::optional<pb::SampledBatch> Sample(pb::BatchMode mode, int count,
-                                         std::chrono::milliseconds timeout);
+                                         std::chrono::milliseconds timeout, uint32_t stream = 0);
 
   // Rates cover the time since the previous Status() call.
   pb::ReplayStatus Status() const;
@@ -70,6 +73,9 @@ class ReplayService {
   mutable std::mutex mu_;
   SceneBuffer buffer_;
   sim::Rng rng_;
+  uint64_t seed_;
+  std::map<uint32_t, sim::Rng> streams_;  // stream > 0, made on first use
+  sim::Rng* Stream(uint32_t stream);
   int64_t dropped_ = 0;
   int64_t restored_inserted_ = 0;
   mutable int64_t last_inserted_ = 0, last_sampled_ = 0;

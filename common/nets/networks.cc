@@ -211,7 +211,8 @@ ActorImpl::ActorImpl(const NetSpec& spec) : spec_(spec) {
   UniformInit(log_std_, 3e-3);
 }
 
-ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
+ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic,
+                                     const torch::Tensor& noise) {
   auto h = torch::relu(fc1_->forward(encoder_->forward(in, torch::Tensor())));
   h = torch::relu(fc2_->forward(h));
   // Both heads as one fp32 product: one pass over h.
@@ -226,7 +227,7 @@ ActorImpl::Output ActorImpl::forward(const NetInput& in, bool deterministic) {
     out.log_prob = TanhGaussianLogProb(mu, mu, log_std);
     return out;
   }
-  const auto z = mu + torch::exp(log_std) * torch::randn_like(mu);
+  const auto z = mu + torch::exp(log_std) * (noise.defined() ? noise : torch::randn_like(mu));
   out.action = torch::tanh(z);
   out.log_prob = TanhGaussianLogProb(z, mu, log_std);
   return out;

@@ -93,7 +93,10 @@ class ActorImpl : public torch::nn::Module {
     torch::Tensor mean;      // (R, 2) tanh(mu): the deterministic action
   };
   // Samples with the reparameterisation trick (deterministic: action = tanh(mu)).
-  Output forward(const NetInput& in, bool deterministic = false);
+  // `noise`: the standard normal draws (R, 2) of a stochastic action; drawn from the torch
+  // generator when undefined.
+  Output forward(const NetInput& in, bool deterministic = false,
+                 const torch::Tensor& noise = torch::Tensor());
   // `in` with its AttentionInputs computed, for an input that several networks of this NetSpec
   // read (the learner's update); `in` itself for FNNs.
   NetInput Prepare(const NetInput& in) const;

@@ -25,6 +25,13 @@ enum TestDomain : int {
   kDomainRuntimeSnapshot = 121,  // 117-119: the benchmark scripts
   kDomainCliCredentials = 122,
   kDomainRuntimeSignal = 123,
+  // Data-parallel learners: each case's rendezvous port is derived from its domain.
+  kDomainDataParallelEqual = 124,
+  kDomainDataParallelVote = 125,
+  kDomainDataParallelLost = 126,
+  kDomainRuntimeTwoLearners = 127,
+  kDomainRuntimeLearnerKilled = 128,
+  kDomainDataParallelChecksum = 129,
 };
 
 }  // namespace skysep::testing

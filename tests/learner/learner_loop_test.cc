@@ -81,7 +81,7 @@ TEST_F(LearnerLoopTest, PublishesWeightsEveryKUpdates) {
   FakeBatchSource source([&] { return Sample(); });
   RecordingPublisher<pb::Weights> weights;
   LearnerLoop loop(config_, RunDir(), false, &source, &weights);
-  for (int k = 0; k < 7; ++k) ASSERT_TRUE(loop.Step(0ms));
+  for (int k = 0; k < 7; ++k) ASSERT_EQ(loop.Step(0ms), LearnerLoop::StepResult::kUpdated);
   ASSERT_EQ(weights.messages.size(), 2u);
   EXPECT_EQ(weights.messages[0].version(), 3u);
   EXPECT_EQ(weights.messages[1].version(), 6u);
@@ -96,7 +96,7 @@ TEST_F(LearnerLoopTest, NoBatchNoUpdate) {
   FakeBatchSource source([] { return std::nullopt; });
   RecordingPublisher<pb::Weights> weights;
   LearnerLoop loop(config_, RunDir(), false, &source, &weights);
-  EXPECT_FALSE(loop.Step(0ms));
+  EXPECT_EQ(loop.Step(0ms), LearnerLoop::StepResult::kWaiting);
   EXPECT_EQ(loop.updates(), 0);
   EXPECT_EQ(source.calls, 1);
 }
