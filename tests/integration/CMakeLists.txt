@@ -19,6 +19,14 @@ skysep_test(NAME failover_integration_test
 target_compile_definitions(failover_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
 add_dependencies(failover_integration_test skysep)
 
+skysep_test(NAME data_parallel_integration_test
+  SRCS data_parallel_test.cc
+  DEPS skysep::common
+  LABELS integration
+  TIMEOUT 420)
+target_compile_definitions(data_parallel_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
+add_dependencies(data_parallel_integration_test skysep)
+
 skysep_test(NAME learning_match_test
   SRCS learning_match_test.cc
   DEPS skysep::common

@@ -18,32 +18,9 @@
 namespace {
 
 using skysep::testing::CountLines;
+using skysep::testing::FindProcess;
 using skysep::testing::RunCommand;
-
-// The pid of a process whose command line (arguments joined by spaces) starts with `prefix`
-// and contains `part`; 0 while there is none.
-pid_t FindProcess(const std::string& prefix, const std::string& part = "") {
-  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = skysep::testing::ReadFile(e.path() / "cmdline");
-    for (char& c : cmdline) c = c == '\0' ? ' ' : c;
-    if (cmdline.rfind(prefix, 0) == 0 && cmdline.find(part) != std::string::npos) {
-      return static_cast<pid_t>(std::stol(name));
-    }
-  }
-  return 0;
-}
-
-// Waits up to `seconds` for `pred`.
-template <class Pred>
-bool WaitFor(Pred pred, int seconds) {
-  for (int k = 0; k < seconds * 10; ++k) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return pred();
-}
+using skysep::testing::WaitFor;
 
 // Episodes in episodes.csv reported by actor `id` (its second column).
 int EpisodesOfActor(const std::filesystem::path& csv, int id) {
