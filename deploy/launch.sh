@@ -8,8 +8,11 @@
 #   deploy/launch.sh stop  [--state DIR]             # SIGTERM: clean stop, final checkpoint
 #   deploy/launch.sh status [--state DIR]
 #
-# ROLE: replay | replay+resume | learner | learner+resume | actor:ID (ID: a number unique in
-# the run). The +resume roles continue from the run directory's checkpoint and replay table.
+# ROLE: replay | replay+resume | learner | learner+resume | learner:R | learner:R+resume |
+# actor:ID (ID: a number unique in the run). learner:R is rank R of learner.num_learners
+# data-parallel learners (learner = rank 0, which alone needs the run directory; the others
+# meet it at learner.rendezvous_host). The +resume roles continue from the run directory's
+# checkpoint and replay table.
 # --state DIR (default ./skysep-node) holds ROLE.log and ROLE.pid. --bin PATH picks the skysep
 # binary (default: build/skysep next to this script's repository, else skysep on PATH).
 set -euo pipefail
@@ -26,7 +29,7 @@ while [[ $# -gt 0 ]]; do
     --state) state="${2:-}"; shift 2 ;;
     --bin) bin="${2:-}"; shift 2 ;;
     --set) extra+=(--set "${2:-}"); shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     -*) die "unknown option '$1'" ;;
     *) roles+=("$1"); shift ;;
   esac
@@ -55,9 +58,11 @@ case "$cmd" in
         replay) args=(replay) ;;
         learner) args=(learner) ;;
         learner+resume) args=(learner --resume) ;;
+        learner:[0-9]*+resume) r="${role#learner:}"; args=(learner --rank "${r%+resume}" --resume) ;;
+        learner:[0-9]*) args=(learner --rank "${role#learner:}") ;;
         replay+resume) args=(replay --resume) ;;
         actor:[0-9]*) args=(actor --actor-id "${role#actor:}") ;;
-        *) die "unknown role '$role' (replay, replay+resume, learner, learner+resume, actor:ID)" ;;
+        *) die "unknown role '$role' (replay, replay+resume, learner, learner+resume, learner:R, learner:R+resume, actor:ID)" ;;
       esac
       name="${role%%+*}"; name="${name/:/-}"
       alive "$state/$name.pid" && die "$name is already running (pid $(cat "$state/$name.pid"))"

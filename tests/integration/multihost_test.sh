@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Across hosts: replay, learner and two actors each in their own network namespace, joined by
-# veth links to a bridge, every process on the multi-host DDS config (deploy/) with the
-# namespaces' addresses only, started by deploy/launch.sh. Checks that discovery works and
-# training completes, and that cutting one actor's link for a few seconds, then restoring it,
-# loses no step record (the replay's ledger against each actor's own).
+# Across hosts: replay, two data-parallel learner ranks and two actors each in their own
+# network namespace, joined by veth links to a bridge, every process on the multi-host DDS
+# config (deploy/) with the namespaces' addresses only, started by deploy/launch.sh. Checks
+# that discovery works and training completes, that the learners' all-reduce crosses the veth
+# links (rank 1 meets rank 0 at its address), and that cutting one actor's link for a few
+# seconds, then restoring it, loses no step record (the replay's ledger against each actor's).
 #   multihost_test.sh SKYSEP_BINARY REPO_ROOT DOMAIN_ID
 # Exits 77 (skipped) where network namespaces cannot be made (not root, no CAP_NET_ADMIN).
 set -uo pipefail
@@ -11,8 +12,9 @@ bin="$1" root="$2" domain="$3"
 tag="sk$$"
 work="$(mktemp -d /tmp/skysep_multihost.XXXXXX)"
 hub="${tag}hub"
-nodes=(replay learner actor-0 actor-1)
-declare -A addr=([replay]=10.231.7.1 [learner]=10.231.7.2 [actor-0]=10.231.7.3 [actor-1]=10.231.7.4)
+nodes=(replay learner actor-0 actor-1 learner-1)
+declare -A addr=([replay]=10.231.7.1 [learner]=10.231.7.2 [actor-0]=10.231.7.3 [actor-1]=10.231.7.4
+                 [learner-1]=10.231.7.5)
 declare -A nsname veth
 for i in "${!nodes[@]}"; do nsname[${nodes[$i]}]="${tag}n$i"; veth[${nodes[$i]}]="${tag}v$i"; done
 
@@ -56,7 +58,8 @@ run { run_id: "mh" out_dir: "$work/out" episodes: 120 }
 transport { domain_id: $domain security_dir: "$work/ca" }
 env { num_aircraft: 6 episode_steps: 40 }
 actor { num_envs: 2 }
-learner { batch_mode: AGENT_ROWS batch_size: 64 hidden: 32 update_every_env_steps: 1 }
+learner { batch_mode: AGENT_ROWS batch_size: 64 hidden: 32 update_every_env_steps: 1
+          num_learners: 2 rendezvous_host: "${addr[learner]}" checksum_every_updates: 50 }
 replay { min_size_transitions: 240 error_buffer: 2000 }
 CFG
 launch() {  # NODE ROLE
@@ -65,6 +68,7 @@ launch() {  # NODE ROLE
 }
 launch replay replay
 launch learner learner
+launch learner-1 learner:1
 launch actor-0 actor:0
 launch actor-1 actor:1
 
@@ -80,6 +84,12 @@ before="$(episodes_of 1)"
 timeout 180 "$root/deploy/launch.sh" wait --state "$work/state" learner || fail "learner did not finish in 180 s"
 timeout 30 "$root/deploy/launch.sh" wait --state "$work/state" || fail "processes did not stop after the learner"
 grep -q "learner done" "$work/state/learner.log" || fail "learner did not finish cleanly"
+grep -q "done: rank 1" "$work/state/learner-1.log" || fail "learner rank 1 did not finish cleanly"
+grep -q "the learner group stops: rank 0 logged" "$work/state/learner-1.log" || fail "learner rank 1 did not stop with rank 0"
+# Rank 1 sends little over DDS (batch requests, status): its bytes out are the all-reduce's.
+sent_mb="$(ip -n "${nsname[learner-1]}" -s -j link show sk0 | python3 -c 'import json,sys; print(json.load(sys.stdin)[0]["stats64"]["tx"]["bytes"] // 1000000)')"
+echo "learner rank 1 sent ${sent_mb} MB across its veth link; $(grep -o 'done: rank 1: [0-9]* updates' "$work/state/learner-1.log")"
+[[ "$sent_mb" -ge 2 ]] || fail "learner rank 1 sent only ${sent_mb} MB: the all-reduce did not cross the link"
 after="$(episodes_of 1)"
 [[ "$after" -gt "$before" ]] || fail "actor 1 sent no episodes after its link came back ($before then $after)"
 
