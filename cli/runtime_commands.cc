@@ -119,6 +119,13 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
                                                 run, dds::kSmallMessages,
                                                 Check(&wire::CheckBatchRequest, c));
   dds::DdsPublisher<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run, "replay");
+  std::vector<std::unique_ptr<dds::DdsPublisher<pb::SampledBatch>>> rank_batches;
+  std::vector<Publisher<pb::SampledBatch>*> rank_batch_writers;
+  for (int r = 1; r < c.learner().num_learners(); ++r) {
+    rank_batches.push_back(std::make_unique<dds::DdsPublisher<pb::SampledBatch>>(
+        *p, topics::BatchesTopic(r), dds::TopicKind::kData, run, "replay"));
+    rank_batch_writers.push_back(rank_batches.back().get());
+  }
   dds::DdsPublisher<pb::ReplayStatus> status(*p, topics::kReplayStatus, dds::TopicKind::kStatus, run, "replay");
   auto control = ControlReader(*p, c);
   dds::DdsPublisher<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run, "replay");
@@ -134,7 +141,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
   replay::ReplayServer server(c, &service,
-                              replay::ReplayTopics{&steps, &requests, &batches, &status, &permit},
+                              replay::ReplayTopics{&steps, &requests, &batches, &status, &permit, rank_batch_writers},
                               table_path);
   const std::atomic<bool>& stopping = *stop::Flag();
   std::thread serve([&] {
@@ -216,7 +223,7 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   auto stop_reader = ControlReader(*p, c);
   dds::DdsPublisher<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData,
                                                run, "learner");
-  dds::DdsSubscriber<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run,
+  dds::DdsSubscriber<pb::SampledBatch> batches(*p, topics::BatchesTopic(rank), dds::TopicKind::kData, run,
                                                dds::TopicLimits{1, p->max_sample_bytes()},
                                                Check(&wire::CheckSampledBatch, c));
   learner::RequestOptions ro;

@@ -14,13 +14,20 @@
 // | skysep/status/learner | LearnerStatus | status | learner -> monitor |
 #pragma once
 
+#include <string>
+
 namespace skysep::topics {
 
 inline constexpr const char* kSteps = "skysep/steps";
 inline constexpr const char* kEpisodes = "skysep/episodes";
 inline constexpr const char* kWeights = "skysep/weights";
 inline constexpr const char* kBatchRequests = "skysep/batch_requests";
+// Sampled batches for learner rank R: kBatches for rank 0 (and a single learner),
+// kBatches + "/R" for the others, so each rank receives its own batches only.
 inline constexpr const char* kBatches = "skysep/batches";
+inline std::string BatchesTopic(int rank) {
+  return rank == 0 ? std::string(kBatches) : std::string(kBatches) + "/" + std::to_string(rank);
+}
 inline constexpr const char* kControl = "skysep/control";
 inline constexpr const char* kPermit = "skysep/permit";
 inline constexpr const char* kReplayStatus = "skysep/status/replay";

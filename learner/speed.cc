@@ -90,6 +90,8 @@ UpdateBench::UpdateBench(pb::Architecture a, pb::BatchMode mode, bool bf16, int 
 
 UpdateBench::~UpdateBench() = default;
 
+void UpdateBench::set_collective(Collective* collective) { impl_->sac->set_collective(collective); }
+
 void UpdateBench::Update() { impl_->sac->Update(impl_->batch); }
 
 double UpdateBench::MedianMs(int iterations, double min_seconds) {

@@ -9,6 +9,8 @@
 
 namespace skysep::learner {
 
+class Collective;
+
 // GEMM FLOPs of one FNN SAC update at R rows, D inputs, H hidden, counting 2 R in out per Linear
 // forward and twice that for a backward pass with weight gradients: target (actor + 2 critic
 // forwards), critics (2 x forward + backward), actor loss (actor + 2 critic forwards, actor
@@ -33,6 +35,8 @@ class UpdateBench {
 
   // One update, untimed (allocator, Adam state).
   void Update();
+  // Updates as one rank of data-parallel learners (every rank must call Update alike).
+  void set_collective(Collective* collective);
   // Median wall time of at least `iterations` updates, and of as many as fit in `min_seconds`
   // (at most 1,000), after one warm-up; ms.
   double MedianMs(int iterations, double min_seconds = 0);

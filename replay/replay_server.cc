@@ -112,8 +112,12 @@ int ReplayServer::Serve(std::chrono::milliseconds timeout, const std::atomic<boo
     } while (!b && !stop.load());
     if (!b) break;
     b->set_request_id(req.message.request_id());
-    topics_.batches->WaitForReaders(1, 2s);  // discovery of the requester may lag
-    topics_.batches->Publish(*b);
+    const uint32_t stream = req.message.stream();
+    Publisher<pb::SampledBatch>* out =
+        stream == 0 || stream > topics_.rank_batches.size() ? topics_.batches
+                                                            : topics_.rank_batches[stream - 1];
+    out->WaitForReaders(1, 2s);  // discovery of the requester may lag
+    out->Publish(*b);
     ++sent;
     logger->debug("served batch request {} ({} transitions)", req.message.request_id(),
                   b->states_size());

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "common/transport.h"
 #include "proto/config.pb.h"
@@ -23,6 +24,8 @@ struct ReplayTopics {
   Publisher<pb::SampledBatch>* batches = nullptr;
   Publisher<pb::ReplayStatus>* status = nullptr;
   Publisher<pb::InsertPermit>* permit = nullptr;
+  // Data-parallel learners: rank R's batches (R >= 1; R = 0 is `batches`), by request stream.
+  std::vector<Publisher<pb::SampledBatch>*> rank_batches;
 };
 
 // Removes the remains of a save cut short (`table_path`.tmp) and, with `resume`, restores the
