@@ -92,6 +92,12 @@ struct InprocTrainer::Parts {
 InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume)
     : config_(config), run_dir_(run_dir), p_(std::make_unique<Parts>()) {
   Parts& p = *p_;
+  if (config.learner().num_learners() > 1) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("learner.num_learners = {}: data-parallel learners are processes; "
+                            "use --transport dds (this run is in process: transport.kind = "
+                            "inproc)", config.learner().num_learners()));
+  }
   const std::string ckpt = run_dir + "/" + learner::kCheckpointFile;
   learner::CheckpointMeta meta;
   if (resume) meta = learner::ReadCheckpointMeta(ckpt);  // before anything is written

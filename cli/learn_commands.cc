@@ -71,12 +71,6 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "
                                 "run is in process: transport.kind = inproc)", f->actors));
       }
-      if (config.learner().num_learners() > 1) {
-        throw Error(ErrorCode::kInvalidArgument,
-                    fmt::format("learner.num_learners = {}: data-parallel learners are processes; "
-                                "use --transport dds (this run is in process: transport.kind = "
-                                "inproc)", config.learner().num_learners()));
-      }
       InprocTrainer trainer(config, run_dir, f->resume);
       stop::InstallHandlers();
       trainer.Run(stop::Flag());

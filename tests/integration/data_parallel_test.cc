@@ -2,6 +2,8 @@
 // on loopback, on test domains (each its own rendezvous port).
 #include <signal.h>
 
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -62,8 +64,19 @@ TEST(DataParallelRunTest, TwoLearnersAndTwoActorsFinishLosingNothingAndResumeWit
   const fs::path dir = fs::temp_directory_path() / ("skysep_dp_run_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const int domain = skysep::testing::kDomainRuntimeTwoLearners;
+  // A monitor shows every rank (it makes the run's credentials, being first).
+  FILE* monitor = popen((std::string(SKYSEP_BINARY) + " monitor --run dp --exit-when-done --duration 200 "
+                         "--interval 0.5 --set transport.domain_id=" + std::to_string(domain) +
+                         " --set run.out_dir=" + dir.string() + " 2>&1").c_str(), "r");
+  ASSERT_NE(monitor, nullptr);
   const auto r = RunCommand(TrainCommand("dp", domain, dir, 30, "--learners 2 --actors 2"), 240);
+  std::string monitor_out;
+  std::array<char, 4096> buf;
+  for (size_t n; (n = fread(buf.data(), 1, buf.size(), monitor)) > 0;) monitor_out.append(buf.data(), n);
+  pclose(monitor);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(monitor_out.find("learner rank 0: in collectives"), std::string::npos) << monitor_out;
+  EXPECT_NE(monitor_out.find("learner rank 1: "), std::string::npos) << monitor_out;
   const fs::path run = dir / "dp";
   EXPECT_NE(r.output.find("started replay, 2 learner ranks and 2 actor(s)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("learner rank 1/2: the group is complete"), std::string::npos) << r.output;
