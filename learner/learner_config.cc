@@ -9,6 +9,8 @@ void ValidateLearnerConfig(const pb::LearnerConfig& c, ConfigErrors* errors) {
                   "must be in (0, 1)");
   errors->Require(c.critic_lr() > 0 && c.critic_lr() < 1, "learner.critic_lr", c.critic_lr(),
                   "must be in (0, 1)");
+  errors->Require(c.critic_v_lr() > 0 && c.critic_v_lr() < 1, "learner.critic_v_lr",
+                  c.critic_v_lr(), "must be in (0, 1)");
   errors->Require(c.alpha_lr() > 0 && c.alpha_lr() < 1, "learner.alpha_lr", c.alpha_lr(),
                   "must be in (0, 1)");
   errors->Require(c.gamma() > 0 && c.gamma() <= 1, "learner.gamma", c.gamma(),

@@ -22,6 +22,12 @@ namespace {
 void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::string& path) {
   const auto& la = a.learner();
   const auto& lb = b.learner();
+  if (la.algorithm() != lb.algorithm()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("checkpoint '{}' was trained with learner.algorithm = {}; the config "
+                            "asks for {} (their networks differ)",
+                            path, pb::Algorithm_Name(lb.algorithm()), pb::Algorithm_Name(la.algorithm())));
+  }
   if (la.architecture() != lb.architecture() || la.hidden() != lb.hidden() ||
       a.env().profile() != b.env().profile()) {
     throw Error(ErrorCode::kInvalidArgument,
@@ -132,7 +138,7 @@ bool LearnerLoop::Vote(StopVote vote) {
 }
 
 void LearnerLoop::CompareChecksums() {
-  const auto names = Sac::NetworkNames();
+  const auto names = sac_->NetworkNames();
   const auto mine = sac_->Checksums();
   const int64_t n = static_cast<int64_t>(mine.size());
   auto t = torch::zeros({collective_->size(), n}, torch::kInt64);

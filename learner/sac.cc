@@ -95,12 +95,21 @@ Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
   actor_ = nets::Actor(spec);
   q1_ = nets::Critic(spec);
   q2_ = nets::Critic(spec);
-  q1_target_ = nets::Critic(spec);
-  q2_target_ = nets::Critic(spec);
-  HardUpdate(*q1_target_, *q1_);
-  HardUpdate(*q2_target_, *q2_);
-  for (auto& p : q1_target_->parameters()) p.set_requires_grad(false);
-  for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
+  if (config.algorithm() == pb::SAC_VALUE) {
+    v_ = nets::Value(spec);
+    // Not a copy of V: the published code's hard copy loads V-bar's own weights into itself.
+    v_target_ = nets::Value(spec);
+    for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
+    value_opt_ = std::make_unique<torch::optim::Adam>(
+        v_->parameters(), torch::optim::AdamOptions(config.critic_v_lr()));
+  } else {
+    q1_target_ = nets::Critic(spec);
+    q2_target_ = nets::Critic(spec);
+    HardUpdate(*q1_target_, *q1_);
+    HardUpdate(*q2_target_, *q2_);
+    for (auto& p : q1_target_->parameters()) p.set_requires_grad(false);
+    for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
+  }
   log_alpha_ = torch::zeros({1}, torch::requires_grad());
   actor_opt_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
                                                     torch::optim::AdamOptions(config.actor_lr()));
@@ -110,14 +119,28 @@ Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
                                                     torch::optim::AdamOptions(config.alpha_lr()));
 }
 
+std::vector<std::pair<std::string, torch::nn::Module*>> Sac::Networks() const {
+  if (v_) {
+    return {{"actor", actor_.ptr().get()}, {"q1", q1_.ptr().get()}, {"q2", q2_.ptr().get()},
+            {"v", v_.ptr().get()}, {"v_target", v_target_.ptr().get()}};
+  }
+  return {{"actor", actor_.ptr().get()}, {"q1", q1_.ptr().get()}, {"q2", q2_.ptr().get()},
+          {"q1_target", q1_target_.ptr().get()}, {"q2_target", q2_target_.ptr().get()}};
+}
+
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
 
 UpdateMetrics Sac::Update(const Batch& batch) {
-  UpdateMetrics m;
   // The transformers' weight-free input work, once per input instead of once per network.
   Batch b = batch;
   b.obs = actor_->Prepare(batch.obs);
   b.next_obs = actor_->Prepare(batch.next_obs);
+  const double rows = static_cast<double>(batch.action.size(0));
+  return v_ ? UpdateValue(b, rows) : UpdateTwinQ(b, rows);
+}
+
+UpdateMetrics Sac::UpdateTwinQ(const Batch& b, double rows) {
+  UpdateMetrics m;
   const auto alpha = log_alpha_.exp().detach();
 
   // Critics: y = r + gamma * not_done * (min Q_target(s', a') - alpha log pi(a'|s')).
@@ -141,7 +164,6 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   const auto critic_loss = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
   critic_opt_->zero_grad();
   critic_loss.backward();
-  const double rows = static_cast<double>(batch.action.size(0));
   std::vector<double> critic_losses{critic_loss.item<double>()};
   if (collective_ != nullptr) {
     AverageOverRanks(collective_, Concat(q1_->parameters(), q2_->parameters()), &critic_losses, rows);
@@ -200,35 +222,111 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   return m;
 }
 
+// The published code's update (spec section 7.5), every loss from this call's parameters but
+// alpha, which is stepped first: alpha; Q1, Q2 towards r + gamma V-bar(s') (no done mask); V
+// towards min Q(s, a~pi) - alpha log pi; the actor on alpha log pi - (min Q - V); then the
+// actor's step, the Polyak step of V-bar towards V (before V's own step), the Q steps, V's step.
+UpdateMetrics Sac::UpdateValue(const Batch& b, double rows) {
+  UpdateMetrics m;
+  const bool bf16 = precision_.bf16;
+  const int64_t n = updates_ + 1;
+  nets::ActorImpl::Output fresh;
+  {
+    nets::LowPrecisionScope lp(bf16);
+    fresh = actor_->forward(b.obs, false, b.noise_fresh);
+  }
+  // Temperature: the published loss multiplies alpha itself (not log alpha) by the entropy gap.
+  const auto log_pi = fresh.log_prob.detach();
+  const auto alpha_loss = -(log_alpha_.exp() * (log_pi + config_.target_entropy())).mean();
+  alpha_opt_->zero_grad();
+  alpha_loss.backward();
+  std::vector<double> alpha_losses{alpha_loss.item<double>()};
+  if (collective_ != nullptr) AverageOverRanks(collective_, {log_alpha_}, &alpha_losses, rows);
+  RequireFinite(alpha_losses[0], "alpha loss", n);
+  RequireFinite(log_alpha_.grad().item<double>(), "alpha gradient", n);
+  alpha_opt_->step();
+  const auto alpha = log_alpha_.exp().detach();
+
+  torch::Tensor y, q1, q2, q_pi, v;
+  {
+    torch::NoGradGuard g;
+    nets::LowPrecisionScope lp(bf16);
+    y = b.reward + config_.gamma() * v_target_->forward(b.next_obs);
+  }
+  {
+    nets::LowPrecisionScope lp(bf16);
+    q1 = q1_->forward(b.obs, b.action);
+    q2 = q2_->forward(b.obs, b.action);
+    v = v_->forward(b.obs);
+  }
+  // The actor's path through the critics; their weights take no gradient from it (the
+  // published code clears it before their steps).
+  SetRequiresGrad(*q1_, false);
+  SetRequiresGrad(*q2_, false);
+  {
+    nets::LowPrecisionScope lp(bf16);
+    q_pi = torch::min(q1_->forward(b.obs, fresh.action), q2_->forward(b.obs, fresh.action));
+  }
+  SetRequiresGrad(*q1_, true);
+  SetRequiresGrad(*q2_, true);
+  const auto q1_loss = torch::mse_loss(q1, y);
+  const auto q2_loss = torch::mse_loss(q2, y);
+  const auto v_loss = torch::mse_loss(v, (q_pi - alpha * fresh.log_prob).detach());
+  const auto actor_loss = (alpha * fresh.log_prob - (q_pi - v.detach())).mean();
+  actor_opt_->zero_grad();
+  critic_opt_->zero_grad();
+  value_opt_->zero_grad();
+  actor_loss.backward();
+  (q1_loss + q2_loss).backward();
+  v_loss.backward();
+  std::vector<double> losses{actor_loss.item<double>(), q1_loss.item<double>(),
+                             q2_loss.item<double>(), v_loss.item<double>()};
+  const auto critics = Concat(q1_->parameters(), q2_->parameters());
+  if (collective_ != nullptr) {
+    AverageOverRanks(collective_, Concat(Concat(actor_->parameters(), critics), v_->parameters()),
+                     &losses, rows);
+  }
+  m.actor_grad_norm = GradNorm(actor_->parameters());
+  m.critic_grad_norm = GradNorm(critics);
+  RequireFinite(losses[0], "actor loss", n);
+  RequireFinite(m.actor_grad_norm, "actor gradient norm", n);
+  RequireFinite(losses[1] + losses[2], "critic loss", n);
+  RequireFinite(m.critic_grad_norm, "critic gradient norm", n);
+  RequireFinite(losses[3], "value loss", n);
+  RequireFinite(GradNorm(v_->parameters()), "value gradient norm", n);
+  actor_opt_->step();
+  PolyakUpdate(*v_target_, *v_, config_.tau());
+  critic_opt_->step();
+  value_opt_->step();
+  ++updates_;
+
+  m.critic_loss = (losses[1] + losses[2]) / 2;
+  m.value_loss = losses[3];
+  m.actor_loss = losses[0];
+  m.alpha_loss = alpha_losses[0];
+  m.alpha = this->alpha();
+  m.entropy = -log_pi.mean().item<double>();
+  m.q_mean = q1.mean().item<double>();
+  return m;
+}
+
 std::string Sac::NonFiniteParameter() const {
   torch::NoGradGuard g;
-  const auto first_bad = [](const char* net, const torch::nn::Module& mod) -> std::string {
-    for (const auto& p : mod.named_parameters()) {
-      if (!torch::isfinite(p.value()).all().item<bool>()) return std::string(net) + "." + p.key();
+  for (const auto& [net, mod] : Networks()) {
+    for (const auto& p : mod->named_parameters()) {
+      if (!torch::isfinite(p.value()).all().item<bool>()) return net + "." + p.key();
     }
-    return "";
-  };
-  for (const auto& [net, mod] : {std::pair<const char*, const torch::nn::Module*>{"actor", actor_.get()},
-                                 {"q1", q1_.get()}, {"q2", q2_.get()},
-                                 {"q1_target", q1_target_.get()}, {"q2_target", q2_target_.get()}}) {
-    std::string bad = first_bad(net, *mod);
-    if (!bad.empty()) return bad;
   }
   if (!torch::isfinite(log_alpha_).all().item<bool>()) return "log_alpha";
   return "";
 }
 
 void Sac::Save(torch::serialize::OutputArchive* a) const {
-  const auto save_module = [&](const char* name, const torch::nn::Module& mod) {
+  for (const auto& [name, mod] : Networks()) {
     torch::serialize::OutputArchive sub;
-    mod.save(sub);
+    mod->save(sub);
     a->write(name, sub);
-  };
-  save_module("actor", *actor_);
-  save_module("q1", *q1_);
-  save_module("q2", *q2_);
-  save_module("q1_target", *q1_target_);
-  save_module("q2_target", *q2_target_);
+  }
   a->write("log_alpha", log_alpha_.detach());
   a->write("updates", torch::tensor(updates_));
   const auto save_opt = [&](const char* name, const torch::optim::Optimizer& o) {
@@ -239,6 +337,7 @@ void Sac::Save(torch::serialize::OutputArchive* a) const {
   save_opt("actor_opt", *actor_opt_);
   save_opt("critic_opt", *critic_opt_);
   save_opt("alpha_opt", *alpha_opt_);
+  if (value_opt_) save_opt("value_opt", *value_opt_);
 }
 
 std::string Sac::SaveToString() const {
@@ -256,15 +355,17 @@ void Sac::LoadFromString(const std::string& bytes) {
   Load(&a);
 }
 
-std::vector<std::string> Sac::NetworkNames() {
-  return {"actor", "q1", "q2", "q1_target", "q2_target", "log_alpha"};
+std::vector<std::string> Sac::NetworkNames() const {
+  std::vector<std::string> out;
+  for (const auto& net : Networks()) out.push_back(net.first);
+  out.push_back("log_alpha");
+  return out;
 }
 
 std::vector<torch::Tensor> Sac::AllParameters() const {
   std::vector<torch::Tensor> out;
-  for (const torch::nn::Module* m : std::initializer_list<const torch::nn::Module*>{
-           actor_.get(), q1_.get(), q2_.get(), q1_target_.get(), q2_target_.get()}) {
-    for (const auto& p : m->parameters()) out.push_back(p);
+  for (const auto& net : Networks()) {
+    for (const auto& p : net.second->parameters()) out.push_back(p);
   }
   out.push_back(log_alpha_);
   return out;
@@ -280,22 +381,18 @@ std::vector<int64_t> Sac::Checksums() const {
     }
     return static_cast<int64_t>(h);
   };
-  return {hash(actor_->parameters()),     hash(q1_->parameters()),
-          hash(q2_->parameters()),        hash(q1_target_->parameters()),
-          hash(q2_target_->parameters()), hash({log_alpha_})};
+  std::vector<int64_t> out;
+  for (const auto& net : Networks()) out.push_back(hash(net.second->parameters()));
+  out.push_back(hash({log_alpha_}));
+  return out;
 }
 
 void Sac::Load(torch::serialize::InputArchive* a) {
-  const auto load_module = [&](const char* name, torch::nn::Module& mod) {
+  for (const auto& [name, mod] : Networks()) {
     torch::serialize::InputArchive sub;
     a->read(name, sub);
-    mod.load(sub);
-  };
-  load_module("actor", *actor_);
-  load_module("q1", *q1_);
-  load_module("q2", *q2_);
-  load_module("q1_target", *q1_target_);
-  load_module("q2_target", *q2_target_);
+    mod->load(sub);
+  }
   torch::Tensor la, upd;
   a->read("log_alpha", la);
   a->read("updates", upd);
@@ -312,6 +409,7 @@ void Sac::Load(torch::serialize::InputArchive* a) {
   load_opt("actor_opt", *actor_opt_);
   load_opt("critic_opt", *critic_opt_);
   load_opt("alpha_opt", *alpha_opt_);
+  if (value_opt_) load_opt("value_opt", *value_opt_);
 }
 
 }  // namespace skysep::learner

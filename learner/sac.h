@@ -1,5 +1,7 @@
-// Soft Actor-Critic with automatic entropy tuning, twin Q critics and Polyak-averaged target
-// critics. Data (networks, optimiser states, log alpha, counters) and one operation, Update.
+// Soft Actor-Critic with automatic entropy tuning, in one of two variants (learner.algorithm):
+// twin Q critics with Polyak-averaged target critics (sac_twin_q), or the published code's
+// Q1, Q2, V and target V (sac_value, spec section 7.5). Data (networks, optimiser states, log
+// alpha, counters) and one operation, Update.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +30,7 @@ struct Batch {
 
 struct UpdateMetrics {
   double critic_loss = 0;   // mean of the two Q losses
+  double value_loss = 0;    // sac_value: V's loss
   double actor_loss = 0;
   double alpha_loss = 0;
   double alpha = 0;         // after the update
@@ -60,7 +63,9 @@ class Sac {
   void LoadFromString(const std::string& bytes);
   // FNV-1a of each network's parameters' bytes, in NetworkNames() order ("log_alpha" last).
   std::vector<int64_t> Checksums() const;
-  static std::vector<std::string> NetworkNames();
+  // The variant's networks: actor, q1, q2, q1_target, q2_target (sac_twin_q) or actor, q1, q2,
+  // v, v_target (sac_value); then "log_alpha".
+  std::vector<std::string> NetworkNames() const;
   // Every network's parameters in NetworkNames() order, log alpha last.
   std::vector<torch::Tensor> AllParameters() const;
   // The first network parameter (or log alpha) holding a non-finite value, "net.name"; "" when
@@ -83,10 +88,16 @@ class Sac {
   nets::PrecisionChoice precision_;
   nets::Actor actor_{nullptr};
   nets::Critic q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
+  nets::Value v_{nullptr}, v_target_{nullptr};  // sac_value only
   torch::Tensor log_alpha_;
-  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_;
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_, value_opt_;
   int64_t updates_ = 0;
   Collective* collective_ = nullptr;
+
+  UpdateMetrics UpdateTwinQ(const Batch& b, double rows);
+  UpdateMetrics UpdateValue(const Batch& b, double rows);
+  // The variant's networks, named as in NetworkNames().
+  std::vector<std::pair<std::string, torch::nn::Module*>> Networks() const;
 };
 
 // Copies `source`'s parameters and buffers into `target` (same architecture).

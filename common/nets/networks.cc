@@ -253,6 +253,20 @@ torch::Tensor CriticImpl::forward(const NetInput& in, const torch::Tensor& actio
   return Fp32Linear(h, out_->weight, out_->bias);
 }
 
+ValueImpl::ValueImpl(const NetSpec& spec) {
+  encoder_ = register_module("encoder", MakeEncoder(spec, false));
+  fc1_ = register_module("fc1", torch::nn::Linear(encoder_->out_dim(), spec.hidden));
+  fc2_ = register_module("fc2", torch::nn::Linear(spec.hidden, spec.hidden));
+  out_ = register_module("out", torch::nn::Linear(spec.hidden, 1));
+  UniformInit(out_, 3e-3);
+}
+
+torch::Tensor ValueImpl::forward(const NetInput& in) {
+  auto h = torch::relu(fc1_->forward(encoder_->forward(in, torch::Tensor())));
+  h = torch::relu(fc2_->forward(h));
+  return Fp32Linear(h, out_->weight, out_->bias);
+}
+
 torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,
                                   const torch::Tensor& log_std) {
   static const double kLogSqrt2Pi = 0.5 * std::log(2.0 * M_PI);

@@ -120,6 +120,19 @@ class CriticImpl : public torch::nn::Module {
 };
 TORCH_MODULE(Critic);
 
+// The state value V(s) of the published code's SAC (learner.algorithm = sac_value): the
+// actor's encoder and MLP with one output, initialised like the critics' output.
+class ValueImpl : public torch::nn::Module {
+ public:
+  explicit ValueImpl(const NetSpec& spec);
+  torch::Tensor forward(const NetInput& in);  // (R, 1)
+
+ private:
+  std::shared_ptr<EncoderImpl> encoder_;
+  torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};
+};
+TORCH_MODULE(Value);
+
 // Scaled dot-product attention with queries W_q qin (R, h d) over in.keys (R, M, e), key and
 // value projections w_k, w_v (h d, e): the same function as projecting every key token, computed
 // with the projections moved to the query side (W_qk = Wk_h^T Wq_h per head) and one fused

@@ -98,10 +98,13 @@ TEST(DataParallelTest, DerivedPortsStayInTheDomainsFreePartOfItsDdsBlock) {
 // Two ranks, each updating on its half of a batch, end with parameters equal to each other
 // bit for bit, and equal (fp32, relative 1e-5) to one learner's that updated on the union.
 TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
-  for (pb::Architecture arch : {pb::REL_FNN, pb::REL_TRANSFORMER}) {
-    SCOPED_TRACE(nets::ArchitectureName(arch));
+  for (const auto& [arch, algorithm] : {std::pair{pb::REL_FNN, pb::SAC_TWIN_Q},
+                                        std::pair{pb::REL_TRANSFORMER, pb::SAC_TWIN_Q},
+                                        std::pair{pb::REL_TRANSFORMER, pb::SAC_VALUE}}) {
+    SCOPED_TRACE(std::string(nets::ArchitectureName(arch)) + " " + pb::Algorithm_Name(algorithm));
     const NetFixture s(arch);
     pb::LearnerConfig c;
+    c.set_algorithm(algorithm);
     const nets::PrecisionChoice fp32{false, "test"};
     torch::manual_seed(3);
     Sac alone(c, s.spec, fp32);
@@ -124,8 +127,8 @@ TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
     EXPECT_EQ(r0.Checksums(), r1.Checksums());
     const double d = RelativeDifference(r0.AllParameters(), alone.AllParameters());
     EXPECT_LT(d, 1e-5);
-    std::printf("%s: two ranks vs one learner, relative difference %.3g\n",
-                nets::ArchitectureName(arch), d);
+    std::printf("%s, %s: two ranks vs one learner, relative difference %.3g\n",
+                nets::ArchitectureName(arch), pb::Algorithm_Name(algorithm).c_str(), d);
     EXPECT_NEAR(m0.critic_loss, m.critic_loss, 1e-5 * std::abs(m.critic_loss));
     EXPECT_NEAR(m0.alpha, m.alpha, 1e-6);
     EXPECT_GT(g0->stats().calls, 2 * kUpdates - 1);
