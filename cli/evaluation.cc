@@ -86,7 +86,8 @@ std::string Fixed(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", Cl
 std::string BestJson(const sim::RollingBest& b) { return b.valid ? JsonNumber(b.value) : "null"; }
 
 std::string FormatBest(const sim::RollingBest& b) {
-  return b.valid ? fmt::format("{:10.4f} ({:>5})", b.value, b.episode) : fmt::format("{:>18}", "n/a");
+  if (!b.valid) return fmt::format("{:>18}", "n/a");
+  return fmt::format("{:10.4f} ({:>5})", b.value, b.constant ? std::string("-") : std::to_string(b.episode));
 }
 
 // Every measure of one policy as JSON members (no braces).

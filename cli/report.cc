@@ -163,15 +163,19 @@ std::vector<TableEntry> Table(const std::vector<RunSeries>& runs, Measure measur
       const sim::RollingBest b = sim::BestRollingMean(s, window, measure == Measure::kReward);
       if (!b.valid) continue;
       values.push_back(b.value);
-      episodes.push_back(static_cast<double>(b.episode));
+      if (!b.constant) episodes.push_back(static_cast<double>(b.episode));
     }
     e.seeds = static_cast<int>(values.size());
+    e.episode_seeds = static_cast<int>(episodes.size());
     if (e.seeds > 0) {
       std::tie(e.value_mean, e.value_sd) = MeanSd(values);
-      std::tie(e.episode_mean, e.episode_sd) = MeanSd(episodes);
-      const MeanInterval vi = TInterval(values), ei = TInterval(episodes);
+      const MeanInterval vi = TInterval(values);
       e.value_low = vi.low;
       e.value_high = vi.high;
+    }
+    if (e.episode_seeds > 0) {
+      std::tie(e.episode_mean, e.episode_sd) = MeanSd(episodes);
+      const MeanInterval ei = TInterval(episodes);
       e.episode_low = ei.low;
       e.episode_high = ei.high;
     }
@@ -196,19 +200,26 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
     bool several = false;
     for (const auto& r : rows) several = several || r.seeds > 1;
     md += fmt::format("### {}\n\nThe {} {}-episode rolling average and the episode where its window "
-                      "starts (0-based, the paper's convention){}.\n\n",
-                      s.title, s.best, window, several ? "; with several seeds, the mean over seeds and its 95 % t interval "
-                                          "[low, high]" : "");
+                      "starts (0-based: the published code's convention, its `moving_average` and "
+                      "the {} of its plotting script; the paper's text does not say){}; \"-\" when "
+                      "every window averages the same (no episode is best).\n\n",
+                      s.title, s.best, window, s.m == Measure::kReward ? "maximum" : "minimum",
+                      several ? "; with several seeds, the mean over seeds and its 95 % t interval "
+                                "[low, high]" : "");
     md += "| method | best rolling average | episode | seeds | episodes per run |\n|---|---|---|---|---|\n";
     for (const auto& r : rows) {
       if (r.seeds == 0) {
         md += fmt::format("| {} | n/a (fewer than {} episodes) | | 0 | {} |\n", r.method, window, r.episodes);
-      } else if (r.seeds == 1) {
-        md += fmt::format("| {} | {:.4f} | {:.0f} | 1 | {} |\n", r.method, r.value_mean, r.episode_mean, r.episodes);
       } else {
-        md += fmt::format("| {} | {:.4f} [{:.4f}, {:.4f}] | {:.0f} [{:.0f}, {:.0f}] | {} | {} |\n",
-                          r.method, r.value_mean, r.value_low, r.value_high, r.episode_mean,
-                          r.episode_low, r.episode_high, r.seeds, r.episodes);
+        const std::string value = r.seeds == 1 ? fmt::format("{:.4f}", r.value_mean)
+                                               : fmt::format("{:.4f} [{:.4f}, {:.4f}]", r.value_mean,
+                                                             r.value_low, r.value_high);
+        const std::string episode =
+            r.episode_seeds == 0 ? "-"
+            : r.episode_seeds == 1 ? fmt::format("{:.0f}", r.episode_mean)
+                                   : fmt::format("{:.0f} [{:.0f}, {:.0f}]", r.episode_mean,
+                                                 r.episode_low, r.episode_high);
+        md += fmt::format("| {} | {} | {} | {} | {} |\n", r.method, value, episode, r.seeds, r.episodes);
       }
     }
     md += "\n";

@@ -37,6 +37,8 @@ struct TableEntry {
   // 95 % t intervals over seeds of the mean best value and episode (the mean itself for 1 seed)
   double value_low = 0, value_high = 0;
   double episode_low = 0, episode_high = 0;
+  // Seeds whose series gave a best episode (not constant); 0 shows the episode as "-".
+  int episode_seeds = 0;
 };
 enum class Measure { kReward, kIntrusions, kDrift };
 std::vector<TableEntry> Table(const std::vector<RunSeries>& runs, Measure measure, int window);

@@ -98,13 +98,17 @@ RollingBest BestRollingMean(std::span<const double> series, int window, bool max
   RollingBest best;
   best.window = window;
   const std::vector<double> means = RollingMean(series, window);
+  double lo = 0, hi = 0;
   for (size_t k = 0; k < means.size(); ++k) {
     if (!best.valid || (maximize ? means[k] > best.value : means[k] < best.value)) {
       best.valid = true;
       best.value = means[k];
       best.episode = static_cast<int64_t>(k);
     }
+    lo = k == 0 ? means[k] : std::min(lo, means[k]);
+    hi = k == 0 ? means[k] : std::max(hi, means[k]);
   }
+  best.constant = best.valid && hi - lo <= 1e-9 * (1.0 + std::max(std::abs(lo), std::abs(hi)));
   return best;
 }
 

@@ -82,7 +82,10 @@ struct RollingBest {
   bool valid = false;
   int window = 0;
   double value = 0;
-  int64_t episode = 0;
+  int64_t episode = 0;   // 0-based index of the best window's first episode
+  // Every window's mean is the same (to 1e-9, relative): no episode is best (e.g. the
+  // no-drift policy's drift, where float noise alone would pick one).
+  bool constant = false;
 };
 RollingBest BestRollingMean(std::span<const double> series, int window, bool maximize);
 

@@ -59,8 +59,11 @@ class ReportTest : public ::testing::Test {
     // Seed 2: reward -4 from episode 10, intrusions 3 from 0; 160 episodes.
     MakeRun(dir_ / "exp" / "rel-fnn-s2", "REL_FNN", 2, Plateau(160, -10, -4, 10),
             Plateau(160, 5, 3, 0), std::vector<double>(160, 5.0));
+    // No drift, to float noise: no window is the best.
+    std::vector<double> noise(120, 0.0);
+    for (size_t k = 0; k < noise.size(); ++k) noise[k] = static_cast<double>(k % 7) * 1e-18;
     MakeRun(dir_ / "exp" / "no-drift-s1", "REL_FNN", 1, std::vector<double>(120, -17.5),
-            std::vector<double>(120, 17.5), std::vector<double>(120, 0.0), "no-drift");
+            std::vector<double>(120, 17.5), noise, "no-drift");
     // Too short for a 100-episode window.
     MakeRun(dir_ / "exp" / "abs-fnn-s1", "ABS_FNN", 1, std::vector<double>(50, -9),
             std::vector<double>(50, 9), std::vector<double>(50, 9));
@@ -101,10 +104,17 @@ TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
   EXPECT_DOUBLE_EQ(intrusions[1].value_mean, 2.0);   // minima 1 (at 40) and 3 (at 0)
   EXPECT_DOUBLE_EQ(intrusions[1].episode_mean, 20.0);
   const auto drift = Table(runs, Measure::kDrift, 100);
-  EXPECT_DOUBLE_EQ(drift[1].value_mean, 4.0);        // constant 3 and 5: first window wins
-  EXPECT_DOUBLE_EQ(drift[1].episode_mean, 0.0);
-  EXPECT_DOUBLE_EQ(drift[2].value_mean, 0.0);
+  EXPECT_DOUBLE_EQ(drift[1].value_mean, 4.0);        // constant 3 and 5: no best episode
+  EXPECT_EQ(drift[1].seeds, 2);
+  EXPECT_EQ(drift[1].episode_seeds, 0);
+  EXPECT_NEAR(drift[2].value_mean, 0.0, 1e-17);
   EXPECT_EQ(drift[2].method, "no-drift");
+  EXPECT_EQ(drift[2].episode_seeds, 0);
+  EXPECT_EQ(reward[1].episode_seeds, 2);
+  // The tables show "-" for them, and name the convention.
+  const std::string md = MarkdownTables(runs, 100);
+  EXPECT_NE(md.find("| no-drift | 0.0000 | - | 1 | 120 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("0-based: the published code's convention"), std::string::npos) << md;
 }
 
 TEST_F(ReportTest, MalformedEpisodesNameFileLineAndColumn) {
@@ -146,7 +156,7 @@ TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   // Two seeds: t_{0.975, 1} = 12.706 x sd / sqrt(2) = 12.706 (value) and 127.06 (episode).
   EXPECT_NE(tables.find("| rel-fnn | -3.0000 [-15.7062, 9.7062] | 20 [-107, 147] | 2 | 150 |"),
             std::string::npos) << tables;
-  EXPECT_NE(tables.find("| no-drift | -17.5000 | 0 | 1 | 120 |"), std::string::npos) << tables;
+  EXPECT_NE(tables.find("| no-drift | -17.5000 | - | 1 | 120 |"), std::string::npos) << tables;
   EXPECT_NE(tables.find("| abs-fnn | n/a (fewer than 100 episodes)"), std::string::npos) << tables;
   for (const char* png : {"fig6_reward.png", "fig7_intrusions.png", "fig8_drift.png"}) {
     std::ifstream f(out / png, std::ios::binary);

@@ -136,3 +136,23 @@ TEST(ConfigTest, RunIdMustBeAPlainName) {
 
 }  // namespace
 }  // namespace skysep
+
+namespace skysep {
+namespace {
+
+// Every protocol's replay keeps every transition its run makes (the published code's buffer
+// never fills): episodes x steps x aircraft agent transitions, and room for the episodes still
+// running at the end (at least 2 %).
+TEST(ConfigTest, ProtocolReplaysKeepEveryTransitionOfTheRun) {
+  for (const char* name : {"reduced", "paper"}) {
+    SCOPED_TRACE(name);
+    const pb::Config c =
+        LoadConfigFile(std::string(SKYSEP_SOURCE_DIR) + "/deploy/protocols/" + name + ".txtpb");
+    const double made = static_cast<double>(c.run().episodes()) * c.env().episode_steps() *
+                        c.env().num_aircraft();
+    EXPECT_GE(static_cast<double>(c.replay().capacity_transitions()), 1.02 * made);
+  }
+}
+
+}  // namespace
+}  // namespace skysep
