@@ -5,6 +5,8 @@
 #include <cmath>
 #include <map>
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "common/nets/precision.h"
@@ -70,6 +72,13 @@ TEST(NetworksTest, ParameterBytesWithinThreePercentOfTableV) {
     const double train = actor + 4 * ParameterBytes(*Critic(spec)) / 1000.0;
     EXPECT_NEAR(actor / row.eval_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << actor;
     EXPECT_NEAR(train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << train;
+    // The published code's training set (learner.algorithm = sac_value): actor, Q1, Q2, V and
+    // V-bar, what Table V counts.
+    const double value_train =
+        actor + (2 * ParameterBytes(*Critic(spec)) + 2 * ParameterBytes(*Value(spec))) / 1000.0;
+    EXPECT_NEAR(value_train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << value_train;
+    std::printf("%s: actor %.1f kB, twin-Q set %.1f kB, value set %.1f kB (Table V %.0f / %.0f)\n",
+                ArchitectureName(row.a), actor, train, value_train, row.eval_kb, row.train_kb);
   }
 }
 
