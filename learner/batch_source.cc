@@ -61,10 +61,6 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
                                         deadline - Clock::now()));
     for (auto& b : batches_->Take(left)) {
       const pb::SampledBatch& m = b.message;
-      if (config_.num_learners() > 1 && (m.request_id() >> kRankIdShift) != static_cast<uint64_t>(options_.rank) &&
-          (m.request_id() >> kRankIdShift) < static_cast<uint64_t>(config_.num_learners())) {
-        continue;  // another rank's answer on the shared topic
-      }
       const bool asked = m.request_id() > first_id_ && m.request_id() <= next_id_ &&
                          answered_.insert(m.request_id()).second;
       if (!asked || m.batch_mode() != config_.batch_mode() || m.states_size() != batch_size_) {

@@ -29,8 +29,7 @@ struct RequestOptions {
   // restart), they are sent again; zero never does (in-memory transport: nothing is lost).
   std::chrono::milliseconds resend_after{5000};
   // Data-parallel learners: this rank's share of learner.batch_size (0 = all of it) and its
-  // rank, which sets its request ids (rank << 48 onwards, so ranks sharing the batch topic
-  // skip each other's answers) and the replay's sampling stream.
+  // rank, which sets its request ids (rank << 48 onwards) and the replay's sampling stream.
   int batch_size = 0;
   int rank = 0;
 };

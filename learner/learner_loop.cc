@@ -149,10 +149,11 @@ void LearnerLoop::CompareChecksums() {
       if (t[r][k].item<int64_t>() != t[0][k].item<int64_t>()) {
         throw Error(ErrorCode::kInternal,
                     fmt::format("learner ranks disagree after update {}: rank {}'s {} differs from "
-                                "rank 0's (the ranks must run the same skysep build, config and "
-                                "learner.precision); the last checkpoint in {} holds update {}",
-                                sac_->updates(), r, names[static_cast<size_t>(k)], run_dir_,
-                                last_checkpoint_));
+                                "rank 0's (the ranks must run the same skysep build and config){}",
+                                sac_->updates(), r, names[static_cast<size_t>(k)],
+                                rank() == 0 ? fmt::format("; the last checkpoint in {} holds update {}",
+                                                          run_dir_, last_checkpoint_)
+                                            : ""));
       }
     }
   }

@@ -349,10 +349,16 @@ std::string Sac::SaveToString() const {
 }
 
 void Sac::LoadFromString(const std::string& bytes) {
-  std::istringstream in(bytes);
-  torch::serialize::InputArchive a;
-  a.load_from(in);
-  Load(&a);
+  try {
+    std::istringstream in(bytes);
+    torch::serialize::InputArchive a;
+    a.load_from(in);
+    Load(&a);
+  } catch (const c10::Error& e) {
+    throw Error(ErrorCode::kCorrupt,
+                fmt::format("a SAC state of {} bytes does not load into these networks ({}): {}",
+                            bytes.size(), nets::DescribeSpec(spec_), e.what_without_backtrace()));
+  }
 }
 
 std::vector<std::string> Sac::NetworkNames() const {

@@ -58,7 +58,8 @@ class Sac {
   // Data-parallel learners; nullptr (the default) trains alone. Not owned.
   void set_collective(Collective* collective) { collective_ = collective; }
 
-  // Every learnable tensor and optimiser state, serialised (Save's archive) and restored.
+  // Every learnable tensor and optimiser state, serialised (Save's archive) and restored;
+  // LoadFromString throws Error(kCorrupt) when the bytes are not such a state of these networks.
   std::string SaveToString() const;
   void LoadFromString(const std::string& bytes);
   // FNV-1a of each network's parameters' bytes, in NetworkNames() order ("log_alpha" last).

@@ -48,6 +48,25 @@ TEST(ValidateConfigTest, OutOfRangeValueNamesFieldValueAndLimit) {
             std::string::npos);
 }
 
+// The data-parallel learner's and the value SAC's fields, each refused by name.
+TEST(ValidateConfigTest, LearnerGroupFieldsNameFieldValueAndLimit) {
+  const auto refused = [](const std::string& text, const std::string& expected) {
+    const std::string msg = ValidationError(ParseConfigText(text, "x.txtpb"));
+    EXPECT_NE(msg.find(expected), std::string::npos) << text << "\n" << msg;
+  };
+  refused("learner { num_learners: 0 }", "learner.num_learners = 0: must be in [1, 64]");
+  refused("learner { num_learners: 65 }", "learner.num_learners = 65: must be in [1, 64]");
+  refused("learner { num_learners: 4 batch_size: 3 }",
+          "learner.num_learners = 4: must be <= learner.batch_size");
+  refused("learner { rendezvous_host: \"\" }", "learner.rendezvous_host = : must name rank 0's address");
+  refused("learner { rendezvous_port: 70000 }", "learner.rendezvous_port = 70000: must be in [0, 65535]");
+  refused("learner { collective_timeout_s: 0.5 }", "learner.collective_timeout_s = 0.5: must be in [1, 86400]");
+  refused("learner { checksum_every_updates: 0 }", "learner.checksum_every_updates = 0: must be >= 1");
+  refused("learner { critic_v_lr: 0 }", "learner.critic_v_lr = 0: must be in (0, 1)");
+  EXPECT_NO_THROW(ValidateConfig(ParseConfigText(
+      "learner { num_learners: 2 rendezvous_port: 29500 algorithm: SAC_VALUE }", "y.txtpb")));
+}
+
 TEST(ValidateConfigTest, InconsistentPairNamesBothFields) {
   pb::Config c = DefaultConfig();
   c.mutable_replay()->set_capacity_transitions(1000);

@@ -135,6 +135,16 @@ TEST(WireChecksTest, BatchRequestsAreBounded) {
   r.set_batch_size(1);
   r.set_batch_mode(7);
   EXPECT_NE(CheckBatchRequest(r, "learner", l).find("batch_mode = 7"), std::string::npos);
+  // A sampling stream names a learner rank: below learner.num_learners.
+  r.set_batch_mode(pb::JOINT_STEPS);
+  RunLimits two = l;
+  two.num_learners = 2;
+  r.set_stream(1);
+  EXPECT_EQ(CheckBatchRequest(r, "learner", two), "");
+  EXPECT_NE(CheckBatchRequest(r, "learner", l).find("stream = 1: must be < 1 (learner.num_learners)"),
+            std::string::npos);
+  r.set_stream(UINT32_MAX);
+  EXPECT_NE(CheckBatchRequest(r, "learner", two).find("must be < 2"), std::string::npos);
 }
 
 pb::SampledBatch GoodBatch(int count, bool rows) {
@@ -236,6 +246,20 @@ TEST(WireChecksTest, ControlWeightsAndPermitsOnlyFromTheirRole) {
   EXPECT_EQ(CheckLearnerStatus(ls, "learner"), "");
   ls.set_alpha(NAN);
   EXPECT_NE(CheckLearnerStatus(ls, "learner").find("alpha = nan"), std::string::npos);
+  ls.set_alpha(1);
+  ls.set_num_learners(2);
+  ls.set_rank(1);
+  EXPECT_EQ(CheckLearnerStatus(ls, "learner"), "");
+  for (const auto& [rank, size] : {std::pair{2, 2}, {-1, 2}, {0, 65}, {1, 0}}) {
+    ls.set_rank(rank);
+    ls.set_num_learners(size);
+    EXPECT_NE(CheckLearnerStatus(ls, "learner").find("need 0 <= rank < num_learners <= 64"),
+              std::string::npos) << rank << " of " << size;
+  }
+  ls.set_rank(0);
+  ls.set_num_learners(1);
+  ls.set_collective_fraction(INFINITY);
+  EXPECT_NE(CheckLearnerStatus(ls, "learner").find("collective_fraction = inf"), std::string::npos);
   pb::ReplayStatus rs;
   EXPECT_EQ(CheckReplayStatus(rs, "replay"), "");
   rs.set_transitions(-1);

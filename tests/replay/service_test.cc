@@ -132,5 +132,33 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
   std::filesystem::remove(path);
 }
 
+// A stream's draws depend only on its own requests, and a saved table restores every stream.
+TEST(ReplayServiceTest, SamplingStreamsAreIndependentAndRestored) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("skysep_streams_" + std::to_string(::getpid()) + ".skyrt"))
+                               .string();
+  const auto filled = [] {
+    auto s = std::make_unique<ReplayService>(Config(1), Limits(), 3);
+    s->InsertNow(Episode(0, 0));
+    s->InsertNow(Episode(0, 1));
+    return s;
+  };
+  auto a = filled(), b = filled();
+  // Stream 1 on `a` after two draws of stream 0; on `b` with none: the same samples.
+  a->Sample(pb::AGENT_ROWS, 5, 0ms, 0);
+  a->Sample(pb::AGENT_ROWS, 5, 0ms, 0);
+  const auto a1 = a->Sample(pb::AGENT_ROWS, 5, 0ms, 1);
+  const auto b1 = b->Sample(pb::AGENT_ROWS, 5, 0ms, 1);
+  ASSERT_TRUE(a1 && b1);
+  EXPECT_EQ(a1->SerializeAsString(), b1->SerializeAsString());
+  EXPECT_NE(a1->SerializeAsString(), a->Sample(pb::AGENT_ROWS, 5, 0ms, 0)->SerializeAsString());
+  a->Save(path);
+  ReplayService c(Config(1), Limits(), 99);
+  c.Restore(path);
+  EXPECT_EQ(c.Sample(pb::AGENT_ROWS, 5, 0ms, 1)->SerializeAsString(),
+            a->Sample(pb::AGENT_ROWS, 5, 0ms, 1)->SerializeAsString());
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace skysep::replay
