@@ -48,7 +48,7 @@ class CheckpointEvalPolicy : public EvalPolicy {
     normalizer_ = std::make_unique<sim::Normalizer>(meta.normstats, params, spec.checkpoint);
     featurizer_ = std::make_unique<nets::Featurizer>(meta.config.learner().architecture(), params,
                                                      *normalizer_);
-    nets::Actor actor(featurizer_->Spec(meta.config.learner().hidden()));
+    nets::Actor actor(featurizer_->Spec(meta.config.learner().hidden(), meta.config.learner().networks()));
     learner::LoadCheckpointActor(spec.checkpoint, &actor);
     policy_ = std::make_unique<actor::TorchPolicy>(actor, featurizer_.get(), deterministic);
   }

@@ -204,8 +204,11 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
   Parts& p = *p_;
   const sim::EnvParams params = sim::ResolveEnvParams(config_.env());
   log::Get("train")->info(
-      "training {} on profile {}: {} episodes of {} aircraft, {} envs, batch {} {}, one update "
-      "per {} env steps", nets::ArchitectureName(config_.learner().architecture()),
+      "training {} ({}, {} networks) on profile {}: {} episodes of {} aircraft, {} envs, batch "
+      "{} {}, one update per {} env steps",
+      nets::ArchitectureName(config_.learner().architecture()),
+      config_.learner().algorithm() == pb::SAC_VALUE ? "sac_value" : "sac_twin_q",
+      nets::NetworksName(config_.learner().networks()),
       sim::ProfileName(params.profile), config_.run().episodes(), params.num_aircraft,
       config_.actor().num_envs(), config_.learner().batch_size(),
       config_.learner().batch_mode() == pb::JOINT_STEPS ? "joint steps" : "agent rows",

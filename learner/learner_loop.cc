@@ -28,6 +28,12 @@ void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::stri
                             "asks for {} (their networks differ)",
                             path, pb::Algorithm_Name(lb.algorithm()), pb::Algorithm_Name(la.algorithm())));
   }
+  if (la.networks() != lb.networks()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("checkpoint '{}' was trained with learner.networks = {}; the config "
+                            "asks for {} (their networks compute differently)",
+                            path, nets::NetworksName(lb.networks()), nets::NetworksName(la.networks())));
+  }
   if (la.architecture() != lb.architecture() || la.hidden() != lb.hidden() ||
       a.env().profile() != b.env().profile()) {
     throw Error(ErrorCode::kInvalidArgument,
@@ -83,7 +89,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
   torch::manual_seed(config.run().seed());
-  sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden()));
+  sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden(), config.learner().networks()));
   sac_->set_collective(collective_);
   if (!lead) {
     sac_->LoadFromString(ShareBytes(collective_, ""));

@@ -135,6 +135,11 @@ UpdateMetrics Sac::Update(const Batch& batch) {
   Batch b = batch;
   b.obs = actor_->Prepare(batch.obs);
   b.next_obs = actor_->Prepare(batch.next_obs);
+  // What the Q critics are trained on (atcenv networks: environment units, spec 7.6).
+  const auto& scale = spec_.critic_train_action_scale;
+  b.train_action = scale[0] == 1.f && scale[1] == 1.f
+                       ? batch.action
+                       : batch.action * torch::tensor({scale[0], scale[1]}).view({1, 2});
   const double rows = static_cast<double>(batch.action.size(0));
   return v_ ? UpdateValue(b, rows) : UpdateTwinQ(b, rows);
 }
@@ -158,8 +163,8 @@ UpdateMetrics Sac::UpdateTwinQ(const Batch& b, double rows) {
   torch::Tensor q1, q2;
   {
     nets::LowPrecisionScope lp(bf16);
-    q1 = q1_->forward(b.obs, b.action);
-    q2 = q2_->forward(b.obs, b.action);
+    q1 = q1_->forward(b.obs, b.train_action);
+    q2 = q2_->forward(b.obs, b.train_action);
   }
   const auto critic_loss = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
   critic_opt_->zero_grad();
@@ -255,8 +260,8 @@ UpdateMetrics Sac::UpdateValue(const Batch& b, double rows) {
   }
   {
     nets::LowPrecisionScope lp(bf16);
-    q1 = q1_->forward(b.obs, b.action);
-    q2 = q2_->forward(b.obs, b.action);
+    q1 = q1_->forward(b.obs, b.train_action);
+    q2 = q2_->forward(b.obs, b.train_action);
     v = v_->forward(b.obs);
   }
   // The actor's path through the critics; their weights take no gradient from it (the

@@ -26,6 +26,8 @@ struct Batch {
   // The policy's standard normal draws (R, 2) for a' ~ pi(s') and a ~ pi(s); drawn from the
   // torch generator when undefined (always, but in tests that fix them per row).
   torch::Tensor noise_next, noise_fresh;
+  // Set by Sac::Update: `action` scaled by NetSpec::critic_train_action_scale.
+  torch::Tensor train_action;
 };
 
 struct UpdateMetrics {

@@ -23,11 +23,16 @@ Featurizer::Featurizer(pb::Architecture architecture, const sim::EnvParams& para
       view_(ViewOf(architecture)),
       width_(sim::ObsWidth(view_, params)) {}
 
-NetSpec Featurizer::Spec(int64_t hidden) const {
+NetSpec Featurizer::Spec(int64_t hidden, pb::LearnerConfig::Networks networks) const {
   NetSpec s;
   s.architecture = architecture_;
   s.obs_dim = width_;
   s.hidden = hidden;
+  s.networks = networks;
+  if (networks == pb::LearnerConfig::ATCENV) {
+    s.critic_train_action_scale = {static_cast<float>(params_.max_heading_change_rad),
+                                   static_cast<float>(params_.max_speed_change_mps)};
+  }
   const sim::ColumnScaling& tok = normalizer_->For(sim::ObsView::kAbsTokens);
   for (size_t c = 0; c < 7; ++c) {
     s.token_mean[c] = tok.mean[c];

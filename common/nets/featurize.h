@@ -19,8 +19,10 @@ class Featurizer {
   Featurizer(pb::Architecture architecture, const sim::EnvParams& params,
              const sim::Normalizer& normalizer);
 
-  // The NetSpec of networks that read this featurizer's inputs.
-  NetSpec Spec(int64_t hidden) const;
+  // The NetSpec of networks that read this featurizer's inputs, in the given network set (its
+  // atcenv critic action scale from the environment's action limits).
+  NetSpec Spec(int64_t hidden,
+               pb::LearnerConfig::Networks networks = pb::LearnerConfig::CLEAN) const;
   // One output row per aircraft of every scene, scene by scene (joint steps, inference).
   NetInput AllAircraft(std::span<const sim::Scene> scenes) const;
   // One output row per scene, for aircraft agents[b] of scene b (agent rows).

@@ -60,12 +60,14 @@ torch::Tensor ValidKeys(const NetInput& in) {
 }
 
 // Both transformers: query features and key tokens from Prepare (or `in.prepared`), projected
-// query, attention, then [attention heads, query features, action].
+// query, attention, then [attention heads, query features, action]. The query projection reads
+// query + action (critics) or actor_query_dim values (the actor and V: the query itself, or
+// AttentionInputs::actor_query when it differs).
 class AttentionEncoder : public EncoderImpl {
  public:
-  AttentionEncoder(int64_t query_dim, int64_t key_dim, bool with_action)
+  AttentionEncoder(int64_t query_dim, int64_t actor_query_dim, int64_t key_dim, bool with_action)
       : query_dim_(query_dim), key_dim_(key_dim), with_action_(with_action) {
-    const int64_t qin = query_dim + (with_action ? kActionDim : 0);
+    const int64_t qin = with_action ? query_dim + kActionDim : actor_query_dim;
     wq_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * key_dim).bias(false)));
     wk_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
     wv_ = register_module("w_v", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
@@ -73,48 +75,72 @@ class AttentionEncoder : public EncoderImpl {
   torch::Tensor forward(const NetInput& in, const torch::Tensor& action) override {
     const auto prepared = in.prepared ? in.prepared : Prepare(in);
     const auto& query = prepared->query;
-    const auto qin = action.defined() ? torch::cat({query, action.to(torch::kFloat)}, -1) : query;
+    if (action.defined()) {
+      const auto qa = torch::cat({query, action.to(torch::kFloat)}, -1);
+      const auto att = Attention(qa, wq_->weight, wk_->weight, wv_->weight, *prepared);
+      return torch::cat({att, qa}, -1);
+    }
+    const auto& qin = prepared->actor_query.defined() ? prepared->actor_query : query;
     const auto att = Attention(qin, wq_->weight, wk_->weight, wv_->weight, *prepared);
-    return action.defined() ? torch::cat({att, query, action.to(torch::kFloat)}, -1)
-                            : torch::cat({att, query}, -1);
+    return torch::cat({att, query}, -1);
   }
   int64_t out_dim() const override {
     return kHeads * key_dim_ + query_dim_ + (with_action_ ? kActionDim : 0);
   }
 
+ protected:
+  // The abs_tokens statistics as buffers (saved with the weights), and the tokens' first 7
+  // values normalised with them: (B, N, 7).
+  void RegisterTokenStats(const NetSpec& s) {
+    token_mean_ = register_buffer("token_mean", torch::tensor(s.token_mean));
+    token_inv_std_ = register_buffer("token_inv_std", 1.0 / torch::tensor(s.token_std));
+  }
+  torch::Tensor NormalisedTokens(const NetInput& in) const {
+    return (in.x.slice(2, 0, 7) - token_mean_) * token_inv_std_;
+  }
+
  private:
+  torch::Tensor token_mean_, token_inv_std_;
   int64_t query_dim_, key_dim_;
   bool with_action_;
   torch::nn::Linear wq_{nullptr}, wk_{nullptr}, wv_{nullptr};
 };
 
 // Query: the ownship's 7 normalised values; keys: the other aircraft's normalised (x, y, vx, vy).
+// atcenv: the actor's and V's query projects only the ownship's normalised (x, y, vx, vy), and
+// the keys include the ownship.
 class AbsAttentionEncoder : public AttentionEncoder {
  public:
-  AbsAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(7, 4, with_action) {
-    mean_ = register_buffer("token_mean", torch::tensor(s.token_mean));
-    inv_std_ = register_buffer("token_inv_std", 1.0 / torch::tensor(s.token_std));
+  AbsAttentionEncoder(const NetSpec& s, bool with_action)
+      : AttentionEncoder(7, s.networks == pb::LearnerConfig::ATCENV ? 4 : 7, 4, with_action),
+        atcenv_(s.networks == pb::LearnerConfig::ATCENV) {
+    RegisterTokenStats(s);
   }
   std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
     SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
     torch::NoGradGuard g;
     auto out = std::make_shared<AttentionInputs>();
-    const auto norm = (in.x.slice(2, 0, 7) - mean_) * inv_std_;             // (B, N, 7)
+    const auto norm = NormalisedTokens(in);                                  // (B, N, 7)
     out->query = norm.index({in.query.select(1, 0), in.query.select(1, 1)});  // (R, 7)
     out->keys = RowsOf(in, norm.slice(2, 0, 4));                             // (R, N, 4)
-    out->valid = ValidKeys(in);
+    if (atcenv_) {
+      out->actor_query = out->query.slice(1, 0, 4);
+      out->valid = in.mask.index_select(0, in.query.select(1, 0));
+    } else {
+      out->valid = ValidKeys(in);
+    }
     return out;
   }
 
  private:
-  torch::Tensor mean_, inv_std_;
+  bool atcenv_;
 };
 
 // Query: normalised (v, sin d, cos d). Keys: pair tokens in the query aircraft's own frame
 // (x forward, y left): relative position / 26,479 m, relative velocity / 50 m/s, f(r).
 class RelAttentionEncoder : public AttentionEncoder {
  public:
-  RelAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(3, 5, with_action) {
+  RelAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(3, 3, 5, with_action) {
     // Normalised with the abs_tokens statistics of those columns.
     mean_ = register_buffer("query_mean", torch::tensor(s.token_mean).slice(0, 4, 7).clone());
     inv_std_ = register_buffer("query_inv_std",
@@ -150,6 +176,44 @@ class RelAttentionEncoder : public AttentionEncoder {
   torch::Tensor mean_, inv_std_;
 };
 
+// The published code's OwnRef transformer (spec 8.2-8.3): query = [7 normalised values, raw
+// psi_i]; pair tokens from differences of normalised (x, y, vx, vy) rotated counter-clockwise by
+// theta = pi/2 - psi_j, key = [x'/r, y'/r, dvx', dvy', sigmoid(2 - 5 r)].
+class AtcenvRelAttentionEncoder : public AttentionEncoder {
+ public:
+  AtcenvRelAttentionEncoder(const NetSpec& s, bool with_action)
+      : AttentionEncoder(8, 8, 5, with_action) {
+    RegisterTokenStats(s);
+  }
+  std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
+    SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
+    torch::NoGradGuard g;
+    auto out = std::make_shared<AttentionInputs>();
+    const auto b = in.query.select(1, 0), i = in.query.select(1, 1);
+    const auto token = torch::cat({NormalisedTokens(in), in.x.slice(2, 7, 8)}, -1);  // (B, N, 8)
+    out->query = token.index({b, i});                                              // (R, 8)
+    const auto scene = RowsOf(in, token);                                          // (R, N, 8)
+    const auto delta = scene.slice(2, 0, 4) - out->query.slice(1, 0, 4).unsqueeze(1);
+    const auto theta = M_PI / 2 - scene.select(2, 7);                              // (R, N)
+    const auto c = theta.cos(), sn = theta.sin();
+    const auto rotate = [&](int64_t k, torch::Tensor* u, torch::Tensor* v) {
+      const auto p = delta.select(2, k), q = delta.select(2, k + 1);
+      *u = p * c - q * sn;
+      *v = p * sn + q * c;
+    };
+    torch::Tensor x, y, vx, vy;
+    rotate(0, &x, &y);
+    rotate(2, &vx, &vy);
+    const auto r = torch::sqrt(x * x + y * y);
+    // The published code divides by r unguarded; r = 0 only for coincident aircraft (and
+    // padding, which is masked), where the direction is taken as 0.
+    const auto inv_r = torch::where(r > 0, 1.0 / r.clamp_min(1e-12), torch::zeros_like(r));
+    out->keys = torch::stack({x * inv_r, y * inv_r, vx, vy, torch::sigmoid(2.0 - 5.0 * r)}, -1);
+    out->valid = ValidKeys(in);
+    return out;
+  }
+};
+
 void UniformInit(torch::nn::Linear& l, double bound) {
   torch::NoGradGuard g;
   l->weight.uniform_(-bound, bound);
@@ -175,8 +239,14 @@ torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, cons
 }
 
 std::string DescribeSpec(const NetSpec& s) {
-  return "architecture=" + std::string(ArchitectureName(s.architecture)) +
-         " obs_dim=" + std::to_string(s.obs_dim) + " hidden=" + std::to_string(s.hidden);
+  std::string d = "architecture=" + std::string(ArchitectureName(s.architecture)) +
+                  " obs_dim=" + std::to_string(s.obs_dim) + " hidden=" + std::to_string(s.hidden);
+  if (s.networks != pb::LearnerConfig::CLEAN) d += std::string(" networks=") + NetworksName(s.networks);
+  return d;
+}
+
+const char* NetworksName(pb::LearnerConfig::Networks n) {
+  return n == pb::LearnerConfig::ATCENV ? "atcenv" : "clean";
 }
 
 bool IsTransformer(pb::Architecture a) {
@@ -196,7 +266,11 @@ const char* ArchitectureName(pb::Architecture a) {
 std::shared_ptr<EncoderImpl> MakeEncoder(const NetSpec& spec, bool with_action) {
   switch (spec.architecture) {
     case pb::ABS_TRANSFORMER: return std::make_shared<AbsAttentionEncoder>(spec, with_action);
-    case pb::REL_TRANSFORMER: return std::make_shared<RelAttentionEncoder>(spec, with_action);
+    case pb::REL_TRANSFORMER:
+      if (spec.networks == pb::LearnerConfig::ATCENV) {
+        return std::make_shared<AtcenvRelAttentionEncoder>(spec, with_action);
+      }
+      return std::make_shared<RelAttentionEncoder>(spec, with_action);
     default: return std::make_shared<FnnEncoder>(spec.obs_dim, with_action);
   }
 }

@@ -19,8 +19,21 @@
 //    factor N - 1 in attention work.
 // Critics Q(s, a) append the action to the query (transformers) or the observation (FNNs)
 // and to the MLP input. Attention masks padding and the query aircraft itself.
+//
+// NetSpec::networks = ATCENV (learner.networks = atcenv) computes as the published code
+// (spec sections 8, 10 items 7-11; tokens normalised with the abs_tokens statistics):
+// 3'. ABS_TRANSFORMER: the actor's and V's query projects only the normalised (x, y, vx, vy)
+//    (4 -> 12); Q's the 7 values and the action (9 -> 12); the keys include the query aircraft
+//    itself; heads 12 + the 7 values (+ action) into the MLP, as in 3.
+// 4'. REL_TRANSFORMER: query = the full 8-value token (7 normalised values and the raw track
+//    psi_i); pair tokens from differences of normalised (x, y, vx, vy), both pairs rotated
+//    counter-clockwise by pi/2 - psi_j (the KEY's track: not rotation-invariant), r the
+//    rotated position's length in normalised units, key = [x'/r, y'/r, dvx', dvy',
+//    1 / (1 + exp(-1 + 5 (r - 0.2)))]; 15 + 8 (+ action) into the MLP.
+// FNNs are the same in both sets.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,6 +54,9 @@ inline constexpr double kRelSpeedUnitMps = 50.0;
 // every network of one NetSpec, so computed once per input (ActorImpl::Prepare) and shared.
 struct AttentionInputs {
   torch::Tensor query;  // (R, d_q) normalised query features of each row's ownship
+  // What the actor's and V's query projection reads when it is not `query` (atcenv absolute
+  // transformer: its first 4 values); undefined otherwise. Critics always project query + action.
+  torch::Tensor actor_query;
   torch::Tensor keys;   // (R, N, e) key/value tokens, before projection
   torch::Tensor valid;  // (R, N) bool: keys to attend (real aircraft other than the query)
 };
@@ -62,13 +78,21 @@ struct NetSpec {
   // Normalisation of the transformers' inputs: abs_tokens mean/std (7 values each).
   std::vector<float> token_mean = std::vector<float>(7, 0.f);
   std::vector<float> token_std = std::vector<float>(7, 1.f);
+  pb::LearnerConfig::Networks networks = pb::LearnerConfig::CLEAN;
+  // The factors that turn a buffer action in [-1, 1] into the action the Q critics are trained
+  // on: 1, 1 (clean); the environment's units (max heading change rad, max speed change m/s)
+  // with atcenv networks, as the published code stores them (spec 7.6). Critics are queried
+  // with the actor's [-1, 1] actions in both sets.
+  std::array<float, 2> critic_train_action_scale{1.f, 1.f};
 };
 
-// "architecture=rel-fnn obs_dim=18 hidden=256": what weights and checkpoints must match.
+// "architecture=rel-fnn obs_dim=18 hidden=256" (+ " networks=atcenv"): what weights and
+// checkpoints must match.
 std::string DescribeSpec(const NetSpec& spec);
 
 bool IsTransformer(pb::Architecture a);
 const char* ArchitectureName(pb::Architecture a);
+const char* NetworksName(pb::LearnerConfig::Networks n);  // "clean", "atcenv"
 
 // Maps an input (and, for critics, actions (R, 2)) to feature rows (R, out_dim()).
 class EncoderImpl : public torch::nn::Module {

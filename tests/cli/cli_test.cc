@@ -291,23 +291,32 @@ TEST(CliTest, TrainsAndEvaluatesOnMixedTraffic) {
 
 // learner.algorithm = sac_value trains, checkpoints and evaluates like the default; a resume
 // that asks for the other algorithm is refused, naming both.
-TEST(CliTest, TheValueNetworkSacTrainsAndAResumeMustKeepTheAlgorithm) {
+// The published code's set: sac_value with atcenv networks, on the atcenv profile.
+TEST(CliTest, TheValueNetworkSacTrainsAndAResumeMustKeepTheAlgorithmAndNetworks) {
   const std::string out = ::testing::TempDir() + "skysep_sacv_" + std::to_string(::getpid());
   const std::string small =
       " --set run.out_dir=" + out +
       " --set env.num_aircraft=4 --set env.episode_steps=10 --set actor.num_envs=2"
       " --set learner.batch_mode=agent_rows --set learner.batch_size=32 --set learner.hidden=16"
-      " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level warn";
+      " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level warn"
+      " --set env.profile=atcenv";
+  const std::string published = " --set learner.algorithm=sac_value --set learner.networks=atcenv";
   const CommandResult t = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                    "--episodes 3 --set learner.algorithm=sac_value" + small);
+                                    "--episodes 3" + published + small);
   ASSERT_EQ(t.exit_code, 0) << t.output;
-  EXPECT_NE(skysep::testing::ReadFile(out + "/v/config.txtpb").find("algorithm: SAC_VALUE"),
-            std::string::npos);
+  const std::string saved = skysep::testing::ReadFile(out + "/v/config.txtpb");
+  EXPECT_NE(saved.find("algorithm: SAC_VALUE"), std::string::npos);
+  EXPECT_NE(saved.find("networks: ATCENV"), std::string::npos);
   const CommandResult e = RunSkysep("eval --policy checkpoint:" + out + "/v --episodes 1 --json --log-level warn");
   EXPECT_EQ(e.exit_code, 0) << e.output;
   const CommandResult more = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                       "--resume --episodes 5 --set learner.algorithm=sac_value" + small);
+                                       "--resume --episodes 5" + published + small);
   EXPECT_EQ(more.exit_code, 0) << more.output;
+  const CommandResult clean = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
+                                        "--resume --episodes 6 --set learner.algorithm=sac_value" + small);
+  EXPECT_EQ(clean.exit_code, 2) << clean.output;
+  EXPECT_NE(clean.output.find("was trained with learner.networks = atcenv; the config asks for clean"),
+            std::string::npos) << clean.output;
   const CommandResult other = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
                                         "--resume --episodes 6" + small);
   EXPECT_EQ(other.exit_code, 2) << other.output;

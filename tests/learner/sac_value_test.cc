@@ -22,8 +22,13 @@ torch::Tensor AdamFirstStep(const torch::Tensor& p, const torch::Tensor& g, doub
   return p - lr * g / (g.abs() + 1e-8);
 }
 
-TEST(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
-  NetFixture s(pb::REL_FNN, /*n=*/2);
+// Clean and atcenv networks (learner.networks): with atcenv, the Q critics are trained on the
+// buffer actions in environment units (rad, m/s; spec 7.6) and queried with [-1, 1] actions.
+class SacValueTest : public ::testing::TestWithParam<pb::LearnerConfig::Networks> {};
+
+TEST_P(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
+  NetFixture s(pb::REL_FNN, /*n=*/2, GetParam() == pb::LearnerConfig::ATCENV ? pb::ATCENV : pb::PAPER,
+               GetParam());
   nets::NetSpec spec = s.spec;
   spec.hidden = 8;
   pb::LearnerConfig c;
@@ -77,10 +82,16 @@ TEST(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
   const auto g_alpha = -(log_alpha.exp() * (log_pi - 2.0)).mean().reshape({1});
   const auto log_alpha_new = AdamFirstStep(log_alpha, g_alpha, c.alpha_lr());
   const auto alpha = log_alpha_new.exp();
-  // 3: y = r + gamma V-bar(s'), no done mask; Q losses on the buffer's actions.
+  // 3: y = r + gamma V-bar(s'), no done mask; Q losses on the buffer's actions (atcenv: in
+  // environment units).
   const auto y = (b.reward + c.gamma() * v_bar->forward(b.next_obs)).detach();
-  const auto q_loss = torch::mse_loss(q1->forward(b.obs, b.action), y) +
-                      torch::mse_loss(q2->forward(b.obs, b.action), y);
+  const auto trained_on =
+      GetParam() == pb::LearnerConfig::ATCENV
+          ? b.action * torch::tensor({s.params.max_heading_change_rad, s.params.max_speed_change_mps},
+                                     torch::kFloat).view({1, 2})
+          : b.action;
+  const auto q_loss = torch::mse_loss(q1->forward(b.obs, trained_on), y) +
+                      torch::mse_loss(q2->forward(b.obs, trained_on), y);
   // 4: V towards min Q(s, a~pi) - alpha log pi.
   const auto q_pi = torch::min(q1->forward(b.obs, fresh.action), q2->forward(b.obs, fresh.action));
   const auto v_s = v->forward(b.obs);
@@ -120,8 +131,44 @@ TEST(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
   EXPECT_EQ(sac.updates(), 1);
 }
 
+INSTANTIATE_TEST_SUITE_P(Networks, SacValueTest,
+                         ::testing::Values(pb::LearnerConfig::CLEAN, pb::LearnerConfig::ATCENV),
+                         [](const auto& info) { return std::string(nets::NetworksName(info.param)); });
+
+// The twin-Q variant with atcenv networks trains its critics on environment-unit actions too:
+// the reported Q(s, a) is Q1 of the scaled buffer action, not of the [-1, 1] one.
+TEST(SacAtcenvTest, TwinQCriticsTrainOnEnvironmentUnitActions) {
+  NetFixture s(pb::REL_FNN, /*n=*/2, pb::ATCENV, pb::LearnerConfig::ATCENV);
+  nets::NetSpec spec = s.spec;
+  spec.hidden = 8;
+  torch::manual_seed(7);
+  Sac sac(pb::LearnerConfig(), spec, nets::PrecisionChoice{false, "test"});
+  std::vector<sim::Scene> now = {s.Scene(1), s.Scene(2)};
+  Batch b;
+  b.obs = s.featurizer->AllAircraft(now);
+  b.next_obs = b.obs;
+  b.action = torch::tensor({0.9, -0.8, 0.5, 0.7, -1.0, 0.2, 0.1, -0.4}, torch::kFloat).view({4, 2});
+  b.reward = -torch::ones({4, 1});
+  b.not_done = torch::ones({4, 1});
+  std::vector<torch::Tensor> before;
+  for (const auto& p : sac.AllParameters()) before.push_back(p.detach().clone());
+  nets::Actor actor(spec);
+  nets::Critic q1(spec);
+  Assign(*q1, before, Assign(*actor, before, 0));
+  double want = 0, unscaled = 0;
+  {
+    torch::NoGradGuard g;
+    const auto scaled = b.action * torch::tensor({0.43633231f, 50.f}).view({1, 2});
+    want = q1->forward(b.obs, scaled).mean().item<double>();
+    unscaled = q1->forward(b.obs, b.action).mean().item<double>();
+  }
+  const double got = sac.Update(b).q_mean;
+  EXPECT_NEAR(got, want, 1e-6 * (1 + std::abs(want)));
+  EXPECT_GT(std::abs(got - unscaled), 1e-6);
+}
+
 // A checkpoint of the value variant holds V, V-bar and V's optimiser, and loads back.
-TEST(SacValueTest, SaveAndLoadRoundTripEveryNetwork) {
+TEST(SacValueSaveTest, SaveAndLoadRoundTripEveryNetwork) {
   NetFixture s(pb::REL_TRANSFORMER, /*n=*/3);
   pb::LearnerConfig c;
   c.set_algorithm(pb::SAC_VALUE);

@@ -10,7 +10,8 @@
 namespace skysep::nets::testing {
 
 struct NetFixture {
-  explicit NetFixture(pb::Architecture a, int n = 20, pb::Profile profile = pb::PAPER) {
+  explicit NetFixture(pb::Architecture a, int n = 20, pb::Profile profile = pb::PAPER,
+                      pb::LearnerConfig::Networks networks = pb::LearnerConfig::CLEAN) {
     pb::EnvConfig env;
     env.set_profile(profile);
     env.set_num_aircraft(n);
@@ -18,7 +19,7 @@ struct NetFixture {
     params = sim::ResolveEnvParams(env);
     normalizer = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(env, params));
     featurizer = std::make_unique<Featurizer>(a, params, *normalizer);
-    spec = featurizer->Spec(256);
+    spec = featurizer->Spec(256, networks);
   }
   sim::Scene Scene(uint64_t seed) const {
     sim::Rng rng(seed);

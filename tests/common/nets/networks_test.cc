@@ -67,18 +67,21 @@ TEST(NetworksTest, ParameterBytesWithinThreePercentOfTableV) {
   } table[] = {{pb::ABS_FNN, 289, 1436}, {pb::REL_FNN, 289, 1436},
                {pb::ABS_TRANSFORMER, 291, 1447}, {pb::REL_TRANSFORMER, 296, 1471}};
   for (const auto& row : table) {
-    const NetSpec spec = NetFixture(row.a).spec;
-    const double actor = ParameterBytes(*Actor(spec)) / 1000.0;
-    const double train = actor + 4 * ParameterBytes(*Critic(spec)) / 1000.0;
-    EXPECT_NEAR(actor / row.eval_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << actor;
-    EXPECT_NEAR(train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << train;
-    // The published code's training set (learner.algorithm = sac_value): actor, Q1, Q2, V and
-    // V-bar, what Table V counts.
-    const double value_train =
-        actor + (2 * ParameterBytes(*Critic(spec)) + 2 * ParameterBytes(*Value(spec))) / 1000.0;
-    EXPECT_NEAR(value_train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << value_train;
-    std::printf("%s: actor %.1f kB, twin-Q set %.1f kB, value set %.1f kB (Table V %.0f / %.0f)\n",
-                ArchitectureName(row.a), actor, train, value_train, row.eval_kb, row.train_kb);
+    for (const auto networks : {pb::LearnerConfig::CLEAN, pb::LearnerConfig::ATCENV}) {
+      const NetSpec spec = NetFixture(row.a, 20, pb::PAPER, networks).spec;
+      const double actor = ParameterBytes(*Actor(spec)) / 1000.0;
+      const double train = actor + 4 * ParameterBytes(*Critic(spec)) / 1000.0;
+      EXPECT_NEAR(actor / row.eval_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << actor;
+      EXPECT_NEAR(train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << train;
+      // The published code's training set (learner.algorithm = sac_value): actor, Q1, Q2, V and
+      // V-bar, what Table V counts.
+      const double value_train =
+          actor + (2 * ParameterBytes(*Critic(spec)) + 2 * ParameterBytes(*Value(spec))) / 1000.0;
+      EXPECT_NEAR(value_train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << value_train;
+      std::printf("%s, %s networks: actor %.1f kB, twin-Q set %.1f kB, value set %.1f kB (Table V %.0f / %.0f)\n",
+                  ArchitectureName(row.a), NetworksName(networks), actor, train, value_train,
+                  row.eval_kb, row.train_kb);
+    }
   }
 }
 
@@ -91,10 +94,20 @@ std::pair<torch::Tensor, torch::Tensor> Outputs(const NetFixture& s, Actor& acto
   return {a, critic->forward(in, a)};
 }
 
-class TransformerTest : public ::testing::TestWithParam<pb::Architecture> {};
+// Each transformer in each network set (learner.networks), on the atcenv profile's statistics
+// for the atcenv set.
+using TransformerParam = std::pair<pb::Architecture, pb::LearnerConfig::Networks>;
+class TransformerTest : public ::testing::TestWithParam<TransformerParam> {
+ protected:
+  pb::Architecture arch() const { return GetParam().first; }
+  bool atcenv() const { return GetParam().second == pb::LearnerConfig::ATCENV; }
+  NetFixture Fixture(int n = 20) const {
+    return NetFixture(arch(), n, atcenv() ? pb::ATCENV : pb::PAPER, GetParam().second);
+  }
+};
 
 TEST_P(TransformerTest, ShufflingOtherAircraftChangesNothing) {
-  const NetFixture s(GetParam());
+  const NetFixture s = Fixture();
   torch::manual_seed(3);
   Actor actor(s.spec);
   Critic critic(s.spec);
@@ -118,7 +131,7 @@ TEST_P(TransformerTest, ShufflingOtherAircraftChangesNothing) {
 }
 
 TEST_P(TransformerTest, RotatingTheSceneLeavesOnlyTheRelativeTransformerUnchanged) {
-  const NetFixture s(GetParam());
+  const NetFixture s = Fixture();
   torch::manual_seed(5);
   Actor actor(s.spec);
   Critic critic(s.spec);
@@ -132,7 +145,9 @@ TEST_P(TransformerTest, RotatingTheSceneLeavesOnlyTheRelativeTransformerUnchange
   const auto [a, q] = Outputs(s, actor, critic, scene);
   const auto [a2, q2] = Outputs(s, actor, critic, moved);
   const double diff = (a - a2).abs().max().item<double>();
-  if (GetParam() == pb::REL_TRANSFORMER) {
+  // Only the clean relative transformer is invariant: the atcenv one rotates by the key's
+  // track with the wrong sign and reads the absolute position in its query (spec item 9).
+  if (arch() == pb::REL_TRANSFORMER && !atcenv()) {
     EXPECT_LT(diff, 1e-4);
     EXPECT_TRUE(torch::allclose(q, q2, 1e-4, 1e-5));
   } else {
@@ -141,10 +156,10 @@ TEST_P(TransformerTest, RotatingTheSceneLeavesOnlyTheRelativeTransformerUnchange
 }
 
 TEST_P(TransformerTest, SameNetworkRunsAtTenTwentyAndFortyAircraft) {
-  const NetFixture trained(GetParam(), 20);
+  const NetFixture trained = Fixture(20);
   Actor actor(trained.spec);
   for (int n : {10, 20, 40}) {
-    const NetFixture s(GetParam(), n);
+    const NetFixture s = Fixture(n);
     const sim::Scene scene = s.Scene(8);
     torch::NoGradGuard g;
     const auto out = actor->forward(s.featurizer->AllAircraft(std::span<const sim::Scene>(&scene, 1)), true);
@@ -154,8 +169,8 @@ TEST_P(TransformerTest, SameNetworkRunsAtTenTwentyAndFortyAircraft) {
 }
 
 TEST_P(TransformerTest, PaddingMasksMissingAircraft) {
-  const NetFixture s10(GetParam(), 10);
-  const NetFixture s20(GetParam(), 20);
+  const NetFixture s10 = Fixture(10);
+  const NetFixture s20 = Fixture(20);
   torch::manual_seed(9);
   Actor actor(s20.spec);
   const std::vector<sim::Scene> mixed = {s10.Scene(1), s20.Scene(2)};
@@ -166,12 +181,16 @@ TEST_P(TransformerTest, PaddingMasksMissingAircraft) {
   EXPECT_TRUE(torch::allclose(together.slice(0, 0, 10), alone, 0, 1e-6));
 }
 
-INSTANTIATE_TEST_SUITE_P(Both, TransformerTest,
-                         ::testing::Values(pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER),
-                         [](const auto& info) {
-                           return info.param == pb::ABS_TRANSFORMER ? std::string("Absolute")
-                                                                    : std::string("Relative");
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Both, TransformerTest,
+    ::testing::Values(TransformerParam{pb::ABS_TRANSFORMER, pb::LearnerConfig::CLEAN},
+                      TransformerParam{pb::REL_TRANSFORMER, pb::LearnerConfig::CLEAN},
+                      TransformerParam{pb::ABS_TRANSFORMER, pb::LearnerConfig::ATCENV},
+                      TransformerParam{pb::REL_TRANSFORMER, pb::LearnerConfig::ATCENV}),
+    [](const auto& info) {
+      return std::string(info.param.first == pb::ABS_TRANSFORMER ? "Absolute" : "Relative") +
+             (info.param.second == pb::LearnerConfig::ATCENV ? "Atcenv" : "");
+    });
 
 TEST(NetworksTest, OneAircraftRowsEqualTheirRowsInAllAircraft) {
   for (pb::Architecture a : {pb::REL_FNN, pb::REL_TRANSFORMER}) {

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Copies the finished runs of the 3-seed reduced experiment (runs/reduced3, see README.md) into
-# docs/results/reduced-3seeds/runs/ (per-episode logs and configs; checkpoints stay in runs/),
-# with the held-out comparison, then regenerates the report. Run from the repository root.
+# Copies the finished runs of an experiment directory (default: the 3-seed reduced experiment,
+# runs/reduced3, see README.md) into DST/runs/ (per-episode logs and configs; checkpoints stay in
+# the experiment directory), with the held-out comparison, then regenerates DST's report. Run
+# from the repository root:
+#   bash docs/results/collect.sh [EXPERIMENT_DIR [DST]]
 set -euo pipefail
 src=${1:-runs/reduced3}
-dst=docs/results/reduced-3seeds
+dst=${2:-docs/results/reduced-3seeds}
 mkdir -p "$dst/runs"
 for r in "$src"/*-s[0-9]*; do
   [ -f "$r/episodes.csv" ] || continue
