@@ -18,7 +18,7 @@
 //    15 + 3 = 18 into the MLP. The (R, N, 5) pair tokens are built per query row, the paper's
 //    factor N - 1 in attention work.
 // Critics Q(s, a) append the action to the query (transformers) or the observation (FNNs)
-// and to the MLP input. Attention masks padding and the query aircraft itself.
+// and to the MLP input. Attention masks padding and (but for 3') the query aircraft itself.
 //
 // NetSpec::networks = ATCENV (learner.networks = atcenv) computes as the published code
 // (spec sections 8, 10 items 7-11; tokens normalised with the abs_tokens statistics):
@@ -58,7 +58,8 @@ struct AttentionInputs {
   // transformer: its first 4 values); undefined otherwise. Critics always project query + action.
   torch::Tensor actor_query;
   torch::Tensor keys;   // (R, N, e) key/value tokens, before projection
-  torch::Tensor valid;  // (R, N) bool: keys to attend (real aircraft other than the query)
+  torch::Tensor valid;  // (R, N) bool: keys to attend (real aircraft other than the query;
+                        // atcenv absolute transformer: the query aircraft too)
 };
 
 struct NetInput {
