@@ -4,6 +4,9 @@ project(skysep VERSION 0.1.0 DESCRIPTION "Multi-agent RL for air-traffic conflic
 
 option(SKYSEP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SKYSEP_BUILD_BENCHMARKS "Build the Google Benchmark programs (never run by ctest)" ON)
+set(SKYSEP_PYTHON AUTO CACHE STRING
+    "Build the Python package into build/python: ON, OFF, or AUTO (when its packages are installed)")
+set_property(CACHE SKYSEP_PYTHON PROPERTY STRINGS AUTO ON OFF)
 option(SKYSEP_FUZZ "Build the libFuzzer targets (clang; tests/fuzz/run.sh)" OFF)
 if(SKYSEP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -121,6 +124,39 @@ add_subdirectory(replay)
 add_subdirectory(learner)
 add_subdirectory(actor)
 add_subdirectory(cli)
+
+# The Python package (python/), for Debian's /usr/bin/python3 unless Python3_EXECUTABLE is given.
+set(SKYSEP_PYTHON_BUILT OFF)
+if(NOT SKYSEP_PYTHON STREQUAL "OFF")
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 QUIET COMPONENTS Interpreter Development.Module)
+  set(skysep_numpy_ok OFF)
+  if(Python3_FOUND)
+    set(PYTHON_EXECUTABLE ${Python3_EXECUTABLE})  # pybind11's own search uses the same one
+    find_package(pybind11 CONFIG QUIET)
+    execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy"
+                    RESULT_VARIABLE skysep_numpy_rc OUTPUT_QUIET ERROR_QUIET)
+    if(skysep_numpy_rc EQUAL 0)
+      set(skysep_numpy_ok ON)
+    endif()
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND AND skysep_numpy_ok)
+    add_subdirectory(python)
+    set(SKYSEP_PYTHON_BUILT ON)
+    message(STATUS "skysep: the Python package builds into ${PROJECT_BINARY_DIR}/python "
+                   "(${Python3_EXECUTABLE} ${Python3_VERSION})")
+  elseif(SKYSEP_PYTHON STREQUAL "ON")
+    message(FATAL_ERROR "SKYSEP_PYTHON=ON: the Python package needs the Debian packages "
+                        "'pybind11-dev python3-dev python3-numpy' for ${Python3_EXECUTABLE} "
+                        "(deploy/install-deps.sh --python installs them)")
+  else()
+    message(STATUS "skysep: the Python package is not built (install pybind11-dev python3-dev "
+                   "python3-numpy: deploy/install-deps.sh --python)")
+  endif()
+endif()
+
 if(SKYSEP_BUILD_TESTS OR SKYSEP_BUILD_BENCHMARKS)
   add_subdirectory(tests)
 endif()

@@ -4,6 +4,7 @@
 #include "cli/commands.h"
 #include "cli/evaluation.h"
 #include "cli/sweep.h"
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/params.h"
@@ -47,6 +48,8 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
     std::vector<std::string> policies = {"no-drift"};
     int episodes = 100;
     bool json = false;
+    bool per_episode = false;
+    std::string scenarios_csv;
     bool deterministic = false;
   };
   auto f = std::make_shared<Flags>();
@@ -58,9 +61,16 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");
   cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
+  cmd->add_flag("--per-episode", f->per_episode,
+                "With --json: each policy also lists every scenario's measures (per_episode)");
+  cmd->add_option("--scenarios-csv", f->scenarios_csv,
+                  "Also write one row per policy and scenario (every measure) to this CSV file");
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       RefuseNonSimulationOverrides(*common, "eval");
+      if (f->per_episode && !f->json) {
+        throw Error(ErrorCode::kInvalidArgument, "--per-episode: needs --json (or use --scenarios-csv FILE)");
+      }
       const std::vector<PolicySpec> specs = ParsePolicies(f->policies);
       const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
                                         BaseConfig(specs), /*training=*/false);
@@ -70,7 +80,8 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
       set.episodes = f->episodes;
       log::Get("eval")->info("scenario set: {}", set.Describe());
       const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, f->deterministic, "eval");
-      std::cout << (f->json ? EvalJson(set, runs) : EvalTable(set, runs));
+      if (!f->scenarios_csv.empty()) WriteFileAtomic(f->scenarios_csv, ScenarioRowsCsv(runs));
+      std::cout << (f->json ? EvalJson(set, runs, f->per_episode) : EvalTable(set, runs));
       return 0;
     };
   });

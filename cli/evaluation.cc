@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <string_view>
 
 #include <torch/torch.h>
 
@@ -22,16 +23,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Reward(const sim::EpisodeMetrics& e) { return e.reward; }
-double Intrusions(const sim::EpisodeMetrics& e) { return e.intrusions; }
-double Drift(const sim::EpisodeMetrics& e) { return e.drift_deg; }
-double Los(const sim::EpisodeMetrics& e) { return e.safety.los_per_aircraft_hour(); }
-double MinSep(const sim::EpisodeMetrics& e) { return e.safety.min_separation_frac(); }
-double Free(const sim::EpisodeMetrics& e) { return e.intrusion_free() ? 1.0 : 0.0; }
-double ExtraPath(const sim::EpisodeMetrics& e) { return e.safety.extra_path_pct(); }
-double Heading(const sim::EpisodeMetrics& e) { return e.safety.heading_change_deg(); }
-double Speed(const sim::EpisodeMetrics& e) { return e.safety.speed_change_mps(); }
-
 class ReferenceEvalPolicy : public EvalPolicy {
  public:
   explicit ReferenceEvalPolicy(std::unique_ptr<sim::Policy> p) : p_(std::move(p)) {}
@@ -43,20 +34,14 @@ class ReferenceEvalPolicy : public EvalPolicy {
 
 class CheckpointEvalPolicy : public EvalPolicy {
  public:
-  CheckpointEvalPolicy(const PolicySpec& spec, const sim::EnvParams& params, bool deterministic) {
-    const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(spec.checkpoint);
-    normalizer_ = std::make_unique<sim::Normalizer>(meta.normstats, params, spec.checkpoint);
-    featurizer_ = std::make_unique<nets::Featurizer>(meta.config.learner().architecture(), params,
-                                                     *normalizer_);
-    nets::Actor actor(featurizer_->Spec(meta.config.learner().hidden(), meta.config.learner().networks()));
-    learner::LoadCheckpointActor(spec.checkpoint, &actor);
-    policy_ = std::make_unique<actor::TorchPolicy>(actor, featurizer_.get(), deterministic);
-  }
+  CheckpointEvalPolicy(const PolicySpec& spec, const sim::EnvParams& params, bool deterministic)
+      : loaded_(learner::LoadActorFor(spec.checkpoint, params)),
+        policy_(std::make_unique<actor::TorchPolicy>(loaded_.actor, loaded_.featurizer.get(),
+                                                     deterministic)) {}
   sim::Policy* policy() override { return policy_.get(); }
 
  private:
-  std::unique_ptr<sim::Normalizer> normalizer_;
-  std::unique_ptr<nets::Featurizer> featurizer_;
+  learner::LoadedActor loaded_;
   std::unique_ptr<actor::TorchPolicy> policy_;
 };
 
@@ -125,21 +110,6 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
 }
 
 }  // namespace
-
-const std::vector<EvalMeasure>& Measures() {
-  static const std::vector<EvalMeasure> kMeasures = {
-      {"reward", "reward", Reward},
-      {"intrusions", "intrusions", Intrusions},
-      {"drift_deg", "drift_deg", Drift},
-      {"los_per_aircraft_hour", "LoS / ac-hour", Los},
-      {"min_separation_frac", "min sep (x S)", MinSep},
-      {"intrusion_free_share", "no-intrusion share", Free},
-      {"extra_path_pct", "extra path %", ExtraPath},
-      {"heading_change_deg", "|dpsi| deg/step", Heading},
-      {"speed_change_mps", "|dv| m/s/step", Speed},
-  };
-  return kMeasures;
-}
 
 std::string JsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 
@@ -268,7 +238,7 @@ std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs
     for (const EvalMeasure& m : Measures()) {
       const std::vector<double> v = Values(r, m);
       const bool paper = row++ < 3;
-      const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/m.of == Reward);
+      const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/std::string_view(m.key) == "reward");
       any_best |= sum.best.valid;
       s += fmt::format("{:<20}{:>10} {:>9}  {}\n", m.label, Fixed(sum.mean), Fixed(sum.sem),
                        paper ? FormatBest(sum.best) : "");
@@ -333,9 +303,47 @@ std::string HeldoutCsv(const std::vector<PolicyRun>& runs) {
   return s;
 }
 
-std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs) {
+std::string EpisodeJson(const sim::EpisodeMetrics& e) {
+  const int64_t aircraft = e.steps > 0 ? e.safety.agent_steps / e.steps : 0;
+  std::string s = fmt::format("\"aircraft\": {}, \"steps\": {}", aircraft, e.steps);
+  for (const EvalMeasure& m : Measures()) s += fmt::format(", \"{}\": {}", m.key, JsonNumber(m.of(e)));
+  s += fmt::format(", \"los_events\": {}, \"min_separation_m\": {}", e.safety.los_events,
+                   JsonNumber(e.safety.min_separation_m));
+  return "{" + s + "}";
+}
+
+std::string ScenarioRowsCsv(const std::vector<PolicyRun>& runs) {
+  std::string s = "scenario,policy";
+  for (const EvalMeasure& m : Measures()) s += fmt::format(",{}", m.key);
+  s += ",aircraft,los_events,min_separation_m\n";
+  for (const PolicyRun& r : runs) {
+    for (size_t k = 0; k < r.episodes.size(); ++k) {
+      const sim::EpisodeMetrics& e = r.episodes[k];
+      std::string label = r.label;
+      if (label.find_first_of(",\"\n") != std::string::npos) {
+        std::string q = "\"";
+        for (const char c : label) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+        label = q + "\"";
+      }
+      s += fmt::format("{},{}", k, label);
+      for (const EvalMeasure& m : Measures()) s += fmt::format(",{:.17g}", m.of(e));
+      s += fmt::format(",{},{},{:.17g}\n", e.steps > 0 ? e.safety.agent_steps / e.steps : 0,
+                       e.safety.los_events, e.safety.min_separation_m);
+    }
+  }
+  return s;
+}
+
+std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs, bool per_episode) {
+  const auto members = [&](const PolicyRun& r) {
+    std::string s = PolicyMembers(set, r);
+    if (!per_episode) return s;
+    s += ", \"per_episode\": [";
+    for (size_t k = 0; k < r.episodes.size(); ++k) s += (k ? ", " : "") + EpisodeJson(r.episodes[k]);
+    return s + "]";
+  };
   if (runs.size() == 1) {
-    return "{" + PolicyMembers(set, runs[0]) +
+    return "{" + members(runs[0]) +
            fmt::format(", \"area_km2\": {}, \"scenarios\": {}}}\n",
                        JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
   }
@@ -346,7 +354,7 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs)
       set.seed, set.episodes, sim::ProfileName(set.params.profile), set.params.num_aircraft,
       JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
   for (size_t k = 0; k < runs.size(); ++k) {
-    s += (k ? ", {" : "{") + PolicyMembers(set, runs[k]) + "}";
+    s += (k ? ", {" : "{") + members(runs[k]) + "}";
   }
   s += "], \"paired\": [";
   const std::vector<PairedDiff> diffs = PairAgainstFirst(runs);

@@ -15,15 +15,9 @@
 
 namespace skysep::cli {
 
-// A per-episode measure; tables show its mean over the scenario set (docs/simulator.md).
-struct EvalMeasure {
-  const char* key;    // JSON key and CSV column
-  const char* label;  // table row
-  double (*of)(const sim::EpisodeMetrics&);
-};
-// reward, intrusions, drift_deg (the paper's), then los_per_aircraft_hour, min_separation_frac,
-// intrusion_free_share, extra_path_pct, heading_change_deg, speed_change_mps.
-const std::vector<EvalMeasure>& Measures();
+// A per-episode measure (sim::EpisodeMeasures, the table eval, sweep and the Python package share).
+using EvalMeasure = sim::EpisodeMeasure;
+inline const std::vector<EvalMeasure>& Measures() { return sim::EpisodeMeasures(); }
 
 // A policy named on the command line: no-drift, random, mvp[:SECONDS] or checkpoint:DIR (a
 // run directory or a checkpoint file), optionally as LABEL=POLICY to name it in tables.
@@ -87,7 +81,19 @@ std::vector<PairedDiff> PairAgainstFirst(const std::vector<PolicyRun>& runs);
 // measures added; several: a table per policy side by side, then the paired differences;
 // JSON {"scenarios", "interval", "policies": [...], "paired": [...]}.
 std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs);
-std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs);
+// With `per_episode`, each policy also lists every scenario's measures in order
+// ("per_episode": [EpisodeJson, ...]).
+std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
+                     bool per_episode = false);
+
+// One episode's measures as a JSON object: aircraft, steps, every Measures() key, los_events,
+// min_separation_m (the keys of the Python package's episode_metrics()).
+std::string EpisodeJson(const sim::EpisodeMetrics& e);
+
+// scenario,policy,<every Measures() key>,aircraft,los_events,min_separation_m: one row per
+// policy and scenario (index in the set, 0-based), full precision, so that paired intervals
+// can be recomputed from the file.
+std::string ScenarioRowsCsv(const std::vector<PolicyRun>& runs);
 
 // policy,measure,mean,sem,ci_low,ci_high (t interval over scenarios), one row per policy and
 // measure: what `report` reads back from an experiment's held-out comparison.

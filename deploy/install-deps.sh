@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages skysep builds and runs with (idempotent), then reports which
 # BLAS LibTorch will use. Run as root or with sudo available.
+# --python also installs what the Python package (python/, docs/python.md) and its tests need.
 set -euo pipefail
+with_python=0
+for arg in "$@"; do
+  case "$arg" in
+    --python) with_python=1 ;;
+    *) echo "install-deps: unknown argument '$arg' (known: --python)" >&2; exit 2 ;;
+  esac
+done
 
 PACKAGES=(
   build-essential cmake pkg-config
@@ -15,6 +23,10 @@ PACKAGES=(
   python3-matplotlib   # skysep report: figures 6-8
   openssl              # DDS Security: the run's certificates (deploy/security)
 )
+if [ "$with_python" -eq 1 ]; then
+  # The Python package, for Debian's /usr/bin/python3.
+  PACKAGES+=(python3 python3-dev pybind11-dev python3-numpy python3-pytest)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -123,4 +123,15 @@ void LoadCheckpointActor(const std::string& path, nets::Actor* actor) {
   }
 }
 
+LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params) {
+  LoadedActor a;
+  a.meta = ReadCheckpointMeta(path);
+  a.normalizer = std::make_unique<sim::Normalizer>(a.meta.normstats, params, path);
+  const pb::LearnerConfig& l = a.meta.config.learner();
+  a.featurizer = std::make_unique<nets::Featurizer>(l.architecture(), params, *a.normalizer);
+  a.actor = nets::Actor(a.featurizer->Spec(l.hidden(), l.networks()));
+  LoadCheckpointActor(path, &a.actor);
+  return a;
+}
+
 }  // namespace skysep::learner

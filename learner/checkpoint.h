@@ -3,9 +3,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "common/nets/featurize.h"
+#include "common/sim/normalization.h"
 #include "common/sim/rng.h"
 #include "learner/sac.h"
 #include "proto/config.pb.h"
@@ -42,5 +45,17 @@ void LoadCheckpointModel(const std::string& path, Sac* sac);
 
 // Loads only the actor (for evaluation).
 void LoadCheckpointActor(const std::string& path, nets::Actor* actor);
+
+// A checkpoint's actor made ready to act on scenes of `params`: the network with the
+// checkpoint's normalisation and a featurizer for its architecture. Throws what
+// ReadCheckpointMeta and LoadCheckpointActor throw, and Error(kCorrupt) when the checkpoint's
+// normalisation does not fit `params`.
+struct LoadedActor {
+  CheckpointMeta meta;
+  std::unique_ptr<sim::Normalizer> normalizer;
+  std::unique_ptr<nets::Featurizer> featurizer;  // reads *normalizer
+  nets::Actor actor{nullptr};
+};
+LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params);
 
 }  // namespace skysep::learner

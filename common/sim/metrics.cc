@@ -134,3 +134,28 @@ SeriesSummary Summarize(std::span<const double> series, int window, bool maximiz
 }
 
 }  // namespace skysep::sim
+
+namespace skysep::sim {
+
+const std::vector<EpisodeMeasure>& EpisodeMeasures() {
+  static const std::vector<EpisodeMeasure> kMeasures = {
+      {"reward", "reward", [](const EpisodeMetrics& e) { return e.reward; }},
+      {"intrusions", "intrusions", [](const EpisodeMetrics& e) { return e.intrusions; }},
+      {"drift_deg", "drift_deg", [](const EpisodeMetrics& e) { return e.drift_deg; }},
+      {"los_per_aircraft_hour", "LoS / ac-hour",
+       [](const EpisodeMetrics& e) { return e.safety.los_per_aircraft_hour(); }},
+      {"min_separation_frac", "min sep (x S)",
+       [](const EpisodeMetrics& e) { return e.safety.min_separation_frac(); }},
+      {"intrusion_free_share", "no-intrusion share",
+       [](const EpisodeMetrics& e) { return e.intrusion_free() ? 1.0 : 0.0; }},
+      {"extra_path_pct", "extra path %",
+       [](const EpisodeMetrics& e) { return e.safety.extra_path_pct(); }},
+      {"heading_change_deg", "|dpsi| deg/step",
+       [](const EpisodeMetrics& e) { return e.safety.heading_change_deg(); }},
+      {"speed_change_mps", "|dv| m/s/step",
+       [](const EpisodeMetrics& e) { return e.safety.speed_change_mps(); }},
+  };
+  return kMeasures;
+}
+
+}  // namespace skysep::sim

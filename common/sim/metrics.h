@@ -72,6 +72,17 @@ class EpisodeAccumulator {
   int steps_ = 0;
 };
 
+// A per-episode measure by name: the one table that eval's outputs, sweep and the Python
+// package's episode_metrics() share (docs/simulator.md, "Measures").
+struct EpisodeMeasure {
+  const char* key;    // JSON key and CSV column
+  const char* label;  // table row
+  double (*of)(const EpisodeMetrics&);
+};
+// reward, intrusions, drift_deg (the paper's), then los_per_aircraft_hour, min_separation_frac,
+// intrusion_free_share, extra_path_pct, heading_change_deg, speed_change_mps.
+const std::vector<EpisodeMeasure>& EpisodeMeasures();
+
 // numpy's 'valid' moving average: element k is the mean of series[k .. k + window - 1].
 std::vector<double> RollingMean(std::span<const double> series, int window);
 

@@ -1,5 +1,6 @@
 #include "common/sim/observation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -73,18 +74,22 @@ void NearestOthers(const Kinematics& k, int i, int count, int* out) {
   const int n = static_cast<int>(k.dist.rows());
   const double* col = k.dist.col(i).data();
   if (count == kNeighbours) {
-    // Branch-free insertion into a sorted triple; ties keep the lower index.
+    // Insertion into a sorted triple. Only the test against the third best branches: it fails
+    // for most aircraft once the triple holds near ones, so it predicts well across scenes;
+    // the insertion itself is branch-free (values by min/max, exact since b0 <= b1 <= b2;
+    // indices by integer masks). Ties keep the lower index (strict comparisons).
     double b0 = INFINITY, b1 = INFINITY, b2 = INFINITY;
     int i0 = -1, i1 = -1, i2 = -1;
     for (int j = 0; j < n; ++j) {
       const double d = j == i ? INFINITY : col[j];
-      const bool c0 = d < b0, c1 = d < b1, c2 = d < b2;
-      b2 = c1 ? b1 : (c2 ? d : b2);
-      i2 = c1 ? i1 : (c2 ? j : i2);
-      b1 = c0 ? b0 : (c1 ? d : b1);
-      i1 = c0 ? i0 : (c1 ? j : i1);
-      b0 = c0 ? d : b0;
-      i0 = c0 ? j : i0;
+      if (!(d < b2)) continue;
+      const int m0 = -static_cast<int>(d < b0), m1 = -static_cast<int>(d < b1);
+      i2 = (i1 & m1) | (j & ~m1);
+      i1 = (i0 & m0) | (~m0 & ((j & m1) | (i1 & ~m1)));
+      i0 = (j & m0) | (i0 & ~m0);
+      b2 = std::max(b1, d);
+      b1 = std::max(b0, std::min(b1, d));
+      b0 = std::min(b0, d);
     }
     out[0] = i0;
     out[1] = i1;

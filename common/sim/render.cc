@@ -194,6 +194,41 @@ void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<
   }
 }
 
+std::vector<uint8_t> RenderSceneRgb(const EnvParams& params, const Scene& scene,
+                                    const std::vector<Scene>& trajectory,
+                                    const RenderOptions& options) {
+  const int n = options.size_px;
+  if (n < 16 || n > 8192) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "render size = " + std::to_string(n) + " px: must be in [16, 8192]");
+  }
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n, n);
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> guard(surface,
+                                                                           cairo_surface_destroy);
+  if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
+    throw Error(ErrorCode::kIo, std::string("cannot create an image: ") +
+                                    cairo_status_to_string(cairo_surface_status(surface)));
+  }
+  cairo_t* cr = cairo_create(surface);
+  Draw(cr, params, scene, trajectory, options);
+  cairo_destroy(cr);
+  cairo_surface_flush(surface);
+  // RGB24 keeps each pixel in a native-endian uint32 as 0x00RRGGBB.
+  const unsigned char* data = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  std::vector<uint8_t> rgb(static_cast<size_t>(n) * n * 3);
+  for (int y = 0; y < n; ++y) {
+    const auto* row = reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(y) * stride);
+    uint8_t* out = rgb.data() + static_cast<size_t>(y) * n * 3;
+    for (int x = 0; x < n; ++x) {
+      out[3 * x] = static_cast<uint8_t>(row[x] >> 16);
+      out[3 * x + 1] = static_cast<uint8_t>(row[x] >> 8);
+      out[3 * x + 2] = static_cast<uint8_t>(row[x]);
+    }
+  }
+  return rgb;
+}
+
 }  // namespace skysep::sim
 
 namespace skysep::sim {

@@ -1,6 +1,7 @@
 // Pictures of scenarios, like the paper's Figure 4, drawn with cairo.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,11 @@ struct RenderOptions {
 // extension and Error(kIo) when the file cannot be written.
 void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<Scene>& trajectory,
                  const RenderOptions& options, const std::string& path);
+
+// The same picture as pixels: size_px x size_px rows of (R, G, B), row-major, top row first.
+std::vector<uint8_t> RenderSceneRgb(const EnvParams& params, const Scene& scene,
+                                    const std::vector<Scene>& trajectory,
+                                    const RenderOptions& options);
 
 }  // namespace skysep::sim
 

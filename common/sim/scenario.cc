@@ -31,6 +31,19 @@ Vec2 RandomPointInPolygon(const Polygon& p, Rng* rng) {
   }
 }
 
+// True when `q` is farther than `margin` (m) inside every edge of the convex polygon.
+bool WellInside(const Polygon& p, const Vec2& q, double margin) {
+  const auto& v = p.vertices;
+  if (v.size() < 3) return false;
+  for (size_t i = 0; i < v.size(); ++i) {
+    const Vec2& a = v[i];
+    const Vec2& b = v[(i + 1) % v.size()];
+    const double cross = (b.x() - a.x()) * (q.y() - a.y()) - (b.y() - a.y()) * (q.x() - a.x());
+    if (!(cross > margin * (b - a).norm())) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Polygon RandomAirspace(const EnvParams& p, Rng* rng) {
@@ -41,9 +54,14 @@ Polygon RandomAirspace(const EnvParams& p, Rng* rng) {
   for (int i = 0; i < 3; ++i) points.push_back(RandomPointInDisc(radius, rng));
   Polygon hull = ConvexHull(points);
   // A hull of disc points approaches the disc's area, which exceeds min_area: this ends.
+  // The hull is that of every point drawn. A new point well inside it leaves it as it is, so
+  // the recomputation is skipped (most draws, with the paper's 10 % margin); a point outside
+  // or within `margin` of an edge gets it, so that rounding never decides.
+  const double margin = 1e-7 * radius;
   while (Area(hull) < min_area) {
-    points.push_back(RandomPointInDisc(radius, rng));
-    hull = ConvexHull(points);
+    const Vec2 q = RandomPointInDisc(radius, rng);
+    points.push_back(q);
+    if (!WellInside(hull, q, margin)) hull = ConvexHull(points);
   }
   return hull;
 }

@@ -1,11 +1,13 @@
 // Simulator speed: one env step with reward, each observation builder, and the actor's hot
 // path (step + reward + relative observation, normalised), at N = 10, 20, 40 aircraft.
 // Run: build/bench/sim_bench   (agent_steps/s = aircraft x steps per second, one core)
+#include <memory>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "common/sim/dynamics.h"
+#include "common/sim/env.h"
 #include "common/sim/metrics.h"
 #include "common/sim/normalization.h"
 #include "common/sim/observation.h"
@@ -115,6 +117,56 @@ void BM_Observation(benchmark::State& state) {
   SetRate(state, n);
 }
 
+// An observation builder over 64 different scenes in turn: what a batch of envs asks of it
+// (BM_Observation repeats one scene, so its data-dependent branches are always predicted).
+template <ObsView kView>
+void BM_ObservationManyScenes(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const EnvParams params = Params(n);
+  Rng rng(2);
+  std::vector<Scene> scenes;
+  std::vector<Kinematics> kins(64);
+  for (int k = 0; k < 64; ++k) {
+    scenes.push_back(GenerateScenario(params, &rng));
+    ComputeKinematics(scenes.back(), &kins[static_cast<size_t>(k)]);
+  }
+  std::vector<float> obs(static_cast<size_t>(n * ObsWidth(kView, params)));
+  int64_t k = 0;
+  for (auto _ : state) {
+    const size_t e = static_cast<size_t>(k++ % 64);
+    BuildObservation(kView, params, scenes[e], kins[e], obs);
+    benchmark::DoNotOptimize(obs.data());
+  }
+  SetRate(state, n);
+}
+
+// The whole env loop of 64 envs in turn (the work of skysep.VectorEnv(64) without Python):
+// Env::Step (dynamics, reward, the episode's measures), the relative observation normalised,
+// and a new scenario every 150 steps.
+void BM_EnvLoopRelObs(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const EnvParams params = Params(n);
+  pb::EnvConfig env_config;
+  const Normalizer norm = LoadNormalizer(env_config, params);
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int e = 0; e < 64; ++e) {
+    envs.push_back(std::make_unique<Env>(params, EnvSeed(1, 0, static_cast<uint64_t>(e))));
+    envs.back()->Reset();
+  }
+  Fixture f(n);
+  std::vector<float> obs(static_cast<size_t>(n * ObsWidth(ObsView::kRelFnn, params)));
+  int64_t k = 0;
+  for (auto _ : state) {
+    Env& env = *envs[static_cast<size_t>(k % 64)];
+    if (env.done()) env.Reset();
+    env.Step(f.Actions(k++));
+    BuildObservation(ObsView::kRelFnn, params, env.scene(), env.kinematics(), obs);
+    norm.For(ObsView::kRelFnn).Apply(obs);
+    benchmark::DoNotOptimize(obs.data());
+  }
+  SetRate(state, n);
+}
+
 #define SKYSEP_SIZES ->Arg(10)->Arg(20)->Arg(40)
 BENCHMARK(BM_StepWithReward) SKYSEP_SIZES;
 BENCHMARK(BM_StepRewardSafety) SKYSEP_SIZES;
@@ -124,6 +176,9 @@ BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsFnn) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelFnn) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsTokens) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelTokens) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kAbsFnn) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kRelFnn) SKYSEP_SIZES;
+BENCHMARK(BM_EnvLoopRelObs) SKYSEP_SIZES;
 
 }  // namespace
 }  // namespace skysep::sim

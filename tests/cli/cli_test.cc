@@ -170,6 +170,32 @@ TEST(CliTest, EvalPairsPoliciesOnOneScenarioSet) {
                           "\"speed_change_mps\": 0,"), std::string::npos) << r.output;
 }
 
+TEST(CliTest, EvalListsEveryScenarioOfEveryPolicy) {
+  const std::string csv = ::testing::TempDir() + "skysep_scenarios_" + std::to_string(::getpid()) + ".csv";
+  const CommandResult r = RunSkysep("eval --policy mvp,no-drift --episodes 4 --aircraft 5 --json --per-episode "
+                                    "--scenarios-csv " + csv + " --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  size_t episodes = 0;
+  for (size_t at = r.output.find("{\"aircraft\": 5, \"steps\": 150, \"reward\": "); at != std::string::npos;
+       at = r.output.find("{\"aircraft\": 5, \"steps\": 150, \"reward\": ", at + 1)) {
+    ++episodes;
+  }
+  EXPECT_EQ(episodes, 8u) << r.output;  // 4 scenarios x 2 policies
+  EXPECT_NE(r.output.find("\"per_episode\": [{"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"los_events\": "), std::string::npos) << r.output;
+  const std::string rows = skysep::testing::ReadFile(csv);
+  EXPECT_EQ(rows.rfind("scenario,policy,reward,intrusions,drift_deg,los_per_aircraft_hour,min_separation_frac,"
+                       "intrusion_free_share,extra_path_pct,heading_change_deg,speed_change_mps,aircraft,"
+                       "los_events,min_separation_m\n", 0), 0u) << rows;
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 9) << rows;
+  EXPECT_NE(rows.find("\n0,mvp,"), std::string::npos) << rows;
+  EXPECT_NE(rows.find("\n3,no-drift,"), std::string::npos) << rows;
+  std::filesystem::remove(csv);
+  const CommandResult plain = RunSkysep("eval --policy mvp --episodes 1 --per-episode --log-level warn");
+  EXPECT_EQ(plain.exit_code, 2) << plain.output;
+  EXPECT_NE(plain.output.find("--per-episode: needs --json"), std::string::npos) << plain.output;
+}
+
 TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
   const CommandResult r = RunSkysep("eval --policy no-drift,mvp:120 --episodes 5 --aircraft 4 --seed 7 --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;

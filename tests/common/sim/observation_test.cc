@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/sim/rng.h"
 #include "common/sim/scenario.h"
 #include "tests/common/sim/sim_test_util.h"
 
@@ -167,6 +168,44 @@ TEST(ObservationTest, FeatureNamesMatchWidths) {
     const EnvParams p = Params(profile);
     for (ObsView view : kAllObsViews) {
       EXPECT_EQ(static_cast<int>(ObsFeatureNames(view, p).size()), ObsWidth(view, p));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace skysep::sim
+
+namespace skysep::sim {
+namespace {
+
+// The nearest others are the first k of every other aircraft sorted by (distance, index), for
+// k = 1..3, on random distance matrices with many exact ties (distances drawn from 5 values).
+TEST(ObservationTest, NearestOthersIsAStableSortByDistance) {
+  Rng rng(5);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 1 + trial % 9;
+    Kinematics kin;
+    kin.dist = Eigen::MatrixXd::Zero(n, n);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < i; ++j) {
+        kin.dist(i, j) = kin.dist(j, i) = 1000.0 * (1 + static_cast<int>(rng.Uniform() * 5));
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      std::vector<int> order;
+      for (int j = 0; j < n; ++j) {
+        if (j != i) order.push_back(j);
+      }
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return kin.dist(a, i) < kin.dist(b, i); });
+      for (int k = 1; k <= kNeighbours; ++k) {
+        int got[kNeighbours];
+        NearestOthers(kin, i, k, got);
+        for (int s = 0; s < k; ++s) {
+          const int want = s < static_cast<int>(order.size()) ? order[static_cast<size_t>(s)] : -1;
+          EXPECT_EQ(got[s], want) << "trial " << trial << " aircraft " << i << " k " << k << " slot " << s;
+        }
+      }
     }
   }
 }

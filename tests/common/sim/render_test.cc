@@ -19,6 +19,21 @@ std::string Head(const std::filesystem::path& p, size_t n) {
   return s;
 }
 
+TEST(RenderTest, PixelsAreTheSceneOnWhite) {
+  const EnvParams p = testing::Params(pb::PAPER);
+  Rng rng(1);
+  const Scene s = GenerateScenario(p, &rng);
+  const std::vector<uint8_t> rgb = RenderSceneRgb(p, s, {}, {"", 64});
+  ASSERT_EQ(rgb.size(), 64u * 64u * 3u);
+  EXPECT_EQ(rgb[0], 255);  // the top-left corner is background
+  EXPECT_EQ(rgb[1], 255);
+  EXPECT_EQ(rgb[2], 255);
+  size_t coloured = 0;
+  for (size_t k = 0; k + 2 < rgb.size(); k += 3) coloured += !(rgb[k] == rgb[k + 1] && rgb[k + 1] == rgb[k + 2]);
+  EXPECT_GT(coloured, 20u);  // aircraft and the airspace's fill are in colour
+  EXPECT_THROW(RenderSceneRgb(p, s, {}, {"", 8}), Error);
+}
+
 TEST(RenderTest, WritesPngAndSvg) {
   const EnvParams p = testing::Params(pb::PAPER);
   Rng rng(1);

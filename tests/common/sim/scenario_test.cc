@@ -48,6 +48,32 @@ TEST_P(ScenarioTest, SpawnsRespectSeparationTargetsSpeedsAndTracks) {
 INSTANTIATE_TEST_SUITE_P(Profiles, ScenarioTest, ::testing::Values(pb::PAPER, pb::ATCENV),
                          [](const auto& info) { return std::string(ProfileName(info.param)); });
 
+// The airspace is the hull of every disc point drawn until its area reaches the minimum, as the
+// published code draws it, recomputed after every draw: the same polygon, vertex for vertex,
+// and the same RNG state after it, whatever draws RandomAirspace skips recomputing for.
+TEST_P(ScenarioTest, AirspaceIsTheHullOfEveryPointDrawn) {
+  const EnvParams p = Params(GetParam(), 20);
+  const double factor = 1.0 + p.area_margin;
+  const double min_area = p.area_m2 / factor, radius = std::sqrt(p.area_m2 * factor / M_PI);
+  for (uint64_t seed = 0; seed < 300; ++seed) {
+    Rng rng(seed), ref_rng(seed);
+    const Polygon got = RandomAirspace(p, &rng);
+    std::vector<Vec2> points;
+    Polygon want;
+    do {
+      const double alpha = 2.0 * M_PI * ref_rng.Uniform();
+      const double r = radius * std::sqrt(ref_rng.Uniform());
+      points.push_back({r * std::cos(alpha), r * std::sin(alpha)});
+      if (points.size() >= 3) want = ConvexHull(points);
+    } while (points.size() < 3 || Area(want) < min_area);
+    ASSERT_EQ(got.vertices.size(), want.vertices.size()) << "seed " << seed;
+    for (size_t k = 0; k < want.vertices.size(); ++k) {
+      ASSERT_EQ(got.vertices[k], want.vertices[k]) << "seed " << seed << " vertex " << k;
+    }
+    EXPECT_EQ(rng.Uniform(), ref_rng.Uniform()) << "seed " << seed;
+  }
+}
+
 TEST(ScenarioErrorTest, TooManyAircraftGiveAClearError) {
   EnvParams p = Params(pb::PAPER, 400);
   Rng rng(1);

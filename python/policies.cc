@@ -1,0 +1,64 @@
+#include "python/policies.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "common/error.h"
+#include "common/sim/mvp.h"
+#include "common/sim/reference_policies.h"
+
+namespace skysep::python {
+
+void PerEnvBatchPolicy::Act(VectorEngine& engine, double* actions) {
+  if (bound_ != engine.id()) {
+    per_env_.clear();
+    for (int e = 0; e < engine.num_envs(); ++e) per_env_.push_back(Make(engine, e));
+    seen_.assign(static_cast<size_t>(engine.num_envs()), 0);
+    bound_ = engine.id();
+  }
+  const int m = engine.max_aircraft();
+  engine.pool().For(engine.num_envs(), [&](int e) {
+    const sim::Env& env = engine.env(e);
+    if (engine.episode_index(e) == 0) {
+      throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
+    }
+    if (seen_[e] != engine.episode_index(e)) {
+      per_env_[e]->BeginEpisode(env.scene());
+      seen_[e] = engine.episode_index(e);
+    }
+    const int n = env.num_aircraft();
+    double* a = actions + static_cast<size_t>(e) * m * 2;
+    per_env_[e]->Act(env.scene(), env.kinematics(), std::span<double>(a, static_cast<size_t>(2 * n)));
+    // The dynamics clip to [-1, 1]; the policy's output says so too (MVP's raw values are
+    // scaled by the env's maxima and may exceed them).
+    for (int k = 0; k < 2 * n; ++k) a[k] = std::clamp(a[k], -1.0, 1.0);
+    std::fill(a + 2 * n, a + 2 * m, 0.0);
+  });
+}
+
+ReferenceBatchPolicy::ReferenceBatchPolicy(const std::string& name, double lookahead_s,
+                                           uint64_t seed)
+    : name_(name), lookahead_s_(lookahead_s), seed_(seed) {
+  if (name != "no-drift" && name != "random" && name != "mvp") {
+    throw Error(ErrorCode::kInvalidArgument,
+                "policy = '" + name + "': must be no-drift, random or mvp");
+  }
+  if (name == "mvp" && !(std::isfinite(lookahead_s) && lookahead_s > 0 && lookahead_s <= 1e6)) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("MVP lookahead_s = {}: must be in (0, 1e6] seconds", lookahead_s));
+  }
+}
+
+std::unique_ptr<sim::Policy> ReferenceBatchPolicy::Make(const VectorEngine& engine, int e) {
+  if (name_ == "mvp") {
+    sim::MvpOptions o;
+    o.lookahead_s = lookahead_s_;
+    return std::make_unique<sim::MvpPolicy>(engine.params(), o);
+  }
+  return sim::MakeReferencePolicy(name_, sim::EnvSeed(seed_, 0, static_cast<uint64_t>(e)),
+                                  engine.params());
+}
+
+}  // namespace skysep::python

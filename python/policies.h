@@ -1,0 +1,61 @@
+// Policies that act on every env of a VectorEngine in one call: the reference policies here,
+// trained checkpoints in trained_policy.h. Not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/sim/policy.h"
+#include "python/engine.h"
+
+namespace skysep::python {
+
+class BatchPolicy {
+ public:
+  virtual ~BatchPolicy() = default;
+  // Writes E x M x 2 actions in [-1, 1] for the engine's current scenes (zero for inactive
+  // slots). Throws Error(kInvalidArgument) when the policy cannot act on this engine's
+  // observations or profile.
+  virtual void Act(VectorEngine& engine, double* actions) = 0;
+};
+
+// A policy with one sim::Policy per env, begun at each new episode of that env (MVP remembers
+// conflicts across steps). Bound to the first engine it acts on; another engine rebinds it.
+class PerEnvBatchPolicy : public BatchPolicy {
+ public:
+  void Act(VectorEngine& engine, double* actions) override;
+
+ protected:
+  // The policy of env e of `engine`.
+  virtual std::unique_ptr<sim::Policy> Make(const VectorEngine& engine, int e) = 0;
+
+ private:
+  uint64_t bound_ = 0;  // VectorEngine::id()
+  std::vector<std::unique_ptr<sim::Policy>> per_env_;
+  std::vector<uint64_t> seen_;  // episode_index per env at its last BeginEpisode
+};
+
+// "no-drift", "random" (N(0, 0.33^2) per component; env e draws from seed + e) or "mvp" (the
+// authors' MVP with `lookahead_s`, in (0, 1e6]). Throws Error(kInvalidArgument) otherwise.
+class ReferenceBatchPolicy : public PerEnvBatchPolicy {
+ public:
+  ReferenceBatchPolicy(const std::string& name, double lookahead_s, uint64_t seed);
+  const std::string& name() const { return name_; }
+
+ protected:
+  std::unique_ptr<sim::Policy> Make(const VectorEngine& engine, int e) override;
+
+ private:
+  std::string name_;
+  double lookahead_s_;
+  uint64_t seed_;
+};
+
+// A trained checkpoint's actor (trained_policy.cc; LibTorch). Actions for all envs come from
+// one batched forward pass.
+std::unique_ptr<BatchPolicy> LoadTrainedPolicy(const std::string& path, bool deterministic,
+                                               uint64_t seed);
+
+}  // namespace skysep::python

@@ -1,0 +1,94 @@
+"""Reference and trained policies, each callable on a `parallel_env` or a `VectorEnv`.
+
+`policy(env)` returns actions for the env's current state in the form that env's `step` takes:
+a dict of (2,) float64 arrays for a parallel env, a (num_envs, M, 2) float64 array for a
+VectorEnv. Policies with memory (MVP) begin each episode by themselves. A policy follows the
+last env it was called on; not thread-safe.
+"""
+
+import os
+
+from . import _core
+
+
+class _Policy:
+    def __init__(self, core_policy):
+        self._policy = core_policy
+
+    def __call__(self, env):
+        core = getattr(env, "_core", None)
+        if not isinstance(core, _core.Engine):
+            raise _core.Error(f"{type(self).__name__}: acts on a skysep.parallel_env or "
+                              f"skysep.VectorEnv, not {type(env).__name__}")
+        return env._actions_from(self._policy.act(core))
+
+
+class MVP(_Policy):
+    """The Modified Voltage Potential resolver as the authors' published code implements it
+    (`skysep eval --policy mvp:LOOKAHEAD_S`)."""
+
+    def __init__(self, lookahead_s=300.0):
+        super().__init__(_core.ReferencePolicy("mvp", float(lookahead_s), 0))
+        self.lookahead_s = float(lookahead_s)
+
+    def __repr__(self):
+        return f"MVP(lookahead_s={self.lookahead_s:g})"
+
+
+class NoDrift(_Policy):
+    """Every aircraft keeps its track and speed (straight at its target)."""
+
+    def __init__(self):
+        super().__init__(_core.ReferencePolicy("no-drift", 300.0, 0))
+
+    def __repr__(self):
+        return "NoDrift()"
+
+
+class Random(_Policy):
+    """N(0, 0.33^2) per action component (the published code's random policy); env e of a
+    VectorEnv draws from the stream seed + e."""
+
+    def __init__(self, seed=0):
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise _core.Error(f"Random(seed = {seed!r}): must be a non-negative int")
+        super().__init__(_core.ReferencePolicy("random", 300.0, seed))
+        self.seed = seed
+
+    def __repr__(self):
+        return f"Random(seed={self.seed})"
+
+
+class TrainedPolicy(_Policy):
+    """A checkpoint's actor, inferring in C++ with LibTorch (batched over a VectorEnv's envs).
+
+    Acts only on envs with the observation and profile it was trained on (a mismatch raises
+    skysep.Error naming both). `info` says what it is: architecture, networks, algorithm,
+    profile, episodes and updates trained, the checkpoint file and its config.
+    """
+
+    def __init__(self, core_policy, run_dir):
+        super().__init__(core_policy)
+        self.info = _core.trained_info(core_policy)
+        self.run_dir = run_dir
+
+    @property
+    def observation(self):
+        """The observation an env must publish for this policy (parallel_env(observation=...))."""
+        return self.info["architecture"]
+
+    def __repr__(self):
+        i = self.info
+        return (f"TrainedPolicy({self.run_dir!r}: {i['architecture']}, {i['profile']} profile, "
+                f"{i['episodes']} episodes, {'deterministic' if i['deterministic'] else 'stochastic'})")
+
+
+def load_policy(run_dir, deterministic=True, seed=0):
+    """Loads a trained checkpoint: a run directory (its checkpoint.skyckpt) or the file itself,
+    of any architecture and either network set. With deterministic=False it samples, as the
+    paper reports, from LibTorch's generator seeded with `seed`. Raises FileNotFoundError for a
+    missing checkpoint and skysep.CorruptError for a damaged one."""
+    path = os.fspath(run_dir)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise _core.Error(f"load_policy(seed = {seed!r}): must be a non-negative int")
+    return TrainedPolicy(_core.load_trained(path, bool(deterministic), seed), path)
