@@ -103,6 +103,7 @@ int Main(int argc, char** argv) {
   AddMonitorCommand(&app, &ctx);
   AddEvalCommand(&app, &ctx);
   AddSweepCommand(&app, &ctx);
+  AddTuneMvpCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
   AddExperimentCommands(&app, &ctx);

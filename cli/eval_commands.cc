@@ -1,5 +1,8 @@
 // eval and sweep: frozen policies on fixed scenario sets (cli/evaluation.h).
+#include <algorithm>
+#include <filesystem>
 #include <iostream>
+#include <string_view>
 
 #include "cli/commands.h"
 #include "cli/evaluation.h"
@@ -8,6 +11,8 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/params.h"
+#include "common/sim/reference_policies.h"
+#include "common/stats.h"
 
 namespace skysep::cli {
 namespace {
@@ -31,11 +36,70 @@ bool AnyTrained(const std::vector<PolicySpec>& specs) { return BaseConfig(specs)
 
 void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
   cmd->add_option("--policy", *policies,
-                  "no-drift, random, mvp (look-ahead 300 s), mvp:SECONDS or checkpoint:DIR, "
+                  "no-drift, random, mvp (the authors' MVP: look-ahead 300 s), mvp:SECONDS, "
+                  "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR, "
                   "optionally LABEL=POLICY; repeat or separate with commas to compare policies "
                   "on the same scenarios")
       ->delimiter(',')
       ->capture_default_str();
+}
+
+// The candidates ranked by mean LoS events per aircraft-hour (then intrusions, then extra path),
+// each with its paired difference in LoS rate against the authors' MVP (runs[0]).
+// Returns the best candidate's label.
+std::string WriteTuneOutputs(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
+                             const std::string& out_dir, std::ostream& out) {
+  const auto mean_of = [](const PolicyRun& r, const char* key) {
+    for (const EvalMeasure& m : Measures()) {
+      if (std::string_view(m.key) == key) return TInterval(Values(r, m)).mean;
+    }
+    SKYSEP_CHECK(false, "unknown measure");
+    return 0.0;
+  };
+  std::vector<size_t> order(runs.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    for (const char* key : {"los_per_aircraft_hour", "intrusions", "extra_path_pct"}) {
+      const double x = mean_of(runs[a], key), y = mean_of(runs[b], key);
+      if (x != y) return x < y;
+    }
+    return false;
+  });
+  const EvalMeasure* los = nullptr;
+  for (const EvalMeasure& m : Measures()) {
+    if (std::string_view(m.key) == "los_per_aircraft_hour") los = &m;
+  }
+  std::string md = "validation set: " + set.Describe() + "\n\n";
+  md += "| rank | policy | LoS / ac-hour | vs the authors' MVP (95 % paired t) | intrusions | "
+        "min sep p5 (x S) | extra path % | drift deg |\n|---|---|---|---|---|---|---|---|\n";
+  std::string csv = "rank,policy,los_per_aircraft_hour,los_diff_vs_authors,los_diff_ci_low,"
+                    "los_diff_ci_high,intrusions,min_separation_p5_frac,extra_path_pct,drift_deg\n";
+  for (size_t r = 0; r < order.size(); ++r) {
+    const PolicyRun& run = runs[order[r]];
+    const MeanInterval d = PairedTInterval(Values(run, *los), Values(runs[0], *los));
+    std::vector<double> min_sep;
+    for (const auto& e : run.episodes) min_sep.push_back(e.safety.min_separation_frac());
+    const double p5 = Quantile(min_sep, 0.05);
+    md += fmt::format("| {} | {} | {:.4f} | {:+.4f} [{:+.4f}, {:+.4f}] | {:.4f} | {:.3f} | {:.2f} | {:.2f} |\n",
+                      r + 1, run.label, mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
+                      mean_of(run, "intrusions"), p5, mean_of(run, "extra_path_pct"),
+                      mean_of(run, "drift_deg"));
+    csv += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g}\n", r + 1, run.label,
+                       mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
+                       mean_of(run, "intrusions"), p5, mean_of(run, "extra_path_pct"),
+                       mean_of(run, "drift_deg"));
+  }
+  const PolicyRun& best = runs[order[0]];
+  md += fmt::format("\nbest: {} ({:.4f} LoS events per aircraft-hour; the authors' MVP: {:.4f})\n",
+                    best.label, mean_of(best, "los_per_aircraft_hour"),
+                    mean_of(runs[0], "los_per_aircraft_hour"));
+  out << md;
+  if (!out_dir.empty()) {
+    std::filesystem::create_directories(out_dir);
+    WriteFileAtomic(out_dir + "/tune.csv", csv);
+    WriteFileAtomic(out_dir + "/tune.md", "# skysep tune-mvp\n\n" + md);
+  }
+  return best.label;
 }
 
 }  // namespace
@@ -82,6 +146,68 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
       const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, f->deterministic, "eval");
       if (!f->scenarios_csv.empty()) WriteFileAtomic(f->scenarios_csv, ScenarioRowsCsv(runs));
       std::cout << (f->json ? EvalJson(set, runs, f->per_episode) : EvalTable(set, runs));
+      return 0;
+    };
+  });
+}
+
+// tune-mvp: MVP's look-ahead and margin chosen on a validation scenario set.
+void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand(
+      "tune-mvp", "Choose MVP's look-ahead and margin on a validation scenario set: the fewest "
+                  "LoS events per aircraft-hour");
+  auto common = AddCommonOptions(cmd);
+  struct Flags : SimFlags {
+    std::vector<double> lookahead = {60, 120, 300, 600, 900, 1200, 1800, 3600};
+    std::vector<double> margin = {1.0, 1.05, 1.1, 1.15, 1.2, 1.3, 1.5};
+    int episodes = 200;
+    std::string out;
+  };
+  auto f = std::make_shared<Flags>();
+  f->seed = 2000;
+  cmd->add_option("--lookahead", f->lookahead, "Look-ahead times to try, seconds")
+      ->delimiter(',')
+      ->check(CLI::Range(1e-3, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--margin", f->margin, "Margins to try (x S, on detection and resolution)")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 3.0))
+      ->capture_default_str();
+  cmd->add_option("--episodes", f->episodes, "Scenarios in the validation set")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  cmd->add_option("--out", f->out, "Also write tune.csv (every candidate) and tune.md here");
+  AddSimFlags(cmd, f.get());
+  cmd->get_option("--seed")->description(
+      "Seed of the validation set (default 2000: apart from the held-out set's 1000 and from "
+      "training seeds)");
+  cmd->callback([ctx, common, f] {
+    ctx->action = [common, f] {
+      RefuseNonSimulationOverrides(*common, "tune-mvp");
+      const pb::Config config = Prepare(*common, f->Overrides(), /*uses_torch=*/false, nullptr,
+                                        /*training=*/false);
+      ScenarioSet set;
+      set.params = sim::ResolveEnvParams(config.env());
+      set.seed = config.run().seed();
+      set.episodes = f->episodes;
+      // The authors' MVP first (what every candidate is paired against), BlueSky's next.
+      std::vector<PolicySpec> specs = {ParsePolicy("mvp"), ParsePolicy("mvp:bluesky")};
+      for (const double l : f->lookahead) {
+        for (const double m : f->margin) specs.push_back(ParsePolicy(fmt::format("mvp:{:g}:{:g}", l, m)));
+      }
+      auto logger = log::Get("tune-mvp");
+      logger->info("validation set: {}; {} candidates", set.Describe(), specs.size());
+      const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, true, "tune-mvp");
+      const std::string best = WriteTuneOutputs(set, runs, f->out, std::cout);
+      const auto edge = [](const std::vector<double>& grid, double v) {
+        return grid.size() > 1 && (v == *std::min_element(grid.begin(), grid.end()) ||
+                                   v == *std::max_element(grid.begin(), grid.end()));
+      };
+      if (const auto o = sim::ParseMvpName(best); o && best != "mvp" && best != "mvp:bluesky" &&
+                                                   (edge(f->lookahead, o->lookahead_s) || edge(f->margin, o->margin))) {
+        logger->warn("the best candidate, {}, lies on an edge of the grid: widen --lookahead or "
+                     "--margin to see whether a better one lies beyond it", best);
+      }
       return 0;
     };
   });

@@ -142,7 +142,8 @@ PolicySpec ParsePolicy(const std::string& given) {
   }
   if (!sim::IsReferencePolicy(name)) {
     throw Error(ErrorCode::kInvalidArgument,
-                "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS or "
+                "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS, "
+                "mvp:SECONDS:MARGIN, mvp:bluesky or "
                 "checkpoint:DIR");
   }
   return spec;

@@ -175,7 +175,8 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   for (const auto& r : references) {
     if (!sim::IsReferencePolicy(r)) {
       throw Error(ErrorCode::kInvalidArgument,
-                  "--references: '" + r + "' is not one of no-drift, random, mvp, mvp:SECONDS");
+                  "--references: '" + r + "' is not one of no-drift, random, mvp, mvp:SECONDS, "
+                  "mvp:SECONDS:MARGIN, mvp:bluesky");
     }
     if (r.rfind("mvp:", 0) == 0) sim::MakeReferencePolicy(r, 1, sim::EnvParams());  // checks S
   }

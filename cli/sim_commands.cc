@@ -53,7 +53,8 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   cmd->add_option("--policy", f->policy,
-                  "Policy for the trajectories: no-drift, random, mvp, mvp:SECONDS or checkpoint:DIR")
+                  "Policy for the trajectories: no-drift, random, mvp, mvp:SECONDS[:MARGIN], "
+                  "mvp:bluesky or checkpoint:DIR")
       ->capture_default_str();
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");

@@ -246,8 +246,7 @@ PYBIND11_MODULE(_core, m) {
       .def("act", &Act, py::arg("engine"),
            "Actions (num_envs, max_aircraft, 2) for the engine's current scenes");
   py::class_<ReferenceBatchPolicy, BatchPolicy>(m, "ReferencePolicy")
-      .def(py::init<const std::string&, double, uint64_t>(), py::arg("name"),
-           py::arg("lookahead_s") = 300.0, py::arg("seed") = 0)
+      .def(py::init<const std::string&, uint64_t>(), py::arg("name"), py::arg("seed") = 0)
       .def_property_readonly("name", &ReferenceBatchPolicy::name);
   m.def("load_trained", [](const std::string& path, bool deterministic, uint64_t seed) {
     return LoadTrainedPolicy(path, deterministic, seed);

@@ -3,10 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <fmt/format.h>
-
 #include "common/error.h"
-#include "common/sim/mvp.h"
 #include "common/sim/reference_policies.h"
 
 namespace skysep::python {
@@ -38,25 +35,16 @@ void PerEnvBatchPolicy::Act(VectorEngine& engine, double* actions) {
   });
 }
 
-ReferenceBatchPolicy::ReferenceBatchPolicy(const std::string& name, double lookahead_s,
-                                           uint64_t seed)
-    : name_(name), lookahead_s_(lookahead_s), seed_(seed) {
-  if (name != "no-drift" && name != "random" && name != "mvp") {
+ReferenceBatchPolicy::ReferenceBatchPolicy(const std::string& name, uint64_t seed)
+    : name_(name), seed_(seed) {
+  if (name != "no-drift" && name != "random" && !sim::ParseMvpName(name)) {
     throw Error(ErrorCode::kInvalidArgument,
-                "policy = '" + name + "': must be no-drift, random or mvp");
-  }
-  if (name == "mvp" && !(std::isfinite(lookahead_s) && lookahead_s > 0 && lookahead_s <= 1e6)) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("MVP lookahead_s = {}: must be in (0, 1e6] seconds", lookahead_s));
+                "policy = '" + name + "': must be no-drift, random or an MVP (mvp, "
+                "mvp:SECONDS, mvp:SECONDS:MARGIN, mvp:bluesky)");
   }
 }
 
 std::unique_ptr<sim::Policy> ReferenceBatchPolicy::Make(const VectorEngine& engine, int e) {
-  if (name_ == "mvp") {
-    sim::MvpOptions o;
-    o.lookahead_s = lookahead_s_;
-    return std::make_unique<sim::MvpPolicy>(engine.params(), o);
-  }
   return sim::MakeReferencePolicy(name_, sim::EnvSeed(seed_, 0, static_cast<uint64_t>(e)),
                                   engine.params());
 }

@@ -37,11 +37,12 @@ class PerEnvBatchPolicy : public BatchPolicy {
   std::vector<uint64_t> seen_;  // episode_index per env at its last BeginEpisode
 };
 
-// "no-drift", "random" (N(0, 0.33^2) per component; env e draws from seed + e) or "mvp" (the
-// authors' MVP with `lookahead_s`, in (0, 1e6]). Throws Error(kInvalidArgument) otherwise.
+// "no-drift", "random" (N(0, 0.33^2) per component; env e draws from seed + e) or any MVP
+// name of sim::ParseMvpName ("mvp", "mvp:SECONDS[:MARGIN]", "mvp:bluesky"). Throws
+// Error(kInvalidArgument) naming the rule otherwise.
 class ReferenceBatchPolicy : public PerEnvBatchPolicy {
  public:
-  ReferenceBatchPolicy(const std::string& name, double lookahead_s, uint64_t seed);
+  ReferenceBatchPolicy(const std::string& name, uint64_t seed);
   const std::string& name() const { return name_; }
 
  protected:
@@ -49,7 +50,6 @@ class ReferenceBatchPolicy : public PerEnvBatchPolicy {
 
  private:
   std::string name_;
-  double lookahead_s_;
   uint64_t seed_;
 };
 

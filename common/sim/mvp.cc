@@ -21,6 +21,9 @@ MvpPolicy::MvpPolicy(const EnvParams& params, MvpOptions options)
     : params_(params), options_(options) {
   SKYSEP_CHECK(options_.lookahead_s > 0 && std::isfinite(options_.lookahead_s),
                "MVP look-ahead must be a positive number of seconds");
+  SKYSEP_CHECK(options_.margin > 0 && std::isfinite(options_.margin) &&
+                   options_.resolution_margin > 0 && std::isfinite(options_.resolution_margin),
+               "MVP margins must be positive");
 }
 
 void MvpPolicy::BeginEpisode(const Scene& scene) {
@@ -34,8 +37,8 @@ void MvpPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double>
   SKYSEP_CHECK(static_cast<int>(optimal_speed_.size()) == n,
                "MvpPolicy::Act needs BeginEpisode with this episode's initial scene first");
   SKYSEP_CHECK(actions.size() == static_cast<size_t>(2 * n), "actions must hold 2 per aircraft");
-  const double sep = params_.separation_m;
-  const double detect = sep * options_.margin;
+  const double detect = params_.separation_m * options_.margin;
+  const double sep = params_.separation_m * options_.resolution_margin;  // what it resolves to
   const size_t nn = static_cast<size_t>(n) * static_cast<size_t>(n);
   tcpa_.resize(nn);
   dcpa_.resize(nn);
@@ -75,7 +78,7 @@ void MvpPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double>
       double dcpa_x = dx + dvx * tcpa;
       double dcpa_y = dy + dvy * tcpa;
       if (std::find(past.begin(), past.end(), j) == past.end()) past.push_back(j);
-      const double intrusion = sep - dcpa;  // iH: before the head-on clamp, without margin
+      const double intrusion = sep - dcpa;  // iH: before the head-on clamp
       if (dcpa <= 0.1) {  // head-on: resolve sideways, perpendicular to the line of sight
         dcpa = 0.1;
         dcpa_x = dy / dist * dcpa;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <exception>
 
+#include <fmt/format.h>
+
 #include "common/error.h"
 #include "common/sim/mvp.h"
 
@@ -19,27 +21,51 @@ void RandomPolicy::Act(const Scene&, const Kinematics&, std::span<double> action
 
 namespace {
 
-// "mvp" -> 300, "mvp:S" -> S; NaN when `name` is not an MVP name; throws on a bad look-ahead.
-double MvpLookahead(const std::string& name) {
-  if (name == "mvp") return MvpOptions{}.lookahead_s;
-  if (name.rfind("mvp:", 0) != 0) return std::nan("");
-  const std::string arg = name.substr(4);
+// A positive finite number, all of `text`; NaN otherwise.
+double Number(const std::string& text) {
   size_t used = 0;
-  double s = 0;
+  double v = std::nan("");
   try {
-    s = std::stod(arg, &used);
+    v = std::stod(text, &used);
   } catch (const std::exception&) {
-    used = 0;
+    return std::nan("");
   }
-  if (used != arg.size() || arg.empty() || !std::isfinite(s) || s <= 0 || s > 1e6) {
-    throw Error(ErrorCode::kInvalidArgument,
-                "--policy = '" + name + "': the MVP look-ahead must be a number of seconds in "
-                "(0, 1e6], as in mvp:300");
-  }
-  return s;
+  return used == text.size() && !text.empty() && std::isfinite(v) && v > 0 ? v : std::nan("");
 }
 
 }  // namespace
+
+std::optional<MvpOptions> ParseMvpName(const std::string& name) {
+  if (name == "mvp") return MvpOptions{};
+  if (name.rfind("mvp:", 0) != 0) return std::nullopt;
+  if (name == "mvp:bluesky") {
+    MvpOptions o;
+    o.lookahead_s = 300.0;        // asas_dtlookahead
+    o.margin = 1.0;               // detection at the protected zone itself
+    o.resolution_margin = 1.01;   // asas_marh
+    return o;
+  }
+  const std::string rest = name.substr(4);
+  const size_t colon = rest.find(':');
+  MvpOptions o;
+  o.lookahead_s = Number(rest.substr(0, colon));
+  if (std::isnan(o.lookahead_s) || o.lookahead_s > 1e6) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "--policy = '" + name + "': the MVP look-ahead must be a number of seconds in "
+                "(0, 1e6], as in mvp:300 (or mvp:SECONDS:MARGIN, mvp:bluesky)");
+  }
+  if (colon != std::string::npos) {
+    const double m = Number(rest.substr(colon + 1));
+    if (std::isnan(m) || m < 1.0 || m > 3.0) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--policy = '" + name + "': the MVP margin must be a number in [1, 3], as in "
+                  "mvp:300:1.1 (the separation it detects and resolves to, x S)");
+    }
+    o.margin = m;
+    o.resolution_margin = m;
+  }
+  return o;
+}
 
 bool IsReferencePolicy(const std::string& name) {
   return name == "no-drift" || name == "random" || name == "mvp" || name.rfind("mvp:", 0) == 0;
@@ -49,15 +75,12 @@ std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t se
                                             const EnvParams& params) {
   if (name == "no-drift") return std::make_unique<NoDriftPolicy>();
   if (name == "random") return std::make_unique<RandomPolicy>(seed);
-  const double lookahead = MvpLookahead(name);
-  if (!std::isnan(lookahead)) {
-    MvpOptions o;
-    o.lookahead_s = lookahead;
-    return std::make_unique<MvpPolicy>(params, o);
+  if (const std::optional<MvpOptions> o = ParseMvpName(name)) {
+    return std::make_unique<MvpPolicy>(params, *o);
   }
   throw Error(ErrorCode::kInvalidArgument,
-              "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS or "
-              "checkpoint:DIR");
+              "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS, "
+              "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR");
 }
 
 }  // namespace skysep::sim

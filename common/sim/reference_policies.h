@@ -3,8 +3,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "common/sim/mvp.h"
 #include "common/sim/params.h"
 #include "common/sim/policy.h"
 #include "common/sim/rng.h"
@@ -29,13 +31,20 @@ class RandomPolicy : public Policy {
   double stddev_;
 };
 
-// "no-drift", "random", "mvp" (look-ahead 300 s) or "mvp:SECONDS"; throws
-// Error(kInvalidArgument) naming the choices otherwise. `params` sets MVP's separation minimum
-// and action scaling.
+// MVP's names: "mvp" (the authors' code: look-ahead 300 s, detection margin 1.05, resolution
+// to the bare minimum), "mvp:SECONDS" (another look-ahead), "mvp:SECONDS:MARGIN" (MARGIN on
+// detection and resolution alike, as BlueSky's resolution factor), "mvp:bluesky" (BlueSky's
+// defaults: look-ahead 300 s, detection at the bare minimum, resolution factor 1.01; see
+// docs/simulator.md). nullopt for a name that does not start with "mvp"; throws
+// Error(kInvalidArgument) naming the rule for a bad one.
+std::optional<MvpOptions> ParseMvpName(const std::string& name);
+
+// "no-drift", "random" or an MVP name; throws Error(kInvalidArgument) naming the choices
+// otherwise. `params` sets MVP's separation minimum and action scaling.
 std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t seed,
                                             const EnvParams& params);
 
-// True when `name` names a reference policy (an "mvp:" look-ahead is checked when built).
+// True when `name` names a reference policy (an "mvp:" name is checked when built).
 bool IsReferencePolicy(const std::string& name);
 
 }  // namespace skysep::sim

@@ -25,21 +25,38 @@ class _Policy:
 
 class MVP(_Policy):
     """The Modified Voltage Potential resolver as the authors' published code implements it
-    (`skysep eval --policy mvp:LOOKAHEAD_S`)."""
+    (`skysep eval --policy mvp`): it detects conflicts within `lookahead_s` closer than 1.05 S
+    and resolves them to the bare separation S. With `margin`, it detects and resolves to
+    S x margin alike, as BlueSky's resolution factor (`--policy mvp:LOOKAHEAD_S:MARGIN`).
+    `MVP.bluesky()` takes BlueSky's defaults (`--policy mvp:bluesky`)."""
 
-    def __init__(self, lookahead_s=300.0):
-        super().__init__(_core.ReferencePolicy("mvp", float(lookahead_s), 0))
+    def __init__(self, lookahead_s=300.0, margin=None):
         self.lookahead_s = float(lookahead_s)
+        self.margin = None if margin is None else float(margin)
+        name = f"mvp:{self.lookahead_s!r}" + ("" if margin is None else f":{self.margin!r}")
+        super().__init__(_core.ReferencePolicy(name, 0))
+        self.name = name
+
+    @classmethod
+    def bluesky(cls):
+        """BlueSky's MVP settings: look-ahead 300 s, detection at S, resolution to 1.01 S."""
+        policy = cls.__new__(cls)
+        _Policy.__init__(policy, _core.ReferencePolicy("mvp:bluesky", 0))
+        policy.lookahead_s, policy.margin, policy.name = 300.0, None, "mvp:bluesky"
+        return policy
 
     def __repr__(self):
-        return f"MVP(lookahead_s={self.lookahead_s:g})"
+        if self.name == "mvp:bluesky":
+            return "MVP.bluesky()"
+        return f"MVP(lookahead_s={self.lookahead_s:g}" + \
+            ("" if self.margin is None else f", margin={self.margin:g}") + ")"
 
 
 class NoDrift(_Policy):
     """Every aircraft keeps its track and speed (straight at its target)."""
 
     def __init__(self):
-        super().__init__(_core.ReferencePolicy("no-drift", 300.0, 0))
+        super().__init__(_core.ReferencePolicy("no-drift", 0))
 
     def __repr__(self):
         return "NoDrift()"
@@ -52,7 +69,7 @@ class Random(_Policy):
     def __init__(self, seed=0):
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise _core.Error(f"Random(seed = {seed!r}): must be a non-negative int")
-        super().__init__(_core.ReferencePolicy("random", 300.0, seed))
+        super().__init__(_core.ReferencePolicy("random", seed))
         self.seed = seed
 
     def __repr__(self):

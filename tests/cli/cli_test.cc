@@ -196,6 +196,29 @@ TEST(CliTest, EvalListsEveryScenarioOfEveryPolicy) {
   EXPECT_NE(plain.output.find("--per-episode: needs --json"), std::string::npos) << plain.output;
 }
 
+TEST(CliTest, TuneMvpRanksEveryCandidateOnTheValidationSet) {
+  const std::string out = ::testing::TempDir() + "skysep_tune_" + std::to_string(::getpid());
+  const CommandResult r = RunSkysep("tune-mvp --lookahead 120,300 --margin 1,1.1 --episodes 3 --aircraft 8 "
+                                    "--out " + out + " --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("validation set: seed 2000, 3 scenarios"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\nbest: mvp"), std::string::npos) << r.output;
+  const std::string csv = skysep::testing::ReadFile(out + "/tune.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7) << csv;  // header, mvp, mvp:bluesky, 2 x 2
+  for (const char* name : {",mvp,", ",mvp:bluesky,", ",mvp:120:1,", ",mvp:300:1.1,"}) {
+    EXPECT_NE(csv.find(name), std::string::npos) << name << "\n" << csv;
+  }
+  EXPECT_EQ(csv.find("\n1,"), csv.find('\n')) << csv;  // ranked from 1
+  // The authors' MVP against itself differs by exactly 0.
+  EXPECT_NE(csv.find(",mvp,"), std::string::npos);
+  const size_t row = csv.find(",mvp,");
+  const std::string mvp_row = csv.substr(row, csv.find('\n', row) - row);
+  EXPECT_NE(mvp_row.find(",0,0,0,"), std::string::npos) << mvp_row;
+  std::filesystem::remove_all(out);
+  const CommandResult bad = RunSkysep("tune-mvp --margin 0.9 --episodes 1");
+  EXPECT_NE(bad.exit_code, 0) << bad.output;
+}
+
 TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
   const CommandResult r = RunSkysep("eval --policy no-drift,mvp:120 --episodes 5 --aircraft 4 --seed 7 --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -89,7 +89,7 @@ TEST(ReferenceBatchPolicyTest, FillsOnlyTheActiveSlots) {
   VectorEngine engine(c, Observation::kRelFnn, 8, 1);
   engine.Seed(3);
   engine.ResetAll();
-  ReferenceBatchPolicy random("random", 300, 1);
+  ReferenceBatchPolicy random("random", 1);
   std::vector<double> actions(8 * 6 * 2, 99.0);
   random.Act(engine, actions.data());
   for (int e = 0; e < 8; ++e) {
@@ -104,8 +104,8 @@ TEST(ReferenceBatchPolicyTest, FillsOnlyTheActiveSlots) {
       }
     }
   }
-  EXPECT_THROW(ReferenceBatchPolicy("mvp", 0, 0), Error);
-  EXPECT_THROW(ReferenceBatchPolicy("ppo", 300, 0), Error);
+  EXPECT_THROW(ReferenceBatchPolicy("mvp:0", 0), Error);
+  EXPECT_THROW(ReferenceBatchPolicy("ppo", 0), Error);
 }
 
 }  // namespace

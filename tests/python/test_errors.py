@@ -103,8 +103,10 @@ def test_out_of_range_actions_are_clipped_as_in_training():
 
 
 def test_policies_refuse_what_they_cannot_act_on():
-    with pytest.raises(skysep.Error, match=r"lookahead_s = -5"):
+    with pytest.raises(skysep.Error, match=r"look-ahead must be a number of seconds"):
         skysep.policies.MVP(lookahead_s=-5)
+    with pytest.raises(skysep.Error, match=r"margin must be a number in \[1, 3\]"):
+        skysep.policies.MVP(margin=0.5)
     with pytest.raises(skysep.Error, match=r"seed = -1"):
         skysep.policies.Random(seed=-1)
     with pytest.raises(skysep.Error, match="acts on a skysep.parallel_env"):

@@ -71,3 +71,14 @@ def test_mixed_traffic_scores_as_eval():
     py = parallel_episodes(skysep.policies.NoDrift(), 4, num_aircraft=(5, 9))[:8]
     for k, (a, b) in enumerate(zip(py, cli["per_episode"])):
         assert_same_episode(a, b, k)
+
+
+@pytest.mark.parametrize("policy,name", [
+    (skysep.policies.MVP(lookahead_s=120, margin=1.1), "mvp:120:1.1"),
+    (skysep.policies.MVP.bluesky(), "mvp:bluesky"),
+])
+def test_mvp_variants_score_as_eval(policy, name):
+    cli = eval_json("--policy", name, "--episodes", "6", "--seed", "9", "--aircraft", "16")
+    py = parallel_episodes(policy, 9, num_aircraft=16)[:6]
+    for k, (a, b) in enumerate(zip(py, cli["per_episode"])):
+        assert_same_episode(a, b, (name, k))

@@ -109,6 +109,8 @@ def test_reference_policies():
     assert all(np.all(np.abs(v) <= 1) for v in r1.values())
     mvp = skysep.policies.MVP(lookahead_s=120)
     assert repr(mvp) == "MVP(lookahead_s=120)"
+    assert repr(skysep.policies.MVP(margin=1.2)) == "MVP(lookahead_s=300, margin=1.2)"
+    assert repr(skysep.policies.MVP.bluesky()) == "MVP.bluesky()"
     venv = skysep.VectorEnv(2, num_aircraft=5)
     venv.reset(seed=3)
     batch = mvp(venv)

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "common/sim/reference_policies.h"
 #include "tests/common/sim/sim_test_util.h"
 
@@ -95,6 +96,54 @@ TEST(MvpTest, AlreadyInIntrusionUsesTheBareMinimum) {
   EXPECT_NEAR(r[1].heading_rad, -6.136074005, 1e-9);
   EXPECT_NEAR(r[1].speed_mps, -2.40224819, 1e-7);
   EXPECT_EQ(mvp.remembered(0), std::vector<int>{1});
+}
+
+TEST(MvpTest, AMarginWidensDetectionAndResolutionAlike) {
+  // The scene of AlreadyInIntrusionUsesTheBareMinimum with mvp:300:1.1: A resolves to 1.1 S,
+  // iH = 10,186 - 6,000 = 4,186 m, so its velocity gains 41.86 m/s east.
+  const EnvParams p = Params(pb::PAPER, 2);
+  auto policy = MakeReferencePolicy("mvp:300:1.1", 1, p);
+  auto* mvp = dynamic_cast<MvpPolicy*>(policy.get());
+  ASSERT_NE(mvp, nullptr);
+  const auto r = Step(mvp, MakeScene({{0, 0, 0, 200, 0, 1e6}, {6000, -2000, 0, 220, 6000, 1e6}}));
+  EXPECT_NEAR(r[0].heading_rad, -std::atan2(41.86, 200.0), 1e-9);
+  EXPECT_NEAR(r[0].speed_mps, 200.0 - std::hypot(41.86, 200.0), 1e-9);
+  // Detection: a pair whose closest approach is 1.08 S is a conflict at margin 1.1 only
+  // (B 10 km ahead-right at 9,999 m lateral offset, flying towards A).
+  const Scene s = MakeScene({{0, 0, 0, 200, 0, 1e6}, {1.08 * 9260, 30000, 180, 200, 1.08 * 9260, -1e6}});
+  MvpPolicy plain(p);
+  EXPECT_NEAR(Step(&plain, s)[0].heading_rad, 0.0, 1e-12);
+  EXPECT_LT(Step(mvp, s)[0].heading_rad, -1e-3);
+}
+
+TEST(MvpTest, NamesGiveTheAuthorsTheMarginAndBlueSkysSettings) {
+  const auto plain = ParseMvpName("mvp");
+  ASSERT_TRUE(plain.has_value());
+  EXPECT_EQ(plain->lookahead_s, 300.0);
+  EXPECT_EQ(plain->margin, 1.05);
+  EXPECT_EQ(plain->resolution_margin, 1.0);
+  const auto longer = ParseMvpName("mvp:600");
+  EXPECT_EQ(longer->lookahead_s, 600.0);
+  EXPECT_EQ(longer->margin, 1.05);
+  EXPECT_EQ(longer->resolution_margin, 1.0);
+  const auto wide = ParseMvpName("mvp:120:1.2");
+  EXPECT_EQ(wide->lookahead_s, 120.0);
+  EXPECT_EQ(wide->margin, 1.2);
+  EXPECT_EQ(wide->resolution_margin, 1.2);
+  const auto bluesky = ParseMvpName("mvp:bluesky");
+  EXPECT_EQ(bluesky->lookahead_s, 300.0);
+  EXPECT_EQ(bluesky->margin, 1.0);
+  EXPECT_EQ(bluesky->resolution_margin, 1.01);
+  EXPECT_FALSE(ParseMvpName("no-drift").has_value());
+  for (const char* bad : {"mvp:300:", "mvp:300:0.9", "mvp:300:x", "mvp:300:1.1:2", "mvp::1.1",
+                          "mvp:300:nan", "mvp:300:4"}) {
+    EXPECT_THROW(ParseMvpName(bad), Error) << bad;
+  }
+  try {
+    ParseMvpName("mvp:300:0.9");
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the MVP margin must be a number in [1, 3]"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MvpTest, ThreeAircraftSumEveryConflict) {
