@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/validate.h"
 #include "common/blas_env.h"
+#include "common/build_info.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -20,15 +21,14 @@
 namespace skysep::cli {
 namespace {
 
-constexpr const char* kVersion = "0.1.0";
 
 std::string VersionText() {
   const std::string core = BlasCoreName();
   const nets::PrecisionChoice precision =
       nets::ResolvePrecision(pb::AUTO, nets::DetectBf16Support());
-  return fmt::format("skysep {} (LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {}; learner "
-                     "precision auto: {}, {})",
-                     kVersion, TORCH_VERSION_STRING, DDS_VERSION,
+  return fmt::format("skysep {} (commit {}; LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {}; "
+                     "learner precision auto: {}, {})",
+                     kVersion, GitCommit(), TORCH_VERSION_STRING, DDS_VERSION,
                      google::protobuf::internal::VersionString(GOOGLE_PROTOBUF_VERSION),
                      core.empty() ? "not OpenBLAS" : "OpenBLAS, " + core + " kernel",
                      precision.name(), precision.reason.substr(6));  // drop the "auto: "

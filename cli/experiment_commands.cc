@@ -128,8 +128,10 @@ void RunHeldout(const CommonOptions& common, const ExperimentFlags& f,
             "intervals over scenarios; measures in docs/simulator.md.\n\n```\n" +
             EvalTable(set, runs) + "```\n");
   WriteFileAtomic((dir / "heldout.csv").string(), HeldoutCsv(runs));
+  WriteFileAtomic((dir / "heldout_scenarios.csv").string(), ScenarioRowsCsv(runs));
   WriteFileAtomic((dir / "policies.txt").string(), listing);
-  logger->info("held-out comparison in {}: heldout.md, heldout.json, heldout.csv", dir.string());
+  logger->info("held-out comparison in {}: heldout.md, heldout.json, heldout.csv, "
+               "heldout_scenarios.csv", dir.string());
 }
 
 // A reference policy's episodes, logged as a training run's are (episodes.csv, config.txtpb).

@@ -2,9 +2,18 @@
 file(READ ${PROJECT_SOURCE_DIR}/deploy/dds/loopback.xml SKYSEP_LOOPBACK_XML)
 configure_file(dds_loopback_xml.h.in ${PROJECT_BINARY_DIR}/common/dds_loopback_xml.h @ONLY)
 
+# The commit every build is made from (build_info.cmake rewrites the file only when it changes).
+add_custom_target(skysep_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/common/git_commit.cc
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/common/git_commit.cc
+  COMMENT "skysep: the git commit of this build")
+
 skysep_library(NAME common
-  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc stop.cc
+  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc stop.cc build_info.cc
+       ${PROJECT_BINARY_DIR}/common/git_commit.cc
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})
+add_dependencies(skysep_common skysep_git_commit)
 
 skysep_library(NAME dds
   SRCS dds.cc

@@ -1,13 +1,20 @@
 #include "learner/checkpoint.h"
 
+#include <cctype>
 #include <cstring>
+#include <ctime>
+#include <filesystem>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/build_info.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
+#include "common/nets/precision.h"
+#include "common/sim/observation.h"
+#include "common/sim/params.h"
 
 namespace skysep::learner {
 namespace {
@@ -40,7 +47,71 @@ void CheckSpec(const Sections& s, const nets::NetSpec& spec, const std::string& 
   }
 }
 
+std::string JsonString(const std::string& v) {
+  std::string out = "\"";
+  for (const char c : v) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out += fmt::format("\\u{:04x}", static_cast<int>(c));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string Lower(std::string v) {
+  for (char& c : v) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return v;
+}
+
 }  // namespace
+
+std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
+                                   const std::string& checkpoint_name, const std::string& config_text) {
+  uint64_t hash = 1469598103934665603ULL;  // FNV-1a, 64 bits
+  for (const unsigned char c : config_text) hash = (hash ^ c) * 1099511628211ULL;
+  const std::time_t now = std::time(nullptr);
+  char utc[32];
+  std::strftime(utc, sizeof(utc), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  const pb::Config& c = meta.config;
+  const sim::EnvParams params = sim::ResolveEnvParams(c.env());
+  const nets::Bf16Support bf16 = nets::DetectBf16Support();
+  std::string j = "{\n";
+  const auto field = [&](const char* key, const std::string& value, bool last = false) {
+    j += fmt::format("  \"{}\": {}{}\n", key, value, last ? "" : ",");
+  };
+  field("format", JsonString("skysep checkpoint metadata 1"));
+  field("checkpoint", JsonString(checkpoint_name));
+  field("written_utc", JsonString(utc));
+  field("skysep_version", JsonString(kVersion));
+  field("skysep_commit", JsonString(GitCommit()));
+  field("architecture", JsonString(nets::ArchitectureName(c.learner().architecture())));
+  field("algorithm", JsonString(Lower(pb::Algorithm_Name(c.learner().algorithm()))));
+  field("networks", JsonString(Lower(pb::LearnerConfig::Networks_Name(c.learner().networks()))));
+  field("net_spec", JsonString(nets::DescribeSpec(sac.spec())));
+  field("profile", JsonString(sim::ProfileName(c.env().profile())));
+  field("observation", JsonString(fmt::format(
+      "{} ({} values)", sim::ObsViewName(nets::ViewOf(c.learner().architecture())),
+      sim::ObsWidth(nets::ViewOf(c.learner().architecture()), params))));
+  field("aircraft", params.mixed_traffic()
+                        ? JsonString(fmt::format("{} to {}", params.num_aircraft_min, params.num_aircraft))
+                        : std::to_string(params.num_aircraft));
+  field("batch", JsonString(fmt::format("{} {}", c.learner().batch_size(),
+                                        Lower(pb::BatchMode_Name(c.learner().batch_mode())))));
+  field("precision", JsonString(sac.precision().name()));
+  field("precision_reason", JsonString(sac.precision().reason));
+  field("cpu", JsonString(CpuModel()));
+  field("cpu_bf16_flags", JsonString(bf16.cpu_flags));
+  field("seed", std::to_string(c.run().seed()));
+  field("episodes", std::to_string(meta.counters.episodes));
+  field("env_steps", std::to_string(meta.counters.env_steps));
+  field("updates", std::to_string(meta.counters.updates));
+  field("config_fnv1a64", JsonString(fmt::format("{:016x}", hash)), /*last=*/true);
+  return j + "}\n";
+}
 
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac) {
   if (const std::string bad = sac.NonFiniteParameter(); !bad.empty()) {
@@ -64,6 +135,10 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
   archive.save_to(os);
   s["model"] = os.str();
   WriteFileAtomic(path, PackSections(kMagic, kFormat, s));
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  WriteFileAtomic((dir.empty() ? std::string(".") : dir) + "/" + kMetadataFile,
+                  CheckpointMetadataJson(meta, sac, std::filesystem::path(path).filename().string(),
+                                         s["config"]));
 }
 
 CheckpointMeta ReadCheckpointMeta(const std::string& path) {

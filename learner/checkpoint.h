@@ -17,6 +17,8 @@
 namespace skysep::learner {
 
 inline constexpr const char* kCheckpointFile = "checkpoint.skyckpt";
+// Written beside every checkpoint: what it is, in words (JSON), for people and scripts.
+inline constexpr const char* kMetadataFile = "metadata.json";
 
 struct TrainCounters {
   int64_t episodes = 0;   // finished episodes, all envs
@@ -33,7 +35,14 @@ struct CheckpointMeta {
   std::string torch_rng;  // serialised CPU generator state
 };
 
+// Writes the checkpoint, then metadata.json in the same directory (CheckpointMetadataJson).
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac);
+
+// The checkpoint's description: skysep version and commit, architecture, algorithm, network
+// set and spec, profile, observation, aircraft, batch, precision as resolved and why, CPU model
+// and its bf16 flags, seed, episodes, env steps, updates, and an FNV-1a hash of the config text.
+std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
+                                   const std::string& checkpoint_name, const std::string& config_text);
 
 // Reads and verifies the file (checksum, format); throws Error(kNotFound / kCorrupt).
 CheckpointMeta ReadCheckpointMeta(const std::string& path);

@@ -31,7 +31,12 @@ TEST(CliTest, HelpListsEverySubcommand) {
 TEST(CliTest, VersionNamesTheStack) {
   const CommandResult r = RunSkysep("--version");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("skysep 0.1.0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skysep 0.1.0 (commit "), std::string::npos) << r.output;
+  // The commit of the source tree it was built from (this test runs from a checkout).
+  const CommandResult head = skysep::testing::RunCommand("git -C " SKYSEP_SOURCE_DIR " rev-parse HEAD");
+  if (head.exit_code == 0 && head.output.size() >= 40) {
+    EXPECT_NE(r.output.find("(commit " + head.output.substr(0, 40)), std::string::npos) << r.output;
+  }
   EXPECT_NE(r.output.find("LibTorch 1.13"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("learner precision auto: "), std::string::npos) << r.output;
 }

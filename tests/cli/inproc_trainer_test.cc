@@ -69,6 +69,19 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
   const CheckpointMeta meta = ReadCheckpointMeta((dir_ / "tiny" / kCheckpointFile).string());
   EXPECT_EQ(meta.counters.episodes, 4);
   EXPECT_EQ(meta.config.learner().architecture(), pb::REL_TRANSFORMER);
+  // metadata.json says the same in words, with what the config alone cannot: the precision as
+  // resolved, the CPU and the commit.
+  const std::string md = ReadFile((dir_ / "tiny" / "metadata.json").string());
+  for (const std::string& want :
+       {std::string("\"checkpoint\": \"checkpoint.skyckpt\""), std::string("\"architecture\": \"rel-transformer\""),
+        std::string("\"algorithm\": \"sac_twin_q\""), std::string("\"networks\": \"clean\""),
+        std::string("\"profile\": \"paper\""), std::string("\"observation\": \"rel_tokens (8 values)\""),
+        std::string("\"episodes\": 4,"), fmt::format("\"updates\": {},", t.counters().updates),
+        std::string("\"precision\": \""), std::string("\"cpu\": \""), std::string("\"skysep_commit\": \""),
+        std::string("\"config_fnv1a64\": \"")}) {
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
+  }
+  EXPECT_EQ(md.find("\"precision\": \"auto"), std::string::npos) << md;  // resolved, never auto
 }
 
 // Everything but the wall-clock column.

@@ -3,6 +3,7 @@
 // that fails (here: its checkpoint is damaged) is reported and the others go on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -61,6 +62,12 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   const std::string heldout = skysep::testing::ReadFile(dir / "heldout" / "heldout.csv");
   for (const char* row : {"\nno-drift,reward,", "\nabs-fnn-s3,intrusions,", "\nrel-fnn-s3,los_per_aircraft_hour,"}) {
     EXPECT_NE(heldout.find(row), std::string::npos) << row << "\n" << heldout;
+  }
+  // Every scenario of every policy, so the paired intervals can be recomputed: 8 x 3 rows.
+  const std::string rows = skysep::testing::ReadFile(dir / "heldout" / "heldout_scenarios.csv");
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 8 * 3) << rows;
+  for (const char* row : {"\n0,no-drift,", "\n7,abs-fnn-s3,", "\n7,rel-fnn-s3,"}) {
+    EXPECT_NE(rows.find(row), std::string::npos) << row << "\n" << rows;
   }
   const std::string heldout_md = skysep::testing::ReadFile(dir / "heldout" / "heldout.md");
   EXPECT_NE(heldout_md.find("seed 1000, 8 scenarios"), std::string::npos) << heldout_md;
