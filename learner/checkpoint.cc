@@ -113,30 +113,55 @@ std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
   return j + "}\n";
 }
 
-void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac) {
-  if (const std::string bad = sac.NonFiniteParameter(); !bad.empty()) {
-    throw Error(ErrorCode::kDiverged, "not writing checkpoint '" + path + "': parameter '" + bad +
-                                          "' is not finite (an existing checkpoint is kept)");
-  }
+namespace {
+
+// The sections every checkpoint has but the model: config, normalisation, counters, spec, RNGs.
+Sections MetaSections(const CheckpointMeta& meta, const nets::NetSpec& spec) {
   Sections s;
   google::protobuf::TextFormat::PrintToString(meta.config, &s["config"]);
   google::protobuf::TextFormat::PrintToString(meta.normstats, &s["normstats"]);
   s["counters"] = fmt::format("episodes={}\nenv_steps={}\nupdates={}\n", meta.counters.episodes,
                               meta.counters.env_steps, meta.counters.updates);
-  s["spec"] = nets::DescribeSpec(sac.spec());
+  s["spec"] = nets::DescribeSpec(spec);
   std::string rng;
   for (const auto& st : meta.env_rng) rng += Bytes(st);
   s["env_rng"] = rng;
   s["sample_rng"] = Bytes(meta.sample_rng);
   s["torch_rng"] = meta.torch_rng;
-  std::ostringstream os;
-  torch::serialize::OutputArchive archive;
-  sac.Save(&archive);
-  archive.save_to(os);
-  s["model"] = os.str();
+  return s;
+}
+
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac) {
+  if (const std::string bad = sac.NonFiniteParameter(); !bad.empty()) {
+    throw Error(ErrorCode::kDiverged, "not writing checkpoint '" + path + "': parameter '" + bad +
+                                          "' is not finite (an existing checkpoint is kept)");
+  }
+  Sections s = MetaSections(meta, sac.spec());
+  {
+    std::ostringstream os;
+    torch::serialize::OutputArchive archive;
+    sac.Save(&archive);
+    archive.save_to(os);
+    s["model"] = os.str();
+  }
   WriteFileAtomic(path, PackSections(kMagic, kFormat, s));
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  WriteFileAtomic((dir.empty() ? std::string(".") : dir) + "/" + kMetadataFile,
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const auto beside = [&](const char* name) { return (dir.empty() ? std::filesystem::path(".") : dir) / name; };
+  // The actor alone, for evaluation and the Python package: a tenth of the size.
+  Sections a = MetaSections(meta, sac.spec());
+  {
+    std::ostringstream os;
+    torch::serialize::OutputArchive archive, sub;
+    sac.actor()->save(sub);
+    archive.write("actor", sub);
+    archive.save_to(os);
+    a["model"] = os.str();
+  }
+  a["actor_only"] = "1";
+  WriteFileAtomic(beside(kActorFile).string(), PackSections(kMagic, kFormat, a));
+  WriteFileAtomic(beside(kMetadataFile).string(),
                   CheckpointMetadataJson(meta, sac, std::filesystem::path(path).filename().string(),
                                          s["config"]));
 }
@@ -173,6 +198,11 @@ CheckpointMeta ReadCheckpointMeta(const std::string& path) {
 
 void LoadCheckpointModel(const std::string& path, Sac* sac) {
   const Sections s = ReadSections(path);
+  if (s.count("actor_only")) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "'" + path + "' holds the actor alone (for eval and the Python package): a run "
+                "resumes from its full " + std::string(kCheckpointFile));
+  }
   CheckSpec(s, sac->spec(), path);
   std::istringstream is(s.at("model"));
   try {

@@ -19,6 +19,10 @@ namespace skysep::learner {
 inline constexpr const char* kCheckpointFile = "checkpoint.skyckpt";
 // Written beside every checkpoint: what it is, in words (JSON), for people and scripts.
 inline constexpr const char* kMetadataFile = "metadata.json";
+// Written beside every checkpoint: the same file with the actor alone (no critics, optimiser
+// states or alpha), which eval --policy checkpoint:FILE and skysep.load_policy read; a run
+// cannot resume from it.
+inline constexpr const char* kActorFile = "actor.skyckpt";
 
 struct TrainCounters {
   int64_t episodes = 0;   // finished episodes, all envs
@@ -35,7 +39,7 @@ struct CheckpointMeta {
   std::string torch_rng;  // serialised CPU generator state
 };
 
-// Writes the checkpoint, then metadata.json in the same directory (CheckpointMetadataJson).
+// Writes the checkpoint, then actor.skyckpt and metadata.json in the same directory.
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac);
 
 // The checkpoint's description: skysep version and commit, architecture, algorithm, network
@@ -48,8 +52,8 @@ std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
 CheckpointMeta ReadCheckpointMeta(const std::string& path);
 
 // Loads the networks and optimiser states into `sac`; throws Error(kInvalidArgument) when the
-// checkpoint's networks differ from `sac`'s (architecture, sizes) and Error(kCorrupt) when the
-// model section does not load.
+// checkpoint's networks differ from `sac`'s (architecture, sizes) or it holds the actor alone,
+// and Error(kCorrupt) when the model section does not load.
 void LoadCheckpointModel(const std::string& path, Sac* sac);
 
 // Loads only the actor (for evaluation).

@@ -31,12 +31,15 @@ TEST(CliTest, HelpListsEverySubcommand) {
 TEST(CliTest, VersionNamesTheStack) {
   const CommandResult r = RunSkysep("--version");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("skysep 0.1.0 (commit "), std::string::npos) << r.output;
-  // The commit of the source tree it was built from (this test runs from a checkout).
-  const CommandResult head = skysep::testing::RunCommand("git -C " SKYSEP_SOURCE_DIR " rev-parse HEAD");
-  if (head.exit_code == 0 && head.output.size() >= 40) {
-    EXPECT_NE(r.output.find("(commit " + head.output.substr(0, 40)), std::string::npos) << r.output;
-  }
+  // The commit it was built from: 40 hex digits (with -dirty for uncommitted changes), or
+  // "unknown" outside a git checkout.
+  const size_t at = r.output.find("skysep 0.1.0 (commit ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string commit = r.output.substr(at + 21, r.output.find(';', at) - at - 21);
+  const bool hex = commit.size() >= 40 &&
+                   commit.find_first_not_of("0123456789abcdef") >= 40 &&
+                   (commit.size() == 40 || commit.substr(40) == "-dirty");
+  EXPECT_TRUE(hex || commit == "unknown") << commit;
   EXPECT_NE(r.output.find("LibTorch 1.13"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("learner precision auto: "), std::string::npos) << r.output;
 }

@@ -8,7 +8,9 @@
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/error.h"
+#include "common/sim/params.h"
 #include "common/torch_runtime.h"
+#include "learner/checkpoint.h"
 #include "replay/table_file.h"
 
 namespace skysep::cli {
@@ -82,6 +84,26 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
     EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
   }
   EXPECT_EQ(md.find("\"precision\": \"auto"), std::string::npos) << md;  // resolved, never auto
+  // actor.skyckpt: the actor alone, which evaluation loads and a resume refuses.
+  const std::string actor_file = (dir_ / "tiny" / learner::kActorFile).string();
+  ASSERT_TRUE(std::filesystem::exists(actor_file));
+  EXPECT_LT(std::filesystem::file_size(actor_file),
+            std::filesystem::file_size(dir_ / "tiny" / kCheckpointFile) / 2);
+  const sim::EnvParams params = sim::ResolveEnvParams(c.env());
+  learner::LoadedActor full = learner::LoadActorFor((dir_ / "tiny" / kCheckpointFile).string(), params);
+  learner::LoadedActor alone = learner::LoadActorFor(actor_file, params);
+  EXPECT_EQ(alone.meta.counters.episodes, 4);
+  const auto p = full.actor->parameters(), q = alone.actor->parameters();
+  ASSERT_EQ(p.size(), q.size());
+  for (size_t k = 0; k < p.size(); ++k) EXPECT_TRUE(torch::equal(p[k], q[k])) << k;
+  try {
+    learner::Sac sac(c.learner(), full.featurizer->Spec(c.learner().hidden(), c.learner().networks()));
+    learner::LoadCheckpointModel(actor_file, &sac);
+    FAIL() << "a run resumed from the actor alone";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("holds the actor alone"), std::string::npos) << e.what();
+  }
 }
 
 // Everything but the wall-clock column.

@@ -55,6 +55,17 @@ def test_trained_policy_batches_over_a_vector_env(trained):
         np.testing.assert_allclose(np.stack([one[a] for a in env.agents]), batched[e], atol=1e-6)
 
 
+def test_the_actor_alone_acts_as_the_full_checkpoint(trained):
+    run = trained("rel-transformer")
+    full = skysep.load_policy(os.path.join(run, "checkpoint.skyckpt"))
+    alone = skysep.load_policy(os.path.join(run, "actor.skyckpt"))
+    assert os.path.getsize(os.path.join(run, "actor.skyckpt")) < os.path.getsize(os.path.join(run, "checkpoint.skyckpt"))
+    assert alone.info["episodes"] == full.info["episodes"]
+    venv = skysep.VectorEnv(3, num_aircraft=4, observation="rel-transformer")
+    venv.reset(seed=5)
+    np.testing.assert_array_equal(full(venv), alone(venv))
+
+
 def test_stochastic_policy_samples_reproducibly(trained):
     run = trained("rel-fnn")
     env = skysep.parallel_env(num_aircraft=4)
