@@ -12,6 +12,7 @@
 #include "common/log.h"
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
+#include "learner/episode_log.h"
 #include "learner/learner_loop.h"
 #include "learner/learner_runner.h"
 #include "proto/status.pb.h"
@@ -156,6 +157,12 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     }
     p.service->set_rng_state(meta.sample_rng);
     SetTorchRngState(meta.torch_rng);
+    if (p.service->Transitions() == 0) {
+      learner::AppendRunEvent(run_dir, {meta.counters.episodes, "refill",
+                                        fmt::format("no replay table restored: the learner waits "
+                                                    "for {} transitions",
+                                                    config.replay().min_size_transitions())});
+    }
     log::Get("train")->info("resuming {} at episode {} ({} updates){}", run_dir,
                             meta.counters.episodes, meta.counters.updates,
                             p.service->Transitions() > 0

@@ -22,6 +22,7 @@
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
 #include "learner/checkpoint.h"
+#include "learner/episode_log.h"
 #include "learner/gloo_group.h"
 #include "learner/learner_loop.h"
 #include "learner/learner_runner.h"
@@ -136,8 +137,14 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   // The table is saved every replay.snapshot_every_s and when the service stops, and restored
   // by --resume. A save cut short (SIGKILL) leaves its temporary and the previous table.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
-  replay::PrepareTable(&service, table_path, RunDir(c) + "/" + learner::kCheckpointFile, resume,
-                       accept_older_table);
+  const std::string ckpt = RunDir(c) + "/" + learner::kCheckpointFile;
+  if (replay::PrepareTable(&service, table_path, ckpt, resume, accept_older_table) == 0 && resume &&
+      std::filesystem::exists(ckpt)) {
+    learner::AppendRunEvent(RunDir(c), {learner::ReadCheckpointMeta(ckpt).counters.episodes, "refill",
+                                        fmt::format("no replay table restored: the learner waits "
+                                                    "for {} transitions",
+                                                    rc.min_size_transitions())});
+  }
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
   replay::ReplayServer server(c, &service,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -90,6 +91,40 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
   }
   WriteFileAtomic(path, kept);
   return history;
+}
+
+void AppendRunEvent(const std::string& run_dir, const RunEvent& e) {
+  const std::string path = run_dir + "/" + kEventLogFile;
+  const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
+  const std::time_t now = std::time(nullptr);
+  char utc[32];
+  std::strftime(utc, sizeof(utc), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  std::string detail = e.detail;
+  std::replace(detail.begin(), detail.end(), '\n', ' ');
+  std::replace(detail.begin(), detail.end(), ',', ';');
+  std::string row = fmt::format("{},{},{},{}\n", e.episode, e.event, utc, detail);
+  if (fresh) row = "episode,event,utc,detail\n" + row;
+  std::ofstream out(path, std::ios::app);
+  out << row;
+  out.flush();
+  if (!out) throw Error(ErrorCode::kIo, "cannot append to '" + path + "'");
+}
+
+std::vector<RunEvent> ReadRunEvents(const std::string& run_dir) {
+  std::vector<RunEvent> events;
+  std::ifstream in(run_dir + "/" + kEventLogFile);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string episode, event, utc, detail;
+    if (!std::getline(ss, episode, ',') || !std::getline(ss, event, ',') || !std::getline(ss, utc, ',')) continue;
+    std::getline(ss, detail);
+    char* end = nullptr;
+    const long long v = std::strtoll(episode.c_str(), &end, 10);
+    if (episode.empty() || *end != '\0' || v < 0 || event.empty()) continue;  // the header, a torn row
+    events.push_back({v, event, detail});
+  }
+  return events;
 }
 
 }  // namespace skysep::learner

@@ -27,4 +27,24 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
                                                     int episode_steps,
                                                     const std::string& header = "");
 
+// events.csv beside episodes.csv: what interrupted or changed a run's course, a row each
+// ("episode,event,utc,detail"), marked on learning_curves.png. "resume": the run went on from
+// its checkpoint after `episode` episodes; "refill": it did so without its replay table, so the
+// learner waited until the table refilled before updating again.
+inline constexpr const char* kEventLogFile = "events.csv";
+
+struct RunEvent {
+  int64_t episode = 0;
+  std::string event;   // "resume" or "refill"
+  std::string detail;  // words, no newline
+};
+
+// Appends one row to run_dir/events.csv, writing its header first when the file is new (rows
+// from two processes of one run interleave whole). Throws Error(kIo).
+void AppendRunEvent(const std::string& run_dir, const RunEvent& e);
+
+// run_dir/events.csv's rows in file order; none when there is no file; rows that do not parse
+// are skipped.
+std::vector<RunEvent> ReadRunEvents(const std::string& run_dir);
+
 }  // namespace skysep::learner

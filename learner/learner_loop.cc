@@ -104,6 +104,8 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
     LoadCheckpointModel(ckpt, sac_.get());
     episodes_ = meta.counters.episodes;
     history_ = TruncateEpisodeLog(csv, episodes_, params_.episode_steps, kEpisodeLogHeader);
+    AppendRunEvent(run_dir, {episodes_, "resume",
+                             fmt::format("from the checkpoint at {} updates", sac_->updates())});
   }
   if (resume && std::filesystem::exists(csv) && std::filesystem::file_size(csv) > 0) {
     csv_.open(csv, std::ios::app);
@@ -225,11 +227,13 @@ void LearnerLoop::Checkpoint() {
   SaveCheckpoint(run_dir_ + "/" + kCheckpointFile, meta, *sac_);
   last_checkpoint_ = sac_->updates();
   if (!history_.empty()) {
+    std::vector<sim::CurveMark> marks;
+    for (const RunEvent& e : ReadRunEvents(run_dir_)) marks.push_back({e.episode, e.event});
     sim::RenderLearningCurves(history_,
                               fmt::format("{} ({}), {} episodes", config_.run().run_id(),
                                           nets::ArchitectureName(config_.learner().architecture()),
                                           episodes_),
-                              100, run_dir_ + "/learning_curves.png");
+                              100, run_dir_ + "/learning_curves.png", marks);
   }
 }
 

@@ -331,7 +331,7 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
 }  // namespace
 
 void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std::string& title,
-                          int window, const std::string& path) {
+                          int window, const std::string& path, const std::vector<CurveMark>& marks) {
   const int w = 1000, h = 900;
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
   cairo_t* cr = cairo_create(surface);
@@ -353,6 +353,26 @@ void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std
   Panel(cr, 80, 50, w - 110, ph, r, window, "reward per episode (sum of mean r_i)", false);
   Panel(cr, 80, 50 + ph + 40, w - 110, ph, in, window, "intrusion time-steps per aircraft", true);
   Panel(cr, 80, 50 + 2 * (ph + 40), w - 110, ph, d, window, "mean |drift|, degrees", true);
+  // Marks: the same x as the panels' (episode index over 0 .. n-1).
+  const double xmax = episodes.size() > 1 ? static_cast<double>(episodes.size() - 1) : 1.0;
+  const double dashes[] = {6.0, 4.0};
+  double label_y = 50 + 32;
+  for (const CurveMark& m : marks) {
+    if (m.episode < 0 || static_cast<double>(m.episode) > xmax) continue;
+    const double x = 80 + static_cast<double>(m.episode) / xmax * (w - 110);
+    const bool refill = m.label.rfind("refill", 0) == 0;
+    cairo_set_source_rgb(cr, refill ? 0.85 : 0.2, refill ? 0.45 : 0.2, refill ? 0.0 : 0.2);
+    cairo_set_line_width(cr, 1.2);
+    cairo_set_dash(cr, dashes, 2, 0);
+    cairo_move_to(cr, x, 50);
+    cairo_line_to(cr, x, 50 + 3 * ph + 2 * 40);
+    cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0);
+    cairo_set_font_size(cr, 11);
+    cairo_move_to(cr, x + 3, label_y);
+    cairo_show_text(cr, m.label.c_str());
+    label_y = label_y > 50 + ph - 20 ? 50 + 32 : label_y + 13;
+  }
   cairo_set_font_size(cr, 12);
   cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
   cairo_move_to(cr, 80, h - 12);

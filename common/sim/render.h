@@ -34,9 +34,17 @@ std::vector<uint8_t> RenderSceneRgb(const EnvParams& params, const Scene& scene,
 
 namespace skysep::sim {
 
+// A vertical mark on learning curves: before episode `episode` (0-based), labelled.
+struct CurveMark {
+  int64_t episode = 0;
+  std::string label;
+};
+
 // Learning curves as a PNG: reward, intrusions and drift per episode (thin) with their
-// `window`-episode rolling mean (thick), one panel each. Throws Error(kIo) on write failure.
+// `window`-episode rolling mean (thick), one panel each, and `marks` as dashed vertical lines
+// across every panel. Throws Error(kIo) on write failure.
 void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std::string& title,
-                          int window, const std::string& path);
+                          int window, const std::string& path,
+                          const std::vector<CurveMark>& marks = {});
 
 }  // namespace skysep::sim

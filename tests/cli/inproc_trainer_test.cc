@@ -11,6 +11,7 @@
 #include "common/sim/params.h"
 #include "common/torch_runtime.h"
 #include "learner/checkpoint.h"
+#include "learner/episode_log.h"
 #include "replay/table_file.h"
 
 namespace skysep::cli {
@@ -184,6 +185,11 @@ TEST_F(TrainerTest, ResumedRunEqualsTheUninterruptedOne) {
   rest.mutable_run()->set_run_id("tiny2");
   InprocTrainer(rest, run, true).Run(nullptr);
   EXPECT_EQ(StripWall(Csv("tiny2")), StripWall(Csv("tiny")));
+  // events.csv: the resume, and no refill (the table was restored).
+  const auto restored = learner::ReadRunEvents(run);
+  ASSERT_EQ(restored.size(), 1u);
+  EXPECT_EQ(restored[0].event, "resume");
+  EXPECT_EQ(restored[0].episode, half.run().episodes());
 
   // Without the table the resumed run refills it and differs (the test can tell).
   InprocTrainer(half, (dir_ / "tiny3").string(), false).Run(nullptr);
@@ -192,6 +198,12 @@ TEST_F(TrainerTest, ResumedRunEqualsTheUninterruptedOne) {
   rest3.mutable_run()->set_run_id("tiny3");
   InprocTrainer(rest3, (dir_ / "tiny3").string(), true).Run(nullptr);
   EXPECT_NE(StripWall(Csv("tiny3")), StripWall(Csv("tiny")));
+  const auto refilled = learner::ReadRunEvents((dir_ / "tiny3").string());
+  ASSERT_EQ(refilled.size(), 2u);
+  EXPECT_EQ(refilled[0].event, "resume");
+  EXPECT_EQ(refilled[1].event, "refill");
+  EXPECT_EQ(refilled[1].episode, half.run().episodes());
+  EXPECT_NE(refilled[1].detail.find("waits for"), std::string::npos) << refilled[1].detail;
 }
 
 TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include "common/error.h"
 #include "tests/testing/util.h"
 
@@ -103,6 +105,27 @@ TEST(EpisodeLogTest, AResumeRefusesALogWithoutTheCheckpointsEpisodes) {
   const fs::path empty = Write("episode_log_empty", "");
   EXPECT_NE(Refusal(empty, 1).find("has no header"), std::string::npos);
   for (const auto& f : {few, gap, torn, empty}) fs::remove(f);
+}
+
+TEST(EpisodeLogTest, RunEventsAppendAndReadBackSkippingTornRows) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("events_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EXPECT_TRUE(ReadRunEvents(dir.string()).empty());  // no file: no events
+  AppendRunEvent(dir.string(), {120, "resume", "from the checkpoint at 400 updates"});
+  AppendRunEvent(dir.string(), {120, "refill", "waits, for 8192 transitions\nthen updates"});
+  { std::ofstream(dir / kEventLogFile, std::ios::app) << "13"; }  // a row cut short
+  const auto events = ReadRunEvents(dir.string());
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].episode, 120);
+  EXPECT_EQ(events[0].event, "resume");
+  EXPECT_EQ(events[0].detail, "from the checkpoint at 400 updates");
+  EXPECT_EQ(events[1].event, "refill");
+  EXPECT_EQ(events[1].detail, "waits; for 8192 transitions then updates");  // one row, one field
+  std::ifstream in(dir / kEventLogFile);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "episode,event,utc,detail");
+  fs::remove_all(dir);
 }
 
 TEST(EpisodeLogTest, AForeignHeaderIsAnError) {
