@@ -107,7 +107,8 @@ std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
   field("cpu_bf16_flags", JsonString(bf16.cpu_flags));
   field("seed", std::to_string(c.run().seed()));
   field("episodes", std::to_string(meta.counters.episodes));
-  field("env_steps", std::to_string(meta.counters.env_steps));
+  // Counted by the in-process trainer; over DDS the learner does not see env steps.
+  field("env_steps", meta.counters.env_steps > 0 ? std::to_string(meta.counters.env_steps) : "null");
   field("updates", std::to_string(meta.counters.updates));
   field("config_fnv1a64", JsonString(fmt::format("{:016x}", hash)), /*last=*/true);
   return j + "}\n";
