@@ -227,6 +227,73 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
   return md;
 }
 
+namespace {
+
+// From heldout_scenarios.csv (when present): every policy after the first paired against it,
+// scenario by scenario, on the primary measure (LoS events per aircraft-hour) and on
+// intrusions, recomputed from the rows. Throws Error(kInvalidArgument) naming file and line for
+// a malformed row.
+std::string PairedFromScenarioRows(const fs::path& csv) {
+  if (!fs::exists(csv)) return "";
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = SplitCsv(line);
+  const auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) {
+      throw Error(ErrorCode::kInvalidArgument, fmt::format("{}: no column '{}'", csv.string(), name));
+    }
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t c_scn = column("scenario"), c_pol = column("policy"),
+               c_los = column("los_per_aircraft_hour"), c_int = column("intrusions");
+  std::vector<std::string> order;
+  std::map<std::string, std::map<int64_t, std::pair<double, double>>> rows;  // policy -> scenario
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    const std::vector<std::string> cells = SplitCsv(line);
+    const size_t need = std::max({c_scn, c_pol, c_los, c_int}) + 1;
+    char* e1 = nullptr;
+    char* e2 = nullptr;
+    char* e3 = nullptr;
+    const long long scn = cells.size() >= need ? std::strtoll(cells[c_scn].c_str(), &e1, 10) : -1;
+    const double los = cells.size() >= need ? std::strtod(cells[c_los].c_str(), &e2) : NAN;
+    const double intr = cells.size() >= need ? std::strtod(cells[c_int].c_str(), &e3) : NAN;
+    if (cells.size() < need || *e1 != '\0' || *e2 != '\0' || *e3 != '\0' || scn < 0) {
+      throw Error(ErrorCode::kInvalidArgument, fmt::format("{}:{}: malformed row", csv.string(), line_no));
+    }
+    if (!rows.count(cells[c_pol])) order.push_back(cells[c_pol]);
+    rows[cells[c_pol]][scn] = {los, intr};
+  }
+  if (order.size() < 2) return "";
+  const auto& base = rows[order[0]];
+  std::string md = fmt::format(
+      "Paired against `{}`, scenario by scenario, recomputed from `heldout_scenarios.csv` "
+      "({} scenarios): mean difference and 95 % paired t interval.\n\n| policy | LoS / "
+      "aircraft-hour (primary) | intrusions |\n|---|---|---|\n",
+      order[0], base.size());
+  for (size_t k = 1; k < order.size(); ++k) {
+    std::vector<double> a_los, b_los, a_int, b_int;
+    for (const auto& [scn, v] : rows[order[k]]) {
+      const auto it = base.find(scn);
+      if (it == base.end()) continue;
+      a_los.push_back(v.first);
+      b_los.push_back(it->second.first);
+      a_int.push_back(v.second);
+      b_int.push_back(it->second.second);
+    }
+    const MeanInterval l = PairedTInterval(a_los, b_los), i = PairedTInterval(a_int, b_int);
+    md += fmt::format("| {} | {:+.3f} [{:+.3f}, {:+.3f}] | {:+.3f} [{:+.3f}, {:+.3f}] |\n", order[k],
+                      l.mean, l.low, l.high, i.mean, i.low, i.high);
+  }
+  return md + "\n";
+}
+
+}  // namespace
+
 std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
   static const std::vector<std::pair<std::string, std::string>> kShown = {
       {"reward", "reward"},
@@ -296,6 +363,7 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
       md += "\n";
     }
     md += "\n";
+    md += PairedFromScenarioRows(fs::path(d) / "heldout" / "heldout_scenarios.csv");
   }
   return md;
 }

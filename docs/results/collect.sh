@@ -25,6 +25,7 @@ if [ -d "$src/heldout" ]; then
     echo "not copied: $src/heldout has fewer policies than $dst/runs/heldout (merge by hand)"
   else
     mkdir -p "$dst/runs/heldout"; cp "$src"/heldout/heldout.{md,json,csv} "$dst/runs/heldout/"
+    cp "$src/heldout/heldout_scenarios.csv" "$dst/runs/heldout/" 2>/dev/null || true
   fi
 fi
 build/skysep report "$dst/runs" --out "$dst" --log-level warn > /dev/null

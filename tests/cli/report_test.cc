@@ -141,6 +141,24 @@ TEST_F(ReportTest, AMalformedHeldoutTableNamesFileAndLine) {
                                                           << "rel-fnn-s1,reward,-2,0,0,0\nrel-fnn-s2,reward,-4,0,0,0\n";
   const std::string md = HeldoutMarkdown({(dir_ / "exp").string()});
   EXPECT_NE(md.find("| rel-fnn | 2 | -3.000 [-15.706, 9.706] |"), std::string::npos) << md;
+  // With per-scenario rows the paired differences against the first policy are recomputed:
+  // LoS differences 0.5, 1.0, 1.5 (mean 1, sd 0.5, t(2) 4.303: +-1.242), intrusions 0, 0, 3.
+  std::ofstream(dir_ / "exp" / "heldout" / "heldout_scenarios.csv")
+      << "scenario,policy,reward,intrusions,los_per_aircraft_hour\n"
+      << "0,mvp,-1,1,2\n1,mvp,-1,1,2\n2,mvp,-1,1,2\n"
+      << "0,rel-fnn-s1,-1,1,2.5\n1,rel-fnn-s1,-1,1,3\n2,rel-fnn-s1,-1,4,3.5\n";
+  const std::string paired = HeldoutMarkdown({(dir_ / "exp").string()});
+  EXPECT_NE(paired.find("Paired against `mvp`"), std::string::npos) << paired;
+  EXPECT_NE(paired.find("| rel-fnn-s1 | +1.000 [-0.242, +2.242] | +1.000 [-3.303, +5.303] |"), std::string::npos)
+      << paired;
+  std::ofstream(dir_ / "exp" / "heldout" / "heldout_scenarios.csv")
+      << "scenario,policy,reward,intrusions,los_per_aircraft_hour\n0,mvp,-1,1,x\n";
+  try {
+    HeldoutMarkdown({(dir_ / "exp").string()});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("heldout_scenarios.csv:2: malformed row"), std::string::npos) << e.what();
+  }
   fs::remove_all(dir_ / "exp" / "heldout");
 }
 
