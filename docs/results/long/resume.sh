@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Resumes a long run on any machine from the artefacts committed here: copies them into
-# RUNS_DIR/RUN and starts the experiment again in the background (niced), logging to
-# RUNS_DIR.log. Without the replay table (not committed: over 1 GB), the resumed run refills it
-# to replay.min_size_transitions before updating again (docs/learner.md).
+# Resumes a long run in the background (niced), logging to RUNS_DIR.log. On a machine that
+# still has the run directory, it goes on from that (its checkpoint and replay table). On a new
+# one, it first copies the artefacts committed here into RUNS_DIR/RUN; without the replay table
+# (not committed: over 1 GB) the run then refills it to replay.min_size_transitions before the
+# learner updates again (docs/learner.md), and events.csv and learning_curves.png mark that.
 #   docs/results/long/resume.sh [RUNS_DIR=runs/long] [RUN=rel-fnn-s1] [METHOD=rel-fnn]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
@@ -10,8 +11,13 @@ here="$root/docs/results/long"
 runs="${1:-runs/long}"
 run="${2:-rel-fnn-s1}"
 method="${3:-rel-fnn}"
-mkdir -p "$runs/$run"
-for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$here/$run/$f" "$runs/$run/$f"; done
+if [ -f "$runs/$run/checkpoint.skyckpt" ]; then
+  echo "resume: $runs/$run exists here; going on from it"
+else
+  mkdir -p "$runs/$run"
+  for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$here/$run/$f" "$runs/$run/$f"; done
+  echo "resume: copied the committed snapshot of $run into $runs/$run (the replay table refills)"
+fi
 nohup nice -n 10 "$root/build/skysep" experiment --config "$root/deploy/protocols/long.txtpb" \
   --methods "$method" --references "" --heldout-episodes 0 --out "$runs" >> "$runs.log" 2>&1 &
-echo "resume: $run from $(tail -n 1 "$runs/$run/episodes.csv" | cut -d, -f1) episodes; log: $runs.log"
+echo "resume: $run from episode $(tail -n 1 "$runs/$run/episodes.csv" | cut -d, -f1); log: $runs.log"
