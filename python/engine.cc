@@ -155,6 +155,7 @@ VectorEngine::VectorEngine(const pb::Config& config, Observation observation, in
   id_ = next_id++;
   for (int e = 0; e < num_envs; ++e) envs_.push_back(nullptr);
   episode_index_.assign(static_cast<size_t>(num_envs), 0);
+  trajectories_.resize(static_cast<size_t>(num_envs));
   Seed(static_cast<uint64_t>(config_.run().seed()));
 }
 
@@ -188,6 +189,7 @@ void VectorEngine::ResetAll() {
 void VectorEngine::ResetEnv(int e) {
   envs_[e]->Reset();
   ++episode_index_[e];
+  trajectories_[e].clear();
 }
 
 void VectorEngine::ResetEnvs(const uint8_t* reset, float* obs) {
@@ -299,6 +301,7 @@ void VectorEngine::Step(const double* actions, const StepArrays& out) {
       if (out.nearest_m) out.nearest_m[row + i] = 0.f;
       if (out.drift_deg) out.drift_deg[row + i] = 0.f;
     }
+    if (record_) trajectories_[e].push_back(env.scene());
     if (out.done) out.done[e] = env.done() ? 1 : 0;
     if (out.obs) WriteObservation(e, out.obs + row * width_);
   });

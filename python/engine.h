@@ -111,6 +111,11 @@ class VectorEngine {
   sim::EpisodeMetrics episode_metrics(int e) const { return envs_[e]->episode_metrics(); }
   const sim::Env& env(int e) const { return *envs_[e]; }
   WorkerPool& pool() const { return pool_; }
+  // With `on`, every env keeps the scenes of its current episode (for pictures of the
+  // trajectories so far; costs a copy of each scene per step). Off by default.
+  void set_record_trajectories(bool on) { record_ = on; }
+  // The post-step scenes of env e's current episode, oldest first (empty unless recording).
+  const std::vector<sim::Scene>& trajectory(int e) const { return trajectories_[e]; }
   // Unique among the engines of a process (a policy bound to one engine notices another).
   uint64_t id() const { return id_; }
 
@@ -125,6 +130,8 @@ class VectorEngine {
   std::vector<float> token_mean_, token_inv_std_;  // token views: per column, track = (0, 1)
   std::vector<std::unique_ptr<sim::Env>> envs_;
   std::vector<uint64_t> episode_index_;
+  bool record_ = false;
+  std::vector<std::vector<sim::Scene>> trajectories_;
   mutable WorkerPool pool_;  // scratch of the const writers, like the arrays they fill
 };
 

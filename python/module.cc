@@ -160,6 +160,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("num_threads", [](VectorEngine& e) { return e.pool().threads(); })
       .def_property_readonly("feature_names", &VectorEngine::feature_names)
       .def_property_readonly("config_text", [](const VectorEngine& e) { return ConfigToText(e.config()); })
+      .def("set_record_trajectories", &VectorEngine::set_record_trajectories, py::arg("on"),
+           "Keep each episode's scenes so that render_rgb draws the trajectories so far")
       .def("normalization", [](const VectorEngine& e) {
         std::vector<float> mean, std;
         e.Normalization(&mean, &std);
@@ -236,7 +238,7 @@ PYBIND11_MODULE(_core, m) {
         sim::RenderOptions o;
         o.size_px = size;
         o.title = title;
-        const std::vector<uint8_t> rgb = sim::RenderSceneRgb(e.params(), e.env(k).scene(), {}, o);
+        const std::vector<uint8_t> rgb = sim::RenderSceneRgb(e.params(), e.env(k).scene(), e.trajectory(k), o);
         py::array_t<uint8_t> img({size, size, 3});
         std::copy(rgb.begin(), rgb.end(), img.mutable_data());
         return img;

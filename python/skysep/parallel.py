@@ -33,6 +33,8 @@ class SkysepParallelEnv(_ParallelBase):
         self._core = _core.Engine(_config.overrides(profile, num_aircraft, max_cycles, set),
                                   observation, 1, 1)
         self.render_mode = render_mode
+        if render_mode == "rgb_array":
+            self._core.set_record_trajectories(True)   # render() draws the paths so far
         self.render_size = int(render_size)
         self.observation_name = observation
         self.profile = profile

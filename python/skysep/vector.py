@@ -71,6 +71,11 @@ class VectorEnv:
         infos["active"] = active
         return obs, rewards, terminations, truncations, infos
 
+    def record_trajectories(self, on=True):
+        """Keep every env's scenes of its current episode, so that render() draws the paths
+        (a copy of each scene per step; off by default)."""
+        self._core.set_record_trajectories(bool(on))
+
     def close(self):
         pass
 
@@ -87,7 +92,8 @@ class VectorEnv:
         return self._core.scene(int(env))
 
     def render(self, env=0, size=600):
-        """Env `env`'s current scene as an (size, size, 3) uint8 picture."""
+        """Env `env`'s current scene as an (size, size, 3) uint8 picture (with its paths so far
+        after `record_trajectories(True)`)."""
         return self._core.render_rgb(int(env), int(size), f"env {env}, step {self._core.step_index(int(env))}")
 
     def _actions_from(self, batch):

@@ -164,6 +164,23 @@ def test_render():
     img = env.render()
     assert img.shape == (200, 200, 3) and img.dtype == np.uint8
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 5   # aircraft, airspace, background
+    # After some steps the picture also holds the paths flown so far.
+    for _ in range(20):
+        env.step({a: np.array([0.5, 0.0]) for a in env.agents})
+    with_paths = env.render()
+    assert env._core.step_index(0) == 20
+    still = skysep.parallel_env(num_aircraft=4, render_size=200)
+    still.reset(seed=1)
+    for _ in range(20):
+        still.step({a: np.array([0.5, 0.0]) for a in still.agents})
+    no_paths = still._core.render_rgb(0, 200, "step 20")
+    assert (with_paths != no_paths).any()
+    # A new episode starts without paths: the same picture as a fresh env's of that scenario.
+    env.reset()
+    fresh = skysep.parallel_env(num_aircraft=4, render_mode="rgb_array", render_size=200)
+    fresh.reset(seed=1)
+    fresh.reset()
+    assert np.array_equal(env.render(), fresh.render())
     quiet = skysep.parallel_env(num_aircraft=4)
     quiet.reset(seed=1)
     with warnings.catch_warnings(record=True) as w:
