@@ -11,6 +11,7 @@
 #include "actor/torch_policy.h"
 #include "cli/commands.h"
 #include "common/error.h"
+#include "common/json.h"
 #include "common/log.h"
 #include "common/nets/featurize.h"
 #include "common/sim/env.h"
@@ -45,22 +46,6 @@ class CheckpointEvalPolicy : public EvalPolicy {
   std::unique_ptr<actor::TorchPolicy> policy_;
 };
 
-// A JSON string literal of `v`.
-std::string Quoted(const std::string& v) {
-  std::string out = "\"";
-  for (const char c : v) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", static_cast<int>(c));
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
 // Rounding noise (an extra path of -1e-13 %) prints as 0, not -0.0000.
 double Clean(double v) { return std::abs(v) < 5e-5 ? 0.0 : v; }
 
@@ -80,7 +65,7 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
   const sim::EnvParams& p = set.params;
   std::string s = fmt::format(
       "\"policy\": {}, \"profile\": \"{}\", \"aircraft\": {}, \"seed\": {}, \"episodes\": {}",
-      Quoted(r.label), sim::ProfileName(p.profile), p.num_aircraft, set.seed, r.episodes.size());
+      JsonString(r.label), sim::ProfileName(p.profile), p.num_aircraft, set.seed, r.episodes.size());
   for (const EvalMeasure& m : Measures()) {
     const std::vector<double> v = Values(r, m);
     const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/false);
@@ -346,14 +331,14 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
   if (runs.size() == 1) {
     return "{" + members(runs[0]) +
            fmt::format(", \"area_km2\": {}, \"scenarios\": {}}}\n",
-                       JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
+                       JsonNumber(set.params.area_m2 / 1e6), JsonString(set.Describe()));
   }
   std::string s = fmt::format(
       "{{\"scenarios\": {{\"seed\": {}, \"episodes\": {}, \"profile\": \"{}\", \"aircraft\": {}, "
       "\"area_km2\": {}, \"description\": {}}}, \"interval\": \"paired t over scenarios, 95 %\", "
       "\"policies\": [",
       set.seed, set.episodes, sim::ProfileName(set.params.profile), set.params.num_aircraft,
-      JsonNumber(set.params.area_m2 / 1e6), Quoted(set.Describe()));
+      JsonNumber(set.params.area_m2 / 1e6), JsonString(set.Describe()));
   for (size_t k = 0; k < runs.size(); ++k) {
     s += (k ? ", {" : "{") + members(runs[k]) + "}";
   }
@@ -363,7 +348,7 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
     const PairedDiff& d = diffs[i];
     s += fmt::format("{}{{\"policy\": {}, \"against\": {}, \"measure\": \"{}\", "
                      "\"mean_diff\": {}, \"ci95\": [{}, {}]}}",
-                     i ? ", " : "", Quoted(d.policy), Quoted(d.against), d.measure, JsonNumber(d.diff.mean),
+                     i ? ", " : "", JsonString(d.policy), JsonString(d.against), d.measure, JsonNumber(d.diff.mean),
                      JsonNumber(d.diff.low), JsonNumber(d.diff.high));
   }
   s += "]}\n";

@@ -12,6 +12,7 @@
 #include "common/build_info.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
+#include "common/json.h"
 #include "common/nets/precision.h"
 #include "common/sim/observation.h"
 #include "common/sim/params.h"
@@ -45,21 +46,6 @@ void CheckSpec(const Sections& s, const nets::NetSpec& spec, const std::string& 
                                                  s.at("spec") + ", this run needs " +
                                                  nets::DescribeSpec(spec));
   }
-}
-
-std::string JsonString(const std::string& v) {
-  std::string out = "\"";
-  for (const char c : v) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", static_cast<int>(c));
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
 }
 
 std::string Lower(std::string v) {
