@@ -11,8 +11,15 @@ here="$root/docs/results/long"
 runs="${1:-runs/long}"
 run="${2:-rel-fnn-s1}"
 method="${3:-rel-fnn}"
+table="$runs/$run/replay_table.skyrt"
 if [ -f "$runs/$run/checkpoint.skyckpt" ]; then
   echo "resume: $runs/$run exists here; going on from it"
+  # A run killed without a clean stop leaves a table older than its last checkpoint, which a
+  # resume refuses: set it aside, so the table refills.
+  if [ -f "$table" ] && [ "$table" -ot "$runs/$run/checkpoint.skyckpt" ]; then
+    mv "$table" "$table.older"
+    echo "resume: $table was older than the checkpoint (not a clean stop): set aside, the table refills"
+  fi
 else
   mkdir -p "$runs/$run"
   for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$here/$run/$f" "$runs/$run/$f"; done
