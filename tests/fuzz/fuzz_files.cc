@@ -1,12 +1,14 @@
 // libFuzzer target: the readers of files a run writes and a resume reads. Byte 0 picks the
 // reader: the checkpoint / weights / table container (magic, layout, checksum); the replay
 // table's sections (past the checksum, as if the file had been rewritten with a valid one);
-// a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes. LibTorch's
+// a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes; a run's
+// events.csv (resumes and refills). LibTorch's
 // own archive reader (a checkpoint's model section) is not covered.
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -26,7 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
   static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
   try {
-    switch (data[0] % 4) {
+    switch (data[0] % 5) {
       case 0:
         for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
           try {
@@ -54,6 +56,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 3: {
         std::ofstream(csv, std::ios::trunc | std::ios::binary) << rest;
         (void)learner::TruncateEpisodeLog(csv, data[1] % 8, 10);
+        break;
+      }
+      case 4: {
+        static const std::string dir = "/tmp/skysep_fuzz_events_" + std::to_string(getpid());
+        static const bool made = (std::filesystem::create_directories(dir), true);
+        (void)made;
+        std::ofstream(dir + "/" + learner::kEventLogFile, std::ios::trunc | std::ios::binary) << rest;
+        for (const auto& e : learner::ReadRunEvents(dir)) {
+          if (e.episode < 0 || e.event.empty()) __builtin_trap();  // the reader's contract
+        }
         break;
       }
     }
