@@ -5,6 +5,8 @@
 # (not committed: over 1 GB) the run then refills it to replay.min_size_transitions before the
 # learner updates again (docs/learner.md), and events.csv and learning_curves.png mark that.
 #   docs/results/long/resume.sh [RUNS_DIR=runs/long] [RUN=rel-fnn-s1] [METHOD=rel-fnn]
+# SKYSEP_BIN names the binary (default build/skysep): a copy of it keeps a run on one build while
+# build/ is rebuilt.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 here="$root/docs/results/long"
@@ -23,8 +25,10 @@ if [ -f "$runs/$run/checkpoint.skyckpt" ]; then
 else
   mkdir -p "$runs/$run"
   for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$here/$run/$f" "$runs/$run/$f"; done
+  [ -f "$here/$run/events.csv" ] && cp "$here/$run/events.csv" "$runs/$run/events.csv"
   echo "resume: copied the committed snapshot of $run into $runs/$run (the replay table refills)"
 fi
-nohup nice -n 10 "$root/build/skysep" experiment --config "$root/deploy/protocols/long.txtpb" \
+bin="${SKYSEP_BIN:-$root/build/skysep}"
+nohup nice -n 10 "$bin" experiment --config "$root/deploy/protocols/long.txtpb" \
   --methods "$method" --references "" --heldout-episodes 0 --out "$runs" >> "$runs.log" 2>&1 &
 echo "resume: $run from episode $(tail -n 1 "$runs/$run/episodes.csv" | cut -d, -f1); log: $runs.log"

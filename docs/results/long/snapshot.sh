@@ -9,7 +9,7 @@ run="${2:-rel-fnn-s1}"
 src="$runs/$run"
 [ -f "$src/checkpoint.skyckpt" ] || { echo "snapshot: no checkpoint in $src" >&2; exit 1; }
 mkdir -p "$here/$run"
-for f in checkpoint.skyckpt actor.skyckpt metadata.json episodes.csv config.txtpb learning_curves.png; do
+for f in checkpoint.skyckpt actor.skyckpt metadata.json episodes.csv events.csv config.txtpb learning_curves.png; do
   [ -f "$src/$f" ] && cp "$src/$f" "$here/$run/$f"
 done
 echo "snapshot: $run at $(tail -n 1 "$src/episodes.csv" | cut -d, -f1) episodes -> $here/$run"
