@@ -1,9 +1,12 @@
 #include "actor/actor_loop.h"
 
+#include <cmath>
+
 #include <algorithm>
 
 #include <fmt/format.h>
 
+#include "actor/trajectory.h"
 #include "common/error.h"
 #include "common/nets/weights.h"
 #include "common/wire_checks.h"
@@ -76,6 +79,7 @@ void ActorLoop::Step() {
     wire::AppendRecord(&batch, actor_id_, env_id, episode_ids_[e], step, version_, scenes[e], a,
                        env.rewards());
     ++env_steps_;
+    if (e == 0 && !recording_.empty()) recording_.push_back(env.scene());
     if (env.done()) {
       wire::AppendRecord(&batch, actor_id_, env_id, episode_ids_[e], step + 1, version_,
                          env.scene());
@@ -98,12 +102,42 @@ void ActorLoop::Step() {
     rep.set_intrusions(m.intrusions);
     rep.set_drift_deg(m.drift_deg);
     rep.set_policy_version(version_);
+    rep.set_los_events(m.safety.los_events);
+    rep.set_aircraft_hours(m.safety.aircraft_hours);
+    if (std::isfinite(m.safety.min_separation_m)) {
+      rep.set_min_separation_frac(m.safety.min_separation_frac());
+    }
     episodes_out_->Publish(rep);
     ++episodes_;
+    if (e == 0 && !recording_.empty()) PublishTrajectory(m);
     ++episode_ids_[e];
     episode_rng_[e] = env.rng_state();
     env.Reset();
+    if (e == 0) MaybeRecord();
   }
+}
+
+void ActorLoop::set_trajectory_sink(Publisher<pb::EpisodeTrajectory>* sink, int every_episodes) {
+  trajectories_ = sink;
+  trajectory_every_ = every_episodes;
+  MaybeRecord();
+}
+
+void ActorLoop::MaybeRecord() {
+  recording_.clear();
+  if (trajectories_ == nullptr || trajectory_every_ <= 0) return;
+  if (last_recorded_ >= 0 && episodes_ - last_recorded_ < trajectory_every_) return;
+  recording_.push_back(envs_[0].scene());
+}
+
+void ActorLoop::PublishTrajectory(const sim::EpisodeMetrics& m) {
+  pb::EpisodeTrajectory t = MakeTrajectory(params_, recording_, m);
+  t.set_actor_id(actor_id_);
+  t.set_episode(static_cast<uint64_t>(episodes_));
+  t.set_policy_version(version_);
+  trajectories_->Publish(t);
+  last_recorded_ = episodes_;
+  recording_.clear();
 }
 
 }  // namespace skysep::actor

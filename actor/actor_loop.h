@@ -48,6 +48,9 @@ class ActorLoop {
   // states: each env draws that episode again, numbered `episode` (the single-process
   // trainer's resume, taken between episodes).
   const std::vector<sim::Rng::State>& EpisodeRngStates() const { return episode_rng_; }
+  // Publishes env 0's next episode to `sink` (not owned), then one episode whenever at least
+  // `every_episodes` of this actor's episodes have ended since the last; 0 = never.
+  void set_trajectory_sink(Publisher<pb::EpisodeTrajectory>* sink, int every_episodes);
   void RestartEpisodes(const std::vector<sim::Rng::State>& states, uint64_t episode);
 
  private:
@@ -69,6 +72,13 @@ class ActorLoop {
   int64_t episodes_ = 0;
   int64_t messages_published_ = 0;
   int64_t records_published_ = 0;
+  Publisher<pb::EpisodeTrajectory>* trajectories_ = nullptr;
+  int trajectory_every_ = 0;
+  int64_t last_recorded_ = -1;
+  std::vector<sim::Scene> recording_;  // env 0's states this episode, while recording
+
+  void MaybeRecord();
+  void PublishTrajectory(const sim::EpisodeMetrics& m);
 };
 
 }  // namespace skysep::actor

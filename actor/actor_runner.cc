@@ -1,5 +1,7 @@
 #include "actor/actor_runner.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "common/error.h"
@@ -16,7 +18,32 @@ ActorRunner::ActorRunner(const pb::Config& config, uint32_t actor_id, ActorTopic
                          config.transport().domain_id())),
       topics_(topics),
       stop_(stop),
-      loop_(config, actor_id, topics.steps, topics.episodes) {}
+      loop_(config, actor_id, topics.steps, topics.episodes),
+      num_aircraft_(config.env().num_aircraft()) {
+  if (actor_id == 0 && topics.trajectories != nullptr) {
+    loop_.set_trajectory_sink(topics.trajectories, config.actor().trajectory_every_episodes());
+  }
+}
+
+void ActorRunner::PublishStatus() {
+  const auto now = Clock::now();
+  const double dt = std::chrono::duration<double>(now - status_time_).count();
+  if (topics_.status == nullptr || dt < 1.0) return;
+  pb::ActorStatus s;
+  s.set_actor_id(loop_.actor_id());
+  s.set_num_envs(loop_.num_envs());
+  s.set_env_steps(loop_.env_steps());
+  s.set_episodes(loop_.episodes());
+  s.set_env_steps_per_s(static_cast<double>(loop_.env_steps() - status_steps_) / dt);
+  // Each env step is one joint transition of (at most) env.num_aircraft agents.
+  s.set_transitions_per_s(static_cast<double>(loop_.env_steps() - status_steps_) * num_aircraft_ / dt);
+  s.set_held_fraction(std::clamp((held_back_s_ - status_held_s_) / dt, 0.0, 1.0));
+  s.set_policy_version(loop_.policy_version());
+  topics_.status->Publish(s);
+  status_time_ = now;
+  status_steps_ = loop_.env_steps();
+  status_held_s_ = held_back_s_;
+}
 
 bool ActorRunner::Stopped() {
   for (const auto& m : topics_.control->Take(0ms)) {
@@ -80,6 +107,7 @@ pb::ActorLedger ActorRunner::Run() {
     const auto t0 = Clock::now();
     const bool stepped = Step(accepting_ ? 0ms : 50ms);
     if (!stepped) held_back_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
+    PublishStatus();
   }
   ledger.set_messages(loop_.messages_published());
   ledger.set_records(loop_.records_published());

@@ -20,6 +20,9 @@ struct ActorTopics {
   Subscriber<pb::Weights>* weights = nullptr;
   Subscriber<pb::InsertPermit>* permit = nullptr;
   Subscriber<pb::RunControl>* control = nullptr;
+  // Optional: this actor's status about once a second (Run), and actor 0's trajectories.
+  Publisher<pb::ActorStatus>* status = nullptr;
+  Publisher<pb::EpisodeTrajectory>* trajectories = nullptr;
 };
 
 class ActorRunner {
@@ -53,6 +56,12 @@ class ActorRunner {
   ActorLoop loop_;
   bool accepting_ = false;
   double held_back_s_ = 0;
+  // The last status's counters.
+  std::chrono::steady_clock::time_point status_time_ = std::chrono::steady_clock::now();
+  int64_t status_steps_ = 0;
+  double status_held_s_ = 0;
+  int num_aircraft_ = 0;
+  void PublishStatus();
 };
 
 }  // namespace skysep::actor

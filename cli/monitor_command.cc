@@ -1,14 +1,15 @@
-// `skysep monitor`: a live view of every run on the DDS domain, from the status and episode
-// topics (common/topics.h), optionally logged to CSV.
+// `skysep monitor`: a live view of every run on the DDS domain, from the status, episode and
+// trajectory topics (common/topics.h): a terminal line per run, optionally a CSV, and with --http
+// the dashboard and /metrics (monitor/dashboard.h).
+#include <cctype>
 #include <chrono>
-#include <csignal>
-#include <deque>
 #include <fstream>
-#include <limits>
 #include <iostream>
-#include <map>
-#include <set>
+#include <memory>
+#include <mutex>
+#include <optional>
 
+#include "actor/trajectory.h"
 #include "cli/commands.h"
 #include "cli/security.h"
 #include "common/dds_transport.h"
@@ -16,22 +17,31 @@
 #include "common/stop.h"
 #include "common/topics.h"
 #include "common/wire_checks.h"
+#include "monitor/run_state.h"
 #include "proto/wire.pb.h"
+#ifdef SKYSEP_HAVE_DASHBOARD
+#include "monitor/dashboard.h"
+#endif
 
 namespace skysep::cli {
 namespace {
 
 using namespace std::chrono_literals;
 
-struct RunView {
-  std::set<std::string> actors;
-  std::deque<pb::EpisodeReport> recent;  // last 100 episodes
-  int64_t episodes = 0;
-  pb::ReplayStatus replay;
-  pb::LearnerStatus learner;                 // rank 0's (the only one of a single learner)
-  std::map<int, pb::LearnerStatus> ranks;    // data-parallel learners' ranks 1..
-  bool has_replay = false, has_learner = false;
-};
+// The token a non-loopback dashboard requires: the file's first line, 16 characters or more.
+std::string ReadToken(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorCode::kNotFound, "--http-token = '" + path + "': cannot read the file");
+  std::string token;
+  std::getline(in, token);
+  while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+  if (token.size() < 16) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("--http-token = '{}': its first line has {} characters; a token needs "
+                            "16 or more (e.g. openssl rand -hex 16 > {})", path, token.size(), path));
+  }
+  return token;
+}
 
 }  // namespace
 
@@ -44,6 +54,8 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
     double duration_s = 0;
     double interval_s = 2;
     bool exit_when_done = false;
+    std::string http;
+    std::string http_token;
   };
   auto f = std::make_shared<Flags>();
   cmd->add_option("--run", f->run, "Only this run id (default: every run)");
@@ -55,9 +67,34 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_option("--interval", f->interval_s, "Seconds between updates")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  cmd->add_option("--http", f->http,
+                  "Serve the live dashboard and /metrics at HOST:PORT (e.g. 127.0.0.1:8080; "
+                  "docs/monitoring.md)");
+  cmd->add_option("--http-token", f->http_token,
+                  "File whose first line every HTTP request must carry (needed off loopback)");
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       const pb::Config c = Prepare(*common, {}, false);
+      if (f->run != "*" && !monitor::ValidRunId(f->run)) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    "--run = '" + f->run + "': must be a run id (1-64 letters, digits, '-', '_') "
+                    "or '*' for every run");
+      }
+      std::optional<monitor::DashboardOptions> http;
+      if (!f->http.empty()) {
+        http = monitor::ParseHttpAddress("--http", f->http);
+        if (!f->http_token.empty()) http->token = ReadToken(f->http_token);
+        if (!monitor::IsLoopback(http->host) && http->token.empty()) {
+          throw Error(ErrorCode::kInvalidArgument,
+                      "--http = '" + f->http + "': off loopback the dashboard shows the run to "
+                      "anyone who can reach it; give --http-token FILE (docs/monitoring.md)");
+        }
+#ifndef SKYSEP_HAVE_DASHBOARD
+        throw Error(ErrorCode::kNotImplemented,
+                    "--http: this skysep was built without the dashboard: install the Debian "
+                    "package libcpp-httplib-dev (deploy/install-deps.sh --dashboard) and rebuild");
+#endif
+      }
       // With DDS Security, a monitor holds the credentials of the run it watches (or of a lab
       // CA), so "every run" needs a shared CA.
       if (f->run == "*" && c.transport().security() != pb::OFF &&
@@ -69,11 +106,12 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       }
       dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
                          dds::kDefaultMaxSampleBytes, RunCredentials(c, f->run, "monitor"));
-      // The watched runs' configs are not known here: episodes are checked for what any run
-      // allows (finite, from an actor, within the largest env and step counts).
+      // The watched runs' configs are not known here: messages are checked for what any run
+      // allows (finite, from an actor, within the largest env, aircraft and step counts).
       wire::RunLimits any_run;
-      any_run.num_envs = 1024;
-      any_run.record.episode_steps = std::numeric_limits<int32_t>::max();
+      any_run.num_envs = 4096;
+      any_run.record.num_aircraft = 1000;
+      any_run.record.episode_steps = 100000;
       const dds::TopicLimits small = dds::kSmallMessages;
       dds::DdsSubscriber<pb::EpisodeReport> episodes(
           p, topics::kEpisodes, dds::TopicKind::kData, f->run, small,
@@ -85,6 +123,17 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       dds::DdsSubscriber<pb::LearnerStatus> learner(p, topics::kLearnerStatus,
                                                     dds::TopicKind::kStatus, f->run, small,
                                                     &wire::CheckLearnerStatus);
+      dds::DdsSubscriber<pb::ActorStatus> actors(
+          p, topics::kActorStatus, dds::TopicKind::kStatus, f->run, small,
+          [any_run](const pb::ActorStatus& m, std::string_view sender) {
+            return wire::CheckActorStatus(m, sender, any_run);
+          });
+      dds::DdsSubscriber<pb::EpisodeTrajectory> trajectories(
+          p, topics::kTrajectories, dds::TopicKind::kLatest, f->run,
+          dds::TopicLimits{1, actor::kMaxTrajectoryBytes},
+          [any_run](const pb::EpisodeTrajectory& m, std::string_view sender) {
+            return wire::CheckEpisodeTrajectory(m, sender, any_run);
+          });
       dds::DdsSubscriber<pb::RunControl> control(p, topics::kControl, dds::TopicKind::kLatest,
                                                  f->run, small, &wire::CheckRunControl);
       bool run_done = false;
@@ -96,77 +145,67 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
         if (fresh) {
           csv << "time_s,run,actors,episodes,reward_ao100,intrusions_ao100,drift_deg_ao100,"
                  "replay_transitions,inserts_per_s,samples_per_s,actor_wait_s,learner_updates,"
-                 "updates_per_s,critic_loss,alpha,policy_lag,learner_wait_fraction\n";
+                 "updates_per_s,critic_loss,alpha,policy_lag,learner_wait_fraction,verdict\n";
         }
       }
       stop::InstallHandlers();
-      std::map<std::string, RunView> runs;
+      std::mutex mu;
+      monitor::MonitorState state;
+#ifdef SKYSEP_HAVE_DASHBOARD
+      std::unique_ptr<monitor::Dashboard> dashboard;
+      if (http) {
+        dashboard = std::make_unique<monitor::Dashboard>(&state, &mu, *http);
+        dashboard->Start();
+        std::cout << fmt::format("skysep monitor: dashboard at http://{}:{}/{}\n", dashboard->host(),
+                                 dashboard->port(), http->token.empty() ? "" : " (token required)");
+      }
+#endif
       const auto start = std::chrono::steady_clock::now();
       auto next = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(f->interval_s));
       std::cout << "skysep monitor: domain " << c.transport().domain_id() << ", run "
                 << (f->run == "*" ? "any" : f->run) << " (Ctrl-C to stop)\n";
       while (!stop::Requested()) {
-        for (auto& e : episodes.Take(50ms)) {
-          RunView& v = runs[e.run_id];
-          v.actors.insert(e.sender);
-          v.recent.push_back(e.message);
-          if (v.recent.size() > 100) v.recent.pop_front();
-          ++v.episodes;
-        }
-        for (auto& s : replay.Take(0ms)) {
-          runs[s.run_id].replay = s.message;
-          runs[s.run_id].has_replay = true;
-        }
-        for (auto& s : learner.Take(0ms)) {
-          if (s.message.rank() > 0) {
-            runs[s.run_id].ranks[s.message.rank()] = s.message;
-            continue;
-          }
-          runs[s.run_id].learner = s.message;
-          runs[s.run_id].has_learner = true;
-        }
-        for (auto& m : control.Take(0ms)) run_done = run_done || m.message.stop();
+        auto eps = episodes.Take(50ms);
+        auto rs = replay.Take(0ms);
+        auto ls = learner.Take(0ms);
+        auto as = actors.Take(0ms);
+        auto ts = trajectories.Take(0ms);
+        auto cs = control.Take(0ms);
         const auto now = std::chrono::steady_clock::now();
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          // Statuses first: a learner's episodes_target bounds the episodes that follow.
+          for (auto& s : ls) state.OnLearnerStatus(s.run_id, s.message, now);
+          for (auto& s : rs) state.OnReplayStatus(s.run_id, s.message, now);
+          for (auto& s : as) state.OnActorStatus(s.run_id, s.sender, s.message, now);
+          for (auto& e : eps) state.OnEpisode(e.run_id, e.sender, e.message, now);
+          for (auto& t : ts) state.OnTrajectory(t.run_id, t.message, now);
+          for (auto& m : cs) {
+            if (m.message.stop()) {
+              state.OnStop(m.run_id);
+              run_done = true;
+            }
+          }
+        }
         if (now < next && !run_done) continue;
         next = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                          std::chrono::duration<double>(f->interval_s));
-        const double t = std::chrono::duration<double>(now - start).count();
-        for (const auto& [run, v] : runs) {
-          double r = 0, in = 0, d = 0;
-          for (const auto& e : v.recent) {
-            r += e.reward() / static_cast<double>(v.recent.size());
-            in += e.intrusions() / static_cast<double>(v.recent.size());
-            d += e.drift_deg() / static_cast<double>(v.recent.size());
-          }
-          const auto& rs = v.replay;
-          const auto& ls = v.learner;
-          std::cout << fmt::format(
-              "[{:7.1f}s] {} | {} actors, {} episodes, last {}: reward {:.2f} intrusions {:.2f} "
-              "drift {:.1f} | replay {} transitions, {:.0f} in/s, {:.0f} out/s, actors held {:.1f} "
-              "s | learner {} updates, {:.1f}/s, alpha {:.3g}, lag {:.0f}, waiting {:.0f}%\n",
-              t, run, v.actors.size(), v.episodes, v.recent.size(), r, in, d, rs.transitions(),
-              rs.inserts_per_s(), rs.samples_per_s(), rs.insert_wait_s(), ls.updates(),
-              ls.updates_per_s(), ls.alpha(), ls.policy_lag(), 100 * ls.wait_fraction());
-          if (ls.num_learners() > 1 || !v.ranks.empty()) {
-            std::cout << fmt::format("           learner rank 0: in collectives {:.0f}% ({:.2f} MB/update)\n",
-                                     100 * ls.collective_fraction(),
-                                     ls.collective_bytes_per_update() / 1e6);
-            for (const auto& [rank, st] : v.ranks) {
-              std::cout << fmt::format(
-                  "           learner rank {}: {} updates, {:.1f}/s, in collectives {:.0f}% ({:.2f} "
-                  "MB/update), waiting for batches {:.0f}%\n",
-                  rank, st.updates(), st.updates_per_s(), 100 * st.collective_fraction(),
-                  st.collective_bytes_per_update() / 1e6, 100 * st.wait_fraction());
-            }
-          }
+        std::lock_guard<std::mutex> lock(mu);
+        const double t = state.SecondsAt(now);
+        for (const auto& [run, v] : state.runs()) {
+          const monitor::RunLine line = monitor::SummaryOf(v);
+          std::cout << fmt::format("[{:7.1f}s] {}\n", t, monitor::TerminalLine(run, v, state.VerdictOf(run, t), t));
           if (csv) {
             csv << fmt::format("{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},"
-                               "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n",
-                               t, run, v.actors.size(), v.episodes, r, in, d, rs.transitions(),
-                               rs.inserts_per_s(), rs.samples_per_s(), rs.insert_wait_s(),
-                               ls.updates(), ls.updates_per_s(), ls.critic_loss(), ls.alpha(),
-                               ls.policy_lag(), ls.wait_fraction());
+                               "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
+                               t, run, v.actors.size(), v.episodes_total, line.reward,
+                               line.intrusions, line.drift_deg, line.replay.transitions(),
+                               line.replay.inserts_per_s(), line.replay.samples_per_s(),
+                               line.replay.insert_wait_s(), line.learner.updates(),
+                               line.learner.updates_per_s(), line.learner.critic_loss(),
+                               line.learner.alpha(), line.learner.policy_lag(),
+                               line.learner.wait_fraction(), state.VerdictOf(run, t).kind);
             csv.flush();
           }
         }

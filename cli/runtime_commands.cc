@@ -2,6 +2,7 @@
 // loop to DDS. The only place that does (with the monitor and the supervisor's children).
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <regex>
 #include <thread>
 
@@ -240,8 +241,19 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   learner::LearnerOptions lo;
   lo.collective = group.get();
   learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights, lo);
-  learner::LearnerRunner runner(c, &loop, {rank == 0 ? &episodes : nullptr, stop_reader.get(), &status},
-                                stop::Flag());
+  // The verdict on rank 0's progress line reads the replay's and the actors' statuses.
+  dds::DdsSubscriber<pb::ReplayStatus> replay_status(*p, topics::kReplayStatus, dds::TopicKind::kStatus,
+                                                     run, dds::kSmallMessages,
+                                                     Check(&wire::CheckReplayStatus));
+  dds::DdsSubscriber<pb::ActorStatus> actor_status(*p, topics::kActorStatus, dds::TopicKind::kStatus,
+                                                   run, dds::kSmallMessages,
+                                                   Check(&wire::CheckActorStatus, c));
+  learner::LearnerTopics lt{rank == 0 ? &episodes : nullptr, stop_reader.get(), &status};
+  if (rank == 0) {
+    lt.replay_status = &replay_status;
+    lt.actor_status = &actor_status;
+  }
+  learner::LearnerRunner runner(c, &loop, lt, stop::Flag());
   const auto outcome = runner.Run();
   if (rank != 0) {
     logger->info("learner rank {}: {} updates", rank, loop.updates());
@@ -276,7 +288,14 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   auto control = ControlReader(*p, c);
   dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run,
                                               dds::kSmallMessages, Check(&wire::CheckInsertPermit));
-  actor::ActorRunner runner(c, actor_id, {&steps, &episodes, &weights, &permit, control.get()},
+  dds::DdsPublisher<pb::ActorStatus> status(*p, topics::kActorStatus, dds::TopicKind::kStatus, run, me);
+  std::optional<dds::DdsPublisher<pb::EpisodeTrajectory>> trajectories;
+  if (actor_id == 0 && c.actor().trajectory_every_episodes() > 0) {
+    trajectories.emplace(*p, topics::kTrajectories, dds::TopicKind::kLatest, run, me);
+  }
+  actor::ActorRunner runner(c, actor_id,
+                            {&steps, &episodes, &weights, &permit, control.get(), &status,
+                             trajectories ? &*trajectories : nullptr},
                             stop::Flag());
   pb::ActorLedger ledger = runner.Run();
   ledger.set_actor_id(actor_id);

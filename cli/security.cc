@@ -11,6 +11,7 @@
 
 #include "cli/make_credentials_sh.h"
 #include "cli/script.h"
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -38,6 +39,19 @@ std::string ProtectionOf(const std::string& dir) {
   return p;
 }
 
+// Which make-credentials.sh made the credentials in `dir` (recorded beside them): a newer one
+// may grant other topics.
+std::string ScriptOf(const std::string& dir) {
+  std::ifstream in(dir + "/script");
+  std::string p;
+  in >> p;
+  return p;
+}
+std::string ThisScript() {
+  const std::string_view sh(kMakeCredentialsSh);
+  return fmt::format("{:016x}", Fnv1a64(sh.data(), sh.size()));
+}
+
 // Runs the embedded make-credentials.sh; throws with its output when it fails.
 void MakeCredentials(const std::string& dir, int domain, const std::string& partition,
                      const std::string& protection) {
@@ -51,6 +65,7 @@ void MakeCredentials(const std::string& dir, int domain, const std::string& part
                             "set transport.security=off to run without them):\n{}", dir, r.output));
   }
   std::ofstream(dir + "/protection") << protection << "\n";
+  std::ofstream(dir + "/script") << ThisScript() << "\n";
 }
 
 // Holds an exclusive flock on `path` for its lifetime.
@@ -102,6 +117,10 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
   if (Complete(dir) && ProtectionOf(dir) != protection) {
     log::Get("dds")->info("transport.security changed to {}: making new credentials in {}",
                           protection, dir);
+    fs::remove_all(dir);
+  } else if (Complete(dir) && ScriptOf(dir) != ThisScript()) {
+    log::Get("dds")->info("the credentials in {} were made by another skysep (its topics' grants "
+                          "may differ): making new ones", dir);
     fs::remove_all(dir);
   }
   if (!Complete(dir)) {

@@ -1,8 +1,10 @@
 // eval, render and normstats: the simulator's subcommands.
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 
+#include "actor/trajectory.h"
 #include "cli/commands.h"
 #include "cli/evaluation.h"
 #include "common/error.h"
@@ -12,6 +14,7 @@
 #include "common/sim/reference_policies.h"
 #include "common/sim/render.h"
 #include "common/sim/rng.h"
+#include "monitor/run_state.h"
 
 namespace skysep::cli {
 
@@ -39,7 +42,8 @@ void AddSimFlags(CLI::App* cmd, SimFlags* f) {
 uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
 
 void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
-  CLI::App* cmd = app->add_subcommand("render", "Draw a scenario (PNG or SVG)");
+  CLI::App* cmd = app->add_subcommand("render", "Draw a scenario (PNG or SVG), or save its "
+                                                "trajectories for the dashboard (JSON)");
   auto common = AddCommonOptions(cmd);
   struct Flags : SimFlags {
     int steps = 0;
@@ -58,7 +62,10 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
       ->capture_default_str();
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");
-  cmd->add_option("--out", f->out, "Output file, .png or .svg")->required();
+  cmd->add_option("--out", f->out,
+                  "Output file: .png or .svg, or .json for the dashboard's airspace view "
+                  "(monitor --http; the whole episode unless --steps says fewer)")
+      ->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       RefuseNonSimulationOverrides(*common, "render");
@@ -75,7 +82,9 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
       const sim::Scene initial = env.scene();
       std::vector<sim::Scene> trajectory;
       std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));
-      for (int t = 0; t < f->steps; ++t) {
+      const bool json = f->out.size() > 5 && f->out.substr(f->out.size() - 5) == ".json";
+      const int steps = json && f->steps == 0 ? params.episode_steps : f->steps;
+      for (int t = 0; t < steps; ++t) {
         if (env.done()) break;
         policy->Act(env.scene(), env.kinematics(), actions);
         env.Step(actions);
@@ -89,7 +98,16 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
                                                      : fmt::format(", {} steps of {}",
                                                                    trajectory.size(),
                                                                    PolicyLabel(spec, f->deterministic)));
-      sim::RenderScene(params, initial, trajectory, options, f->out);
+      if (json) {
+        std::vector<sim::Scene> states{initial};
+        states.insert(states.end(), trajectory.begin(), trajectory.end());
+        pb::EpisodeTrajectory t = actor::MakeTrajectory(params, states, env.episode_metrics());
+        std::ofstream out(f->out, std::ios::trunc);
+        out << monitor::TrajectoryJson(t) << "\n";
+        if (!out) throw Error(ErrorCode::kIo, "--out = '" + f->out + "': cannot write");
+      } else {
+        sim::RenderScene(params, initial, trajectory, options, f->out);
+      }
       log::Get("render")->info("wrote {}", f->out);
       return 0;
     };

@@ -303,6 +303,9 @@ void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors) {
                   "must be 1-64 characters of letters, digits, '-' and '_'");
   errors->Require(!c.out_dir().empty(), "run.out_dir", "''", "must not be empty");
   errors->Require(c.episodes() >= 1, "run.episodes", c.episodes(), "must be >= 1");
+  errors->Require(c.tensorboard_every_updates() >= 1 && c.tensorboard_every_updates() <= 1000000,
+                  "run.tensorboard_every_updates", c.tensorboard_every_updates(),
+                  "must be in [1, 1000000]");
 }
 
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors) {

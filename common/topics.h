@@ -12,6 +12,8 @@
 // | skysep/permit | InsertPermit | latest | replay -> actors |
 // | skysep/status/replay | ReplayStatus | status | replay -> monitor |
 // | skysep/status/learner | LearnerStatus | status | learner -> monitor |
+// | skysep/status/actor | ActorStatus | status | actors -> monitor |
+// | skysep/trajectories | EpisodeTrajectory | latest | actor 0 -> monitor |
 #pragma once
 
 #include <string>
@@ -32,5 +34,8 @@ inline constexpr const char* kControl = "skysep/control";
 inline constexpr const char* kPermit = "skysep/permit";
 inline constexpr const char* kReplayStatus = "skysep/status/replay";
 inline constexpr const char* kLearnerStatus = "skysep/status/learner";
+inline constexpr const char* kActorStatus = "skysep/status/actor";
+// One finished episode's states (actor.trajectory_every_episodes), up to 1 MB each.
+inline constexpr const char* kTrajectories = "skysep/trajectories";
 
 }  // namespace skysep::topics

@@ -1,6 +1,7 @@
 #include "common/wire_checks.h"
 
 #include <cmath>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -67,6 +68,14 @@ std::string RequireFinite(std::initializer_list<std::pair<const char*, double>> 
   return "";
 }
 
+// Each value in [0, its limit]; a status cannot report a negative or absurd rate.
+std::string RequireInRange(std::initializer_list<std::tuple<const char*, double, double>> fields) {
+  for (const auto& [name, v, limit] : fields) {
+    if (!(v >= 0 && v <= limit)) return fmt::format("{} = {}: must be in [0, {:g}]", name, v, limit);
+  }
+  return "";
+}
+
 std::string RequireNonNegative(std::initializer_list<std::pair<const char*, int64_t>> fields) {
   for (const auto& [name, v] : fields) {
     if (v < 0) return fmt::format("{} = {}: must be >= 0", name, v);
@@ -88,6 +97,7 @@ RunLimits RunLimitsFor(const pb::Config& c) {
   l.max_batch_size = c.learner().batch_size();
   l.num_learners = c.learner().num_learners();
   l.num_envs = c.actor().num_envs();
+  l.dt_s = p.dt_s;
   return l;
 }
 
@@ -202,6 +212,27 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
   if (m.policy_version() > kMaxWeightsVersion) {
     return fmt::format("policy_version = {}: must be <= 2^40", m.policy_version());
   }
+  // A pair enters loss of separation at most once per step.
+  const double n = l.record.num_aircraft;
+  const double max_los = n * (n - 1) / 2 * l.record.episode_steps;
+  if (m.los_events() < 0 || static_cast<double>(m.los_events()) > max_los) {
+    return fmt::format("los_events = {}: must be in [0, {:.0f}] (pairs x env.episode_steps)",
+                       m.los_events(), max_los);
+  }
+  if (std::string why = RequireFinite({{"aircraft_hours", m.aircraft_hours()},
+                                       {"min_separation_frac", m.min_separation_frac()}});
+      !why.empty()) {
+    return why;
+  }
+  const double max_hours = n * l.record.episode_steps * l.dt_s / 3600.0;
+  // The actor sums dt/3600 per aircraft and step: allow its rounding.
+  if (m.aircraft_hours() < 0 || m.aircraft_hours() > max_hours * (1 + 1e-9)) {
+    return fmt::format("aircraft_hours = {}: must be in [0, {:.6g}]", m.aircraft_hours(), max_hours);
+  }
+  if (m.min_separation_frac() < 0 || m.min_separation_frac() > kMaxSeparationFrac) {
+    return fmt::format("min_separation_frac = {}: must be in [0, {:.6g}]", m.min_separation_frac(),
+                       kMaxSeparationFrac);
+  }
   return "";
 }
 
@@ -229,14 +260,25 @@ std::string CheckReplayStatus(const pb::ReplayStatus& m, std::string_view sender
   if (std::string why = RequireFinite({{"inserts_per_s", m.inserts_per_s()},
                                        {"samples_per_s", m.samples_per_s()},
                                        {"insert_wait_s", m.insert_wait_s()},
-                                       {"sample_wait_s", m.sample_wait_s()}});
+                                       {"sample_wait_s", m.sample_wait_s()},
+                                       {"samples_per_insert_target", m.samples_per_insert_target()}});
+      !why.empty()) {
+    return why;
+  }
+  if (std::string why = RequireInRange({{"inserts_per_s", m.inserts_per_s(), kMaxRate},
+                                        {"samples_per_s", m.samples_per_s(), kMaxRate},
+                                        {"insert_wait_s", m.insert_wait_s(), 1e12},
+                                        {"sample_wait_s", m.sample_wait_s(), 1e12},
+                                        {"samples_per_insert_target", m.samples_per_insert_target(), 1e6}});
       !why.empty()) {
     return why;
   }
   return RequireNonNegative({{"transitions", m.transitions()},
                              {"capacity_transitions", m.capacity_transitions()},
                              {"dropped_records", m.dropped_records()},
-                             {"resident_bytes", m.resident_bytes()}});
+                             {"resident_bytes", m.resident_bytes()},
+                             {"min_size_transitions", m.min_size_transitions()},
+                             {"inserted_transitions", m.inserted_transitions()}});
 }
 
 std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view sender) {
@@ -254,12 +296,100 @@ std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view send
       !why.empty()) {
     return why;
   }
+  if (std::string why = RequireInRange({{"updates_per_s", m.updates_per_s(), kMaxRate},
+                                        {"policy_lag", m.policy_lag(), 1e12},
+                                        {"wait_fraction", m.wait_fraction(), 1},
+                                        {"collective_fraction", m.collective_fraction(), 1},
+                                        {"collective_bytes_per_update", m.collective_bytes_per_update(), 1e15}});
+      !why.empty()) {
+    return why;
+  }
+  if (!m.precision().empty() && m.precision() != "fp32" && m.precision() != "bf16") {
+    return fmt::format("precision ({} bytes): must be 'fp32' or 'bf16'", m.precision().size());
+  }
   if (m.num_learners() < 0 || m.num_learners() > 64 || m.rank() < 0 ||
       m.rank() >= std::max(1, m.num_learners())) {
     return fmt::format("rank = {}, num_learners = {}: need 0 <= rank < num_learners <= 64",
                        m.rank(), m.num_learners());
   }
-  return RequireNonNegative({{"updates", m.updates()}, {"episodes", m.episodes()}});
+  return RequireNonNegative({{"updates", m.updates()}, {"episodes", m.episodes()},
+                             {"episodes_target", m.episodes_target()}});
+}
+
+std::string CheckActorStatus(const pb::ActorStatus& m, std::string_view sender, const RunLimits& l) {
+  const int64_t id = ActorIdOf(sender);
+  if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
+  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  if (m.num_envs() < 1 || m.num_envs() > l.num_envs) {
+    return fmt::format("num_envs = {}: must be in [1, {}] (actor.num_envs)", m.num_envs(), l.num_envs);
+  }
+  if (std::string why = RequireInRange({{"env_steps_per_s", m.env_steps_per_s(), kMaxRate},
+                                        {"transitions_per_s", m.transitions_per_s(), kMaxRate},
+                                        {"held_fraction", m.held_fraction(), 1}});
+      !why.empty()) {
+    return why;
+  }
+  if (m.policy_version() > kMaxWeightsVersion) {
+    return fmt::format("policy_version = {}: must be <= 2^40", m.policy_version());
+  }
+  return RequireNonNegative({{"env_steps", m.env_steps()}, {"episodes", m.episodes()}});
+}
+
+std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_view sender,
+                                   const RunLimits& l) {
+  const int64_t id = ActorIdOf(sender);
+  if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
+  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  const int64_t n = m.num_aircraft();
+  if (n < 1 || n > l.record.num_aircraft) {
+    return fmt::format("num_aircraft = {}: must be in [1, {}]", n, l.record.num_aircraft);
+  }
+  const int64_t frames = m.frames();
+  if (frames < 1 || frames > static_cast<int64_t>(l.record.episode_steps) + 1) {
+    return fmt::format("frames = {}: must be in [1, {}] (env.episode_steps + 1)", frames,
+                       static_cast<int64_t>(l.record.episode_steps) + 1);
+  }
+  if (m.airspace_xy_size() % 2 != 0 || m.airspace_xy_size() < 6 ||
+      m.airspace_xy_size() > 2 * kMaxAirspaceVertices) {
+    return fmt::format("airspace_xy has {} values: must be 3 to {} (x, y) pairs",
+                       m.airspace_xy_size(), kMaxAirspaceVertices);
+  }
+  if (m.target_xy_size() != 2 * n) {
+    return fmt::format("target_xy has {} values: must be 2 x num_aircraft = {}", m.target_xy_size(), 2 * n);
+  }
+  if (m.xy_size() != 2 * n * frames) {
+    return fmt::format("xy has {} values: must be 2 x num_aircraft x frames = {}", m.xy_size(),
+                       2 * n * frames);
+  }
+  if (static_cast<int64_t>(m.conflict().size()) != n * frames) {
+    return fmt::format("conflict has {} bytes: must be num_aircraft x frames = {}",
+                       m.conflict().size(), n * frames);
+  }
+  for (char c : m.conflict()) {
+    if (c != 0 && c != 1) return fmt::format("conflict holds {}: must be 0 or 1", static_cast<int>(c));
+  }
+  const double lim = l.record.max_abs_position_m;
+  for (const auto* xs : {&m.airspace_xy(), &m.target_xy(), &m.xy()}) {
+    for (float v : *xs) {
+      if (!(std::abs(v) <= lim)) return fmt::format("a position is {}: must be within +-{:g} m", v, lim);
+    }
+  }
+  if (std::string why = RequireFinite({{"dt_s", m.dt_s()}, {"separation_m", m.separation_m()},
+                                       {"reward", m.reward()}, {"intrusions", m.intrusions()},
+                                       {"drift_deg", m.drift_deg()}});
+      !why.empty()) {
+    return why;
+  }
+  if (!(m.dt_s() > 0 && m.dt_s() <= l.dt_s * (l.record.episode_steps + 1))) {
+    return fmt::format("dt_s = {}: must be in (0, {:g}]", m.dt_s(), l.dt_s * (l.record.episode_steps + 1));
+  }
+  if (!(m.separation_m() > 0 && m.separation_m() <= lim)) {
+    return fmt::format("separation_m = {}: must be in (0, {:g}]", m.separation_m(), lim);
+  }
+  if (m.policy_version() > kMaxWeightsVersion) {
+    return fmt::format("policy_version = {}: must be <= 2^40", m.policy_version());
+  }
+  return "";
 }
 
 }  // namespace skysep::wire

@@ -22,6 +22,12 @@ inline constexpr uint32_t kSchemaVersion = 1;
 inline constexpr uint64_t kMaxWeightsVersion = uint64_t{1} << 40;
 // Actor ids the CLI accepts (`actor --actor-id`).
 inline constexpr uint32_t kMaxActorId = 100000;
+// No status reports more than this many of anything per second.
+inline constexpr double kMaxRate = 1e12;
+// An airspace polygon's vertices in an EpisodeTrajectory.
+inline constexpr int kMaxAirspaceVertices = 256;
+// An episode's closest pair at most this many separations apart (EpisodeReport).
+inline constexpr double kMaxSeparationFrac = 1e6;
 // Records in one step batch: one per env plus the final states (actor.num_envs <= 1024).
 inline constexpr int kMaxRecordsPerBatch = 2 * 1024;
 
@@ -43,6 +49,7 @@ struct RunLimits {
   int32_t max_batch_size = 2048;  // learner.batch_size: the most a request may ask for
   int32_t num_learners = 1;       // learner.num_learners: requests name a stream below it
   int32_t num_envs = 1;           // actor.num_envs
+  double dt_s = 3600;             // env.dt_s: bounds an episode's aircraft-hours
 };
 RunLimits RunLimitsFor(const pb::Config& config);
 
@@ -65,5 +72,11 @@ std::string CheckRunControl(const pb::RunControl& m, std::string_view sender);
 std::string CheckInsertPermit(const pb::InsertPermit& m, std::string_view sender);
 std::string CheckReplayStatus(const pb::ReplayStatus& m, std::string_view sender);
 std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view sender);
+// From the actor it names, rates and fractions within range.
+std::string CheckActorStatus(const pb::ActorStatus& m, std::string_view sender, const RunLimits& l);
+// From the actor it names; every array's size consistent with num_aircraft and frames (within the
+// run's), positions within range, conflict flags 0 or 1.
+std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_view sender,
+                                   const RunLimits& l);
 
 }  // namespace skysep::wire

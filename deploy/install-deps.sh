@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages skysep builds and runs with (idempotent), then reports which
 # BLAS LibTorch will use. Run as root or with sudo available.
-# --python also installs what the Python package (python/, docs/python.md) and its tests need.
+# --python also installs what the Python package (python/, docs/python.md) and its tests need;
+# --dashboard what `skysep monitor --http` (docs/monitoring.md) and its browser test need.
 set -euo pipefail
 with_python=0
+with_dashboard=0
 for arg in "$@"; do
   case "$arg" in
     --python) with_python=1 ;;
-    *) echo "install-deps: unknown argument '$arg' (known: --python)" >&2; exit 2 ;;
+    --dashboard) with_dashboard=1 ;;
+    *) echo "install-deps: unknown argument '$arg' (known: --python, --dashboard)" >&2; exit 2 ;;
   esac
 done
 
@@ -26,6 +29,10 @@ PACKAGES=(
 if [ "$with_python" -eq 1 ]; then
   # The Python package, for Debian's /usr/bin/python3.
   PACKAGES+=(python3 python3-dev pybind11-dev python3-numpy python3-pytest)
+fi
+if [ "$with_dashboard" -eq 1 ]; then
+  # The monitor's web server; Debian's Chromium for the dashboard's browser test.
+  PACKAGES+=(libcpp-httplib-dev chromium)
 fi
 
 missing=()

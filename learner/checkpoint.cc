@@ -4,6 +4,9 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -153,6 +156,50 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
                                          s["config"]));
 }
 
+namespace {
+
+// The string fields of a flat JSON object (metadata.json's own layout: one "key": value a line).
+std::map<std::string, std::string> StringFields(const std::string& json) {
+  static const std::regex field(R"re("([a-z_0-9]+)":\s*"((?:[^"\\]|\\.)*)")re");
+  std::map<std::string, std::string> out;
+  for (auto it = std::sregex_iterator(json.begin(), json.end(), field); it != std::sregex_iterator(); ++it) {
+    out[(*it)[1].str()] = (*it)[2].str();
+  }
+  return out;
+}
+
+// metadata.json beside a checkpoint describes the same networks, or the files are of different
+// runs (copied or moved apart): refused naming the field. A metadata.json older than its
+// checkpoint (a kill between the two writes) differs at most in counters and time.
+void CheckMetadataBeside(const std::string& path, const pb::Config& c) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const std::filesystem::path md = (dir.empty() ? std::filesystem::path(".") : dir) / kMetadataFile;
+  std::ifstream in(md);
+  if (!in) return;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const auto fields = StringFields(ss.str());
+  const std::pair<const char*, std::string> expected[] = {
+      {"architecture", nets::ArchitectureName(c.learner().architecture())},
+      {"algorithm", Lower(pb::Algorithm_Name(c.learner().algorithm()))},
+      {"networks", Lower(pb::LearnerConfig::Networks_Name(c.learner().networks()))},
+      {"profile", sim::ProfileName(c.env().profile())},
+  };
+  for (const auto& [key, want] : expected) {
+    const auto it = fields.find(key);
+    if (it == fields.end()) continue;  // an older metadata.json may lack a field
+    if (it->second != want) {
+      throw Error(ErrorCode::kCorrupt,
+                  fmt::format("'{}' says {} = {}, but '{}' holds {} = {}: the two files are of "
+                              "different runs (put each checkpoint with its own metadata.json, "
+                              "or remove the stray one)",
+                              md.string(), key, it->second, path, key, want));
+    }
+  }
+}
+
+}  // namespace
+
 CheckpointMeta ReadCheckpointMeta(const std::string& path) {
   const Sections s = ReadSections(path);
   CheckpointMeta m;
@@ -180,6 +227,7 @@ CheckpointMeta ReadCheckpointMeta(const std::string& path) {
   std::memcpy(m.env_rng.data(), rng.data(), rng.size());
   std::memcpy(&m.sample_rng, s.at("sample_rng").data(), sizeof(sim::Rng::State));
   m.torch_rng = s.at("torch_rng");
+  CheckMetadataBeside(path, m.config);
   return m;
 }
 

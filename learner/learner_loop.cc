@@ -116,6 +116,11 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   if (!csv_) throw Error(ErrorCode::kIo, "cannot write '" + csv + "'");
   SaveConfig(config, run_dir + "/config.txtpb");
   last_checkpoint_ = sac_->updates();
+  if (config.run().tensorboard()) {
+    tensorboard_ = std::make_unique<RunTensorboard>(run_dir, resume, episodes_, sac_->updates());
+    for (const sim::EpisodeMetrics& m : history_) tensorboard_->Prime(m.reward, m.intrusions, m.drift_deg);
+    tb_updates_ = sac_->updates();
+  }
   if (collective_ != nullptr) {
     ShareBytes(collective_, normalizer_->stats().SerializeAsString());
     ShareBytes(collective_, sac_->SaveToString());
@@ -172,7 +177,9 @@ LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, Sto
   if (vote == StopVote::kNone) {
     const auto t0 = std::chrono::steady_clock::now();
     wire = source_->Next(timeout);
-    wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    wait_s_ += waited;
+    tb_wait_s_ += waited;
     if (!wire) return StepResult::kWaiting;
   }
   if (collective_ != nullptr) {
@@ -194,6 +201,11 @@ LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, Sto
   }
   lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
   ++lag_count_;
+  tb_lag_sum_ += static_cast<double>(sac_->updates()) - b.mean_policy_version;
+  ++tb_lag_count_;
+  if (tensorboard_ && sac_->updates() % config_.run().tensorboard_every_updates() == 0) {
+    WriteUpdateScalars();
+  }
   if (collective_ != nullptr && sac_->updates() % config_.learner().checksum_every_updates() == 0) {
     CompareChecksums();
   }
@@ -214,6 +226,21 @@ void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
                       r.actor_id(), r.env_id(), r.policy_version(), sac_->updates(), r.reward(),
                       r.intrusions(), r.drift_deg(), last_.alpha, last_.critic_loss, wall);
   csv_.flush();
+  if (tensorboard_) tensorboard_->OnEpisode(episodes_, r);
+}
+
+void LearnerLoop::WriteUpdateScalars() {
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::max(1e-9, std::chrono::duration<double>(now - tb_time_).count());
+  tensorboard_->OnUpdates(sac_->updates(), last_,
+                          static_cast<double>(sac_->updates() - tb_updates_) / dt,
+                          sac_->precision().bf16,
+                          tb_lag_count_ > 0 ? tb_lag_sum_ / static_cast<double>(tb_lag_count_) : 0,
+                          std::min(1.0, tb_wait_s_ / dt));
+  tb_time_ = now;
+  tb_updates_ = sac_->updates();
+  tb_lag_sum_ = tb_wait_s_ = 0;
+  tb_lag_count_ = 0;
 }
 
 void LearnerLoop::Checkpoint() {
@@ -250,6 +277,8 @@ pb::LearnerStatus LearnerLoop::Status() {
   s.set_policy_lag(lag_count_ > 0 ? lag_sum_ / static_cast<double>(lag_count_) : 0);
   s.set_wait_fraction(std::min(1.0, wait_s_ / dt));
   s.set_episodes(episodes_);
+  s.set_precision(sac_->precision().name());
+  s.set_episodes_target(config_.run().episodes());
   if (collective_ != nullptr) {
     const Collective::Stats c = collective_->stats();
     const int64_t du = sac_->updates() - status_updates_;

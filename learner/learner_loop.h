@@ -19,6 +19,7 @@
 #include "learner/batch_source.h"
 #include "learner/checkpoint.h"
 #include "learner/sac.h"
+#include "learner/tensorboard.h"
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
 
@@ -97,6 +98,13 @@ class LearnerLoop {
   Collective* collective_ = nullptr;
   std::vector<StopVote> votes_;
   Collective::Stats status_collective_;
+  // run.tensorboard on rank 0; its interval's rates, apart from Status()'s.
+  std::unique_ptr<RunTensorboard> tensorboard_;
+  std::chrono::steady_clock::time_point tb_time_ = std::chrono::steady_clock::now();
+  int64_t tb_updates_ = 0;
+  double tb_lag_sum_ = 0, tb_wait_s_ = 0;
+  int64_t tb_lag_count_ = 0;
+  void WriteUpdateScalars();
 
   bool Vote(StopVote vote);
   void CompareChecksums();

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "common/bottleneck.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -34,6 +35,35 @@ LearnerRunner::LearnerRunner(const pb::Config& config, LearnerLoop* loop, Learne
 
 void LearnerRunner::TakeEpisodes(std::chrono::milliseconds timeout) {
   for (const auto& e : topics_.episodes->Take(timeout)) loop_->OnEpisode(e.message);
+}
+
+std::string LearnerRunner::Verdict() {
+  if (topics_.replay_status == nullptr || topics_.actor_status == nullptr) return "";
+  const auto now = Clock::now();
+  for (auto& m : topics_.replay_status->Take(0ms)) {
+    replay_ = m.message;
+    replay_at_ = now;
+  }
+  for (auto& m : topics_.actor_status->Take(0ms)) actors_held_[m.sender] = {m.message.held_fraction(), now};
+  // What has not been heard of for 3 s is not counted (as the monitor's silent processes).
+  const auto fresh = [&](Clock::time_point t) { return now - t <= 3s; };
+  BottleneckInputs in;
+  in.has_learner = true;
+  in.learner_wait_fraction = status_.wait_fraction();
+  in.has_replay = replay_.has_value() && fresh(replay_at_);
+  if (in.has_replay) {
+    in.replay_transitions = replay_->transitions();
+    in.replay_min_transitions = replay_->min_size_transitions();
+  }
+  double held = 0;
+  for (const auto& [name, h] : actors_held_) {
+    if (!fresh(h.second)) continue;
+    held += h.first;
+    ++in.actors;
+  }
+  in.actors_held_fraction = in.actors > 0 ? held / in.actors : 0;
+  const skysep::Verdict v = JudgeBottleneck(in);
+  return v.kind == "unknown" ? "" : " | " + v.kind;
 }
 
 void LearnerRunner::Report(bool final) {
@@ -69,10 +99,10 @@ void LearnerRunner::Report(bool final) {
   const int64_t todo = config_.run().episodes() - loop_->episodes();
   log::Get("learner")->info(
       "{}episode {}/{} | last {}: reward {:.2f}, intrusions {:.2f}, drift {:.1f} deg | {} "
-      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}% | {}",
+      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%{} | {}",
       final ? "done: " : "", loop_->episodes(), config_.run().episodes(), w, r, in, d,
       loop_->updates(), static_cast<double>(loop_->updates() - updates_at_start_) / elapsed,
-      status_.alpha(), status_.policy_lag(), 100 * status_.wait_fraction(),
+      status_.alpha(), status_.policy_lag(), 100 * status_.wait_fraction(), Verdict(),
       final ? "elapsed " + FormatDuration(elapsed)
             : "ETA " + FormatDuration(done > 0 ? elapsed / static_cast<double>(done) *
                                                      static_cast<double>(todo)

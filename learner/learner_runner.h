@@ -7,6 +7,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
 
 #include "common/transport.h"
 #include "learner/learner_loop.h"
@@ -20,6 +24,10 @@ struct LearnerTopics {
   Subscriber<pb::EpisodeReport>* episodes = nullptr;
   Subscriber<pb::RunControl>* control = nullptr;
   Publisher<pb::LearnerStatus>* status = nullptr;
+  // Optional: the replay's and the actors' statuses, for the bottleneck verdict on rank 0's
+  // progress line (common/bottleneck.h).
+  Subscriber<pb::ReplayStatus>* replay_status = nullptr;
+  Subscriber<pb::ActorStatus>* actor_status = nullptr;
 };
 
 class LearnerRunner {
@@ -51,6 +59,11 @@ class LearnerRunner {
   int64_t episodes_at_start_;
   int64_t updates_at_start_;
   pb::LearnerStatus status_;
+  // The newest replay and actor statuses and when they came (for the verdict).
+  std::optional<pb::ReplayStatus> replay_;
+  std::chrono::steady_clock::time_point replay_at_;
+  std::map<std::string, std::pair<double, std::chrono::steady_clock::time_point>> actors_held_;
+  std::string Verdict();
 };
 
 }  // namespace skysep::learner

@@ -1,5 +1,6 @@
 # Protobuf messages (C++ generated at build time) and the DDS envelope (C from idlc).
-add_library(skysep_proto STATIC config.proto status.proto normstats.proto wire.proto)
+add_library(skysep_proto STATIC config.proto status.proto normstats.proto wire.proto
+            tensorboard.proto)
 add_library(skysep::proto ALIAS skysep_proto)
 protobuf_generate(TARGET skysep_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
                   PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/proto)

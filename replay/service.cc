@@ -10,6 +10,8 @@ namespace skysep::replay {
 
 ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits& limits, uint64_t seed)
     : limits_(limits),
+      min_size_transitions_(c.min_size_transitions()),
+      samples_per_insert_(c.samples_per_insert()),
       limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
       buffer_(c.capacity_transitions(), limits.num_aircraft, limits.min_aircraft),
       rng_(seed),
@@ -116,6 +118,9 @@ pb::ReplayStatus ReplayService::Status() const {
   s.set_sample_wait_count(ls.sample_waits);
   s.set_dropped_records(dropped_);
   s.set_resident_bytes(buffer_.allocated_bytes());
+  s.set_min_size_transitions(min_size_transitions_);
+  s.set_samples_per_insert_target(samples_per_insert_);
+  s.set_inserted_transitions(ls.inserted);
   return s;
 }
 

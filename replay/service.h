@@ -69,6 +69,8 @@ class ReplayService {
   void Fill(int64_t slot, pb::StepRecord* state, pb::StepRecord* next) const;
 
   wire::RecordLimits limits_;
+  int64_t min_size_transitions_;
+  double samples_per_insert_;
   RateLimiter limiter_;
   mutable std::mutex mu_;
   SceneBuffer buffer_;

@@ -115,10 +115,10 @@ XML
   echo '<?xml version="1.0" encoding="UTF-8"?>'
   echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">'
   echo '  <permissions>'
-  grant learner "weights control batch_requests status/learner" "batches batches/* episodes control"
+  grant learner "weights control batch_requests status/learner" "batches batches/* episodes control status/replay status/actor"
   grant replay "permit batches batches/* status/replay" "steps batch_requests control"
-  grant actor "steps episodes" "weights permit control"
-  grant monitor "" "status/replay status/learner episodes control"
+  grant actor "steps episodes status/actor trajectories" "weights permit control"
+  grant monitor "" "status/replay status/learner status/actor trajectories episodes control"
   echo '  </permissions>'
   echo '</dds>'
 } > permissions.xml

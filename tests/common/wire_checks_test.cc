@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "common/sim/env.h"
+
 namespace skysep::wire {
 namespace {
 
@@ -222,6 +224,81 @@ TEST(WireChecksTest, EpisodeReportsMustBePlausibleAndFromTheActorTheyName) {
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_policy_version(~uint64_t{0}); })
                 .find("policy_version"),
             std::string::npos);
+}
+
+// The safety measures: within what the run's pairs, steps and time step allow, with the actor's
+// own rounding (it sums dt/3600 per aircraft and step) accepted.
+TEST(WireChecksTest, EpisodeSafetyMeasuresAreBounded) {
+  pb::Config c;
+  c.mutable_env()->set_num_aircraft(6);
+  c.mutable_env()->set_episode_steps(60);
+  const RunLimits l = RunLimitsFor(c);
+  sim::Env env(sim::ResolveEnvParams(c.env()), 5);
+  env.Reset();
+  const std::vector<double> zero(12, 0.0);
+  while (!env.done()) env.Step(zero);
+  const sim::EpisodeMetrics em = env.episode_metrics();
+  pb::EpisodeReport m;
+  m.set_reward(em.reward);
+  m.set_intrusions(em.intrusions);
+  m.set_drift_deg(em.drift_deg);
+  m.set_los_events(em.safety.los_events);
+  m.set_aircraft_hours(em.safety.aircraft_hours);
+  m.set_min_separation_frac(em.safety.min_separation_frac());
+  EXPECT_EQ(CheckEpisodeReport(m, "actor-0", l), "");
+  const auto with = [&](auto mutate) {
+    pb::EpisodeReport r = m;
+    mutate(&r);
+    return CheckEpisodeReport(r, "actor-0", l);
+  };
+  // 15 pairs x 60 steps.
+  EXPECT_EQ(with([](pb::EpisodeReport* r) { r->set_los_events(900); }), "");
+  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_los_events(901); }).find("los_events = 901: must be in [0, 900]"),
+            std::string::npos);
+  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_aircraft_hours(0.51); }).find("aircraft_hours = 0.51"),
+            std::string::npos);
+  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_min_separation_frac(-0.1); }).find("min_separation_frac"),
+            std::string::npos);
+  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_aircraft_hours(INFINITY); }).find("must be finite"),
+            std::string::npos);
+}
+
+// Statuses report rates and fractions in range: a forged negative or absurd rate is refused.
+TEST(WireChecksTest, StatusRatesAndFractionsAreInRange) {
+  pb::LearnerStatus ls;
+  ls.set_updates_per_s(12);
+  ls.set_wait_fraction(0.5);
+  ls.set_num_learners(1);
+  ls.set_precision("bf16");
+  EXPECT_EQ(CheckLearnerStatus(ls, "learner"), "");
+  pb::LearnerStatus bad = ls;
+  bad.set_updates_per_s(-1);
+  EXPECT_NE(CheckLearnerStatus(bad, "learner").find("updates_per_s = -1"), std::string::npos);
+  bad = ls;
+  bad.set_wait_fraction(1e300);
+  EXPECT_NE(CheckLearnerStatus(bad, "learner").find("wait_fraction"), std::string::npos);
+  bad = ls;
+  bad.set_precision("fp64");
+  EXPECT_NE(CheckLearnerStatus(bad, "learner").find("precision"), std::string::npos);
+  pb::ReplayStatus rs;
+  rs.set_inserts_per_s(-5);
+  EXPECT_NE(CheckReplayStatus(rs, "replay").find("inserts_per_s = -5"), std::string::npos);
+  const RunLimits l = Limits3();
+  pb::ActorStatus as;
+  as.set_actor_id(1);
+  as.set_num_envs(4);
+  as.set_held_fraction(0.5);
+  EXPECT_EQ(CheckActorStatus(as, "actor-1", l), "");
+  EXPECT_NE(CheckActorStatus(as, "actor-2", l).find("actor_id = 1"), std::string::npos);
+  pb::ActorStatus a2 = as;
+  a2.set_num_envs(5);
+  EXPECT_NE(CheckActorStatus(a2, "actor-1", l).find("num_envs = 5"), std::string::npos);
+  a2 = as;
+  a2.set_held_fraction(1.5);
+  EXPECT_NE(CheckActorStatus(a2, "actor-1", l).find("held_fraction = 1.5"), std::string::npos);
+  a2 = as;
+  a2.set_transitions_per_s(-1);
+  EXPECT_NE(CheckActorStatus(a2, "actor-1", l).find("transitions_per_s"), std::string::npos);
 }
 
 TEST(WireChecksTest, ControlWeightsAndPermitsOnlyFromTheirRole) {

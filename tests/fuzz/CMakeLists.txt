@@ -15,7 +15,7 @@ foreach(t fuzz_wire fuzz_config fuzz_files)
   add_executable(${t} ${t}.cc)
   target_link_options(${t} PRIVATE -fsanitize=fuzzer,address)
 endforeach()
-target_link_libraries(fuzz_wire PRIVATE skysep::replay skysep::wire)
+target_link_libraries(fuzz_wire PRIVATE skysep::replay skysep::wire skysep::monitor)
 target_link_libraries(fuzz_config PRIVATE skysep_fuzz_validate)
 target_link_libraries(fuzz_files PRIVATE skysep::replay skysep_fuzz_episode_log)
 

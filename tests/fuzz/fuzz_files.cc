@@ -2,7 +2,7 @@
 // reader: the checkpoint / weights / table container (magic, layout, checksum); the replay
 // table's sections (past the checksum, as if the file had been rewritten with a valid one);
 // a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes; a run's
-// events.csv (resumes and refills). LibTorch's
+// events.csv (resumes and refills); a TensorBoard event file (common/tfevents.h). LibTorch's
 // own archive reader (a checkpoint's model section) is not covered.
 #include <unistd.h>
 
@@ -18,6 +18,7 @@
 #include "common/error.h"
 #include "common/sim/normalization.h"
 #include "common/sim/params.h"
+#include "common/tfevents.h"
 #include "learner/episode_log.h"
 #include "replay/scene_buffer.h"
 #include "tests/fuzz/fuzz_common.h"
@@ -28,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
   static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
   try {
-    switch (data[0] % 5) {
+    switch (data[0] % 6) {
       case 0:
         for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
           try {
@@ -66,6 +67,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         for (const auto& e : learner::ReadRunEvents(dir)) {
           if (e.episode < 0 || e.event.empty()) __builtin_trap();  // the reader's contract
         }
+        break;
+      }
+      case 5: {
+        static const std::string path = "/tmp/skysep_fuzz_tfevents_" + std::to_string(getpid());
+        std::ofstream(path, std::ios::trunc | std::ios::binary) << rest;
+        const bool cut_ok = data[1] % 2;
+        const tfevents::EventFile f = tfevents::ReadEventFile(path, cut_ok);
+        if (f.file_version.empty()) __builtin_trap();  // the reader's contract
         break;
       }
     }

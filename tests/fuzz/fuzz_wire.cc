@@ -1,12 +1,15 @@
 // libFuzzer target: every topic's decode-and-check path. Byte 0 picks the sender name, byte 1
 // the topic; the rest is the payload. A step batch that passes its check goes into a replay
-// service (per-record checks, the table) and is sampled from, as the replay process does.
+// service (per-record checks, the table) and is sampled from, as the replay process does; an
+// episode, status or trajectory that passes goes into a monitor's state, which then writes its
+// JSON and /metrics, as the dashboard does.
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
 #include "common/wire_checks.h"
+#include "monitor/run_state.h"
 #include "replay/service.h"
 #include "tests/fuzz/fuzz_common.h"
 
@@ -17,6 +20,26 @@ template <class M, class Check>
 void ParseAndCheck(const uint8_t* data, size_t size, const Check& check) {
   M m;
   if (m.ParseFromArray(data, static_cast<int>(size))) (void)check(m);
+}
+
+// Parses, checks and, when the check passes, hands the message to `use`.
+template <class M, class Check, class Use>
+void ParseCheckUse(const uint8_t* data, size_t size, const Check& check, const Use& use) {
+  M m;
+  if (m.ParseFromArray(data, static_cast<int>(size)) && check(m).empty()) use(m);
+}
+
+monitor::MonitorState& Monitor() {
+  static monitor::MonitorState* s = new monitor::MonitorState();
+  return *s;
+}
+
+void Show() {
+  const auto now = monitor::Clock::now();
+  const double t = Monitor().SecondsAt(now);
+  (void)Monitor().RunJson("fuzz", t, 0);
+  (void)Monitor().AirspaceJson("fuzz");
+  (void)Monitor().PrometheusText(t);
 }
 
 }  // namespace
@@ -35,7 +58,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string sender = kSenders[data[0] % 5];
   const uint8_t* p = data + 2;
   const size_t n = size - 2;
-  switch (data[1] % 9) {
+  const auto now = monitor::Clock::now();
+  switch (data[1] % 11) {
     case 0: {
       pb::StepBatch m;
       if (m.ParseFromArray(p, static_cast<int>(n)) && wire::CheckStepBatch(m, sender, limits).empty()) {
@@ -48,12 +72,34 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     case 1: ParseAndCheck<pb::BatchRequest>(p, n, [&](const auto& m) { return wire::CheckBatchRequest(m, sender, limits); }); break;
     case 2: ParseAndCheck<pb::SampledBatch>(p, n, [&](const auto& m) { return wire::CheckSampledBatch(m, sender, limits); }); break;
-    case 3: ParseAndCheck<pb::EpisodeReport>(p, n, [&](const auto& m) { return wire::CheckEpisodeReport(m, sender, limits); }); break;
+    case 3:
+      ParseCheckUse<pb::EpisodeReport>(
+          p, n, [&](const auto& m) { return wire::CheckEpisodeReport(m, sender, limits); },
+          [&](const auto& m) { Monitor().OnEpisode("fuzz", sender, m, now); Show(); });
+      break;
     case 4: ParseAndCheck<pb::Weights>(p, n, [&](const auto& m) { return wire::CheckWeights(m, sender); }); break;
     case 5: ParseAndCheck<pb::RunControl>(p, n, [&](const auto& m) { return wire::CheckRunControl(m, sender); }); break;
     case 6: ParseAndCheck<pb::InsertPermit>(p, n, [&](const auto& m) { return wire::CheckInsertPermit(m, sender); }); break;
-    case 7: ParseAndCheck<pb::ReplayStatus>(p, n, [&](const auto& m) { return wire::CheckReplayStatus(m, sender); }); break;
-    case 8: ParseAndCheck<pb::LearnerStatus>(p, n, [&](const auto& m) { return wire::CheckLearnerStatus(m, sender); }); break;
+    case 7:
+      ParseCheckUse<pb::ReplayStatus>(
+          p, n, [&](const auto& m) { return wire::CheckReplayStatus(m, sender); },
+          [&](const auto& m) { Monitor().OnReplayStatus("fuzz", m, now); Show(); });
+      break;
+    case 8:
+      ParseCheckUse<pb::LearnerStatus>(
+          p, n, [&](const auto& m) { return wire::CheckLearnerStatus(m, sender); },
+          [&](const auto& m) { Monitor().OnLearnerStatus("fuzz", m, now); Show(); });
+      break;
+    case 9:
+      ParseCheckUse<pb::ActorStatus>(
+          p, n, [&](const auto& m) { return wire::CheckActorStatus(m, sender, limits); },
+          [&](const auto& m) { Monitor().OnActorStatus("fuzz", sender, m, now); Show(); });
+      break;
+    case 10:
+      ParseCheckUse<pb::EpisodeTrajectory>(
+          p, n, [&](const auto& m) { return wire::CheckEpisodeTrajectory(m, sender, limits); },
+          [&](const auto& m) { Monitor().OnTrajectory("fuzz", m, now); Show(); });
+      break;
   }
   return 0;
 }

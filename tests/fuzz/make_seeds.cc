@@ -11,6 +11,7 @@
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/sim/normalization.h"
+#include "common/tfevents.h"
 #include "proto/wire.pb.h"
 #include "replay/scene_buffer.h"
 #include "tests/fuzz/fuzz_common.h"
@@ -96,6 +97,23 @@ int main(int argc, char** argv) {
   ls.set_updates(7);
   ls.set_alpha(0.2);
   Put(w, "learner_status", Wire(0, 8, ls));
+  pb::ActorStatus as;
+  as.set_actor_id(0);
+  as.set_num_envs(1);
+  as.set_env_steps(300);
+  as.set_held_fraction(0.25);
+  Put(w, "actor_status", Wire(2, 9, as));
+  pb::EpisodeTrajectory tr;
+  tr.set_actor_id(0);
+  tr.set_num_aircraft(2);
+  tr.set_frames(2);
+  tr.set_dt_s(5);
+  tr.set_separation_m(9260);
+  for (float v : {0.f, 0.f, 1e4f, 0.f, 0.f, 1e4f}) tr.add_airspace_xy(v);
+  for (int i = 0; i < 4; ++i) tr.add_target_xy(100);
+  for (int i = 0; i < 8; ++i) tr.add_xy(50);
+  tr.set_conflict(std::string(4, '\0'));
+  Put(w, "trajectory", Wire(2, 10, tr));
 
   // config: overrides, "--", a config file.
   const fs::path c = out / "fuzz_config";
@@ -121,6 +139,18 @@ int main(int argc, char** argv) {
   Put(f, "episodes", std::string{3, 2} +
                          "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n"
                          "1,0,0,0,0,-3,1,5\n2,0,1,0,4,-2.5,0,4\n3,0,0,5,9,-2\n");
+  {
+    const std::string tf = (f / "tfevents.tmp").string();
+    std::filesystem::remove(tf);
+    {
+      tfevents::EventWriter ew(tf, 1700000000.0);
+      ew.Write({"rollout/ep_rew_mean", 1, -3.5f, 1700000001.0});
+    }
+    std::ifstream in(tf, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    Put(f, "tfevents", std::string{5, 0} + bytes);
+    std::filesystem::remove(tf);
+  }
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }

@@ -26,7 +26,7 @@ fi
 mkdir -p "$build"
 cmake -S "$root" -B "$build" -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSKYSEP_FUZZ=ON -DSKYSEP_BUILD_TESTS=OFF \
-  -DSKYSEP_BUILD_BENCHMARKS=OFF -DSKYSEP_PYTHON=OFF > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
+  -DSKYSEP_BUILD_BENCHMARKS=OFF -DSKYSEP_PYTHON=OFF -DSKYSEP_DASHBOARD=OFF > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 targets=(fuzz_wire fuzz_config fuzz_files)
 cmake --build "$build" -j "${SKYSEP_JOBS:-2}" --target "${targets[@]}" make_seeds > "$build/build.log" 2>&1 \
   || { tail -50 "$build/build.log"; exit 1; }

@@ -32,6 +32,7 @@ enum TestDomain : int {
   kDomainRuntimeTwoLearners = 127,
   kDomainRuntimeLearnerKilled = 128,
   kDomainDataParallelChecksum = 129,
+  kDomainDashboardBrowser = 130,  // tests/monitor/CMakeLists.txt passes it to the browser test
 };
 
 }  // namespace skysep::testing

@@ -5,10 +5,15 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
 
 #include <gtest/gtest.h>
 
 #include "common/config.h"
+#include "common/error.h"
+#include "common/tfevents.h"
 #include "common/nets/featurize.h"
 #include "common/nets/weights.h"
 #include "common/torch_runtime.h"
@@ -124,6 +129,64 @@ TEST_F(LearnerLoopTest, CheckpointsEveryNUpdatesUnlessTheCallerDoes) {
   const CheckpointMeta meta = ReadCheckpointMeta(ckpt);
   EXPECT_EQ(meta.counters.updates, 5);
   EXPECT_EQ(meta.counters.env_steps, 1234);
+}
+
+// metadata.json beside a checkpoint that names other networks: the files are of different runs,
+// and reading the checkpoint (resume, eval, the Python package) refuses naming the field.
+TEST_F(LearnerLoopTest, AStrayMetadataFileIsRefusedNamingTheField) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  loop.Step(0ms);
+  loop.Checkpoint();
+  const std::string ckpt = RunDir() + "/" + kCheckpointFile;
+  const std::string md = RunDir() + "/" + kMetadataFile;
+  EXPECT_NO_THROW(ReadCheckpointMeta(ckpt));
+  std::string text;
+  {
+    std::ifstream in(md);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const size_t at = text.find("\"architecture\": \"rel-fnn\"");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, std::string("\"architecture\": \"rel-fnn\"").size(), "\"architecture\": \"rel-transformer\"");
+  std::ofstream(md, std::ios::trunc) << text;
+  for (const std::string& file : {ckpt, RunDir() + "/" + kActorFile}) {
+    try {
+      (void)ReadCheckpointMeta(file);
+      ADD_FAILURE() << file << " was read beside a metadata.json of other networks";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
+      EXPECT_NE(std::string(e.what()).find("says architecture = rel-transformer, but"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("holds architecture = rel-fnn"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// run.tensorboard (the default): the loop writes episode scalars as episodes are logged and
+// update scalars every run.tensorboard_every_updates updates.
+TEST_F(LearnerLoopTest, WritesTensorboardScalars) {
+  config_.mutable_run()->set_tensorboard_every_updates(2);
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  {
+    LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+    for (int k = 0; k < 5; ++k) loop.Step(0ms);
+    loop.OnEpisode(Report(0));
+    loop.OnEpisode(Report(1));
+  }
+  const auto files = tfevents::ListEventFiles(RunDir() + "/" + kTensorboardDir);
+  ASSERT_EQ(files.size(), 1u);
+  std::map<std::string, std::vector<int64_t>> steps;
+  for (const auto& sc : tfevents::ReadEventFile(files[0]).scalars) steps[sc.tag].push_back(sc.step);
+  EXPECT_EQ(steps["train/critic_loss"], (std::vector<int64_t>{2, 4}));
+  EXPECT_EQ(steps["rollout/ep_rew_mean"], (std::vector<int64_t>{1, 2}));
+  // Switched off, no directory.
+  std::filesystem::remove_all(RunDir());
+  config_.mutable_run()->set_tensorboard(false);
+  LearnerLoop off(config_, RunDir(), false, &source, &weights);
+  off.Step(0ms);
+  EXPECT_FALSE(std::filesystem::exists(RunDir() + "/" + kTensorboardDir));
 }
 
 TEST_F(LearnerLoopTest, EpisodesAreLoggedUpToTheRunsLength) {
