@@ -139,6 +139,9 @@ int main(int argc, char** argv) {
   Put(f, "episodes", std::string{3, 2} +
                          "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n"
                          "1,0,0,0,0,-3,1,5\n2,0,1,0,4,-2.5,0,4\n3,0,0,5,9,-2\n");
+  Put(f, "events", std::string{4, 0} +
+                       "episode,event,utc,detail\n12,resume,2026-12-20T10:00:00Z,from the "
+                       "checkpoint\n12,refill,x,waits\n");
   {
     const std::string tf = (f / "tfevents.tmp").string();
     std::filesystem::remove(tf);

@@ -2,7 +2,7 @@
 """The dashboard in a real browser: a short all-in-one run over DDS (2 actors), `skysep monitor
 --http` watching it, Debian's Chromium (headless) loading the page. Checks that the curves show
 the run's episodes (the count on the page equals episodes.csv's), the verdict is there, the
-airspace view draws the aircraft, a silenced actor turns red within 5 s, /metrics agrees with the
+airspace view draws the aircraft, a killed actor turns red within 5 s, /metrics agrees with the
 run's own files, and the run's TensorBoard event file holds every episode.
 
   dashboard_browser_test.py SKYSEP SOURCE_DIR DOMAIN [--screenshot PNG]
@@ -139,22 +139,21 @@ def main(argv):
         if 'data-process="actor-1" data-state="up"' not in page:
             fail("actor-1 is not shown as up")
 
-        # A silenced actor (SIGSTOP: alive, publishing nothing) turns red within 5 s. A killed
-        # one would be replaced by the supervisor.
+        # A killed actor turns red within 5 s (the supervisor starts actor-2 in its place; the
+        # run goes on).
         pid = find_actor(config, 1)
         if not pid:
             fail("actor-1's process not found")
-        os.kill(pid, signal.SIGSTOP)
-        stopped = time.time()
+        os.kill(pid, signal.SIGKILL)
+        killed = time.time()
         silent = wait_for(lambda: _actor_silent(base, "actor-1"), 10, 0.1)
-        red_after = time.time() - stopped
+        red_after = time.time() - killed
         page = dom(chromium, base + "/?run=db", 2500)
-        os.kill(pid, signal.SIGCONT)
         if not silent or red_after > 5:
-            fail(f"actor-1 was not shown silent within 5 s ({red_after:.1f} s)")
+            fail(f"actor-1 was not shown silent within 5 s of its kill ({red_after:.1f} s)")
         if 'data-process="actor-1" data-state="silent"' not in page:
-            fail("the page does not show actor-1 silent")
-        print(f"a silenced actor turned red after {red_after:.1f} s")
+            fail("the page does not show the killed actor-1 silent")
+        print(f"a killed actor turned red after {red_after:.1f} s")
 
         out, _ = train.communicate(timeout=300)
         if train.returncode != 0:
