@@ -16,9 +16,10 @@ skysep_library(NAME common
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})
 add_dependencies(skysep_common skysep_git_commit)
 
+skysep_require(EXPAT "libexpat1-dev")
 skysep_library(NAME dds
-  SRCS dds.cc
-  DEPS skysep::common skysep::envelope protobuf::libprotobuf)
+  SRCS dds.cc dds_xml.cc
+  DEPS skysep::common skysep::envelope protobuf::libprotobuf EXPAT::EXPAT)
 
 skysep_library(NAME torch_runtime
   SRCS torch_runtime.cc

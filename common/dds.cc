@@ -14,6 +14,7 @@
 #include <google/protobuf/message_lite.h>
 
 #include "common/dds_loopback_xml.h"
+#include "common/dds_xml.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "envelope.h"
@@ -131,9 +132,8 @@ std::string WithMaxSampleSize(std::string xml, size_t bytes) {
 // Where Debian's libddsc0debian keeps Cyclone's security plugins (not on the library path).
 constexpr const char* kSecurityPluginDir = "/usr/lib/x86_64-linux-gnu/libddsc0debian";
 
-// `xml` with a Security section for `cred`, unless it has one.
-std::string WithSecurity(std::string xml, const Credentials& cred) {
-  if (xml.find("<Security") != std::string::npos) return xml;
+// `xml` with a Security section for `cred` in every domain (dds_xml.h says what is refused).
+std::string WithSecurity(std::string xml, const Credentials& cred, const std::string& source) {
   const std::string dir = std::filesystem::absolute(cred.dir).string();
   for (const std::string& f : std::vector<std::string>{"ca.pem", "governance.p7s", "permissions.p7s",
                                                       cred.role + ".pem", cred.role + ".key"}) {
@@ -155,10 +155,7 @@ std::string WithSecurity(std::string xml, const Credentials& cred) {
       "<Cryptographic>{}</Cryptographic></Security>",
       lib("auth", "authentication"), dir, dir, cred.role, dir, cred.role,
       lib("ac", "access_control"), dir, dir, dir, lib("crypto", "crypto"));
-  if (const size_t at = xml.find("</Domain>"); at != std::string::npos) {
-    return xml.insert(at, section);
-  }
-  throw Error(ErrorCode::kInvalidArgument, "DDS Security: the configuration has no <Domain> element");
+  return SecureDomainXml(xml, section, source);
 }
 
 void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sample_bytes,
@@ -173,7 +170,10 @@ void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sam
         max_sample_bytes);
     if (security) {
       try {
-        xml = WithSecurity(std::move(xml), *security);
+        xml = WithSecurity(std::move(xml), *security,
+                           config_file.empty()
+                               ? std::string("the built-in loopback configuration")
+                               : "transport.dds_config_file = '" + config_file + "'");
       } catch (...) {
         Domains().erase(domain_id);
         throw;

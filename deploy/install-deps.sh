@@ -19,6 +19,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-openmp
   libgloo-dev          # c10d's Gloo headers: data-parallel learners
   cyclonedds-dev cyclonedds-tools
+  libexpat1-dev        # DDS Security: the run's section put into the DDS XML by a real parse
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libeigen3-dev libcli11-dev
   libgtest-dev libbenchmark-dev

@@ -16,3 +16,7 @@ add_test(NAME tfevents_golden_independent
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tfevents_check.py --golden
                  ${PROJECT_SOURCE_DIR}/tests/data/golden.tfevents)
 set_tests_properties(tfevents_golden_independent PROPERTIES LABELS unit TIMEOUT 60)
+
+skysep_test(NAME dds_xml_test
+  SRCS dds_xml_test.cc
+  DEPS skysep::dds)
