@@ -19,6 +19,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/run_lock.h"
 #include "common/stop.h"
 
 namespace skysep::cli {
@@ -67,6 +68,9 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   auto logger = log::Get("train");
   const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
   std::filesystem::create_directories(run_dir);
+  // Refused before anything is written when another trainer holds the run (its learner keeps
+  // the lock; this one's learner takes it once started).
+  { RunLock probe(run_dir); }
   const std::string cfg = run_dir + "/config.txtpb";
   SaveConfig(config, cfg);
   const std::vector<std::string> base = {"--config", cfg, "--log-level", common.log_level};

@@ -70,6 +70,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
       collective_(options_.collective) {
   params_ = sim::ResolveEnvParams(config.env());
   const bool lead = rank() == 0;
+  if (lead) lock_ = std::make_unique<RunLock>(run_dir);
   const std::string ckpt = run_dir + "/" + kCheckpointFile;
   CheckpointMeta meta;
   if (!lead) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/nets/featurize.h"
+#include "common/run_lock.h"
 #include "common/sim/metrics.h"
 #include "common/sim/normalization.h"
 #include "common/transport.h"
@@ -43,8 +44,10 @@ class LearnerLoop {
  public:
   // Writes config.txtpb and episodes.csv in `run_dir`; with `resume`, loads the checkpoint
   // there (networks, optimisers, counters, normalisation) and keeps the CSV rows up to it.
-  // Throws Error(kNotFound) without a checkpoint, Error(kInvalidArgument) when its networks
-  // differ from the config's, Error(kCorrupt) when it is damaged.
+  // Rank 0 first locks the directory (common/run_lock.h). Throws Error(kUnavailable) when
+  // another process trains the run, Error(kNotFound) without a checkpoint,
+  // Error(kInvalidArgument) when its networks differ from the config's, Error(kCorrupt) when it
+  // is damaged.
   LearnerLoop(const pb::Config& config, const std::string& run_dir, bool resume,
               BatchSource* source, Publisher<pb::Weights>* weights, LearnerOptions options = {});
 
@@ -77,6 +80,7 @@ class LearnerLoop {
  private:
   pb::Config config_;
   std::string run_dir_;
+  std::unique_ptr<RunLock> lock_;  // rank 0: this process owns the run directory
   sim::EnvParams params_;
   std::unique_ptr<sim::Normalizer> normalizer_;
   std::unique_ptr<nets::Featurizer> featurizer_;

@@ -189,6 +189,31 @@ TEST_F(LearnerLoopTest, WritesTensorboardScalars) {
   EXPECT_FALSE(std::filesystem::exists(RunDir() + "/" + kTensorboardDir));
 }
 
+// One trainer per run directory: a second learner on it (another trainer, or a --resume of the
+// running run) is refused before it writes anything; once the first is gone the run is free.
+TEST_F(LearnerLoopTest, ASecondTrainerOnTheRunIsRefused) {
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  {
+    LearnerLoop first(config_, RunDir(), false, &source, &weights);
+    first.Step(0ms);
+    first.Checkpoint();
+    const auto csv_size = std::filesystem::file_size(RunDir() + "/episodes.csv");
+    try {
+      LearnerLoop second(config_, RunDir(), true, &source, &weights);
+      ADD_FAILURE() << "a second learner took the run";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kUnavailable);
+      EXPECT_NE(std::string(e.what()).find("is in use by another skysep trainer (pid " +
+                                           std::to_string(::getpid())),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(std::filesystem::file_size(RunDir() + "/episodes.csv"), csv_size);
+  }
+  EXPECT_NO_THROW(LearnerLoop(config_, RunDir(), true, &source, &weights));
+}
+
 TEST_F(LearnerLoopTest, EpisodesAreLoggedUpToTheRunsLength) {
   FakeBatchSource source([&] { return Sample(); });
   RecordingPublisher<pb::Weights> weights;
