@@ -2,10 +2,12 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -86,6 +88,52 @@ class FileLock {
   int fd_;
 };
 
+// Credentials a run makes for itself are this user's alone: a directory another user made or
+// can write (a world-writable out_dir) may hold a planted CA, and is refused.
+void CheckOwnCredentials(const std::string& dir) {
+  struct stat st {};
+  if (::lstat(dir.c_str(), &st) != 0) return;  // not there yet: made below, by this user
+  const auto refuse = [&](const std::string& what, const std::string& why) {
+    throw Error(ErrorCode::kUnavailable,
+                fmt::format("DDS Security: '{}' {}: credentials there could have been planted by "
+                            "someone else; remove it (rm -r '{}') so the run makes its own, or put "
+                            "the run in a directory only you can write (run.out_dir)",
+                            what, why, dir));
+  };
+  if (!S_ISDIR(st.st_mode)) refuse(dir, "is not a directory");
+  if (st.st_uid != ::geteuid()) refuse(dir, fmt::format("belongs to uid {}, not to this user ({})", st.st_uid, ::geteuid()));
+  if ((st.st_mode & 022) != 0) refuse(dir, "can be written by other users");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    struct stat fst {};
+    const std::string f = entry.path().string();
+    if (::lstat(f.c_str(), &fst) != 0) continue;
+    if (fst.st_uid != ::geteuid()) refuse(f, fmt::format("belongs to uid {}, not to this user", fst.st_uid));
+    if ((fst.st_mode & 022) != 0 || S_ISLNK(fst.st_mode)) refuse(f, "can be changed by other users (or is a link)");
+  }
+}
+
+// A lab's CA is the lab's business; what makes it weak is said once.
+void WarnAboutLabCredentials(const std::string& dir) {
+  static bool warned = false;
+  if (warned) return;
+  std::vector<std::string> weak;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "ca.key") weak.push_back("ca.key lies beside the identities (whoever reads it can make any role's identity)");
+    struct stat st {};
+    if (name.size() > 4 && name.substr(name.size() - 4) == ".key" &&
+        ::stat(entry.path().c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+      weak.push_back(name + " can be read by other users");
+    }
+  }
+  if (weak.empty()) return;
+  warned = true;
+  std::string list;
+  for (const auto& w : weak) list += (list.empty() ? "" : "; ") + w;
+  log::Get("dds")->warn("transport.security_dir = '{}': {} (chmod 600 the keys; keep ca.key "
+                        "elsewhere)", dir, list);
+}
+
 }  // namespace
 
 std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::string& run_id,
@@ -107,6 +155,7 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
                               "(make them with deploy/security/make-credentials.sh)",
                               t.security_dir()));
     }
+    WarnAboutLabCredentials(t.security_dir());
     return dds::Credentials{t.security_dir(), role};
   }
   const std::string run_dir = fs::absolute(c.run().out_dir() + "/" + run_id).string();
@@ -114,6 +163,16 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
   const std::string protection = ProtectionName(t.security());
   fs::create_directories(run_dir);
   FileLock lock(run_dir + "/.security.lock");
+  CheckOwnCredentials(dir);
+  // A monitor watches a run as it is: it never replaces the run's credentials (that would cut
+  // the live run's processes off each other); it only makes them when there are none yet.
+  if (role == "monitor" && Complete(dir)) {
+    if (ProtectionOf(dir) != protection) {
+      log::Get("dds")->info("the run's credentials in {} are for transport.security = {}; the "
+                            "monitor uses them as they are", dir, ProtectionOf(dir));
+    }
+    return dds::Credentials{dir, role};
+  }
   if (Complete(dir) && ProtectionOf(dir) != protection) {
     log::Get("dds")->info("transport.security changed to {}: making new credentials in {}",
                           protection, dir);

@@ -1,6 +1,7 @@
 #include "common/dds.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -94,10 +95,26 @@ bool WaitMatched(int32_t entity, bool publication, int n, std::chrono::milliseco
   }
 }
 
+// A DDS configuration is a small regular file: a device (/dev/zero) or a FIFO is refused
+// before it is read, so it can neither exhaust memory nor block.
+constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
+
 std::string ReadConfigFile(const std::string& path) {
+  const std::string field = "transport.dds_config_file = '" + path + "'";
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw Error(ErrorCode::kNotFound, field + ": no such file");
+  if (!std::filesystem::is_regular_file(status)) {
+    throw Error(ErrorCode::kInvalidArgument, field + ": not a regular file (a Cyclone DDS XML file is)");
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxConfigBytes) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("{}: {} bytes; a DDS configuration is at most {} bytes", field,
+                            ec ? 0 : size, kMaxConfigBytes));
+  }
   std::ifstream in(path);
-  if (!in) throw Error(ErrorCode::kNotFound, "transport.dds_config_file = '" + path +
-                                                 "': cannot open");
+  if (!in) throw Error(ErrorCode::kNotFound, field + ": cannot open");
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -1,4 +1,5 @@
 // Runs the real `skysep` binary as a user would.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -108,6 +109,52 @@ TEST(CliTest, RunCredentialsAreMadeUnderARelativeOutDir) {
   EXPECT_TRUE(fs::exists(cwd / "rel" / "r1" / "security" / "complete")) << r.output;
   EXPECT_TRUE(fs::exists(cwd / "rel" / "r1" / "security" / "monitor.key")) << r.output;
   fs::remove_all(cwd);
+}
+
+// Credentials another user could have planted (a security directory others can write) are
+// refused; a monitor uses a run's credentials as they are, never remaking them, even when its
+// transport.security differs (remaking them would cut a live run's processes off each other).
+TEST(CliTest, PlantableCredentialsAreRefusedAndAMonitorNeverRemakesThem) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::path(::testing::TempDir()) / ("skysep_cli_plant_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string base = std::string(SKYSEP_BINARY) + " monitor --run r2 --duration 1 --set run.out_dir=" +
+                           out.string() + " --set transport.domain_id=" +
+                           std::to_string(skysep::testing::kDomainCliCredentials);
+  CommandResult r = skysep::testing::RunCommand(base + " --set transport.security=encrypt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path ca = out / "r2" / "security" / "ca.pem";
+  const auto made = fs::last_write_time(ca);
+  r = skysep::testing::RunCommand(base);  // sign: another protection
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(fs::last_write_time(ca), made) << "the monitor remade the run's CA";
+  fs::permissions(out / "r2" / "security", fs::perms::all);  // drwxrwxrwx
+  r = skysep::testing::RunCommand(base);
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("can be written by other users: credentials there could have been planted"),
+            std::string::npos)
+      << r.output;
+  fs::remove_all(out);
+}
+
+// A DDS configuration that is a device or a FIFO is refused before it is read (it could fill
+// memory or block forever).
+TEST(CliTest, ADdsConfigThatIsNotARegularFileIsRefused) {
+  const std::string fifo = ::testing::TempDir() + "skysep_cli_fifo_" + std::to_string(::getpid());
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& file : {std::string("/dev/zero"), fifo}) {
+    const CommandResult r = skysep::testing::RunCommand(
+        std::string(SKYSEP_BINARY) + " monitor --run r3 --duration 1 --set transport.security=off" +
+            " --set transport.dds_config_file=" + file +
+            " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainCliCredentials),
+        /*timeout_s=*/30);
+    EXPECT_EQ(r.exit_code, 2) << file << ": " << r.output;
+    EXPECT_NE(r.output.find("transport.dds_config_file = '" + file + "': not a regular file"),
+              std::string::npos)
+        << r.output;
+  }
+  ::unlink(fifo.c_str());
 }
 
 // A flag that would have no effect is refused, not ignored.
