@@ -50,6 +50,20 @@ void XMLCALL End(void* data, const XML_Char* name) {
   --s->depth;
 }
 
+// `xml` with every comment blanked (spaces, newlines kept, so offsets and lines hold): Cyclone's
+// own parser accepts "--" inside a comment, which XML (and expat) does not.
+std::string BlankComments(std::string xml) {
+  for (size_t at = xml.find("<!--"); at != std::string::npos; at = xml.find("<!--", at)) {
+    const size_t end = xml.find("-->", at + 4);
+    const size_t stop = end == std::string::npos ? xml.size() : end + 3;
+    for (size_t i = at; i < stop; ++i) {
+      if (xml[i] != '\n') xml[i] = ' ';
+    }
+    at = stop;
+  }
+  return xml;
+}
+
 }  // namespace
 
 std::string SecureDomainXml(const std::string& xml, const std::string& section,
@@ -65,7 +79,8 @@ std::string SecureDomainXml(const std::string& xml, const std::string& section,
     return Error(ErrorCode::kInvalidArgument,
                  fmt::format("DDS Security: {}: {}", source, why));
   };
-  if (XML_Parse(parser.get(), xml.data(), static_cast<int>(xml.size()), /*isFinal=*/1) ==
+  const std::string blanked = BlankComments(xml);
+  if (XML_Parse(parser.get(), blanked.data(), static_cast<int>(blanked.size()), /*isFinal=*/1) ==
       XML_STATUS_ERROR) {
     throw bad(fmt::format("not well-formed XML at line {}, column {}: {}",
                           XML_GetCurrentLineNumber(parser.get()),

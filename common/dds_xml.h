@@ -1,6 +1,7 @@
 // The run's DDS Security section put into a Cyclone DDS configuration, by a real XML parse
 // (expat), so that security cannot silently stay off: comments, CDATA and text that merely
-// contain "<Security" are not elements, and every <Domain> gets the section.
+// contain "<Security" are not elements, and every <Domain> gets the section. Comments are read
+// as Cyclone reads them ("--" inside one is accepted).
 #pragma once
 
 #include <string>

@@ -137,11 +137,14 @@ TEST_F(TrainerTest, ResumeMayChangePrecision) {
   InprocTrainer(c, run, false).Run(nullptr);
   c.mutable_run()->set_episodes(4);
   c.mutable_learner()->set_precision(pb::BF16);
-  InprocTrainer resumed(c, run, true);
-  EXPECT_TRUE(resumed.sac().precision().bf16);
-  resumed.Run(nullptr);
-  EXPECT_EQ(resumed.counters().episodes, 4);
-  for (const auto& p : resumed.sac().actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
+  {
+    // One trainer of a run at a time (it holds the run's lock while it lives).
+    InprocTrainer resumed(c, run, true);
+    EXPECT_TRUE(resumed.sac().precision().bf16);
+    resumed.Run(nullptr);
+    EXPECT_EQ(resumed.counters().episodes, 4);
+    for (const auto& p : resumed.sac().actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
+  }
   // And back to fp32 from the bf16 run's checkpoint.
   c.mutable_run()->set_episodes(6);  // two envs: episodes end in pairs
   c.mutable_learner()->set_precision(pb::FP32);

@@ -35,7 +35,7 @@ TEST(DdsXmlTest, TheBuiltInConfigGetsTheSectionInItsDomain) {
 // What fooled the substring test: "<Security" in a comment, and a second domain.
 TEST(DdsXmlTest, CommentsDoNotCountAndEveryDomainIsSecured) {
   const std::string xml =
-      "<CycloneDDS><!-- <Security> is added by skysep -->"
+      "<CycloneDDS><!-- <Security> is added by skysep; --set it with care (Cyclone accepts --) -->"
       "<Domain id=\"0\"><General/></Domain><Domain id=\"7\"/><Domain id=\"8\"></Domain>"
       "</CycloneDDS>";
   const std::string out = SecureDomainXml(xml, kSection, "test.xml");
