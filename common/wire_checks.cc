@@ -51,6 +51,10 @@ std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& l) {
     if (!std::isfinite(v) || std::abs(v) > l.max_abs_reward) {
       return fmt::format("reward[{}] = {}: must be finite, |r| <= {:.6g}", k, v, l.max_abs_reward);
     }
+    if (v > l.max_reward) {
+      return fmt::format("reward[{}] = {}: no step of this run scores above {:.6g} (rewards are "
+                         "penalties)", k, v, l.max_reward);
+    }
   }
   return "";
 }
@@ -94,6 +98,8 @@ RunLimits RunLimitsFor(const pb::Config& c) {
   // r_i = drift_weight |drift| + intrusion_weight * (intruders, or 1), |drift| <= pi.
   l.record.max_abs_reward = 1e-3 + 1.001 * (std::abs(p.drift_weight) * M_PI +
                                             std::abs(p.intrusion_weight) * (p.num_aircraft - 1));
+  // Both weights are <= 0 (env's validation): every r_i is <= 0.
+  l.record.max_reward = 1e-6;
   l.max_batch_size = c.learner().batch_size();
   l.num_learners = c.learner().num_learners();
   l.num_envs = c.actor().num_envs();
@@ -201,6 +207,10 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
   if (std::abs(m.reward()) > max_reward) {
     return fmt::format("reward = {}: an episode of this run scores within +-{:.6g}", m.reward(),
                        max_reward);
+  }
+  if (m.reward() > l.record.episode_steps * l.record.max_reward) {
+    return fmt::format("reward = {}: no episode of this run scores above {:.6g} (rewards are "
+                       "penalties)", m.reward(), l.record.episode_steps * l.record.max_reward);
   }
   if (m.intrusions() < 0 || m.intrusions() > l.record.episode_steps) {
     return fmt::format("intrusions = {}: must be in [0, {}] (env.episode_steps)", m.intrusions(),

@@ -38,6 +38,9 @@ struct RecordLimits {
   double max_abs_position_m = 1e8;
   double max_speed_mps = 1e4;
   double max_abs_reward = std::numeric_limits<double>::infinity();  // |r_i| of one step
+  // The most r_i of one step can be: rewards are penalties (env's weights are <= 0), so a
+  // run's limits say 0 (with float rounding's slack); a positive reward is forged.
+  double max_reward = std::numeric_limits<double>::infinity();
 };
 
 // "" when `r` is well-formed: known shape, finite values within limits, actions in [-1, 1].

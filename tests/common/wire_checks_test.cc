@@ -34,6 +34,19 @@ TEST(ValidateTest, WellFormedRecordsPass) {
   EXPECT_EQ(CheckStepRecord(final_state, l), "");
 }
 
+// Rewards are penalties: a step record with a positive reward is forged.
+TEST(ValidateTest, APositiveRewardIsRefused) {
+  RecordLimits l;
+  l.num_aircraft = 3;
+  l.max_reward = 1e-6;
+  EXPECT_EQ(CheckStepRecord(Good(3), l), "");
+  pb::StepRecord r = Good(3);
+  r.set_reward(1, 19.3f);
+  EXPECT_NE(CheckStepRecord(r, l).find("reward[1] = 19.3: no step of this run scores above"),
+            std::string::npos)
+      << CheckStepRecord(r, l);
+}
+
 TEST(ValidateTest, MixedTrafficAcceptsEveryCountInItsRange) {
   RecordLimits l;
   l.num_aircraft = 6;
@@ -110,6 +123,7 @@ TEST(WireChecksTest, RunLimitsFollowTheConfig) {
   EXPECT_EQ(l.num_envs, 8);
   // Paper profile: drift weight -0.1, intrusion weight -1 per intruder: 0.1 pi + 19.
   EXPECT_NEAR(l.record.max_abs_reward, 19.0 + 0.1 * M_PI, 0.05);
+  EXPECT_LE(l.record.max_reward, 1e-6);  // penalties only: a positive reward is forged
 }
 
 TEST(WireChecksTest, SenderNamesOfActors) {
@@ -254,6 +268,8 @@ TEST(WireChecksTest, EpisodeSafetyMeasuresAreBounded) {
   // 15 pairs x 60 steps.
   EXPECT_EQ(with([](pb::EpisodeReport* r) { r->set_los_events(900); }), "");
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_los_events(901); }).find("los_events = 901: must be in [0, 900]"),
+            std::string::npos);
+  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_reward(19.3); }).find("no episode of this run scores above"),
             std::string::npos);
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_aircraft_hours(0.51); }).find("aircraft_hours = 0.51"),
             std::string::npos);
