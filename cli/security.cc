@@ -148,6 +148,16 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
     }
     return std::nullopt;
   }
+  if (t.security() == pb::AUTHENTICATE) {
+    static bool warned = false;
+    if (!warned) {
+      warned = true;
+      log::Get("dds")->warn("transport.security = authenticate: messages are not signed; a host "
+                            "that copies a participant's identifiers from discovery can send as "
+                            "any role of this run (docs/security.md); use sign unless every host "
+                            "on the network is trusted");
+    }
+  }
   if (!t.security_dir().empty()) {
     if (!Complete(t.security_dir())) {
       throw Error(ErrorCode::kNotFound,
