@@ -63,6 +63,20 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     "run '" + run_dir + "' already has a checkpoint: pass --resume to continue "
                     "it, or choose another --run-id");
       }
+      if (f->resume && !std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile)) {
+        const bool started = std::filesystem::exists(run_dir + "/episodes.csv");
+        throw Error(ErrorCode::kNotFound,
+                    started ? fmt::format("--resume: run '{}' has no {} yet: it stopped before "
+                                          "its first checkpoint (every "
+                                          "learner.checkpoint_every_updates = {} updates, and "
+                                          "at a clean stop), so there is nothing to resume "
+                                          "from; start it again without --resume (move its "
+                                          "files aside first to keep them)",
+                                          run_dir, learner::kCheckpointFile,
+                                          config.learner().checkpoint_every_updates())
+                            : fmt::format("--resume: no run at '{}' (no {}); check --run-id and "
+                                          "run.out_dir", run_dir, learner::kCheckpointFile));
+      }
       if (config.transport().kind() == pb::DDS) {
         return TrainOverDds(config, *common, f->actors, f->resume, f->accept_older_table);
       }

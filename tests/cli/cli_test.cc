@@ -157,6 +157,24 @@ TEST(CliTest, ADdsConfigThatIsNotARegularFileIsRefused) {
   ::unlink(fifo.c_str());
 }
 
+// --resume of a run that has no checkpoint says why: no such run, or one killed before its
+// first checkpoint (then there is nothing to resume from).
+TEST(CliTest, ResumeWithoutACheckpointSaysWhy) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::path(::testing::TempDir()) / ("skysep_cli_noresume_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string cmd = "train --transport inproc --resume --run-id r4 --set run.out_dir=" + out.string();
+  CommandResult r = RunSkysep(cmd);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--resume: no run at '" + out.string() + "/r4'"), std::string::npos) << r.output;
+  fs::create_directories(out / "r4");
+  std::ofstream(out / "r4" / "episodes.csv") << "episode\n";
+  r = RunSkysep(cmd);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("it stopped before its first checkpoint"), std::string::npos) << r.output;
+  fs::remove_all(out);
+}
+
 // A flag that would have no effect is refused, not ignored.
 TEST(CliTest, ActorsWithTheInProcessTransportAreAUsageError) {
   const CommandResult r = RunSkysep("train --transport inproc --actors 2 --episodes 1 --run-id x "
