@@ -1,5 +1,7 @@
 // The distributed runtime's processes (replay, learner, actor): each wires its component's
 // loop to DDS. The only place that does (with the monitor and the supervisor's children).
+#include <sys/prctl.h>
+
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -110,7 +112,15 @@ class RetryingPublisher : public Publisher<M> {
   dds::DdsPublisher<M>* inner_;
 };
 
+// The process's name as ps, top, ss -p and pgrep show it: "skysep-<role>" (15 characters at
+// most), not "exe" from the supervisor's /proc/self/exe.
+void NameProcess(const std::string& role) {
+  const std::string name = ("skysep-" + role).substr(0, 15);
+  prctl(PR_SET_NAME, name.c_str(), 0, 0, 0);
+}
+
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
+  NameProcess("replay");
   auto logger = log::Get("replay");
   auto p = JoinRun(c, "replay");
   const std::string run = c.run().run_id();
@@ -212,6 +222,7 @@ std::unique_ptr<learner::GlooGroup> JoinLearnerGroup(const pb::Config& c, int ra
 }
 
 int RunLearner(const pb::Config& c, bool resume, int rank) {
+  NameProcess(rank == 0 ? "learner" : "learner" + std::to_string(rank));
   auto logger = log::Get("learner");
   if (rank >= c.learner().num_learners()) {
     throw Error(ErrorCode::kInvalidArgument,
@@ -275,6 +286,7 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
 }
 
 int RunActor(const pb::Config& c, uint32_t actor_id) {
+  NameProcess("actor" + std::to_string(actor_id));
   auto p = JoinRun(c, "actor");
   const std::string run = c.run().run_id();
   const std::string me = "actor-" + std::to_string(actor_id);
