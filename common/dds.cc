@@ -1,6 +1,8 @@
 #include "common/dds.h"
 
 #include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -175,8 +177,84 @@ std::string WithSecurity(std::string xml, const Credentials& cred, const std::st
   return SecureDomainXml(xml, section, source);
 }
 
+// Cyclone's own log lines (warnings and errors; tracing stays off; `message` is the text without
+// Cyclone's header) go through skysep's log: a kind of line (its words holding digits blanked)
+// once, then a count of the repeats at most once a minute: 50 participants of another CA printed 2.1 MB a minute of
+// "Remote secure participant ... not allowed" straight to stderr.
+struct CycloneLogState {
+  std::mutex mu;
+  struct Kind {
+    int64_t unreported = 0;
+    std::chrono::steady_clock::time_point last;
+  };
+  std::map<std::string, Kind> kinds;
+};
+
+std::string KindOf(std::string_view line) {
+  // Words that hold a digit (GUIDs, addresses, counts) become '*'.
+  std::string k, word;
+  const auto flush = [&] {
+    k += std::any_of(word.begin(), word.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })
+             ? std::string("*")
+             : word;
+    word.clear();
+  };
+  for (char c : line) {
+    if (c == ' ') {
+      flush();
+      k += ' ';
+    } else {
+      word += c;
+    }
+  }
+  flush();
+  return k.substr(0, 200);
+}
+
+void CycloneLogSink(void* data, const dds_log_data_t* m) {
+  auto* st = static_cast<CycloneLogState*>(data);
+  std::string_view text(m->message, m->size);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
+  if (text.empty()) return;
+  const auto now = std::chrono::steady_clock::now();
+  int64_t repeats = 0;
+  {
+    std::lock_guard<std::mutex> lock(st->mu);
+    auto [it, fresh] = st->kinds.try_emplace(KindOf(text));
+    CycloneLogState::Kind& k = it->second;
+    if (!fresh) {
+      ++k.unreported;
+      if (now - k.last < std::chrono::seconds(60)) return;
+      repeats = k.unreported;
+    }
+    k.unreported = 0;
+    k.last = now;
+  }
+  auto logger = log::Get("dds");
+  const std::string line =
+      repeats > 0 ? fmt::format("cyclone: {} (and {} more like it in the last minute)", text, repeats - 1)
+                  : fmt::format("cyclone: {}", text);
+  if (m->priority & (DDS_LC_FATAL | DDS_LC_ERROR)) {
+    logger->error("{}", line);
+  } else if (m->priority & DDS_LC_WARNING) {
+    logger->warn("{}", line);
+  } else {
+    logger->debug("{}", line);
+  }
+}
+
+void RouteCycloneLog() {
+  static CycloneLogState* state = [] {
+    auto* st = new CycloneLogState();  // lives as long as Cyclone may call it
+    dds_set_log_sink(&CycloneLogSink, st);
+    return st;
+  }();
+  (void)state;
+}
+
 void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sample_bytes,
                    const std::optional<Credentials>& security) {
+  RouteCycloneLog();
   std::lock_guard<std::mutex> lock(g_domains_mu);
   DomainEntry& entry = Domains()[domain_id];
   const std::string identity =
