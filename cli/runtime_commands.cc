@@ -3,6 +3,7 @@
 #include <sys/prctl.h>
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <optional>
 #include <regex>
@@ -43,8 +44,24 @@ using namespace std::chrono_literals;
 std::string RunDir(const pb::Config& c) { return c.run().out_dir() + "/" + c.run().run_id(); }
 
 // Writes `m` as protobuf text to the run directory (the ledgers a run leaves for audits).
+// Writes run_dir/NAME; an earlier session's NAME (a resumed run) first moves into
+// run_dir/ledgers/, named by the time it was written, so every session's ledger is kept.
 void WriteLedger(const pb::Config& c, const std::string& name, const google::protobuf::Message& m) {
   std::filesystem::create_directories(RunDir(c));
+  const std::filesystem::path path = RunDir(c) + "/" + name;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    const auto written = std::filesystem::last_write_time(path, ec);
+    const auto sys = std::chrono::time_point_cast<std::chrono::seconds>(
+        written - std::filesystem::file_time_type::clock::now() + std::chrono::system_clock::now());
+    const std::time_t t = std::chrono::system_clock::to_time_t(sys);
+    char utc[32];
+    std::strftime(utc, sizeof utc, "%Y%m%dT%H%M%SZ", std::gmtime(&t));
+    const std::filesystem::path dir = RunDir(c) + "/ledgers";
+    std::filesystem::create_directories(dir, ec);
+    const std::string stem = path.stem().string();
+    std::filesystem::rename(path, dir / fmt::format("{}.{}.txtpb", stem, utc), ec);
+  }
   std::string text;
   google::protobuf::TextFormat::PrintToString(m, &text);
   WriteFileAtomic(RunDir(c) + "/" + name, text);

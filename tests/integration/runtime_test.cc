@@ -225,6 +225,13 @@ TEST(RuntimeTest, AResumedRunGoesOnAndADamagedOneIsRefused) {
   const auto second = train(40, " --resume");
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_EQ(CountLines(run / "episodes.csv"), 1 + 40) << second.output;
+  // The first session's ledgers are kept beside the second's.
+  int kept = 0;
+  for (const auto& e : fs::directory_iterator(run / "ledgers")) {
+    kept += e.path().filename().string().rfind("replay_ledger.", 0) == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(kept, 1);
+  EXPECT_TRUE(fs::exists(run / "replay_ledger.txtpb"));
   // Episodes numbered 1..40 without a gap.
   std::ifstream in(run / "episodes.csv");
   std::string line;
