@@ -38,13 +38,21 @@ if [[ -z "$bin" ]]; then
   if [[ -x "$here/../build/skysep" ]]; then bin="$here/../build/skysep"; else bin="$(command -v skysep || true)"; fi
 fi
 
-# Running, and not a zombie that nobody has reaped yet.
+# A process's start time (clock ticks since boot, /proc/PID/stat field 22): with the pid, it
+# names one process; a recycled pid has another.
+started_at() { awk '{print $22}' "/proc/$1/stat" 2>/dev/null; }
+
+# Running, the very process started (not a later one that got its recycled pid), and not a
+# zombie that nobody has reaped yet. A pid file holds "PID START".
 alive() {
   [[ -f "$1" ]] || return 1
-  local pid; pid="$(cat "$1")"
+  local pid start; read -r pid start < "$1" || true
+  [[ "$pid" =~ ^[0-9]+$ ]] || return 1
   kill -0 "$pid" 2>/dev/null || return 1
+  [[ -z "$start" || "$(started_at "$pid")" == "$start" ]] || return 1
   [[ "$(awk '{print $3}' "/proc/$pid/stat" 2>/dev/null)" != "Z" ]]
 }
+pid_of() { local pid; read -r pid _ < "$1"; echo "$pid"; }
 
 case "$cmd" in
   start)
@@ -65,11 +73,11 @@ case "$cmd" in
         *) die "unknown role '$role' (replay, replay+resume, learner, learner+resume, learner:R, learner:R+resume, actor:ID)" ;;
       esac
       name="${role%%+*}"; name="${name/:/-}"
-      alive "$state/$name.pid" && die "$name is already running (pid $(cat "$state/$name.pid"))"
+      alive "$state/$name.pid" && die "$name is already running (pid $(pid_of "$state/$name.pid"))"
       set -- "${args[@]}" --config "$config" "${extra[@]}"
       [[ -n "$dds" ]] && set -- "$@" --set "transport.dds_config_file=$(realpath "$dds")"
       nohup "$bin" "$@" > "$state/$name.log" 2>&1 < /dev/null &
-      echo $! > "$state/$name.pid"
+      echo "$! $(started_at $!)" > "$state/$name.pid"
       echo "started $name (pid $!), log $state/$name.log"
     done
     ;;
@@ -85,14 +93,14 @@ case "$cmd" in
   stop)
     for f in "$state"/*.pid; do
       [[ -e "$f" ]] || continue
-      alive "$f" && kill -TERM "$(cat "$f")" && echo "stopping $(basename "$f" .pid)"
+      alive "$f" && kill -TERM "$(pid_of "$f")" && echo "stopping $(basename "$f" .pid)"
     done
     ;;
   status)
     for f in "$state"/*.pid; do
       [[ -e "$f" ]] || { echo "nothing started in '$state'"; break; }
       n="$(basename "$f" .pid)"
-      if alive "$f"; then echo "$n: running (pid $(cat "$f"))"; else echo "$n: exited"; fi
+      if alive "$f"; then echo "$n: running (pid $(pid_of "$f"))"; else echo "$n: exited"; fi
     done
     ;;
   *) die "unknown command '$cmd' (start, wait, stop, status)" ;;
