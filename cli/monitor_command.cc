@@ -17,6 +17,7 @@
 #include "common/stop.h"
 #include "common/topics.h"
 #include "common/wire_checks.h"
+#include "monitor/http_options.h"
 #include "monitor/run_state.h"
 #include "proto/wire.pb.h"
 #ifdef SKYSEP_HAVE_DASHBOARD

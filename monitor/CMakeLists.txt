@@ -1,7 +1,7 @@
 # What a monitor knows of the runs on a domain (run_state.h), and the dashboard that serves it
 # over HTTP (dashboard.h): built when Debian's libcpp-httplib-dev is installed.
 skysep_library(NAME monitor
-  SRCS run_state.cc
+  SRCS run_state.cc http_options.cc
   DEPS skysep::common skysep::proto)
 
 set(SKYSEP_DASHBOARD AUTO CACHE STRING

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "monitor/http_options.h"
 #include "monitor/run_state.h"
 
 namespace httplib {
@@ -16,19 +17,6 @@ class Server;
 }
 
 namespace skysep::monitor {
-
-struct DashboardOptions {
-  std::string host = "127.0.0.1";
-  int port = 8080;  // 0: any free port (port() says which)
-  // Required of every request when not empty: "Authorization: Bearer TOKEN" or "?token=TOKEN".
-  std::string token;
-};
-
-// "HOST:PORT" (HOST a dotted IPv4 address or "localhost"; PORT 0-65535). Throws
-// Error(kInvalidArgument) naming the flag and the value.
-DashboardOptions ParseHttpAddress(const std::string& flag, const std::string& value);
-// 127.0.0.0/8 or "localhost".
-bool IsLoopback(const std::string& host);
 
 // The page polls twice a second. Routes: "/" the page; "/api/runs"; "/api/run?id=RUN&since=N" (the episodes after N);
 // "/api/airspace?id=RUN"; "/metrics". Anything else is 404; a run id that is not one of the
