@@ -90,7 +90,8 @@ struct InprocTrainer::Parts {
   std::unique_ptr<learner::LearnerRunner> runner;
 };
 
-InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume)
+InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume,
+                             bool accept_older_table)
     : config_(config), run_dir_(run_dir), p_(std::make_unique<Parts>()) {
   Parts& p = *p_;
   if (config.learner().num_learners() > 1) {
@@ -115,6 +116,13 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   p.service = std::make_unique<replay::ReplayService>(
       Unthrottled(config.replay()), wire::RunLimitsFor(config).record,
       config.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+  // The replay process's table policy: the table saved after the checkpoint's step continues
+  // the run exactly; none refills; an older one (a crash after a later checkpoint) is refused
+  // unless accepted. Decided before anything of the run is written.
+  if (resume) {
+    replay::PrepareTable(p.service.get(), run_dir + "/" + replay::kTableFile, ckpt, true,
+                         accept_older_table);
+  }
   pb::Config server_config = config;
   server_config.mutable_replay()->set_snapshot_every_s(0);  // the table is saved with the run's end
   p.server = std::make_unique<replay::ReplayServer>(
@@ -146,15 +154,6 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     const uint64_t per_env = static_cast<uint64_t>(meta.counters.episodes) /
                              static_cast<uint64_t>(config.actor().num_envs());
     p.actor->loop().RestartEpisodes(meta.env_rng, per_env);
-    // The table saved after the checkpoint's step continues the run exactly; an older one
-    // (a crash after a later periodic checkpoint) is not used.
-    const std::string table = run_dir + "/" + replay::kTableFile;
-    if (fs::exists(table) && fs::last_write_time(table) >= fs::last_write_time(ckpt)) {
-      p.service->Restore(table);
-    } else if (fs::exists(table)) {
-      log::Get("train")->warn("replay table '{}' is older than the checkpoint; not used (the "
-                              "table refills first)", table);
-    }
     p.service->set_rng_state(meta.sample_rng);
     SetTorchRngState(meta.torch_rng);
     if (p.service->Transitions() == 0) {

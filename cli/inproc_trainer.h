@@ -10,7 +10,8 @@
 // (also every learner.publish_every_updates updates) and, when due, checkpoints: networks,
 // optimisers, counters, env, sampling and torch RNG states. The replay table is saved after the
 // run's last checkpoint; a resume from that checkpoint continues exactly as the uninterrupted
-// run would, a resume from an earlier one refills the table.
+// run would; without the table it refills; a table older than the checkpoint is refused unless
+// accepted (as the replay process does).
 #pragma once
 
 #include <atomic>
@@ -33,8 +34,10 @@ class InprocTrainer {
   // Creates (or, with `resume`, continues) the run in `run_dir`: writes config.txtpb,
   // episodes.csv and, with each checkpoint, learning_curves.png there. Throws Error(kNotFound)
   // when resuming without a checkpoint and Error(kInvalidArgument) when the checkpoint's config
-  // differs in its networks or envs.
-  InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume);
+  // differs in its networks or envs, or when the replay table is older than the checkpoint and
+  // not `accept_older_table` (replay::PrepareTable: the replay process's policy).
+  InprocTrainer(const pb::Config& config, const std::string& run_dir, bool resume,
+                bool accept_older_table = false);
   ~InprocTrainer();
 
   // Trains until run.episodes episodes are done, or until *stop is set (it then finishes the

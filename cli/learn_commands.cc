@@ -46,7 +46,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                             CLI::ignore_case));
   cmd->add_flag("--resume", f->resume, "Continue the run from its checkpoint");
   cmd->add_flag("--accept-older-table", f->accept_older_table,
-                "With --resume over DDS: restore a replay table saved before the checkpoint");
+                "With --resume: restore a replay table saved before the checkpoint (it lacks the "
+                "transitions in between; without this flag such a table is refused)");
   AddSimFlags(cmd, f.get());
   cmd->callback([ctx, common, f, actors] {
     ctx->action = [common, f, actors] {
@@ -85,7 +86,7 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "
                                 "run is in process: transport.kind = inproc)", f->actors));
       }
-      InprocTrainer trainer(config, run_dir, f->resume);
+      InprocTrainer trainer(config, run_dir, f->resume, f->accept_older_table);
       stop::InstallHandlers();
       trainer.Run(stop::Flag());
       log::Get("train")->info("outputs in {}: episodes.csv, config.txtpb, {}", run_dir,

@@ -222,6 +222,12 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   const std::chrono::seconds grace = stop_sent ? 10s : 0s;
   stop_children(/*actors_now=*/true, grace, 5s);
   stop_children(/*actors_now=*/false, grace, 120s);
+  // A learner that ended with an error (neither done nor stopped) failed the run itself; the
+  // others' ends follow from it (a domain it could not join fails every process alike).
+  if (failure.empty() && !learner_hung && WIFEXITED(status) && !stop_sent) {
+    failure = fmt::format("the learner exited before the run ended ({}; see its log above)",
+                          DescribeExit(status));
+  }
   // The replay's last act is saving its table: a failed or cut-short save is a failed run
   // (a resume would restore an older table), whatever the learner did.
   if (failure.empty()) {

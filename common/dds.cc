@@ -4,6 +4,7 @@
 #include <cctype>
 #include <chrono>
 #include <cstdint>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,10 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <dds/dds.h>
 #include <fmt/format.h>
@@ -35,6 +40,47 @@ constexpr uint32_t kKeepSampleBufferBytes = 1u << 20;
 int32_t Checked(int32_t entity, const std::string& what) {
   if (entity < 0) Fail(what, entity);
   return entity;
+}
+
+// Whether this process could bind UDP `port` on every address (as Cyclone's receive sockets do).
+bool UdpPortFree(int port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return true;  // no answer: assume free, so no false diagnosis
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 || errno != EADDRINUSE;
+  close(fd);
+  return ok;
+}
+
+}  // namespace
+
+std::string DomainPortsTaken(int domain_id, int max_participant_index) {
+  const int first = kPortBase + kDomainGain * domain_id + 10;
+  int taken = 0;
+  for (int i = 0; i <= max_participant_index; ++i) {
+    const int port = first + 2 * i;
+    if (port + 1 > 65535 || (UdpPortFree(port) && UdpPortFree(port + 1))) break;
+    ++taken;
+  }
+  if (taken == 0) return "";
+  return fmt::format("UDP ports {}-{} (participant indices 0-{} of domain {}, Cyclone's default "
+                     "port mapping) are already bound by other processes (`ss -ulnp` names them)",
+                     first, first + 2 * taken - 1, taken - 1, domain_id);
+}
+
+namespace {
+
+// Fails for a domain or participant Cyclone could not create, naming taken ports as the cause
+// when they are (a blocked domain otherwise reads as a bare "Error").
+[[noreturn]] void FailDomain(const std::string& what, int domain_id, dds_return_t rc) {
+  const std::string taken = DomainPortsTaken(domain_id, kLoopbackMaxParticipantIndex);
+  if (taken.empty()) Fail(what, rc);
+  throw Error(ErrorCode::kUnavailable,
+              fmt::format("DDS: {}: {}: {}; choose another transport.domain_id, or stop what holds "
+                          "them", what, dds_strretcode(rc), taken));
 }
 
 // The QoS of each topic kind; the one place QoS is chosen.
@@ -68,6 +114,34 @@ int32_t MakeTopic(const Participant& p, const std::string& name, TopicKind kind)
       dds_create_topic(p.handle(), &skysep_wire_Envelope_desc, name.c_str(), qos, nullptr);
   dds_delete_qos(qos);
   return Checked(topic, "create topic '" + name + "'");
+}
+
+// Named in no role's permissions (deploy/security/make-credentials.sh grants named topics only).
+constexpr const char* kSecurityProbeTopic = "skysep/security_probe";
+
+bool RefusedBySecurity(int32_t entity_or_rc) {
+  return entity_or_rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY;
+}
+
+// True when access control refuses a writer on a topic no permission grants, false when the
+// writer is made (security is not in force); throws when the probe itself cannot be made.
+bool ProbeAccessControl(int32_t participant) {
+  dds_qos_t* qos = MakeQos(TopicKind::kStatus);
+  const int32_t topic = dds_create_topic(participant, &skysep_wire_Envelope_desc,
+                                         kSecurityProbeTopic, qos, nullptr);
+  if (topic < 0 && !RefusedBySecurity(topic)) {
+    dds_delete_qos(qos);
+    Fail(std::string("create the security probe's topic '") + kSecurityProbeTopic + "'", topic);
+  }
+  bool refused = RefusedBySecurity(topic);
+  if (topic > 0) {
+    const int32_t writer = dds_create_writer(participant, topic, qos, nullptr);
+    refused = RefusedBySecurity(writer);
+    if (writer > 0) dds_delete(writer);
+    dds_delete(topic);
+  }
+  dds_delete_qos(qos);
+  return refused;
 }
 
 dds_qos_t* PartitionQos(const std::string& run_id) {
@@ -216,6 +290,11 @@ void CycloneLogSink(void* data, const dds_log_data_t* m) {
   std::string_view text(m->message, m->size);
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
   if (text.empty()) return;
+  if (text.find(kSecurityProbeTopic) != std::string_view::npos) {
+    // The refusal the access-control probe expects (ProbeAccessControl): not a fault.
+    log::Get("dds")->debug("cyclone: {} (the expected answer to skysep's security probe)", text);
+    return;
+  }
   const auto now = std::chrono::steady_clock::now();
   int64_t repeats = 0;
   {
@@ -277,9 +356,9 @@ void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sam
     const int32_t d = dds_create_domain(static_cast<dds_domainid_t>(domain_id), xml.c_str());
     if (d < 0) {
       Domains().erase(domain_id);
-      Fail("create domain " + std::to_string(domain_id) +
-               (config_file.empty() ? " (loopback)" : " with " + config_file),
-           d);
+      FailDomain("create domain " + std::to_string(domain_id) +
+                     (config_file.empty() ? " (loopback)" : " with " + config_file),
+                 domain_id, d);
     }
     entry.entity = d;
     entry.config_file = identity;
@@ -302,6 +381,10 @@ void ReleaseDomain(int domain_id) {
 }
 
 }  // namespace
+
+bool AccessControlInForce(const Participant& participant) {
+  return ProbeAccessControl(participant.handle());
+}
 
 const std::string& LoopbackConfigXml() {
   static const std::string xml(kLoopbackXml);
@@ -331,7 +414,18 @@ Participant::Participant(int domain_id, const std::string& config_file, size_t m
   if (participant_ < 0) {
     const dds_return_t rc = participant_;
     ReleaseDomain(domain_id);
-    Fail("create participant on domain " + std::to_string(domain_id), rc);
+    FailDomain("create participant on domain " + std::to_string(domain_id), domain_id, rc);
+  }
+  if (security && !ProbeAccessControl(participant_)) {
+    dds_delete(participant_);
+    participant_ = 0;
+    ReleaseDomain(domain_id);
+    throw Error(ErrorCode::kUnavailable,
+                fmt::format("DDS Security is not in force on domain {} (credentials {}, role {}): "
+                            "a writer on '{}', which no permission grants, was allowed; refusing "
+                            "to run unprotected (check transport.dds_config_file, or set "
+                            "transport.security = off to run without security on purpose)",
+                            domain_id, security->dir, security->role, kSecurityProbeTopic));
   }
   logger->debug("participant on domain {} ({}{})", domain_id,
                 config_file.empty() ? "loopback" : config_file,

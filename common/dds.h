@@ -23,6 +23,17 @@ namespace skysep::dds {
 // The built-in configuration: deploy/dds/loopback.xml, compiled in.
 const std::string& LoopbackConfigXml();
 
+// Cyclone's default port mapping (DDSI's PB and DG) and the built-in configuration's
+// Discovery/MaxAutoParticipantIndex: a participant of domain d with index i receives on UDP
+// 7400 + 250 d + 10 + 2 i and the port after it.
+inline constexpr int kPortBase = 7400;
+inline constexpr int kDomainGain = 250;
+inline constexpr int kLoopbackMaxParticipantIndex = 64;
+
+// Empty, or which of domain `domain_id`'s participant ports other processes hold, from index 0
+// up to the first free one: the reason Cyclone gives only as "no free participant index".
+std::string DomainPortsTaken(int domain_id, int max_participant_index);
+
 // Kinds of topic; each maps to one QoS (see TopicQosDescription).
 enum class TopicKind {
   kData,    // reliable, keep-all, volatile: never silently dropped. Readers must take promptly:
@@ -69,6 +80,11 @@ class Participant {
   size_t max_sample_bytes_;
   int32_t participant_ = 0;
 };
+
+// Whether DDS Security's access control is in force on `participant`: it refuses a writer on a
+// topic that no role's permissions grant. A participant made with credentials checks this at
+// construction and throws if not (security that fails open is refused).
+bool AccessControlInForce(const Participant& participant);
 
 // A sample as received: the envelope fields and the still-serialised payload.
 struct Envelope {

@@ -1,5 +1,6 @@
 #include "cli/inproc_trainer.h"
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -207,6 +208,30 @@ TEST_F(TrainerTest, ResumedRunEqualsTheUninterruptedOne) {
   EXPECT_EQ(refilled[1].event, "refill");
   EXPECT_EQ(refilled[1].episode, half.run().episodes());
   EXPECT_NE(refilled[1].detail.find("waits for"), std::string::npos) << refilled[1].detail;
+}
+
+TEST_F(TrainerTest, AReplayTableOlderThanTheCheckpointIsRefusedUnlessAccepted) {
+  // The replay process's policy (replay::PrepareTable), in process too.
+  pb::Config c = TinyConfig(dir_.string(), pb::REL_FNN);
+  pb::Config half = c;
+  half.mutable_run()->set_episodes(2);
+  const std::string run = (dir_ / "tiny").string();
+  InprocTrainer(half, run, false).Run(nullptr);
+  const auto table = std::filesystem::path(run) / replay::kTableFile;
+  const auto ckpt = std::filesystem::path(run) / kCheckpointFile;
+  std::filesystem::last_write_time(table, std::filesystem::last_write_time(ckpt) - std::chrono::hours(1));
+  const auto events_before = learner::ReadRunEvents(run).size();
+  try {
+    InprocTrainer t(c, run, true);
+    FAIL() << "an older table was taken silently";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("--accept-older-table"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(learner::ReadRunEvents(run).size(), events_before) << "a refused resume wrote events";
+  InprocTrainer accepted(c, run, true, /*accept_older_table=*/true);
+  accepted.Run(nullptr);
+  EXPECT_EQ(accepted.counters().episodes, 4);
 }
 
 TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {

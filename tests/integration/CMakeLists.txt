@@ -1,7 +1,8 @@
 skysep_test(NAME dds_integration_test
-  SRCS dds_smoke_test.cc transport_test.cc
+  SRCS dds_smoke_test.cc transport_test.cc dds_guard_test.cc
   DEPS skysep::dds
   LABELS integration)
+target_compile_definitions(dds_integration_test PRIVATE SKYSEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 skysep_test(NAME runtime_integration_test
   SRCS runtime_test.cc

@@ -1,7 +1,10 @@
 // The distributed runtime as a user starts it: `skysep train --transport dds` runs the replay
 // service, the learner and two actor processes over DDS on loopback, on a test domain.
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -9,6 +12,7 @@
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -316,6 +320,42 @@ TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("actor-0 stopped: 0 env steps"), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
+
+// A domain another local user blocks by binding its ports: the run fails at once, says which
+// ports are taken and what to do, and does not blame the replay table.
+TEST(RuntimeTest, ABlockedDomainIsReportedAsSuch) {
+  const int domain = skysep::testing::kDomainRuntimeBlocked;
+  const int first = 7400 + 250 * domain + 10;
+  std::vector<int> fds;
+  for (int port = first; port < first + 130; ++port) {
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_ANY);
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    // A port already taken (the domain's ports lie in Linux's ephemeral range) is as blocked.
+    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+      fds.push_back(fd);
+    } else {
+      close(fd);
+    }
+  }
+  const auto dir = std::filesystem::temp_directory_path() / ("skysep_blocked_" + std::to_string(::getpid()));
+  const auto r = RunCommand(std::string(SKYSEP_BINARY) + " train --transport dds --episodes 2" +
+                                " --set transport.domain_id=" + std::to_string(domain) +
+                                " --set run.out_dir=" + dir.string(),
+                            /*timeout_s=*/60);
+  for (int fd : fds) close(fd);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("UDP ports " + std::to_string(first) + "-" + std::to_string(first + 129) +
+                          " (participant indices 0-64 of domain " + std::to_string(domain)),
+            std::string::npos) << r.output;
+  // Whichever process the supervisor sees end first is named, with its status.
+  EXPECT_NE(r.output.find("run 'run' failed: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("exited before the run ended (exit status 1"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("is not this run's latest"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
 }
 

@@ -33,6 +33,10 @@ enum TestDomain : int {
   kDomainRuntimeLearnerKilled = 128,
   kDomainDataParallelChecksum = 129,
   kDomainDashboardBrowser = 130,  // tests/monitor/CMakeLists.txt passes it to the browser test
+  kDomainDdsBlocked = 131,
+  kDomainDdsGuardPlain = 132,
+  kDomainDdsGuardSecure = 133,
+  kDomainRuntimeBlocked = 134,
 };
 
 }  // namespace skysep::testing

@@ -1,0 +1,89 @@
+// What the DDS adapter refuses at start-up: a domain whose ports other processes hold (named as
+// such, not as a bare "Error"), and a secured participant on which access control is not in
+// force (the probe must tell a secured participant from a plain one).
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/dds.h"
+#include "common/error.h"
+#include "tests/integration/test_domains.h"
+
+namespace skysep::dds {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Binds UDP `port` on every address, as a local user blocking a domain would; -1 if taken.
+int BindUdp(int port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+TEST(DdsGuardTest, TheBuiltInConfigurationHasTheIndexLimitTheDiagnosisAssumes) {
+  EXPECT_NE(LoopbackConfigXml().find("<MaxAutoParticipantIndex>" +
+                                     std::to_string(kLoopbackMaxParticipantIndex) + "<"),
+            std::string::npos);
+}
+
+TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
+  const int domain = testing::kDomainDdsBlocked;
+  const int first = kPortBase + kDomainGain * domain + 10;
+  std::vector<int> fds;
+  for (int port = first; port < first + 2 * (kLoopbackMaxParticipantIndex + 1); ++port) {
+    // A port already taken (the domain's ports lie in Linux's ephemeral range) is as blocked.
+    if (const int fd = BindUdp(port); fd >= 0) fds.push_back(fd);
+  }
+  try {
+    Participant p(domain, "");
+    ADD_FAILURE() << "a participant was made on a domain whose ports are all taken";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("UDP ports " + std::to_string(first) + "-" +
+                        std::to_string(first + 2 * (kLoopbackMaxParticipantIndex + 1) - 1)),
+              std::string::npos) << what;
+    EXPECT_NE(what.find("already bound by other processes"), std::string::npos) << what;
+    EXPECT_NE(what.find("transport.domain_id"), std::string::npos) << what;
+  }
+  for (int fd : fds) close(fd);
+  Participant p(domain, "");  // free again: it works
+}
+
+TEST(DdsGuardTest, TheAccessControlProbeTellsASecuredParticipantFromAPlainOne) {
+  {
+    Participant plain(testing::kDomainDdsGuardPlain, "");
+    EXPECT_FALSE(AccessControlInForce(plain));
+  }
+  const fs::path dir = fs::temp_directory_path() / ("skysep_guard_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string make = std::string("bash '") + SKYSEP_SOURCE_DIR +
+                           "/deploy/security/make-credentials.sh' '" + dir.string() +
+                           "' --domain " + std::to_string(testing::kDomainDdsGuardSecure) +
+                           " > /dev/null";
+  ASSERT_EQ(std::system(make.c_str()), 0) << make;
+  {
+    // Made with credentials, it checked the probe itself; the probe still holds after.
+    Participant secured(testing::kDomainDdsGuardSecure, "", kDefaultMaxSampleBytes,
+                        Credentials{dir.string(), "actor"});
+    EXPECT_TRUE(AccessControlInForce(secured));
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace skysep::dds
