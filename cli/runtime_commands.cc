@@ -25,6 +25,7 @@
 #include "common/torch_runtime.h"
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
+#include "learner/bus_store.h"
 #include "learner/checkpoint.h"
 #include "learner/episode_log.h"
 #include "learner/gloo_group.h"
@@ -224,18 +225,54 @@ void BindGlooLikeDds(const pb::Config& c, learner::GlooOptions* o) {
   }
 }
 
-std::unique_ptr<learner::GlooGroup> JoinLearnerGroup(const pb::Config& c, int rank) {
+// A learner rank's place in the data-parallel group: the group's store over the run's bus
+// (rank 0 answers on skysep/learner_store, the others ask) and the Gloo group it forms.
+// Members are destroyed in reverse: the group, then the store, then its topics.
+struct LearnerGroup {
+  std::unique_ptr<dds::DdsPublisher<pb::StoreRequest>> requests_out;
+  std::unique_ptr<dds::DdsSubscriber<pb::StoreReply>> replies_in;
+  std::unique_ptr<dds::DdsSubscriber<pb::StoreRequest>> requests_in;
+  std::unique_ptr<dds::DdsPublisher<pb::StoreReply>> replies_out;
+  c10::intrusive_ptr<learner::BusStore> store;
+  std::unique_ptr<learner::GlooGroup> group;
+};
+
+std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::Participant& p,
+                                               int rank) {
   const auto& l = c.learner();
+  if (l.rendezvous_port() != 0 || l.rendezvous_host() != "127.0.0.1") {
+    log::Get("learner")->warn("learner.rendezvous_host and learner.rendezvous_port are no longer "
+                              "used: the learner group meets over the run's DDS bus");
+  }
+  auto g = std::make_unique<LearnerGroup>();
+  const std::string run = c.run().run_id();
+  learner::BusStoreTopics t;
+  if (rank == 0) {
+    g->requests_in = std::make_unique<dds::DdsSubscriber<pb::StoreRequest>>(
+        p, topics::kLearnerStore, dds::TopicKind::kData, run, dds::kSmallMessages,
+        Check(&wire::CheckStoreRequest, c));
+    g->replies_out = std::make_unique<dds::DdsPublisher<pb::StoreReply>>(
+        p, topics::kLearnerStoreReply, dds::TopicKind::kData, run, "learner");
+    t.requests_in = g->requests_in.get();
+    t.replies_out = g->replies_out.get();
+  } else {
+    g->requests_out = std::make_unique<dds::DdsPublisher<pb::StoreRequest>>(
+        p, topics::kLearnerStore, dds::TopicKind::kData, run, "learner");
+    g->replies_in = std::make_unique<dds::DdsSubscriber<pb::StoreReply>>(
+        p, topics::kLearnerStoreReply, dds::TopicKind::kData, run, dds::kSmallMessages,
+        Check(&wire::CheckStoreReply, c));
+    t.requests_out = g->requests_out.get();
+    t.replies_in = g->replies_in.get();
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
+  g->store = c10::make_intrusive<learner::BusStore>(rank, l.num_learners(), t, timeout);
   learner::GlooOptions o;
   o.rank = rank;
   o.size = l.num_learners();
-  o.rendezvous_host = l.rendezvous_host();
-  o.port = l.rendezvous_port() > 0
-               ? l.rendezvous_port()
-               : learner::DerivedRendezvousPort(c.transport().domain_id(), c.run().run_id());
-  o.timeout = std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
+  o.timeout = timeout;
   BindGlooLikeDds(c, &o);
-  return std::make_unique<learner::GlooGroup>(o);
+  g->group = std::make_unique<learner::GlooGroup>(o, c10::intrusive_ptr<c10d::Store>(g->store));
+  return g;
 }
 
 int RunLearner(const pb::Config& c, bool resume, int rank) {
@@ -246,9 +283,9 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
                 fmt::format("--rank = {}: must be < learner.num_learners = {}", rank,
                             c.learner().num_learners()));
   }
-  std::unique_ptr<learner::GlooGroup> group;
-  if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, rank);
   auto p = JoinRun(c, "learner");
+  std::unique_ptr<LearnerGroup> group;
+  if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, *p, rank);
   const std::string run = c.run().run_id();
   dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
   dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
@@ -267,7 +304,7 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   ro.batch_size = learner::BatchShare(c.learner().batch_size(), c.learner().num_learners(), rank);
   learner::RequestingBatchSource source(c, &requests, &batches, ro);
   learner::LearnerOptions lo;
-  lo.collective = group.get();
+  lo.collective = group ? group->group.get() : nullptr;
   learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights, lo);
   // The verdict on rank 0's progress line reads the replay's and the actors' statuses.
   dds::DdsSubscriber<pb::ReplayStatus> replay_status(*p, topics::kReplayStatus, dds::TopicKind::kStatus,

@@ -14,6 +14,8 @@
 // | skysep/status/learner | LearnerStatus | status | learner -> monitor |
 // | skysep/status/actor | ActorStatus | status | actors -> monitor |
 // | skysep/trajectories | EpisodeTrajectory | latest | actor 0 -> monitor |
+// | skysep/learner_store | StoreRequest | data | learner ranks 1.. -> learner rank 0 |
+// | skysep/learner_store/reply | StoreReply | data | learner rank 0 -> learner ranks 1.. |
 #pragma once
 
 #include <string>
@@ -37,5 +39,8 @@ inline constexpr const char* kLearnerStatus = "skysep/status/learner";
 inline constexpr const char* kActorStatus = "skysep/status/actor";
 // One finished episode's states (actor.trajectory_every_episodes), up to 1 MB each.
 inline constexpr const char* kTrajectories = "skysep/trajectories";
+// The data-parallel learner group's rendezvous store (learner/bus_store.h).
+inline constexpr const char* kLearnerStore = "skysep/learner_store";
+inline constexpr const char* kLearnerStoreReply = "skysep/learner_store/reply";
 
 }  // namespace skysep::topics

@@ -1,5 +1,6 @@
 #include "common/wire_checks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <tuple>
 
@@ -398,6 +399,47 @@ std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_v
   }
   if (m.policy_version() > kMaxWeightsVersion) {
     return fmt::format("policy_version = {}: must be <= 2^40", m.policy_version());
+  }
+  return "";
+}
+
+std::string CheckStoreRequest(const pb::StoreRequest& m, std::string_view sender,
+                              const RunLimits& l) {
+  if (sender != "learner") return NotFrom(sender, "learner");
+  if (m.rank() < 1 || m.rank() >= static_cast<uint32_t>(l.num_learners)) {
+    return fmt::format("rank = {}: must be in [1, {}) (learner.num_learners; rank 0 answers)",
+                       m.rank(), l.num_learners);
+  }
+  if (!pb::StoreRequest::Op_IsValid(m.op())) return fmt::format("op = {}: unknown", static_cast<int>(m.op()));
+  const int want_min = m.op() == pb::StoreRequest::NUM_KEYS ? 0 : 1;
+  const int want_max = m.op() == pb::StoreRequest::CHECK ? kMaxStoreKeys
+                       : m.op() == pb::StoreRequest::NUM_KEYS ? 0 : 1;
+  if (m.keys_size() < want_min || m.keys_size() > want_max) {
+    return fmt::format("keys: {} for op {}: must be {}{}", m.keys_size(),
+                       pb::StoreRequest::Op_Name(m.op()), want_min,
+                       want_max == want_min ? "" : fmt::format(" to {}", want_max));
+  }
+  for (const auto& k : m.keys()) {
+    if (k.empty() || k.size() > kMaxStoreKeyBytes) {
+      return fmt::format("a key of {} bytes: must be 1 to {}", k.size(), kMaxStoreKeyBytes);
+    }
+  }
+  if (m.value().size() > kMaxStoreValueBytes || m.expected().size() > kMaxStoreValueBytes) {
+    return fmt::format("value of {} bytes: must be at most {}",
+                       std::max(m.value().size(), m.expected().size()), kMaxStoreValueBytes);
+  }
+  return "";
+}
+
+std::string CheckStoreReply(const pb::StoreReply& m, std::string_view sender, const RunLimits& l) {
+  if (sender != "learner") return NotFrom(sender, "learner");
+  if (m.rank() < 1 || m.rank() >= static_cast<uint32_t>(l.num_learners)) {
+    return fmt::format("rank = {}: must be in [1, {}) (learner.num_learners)", m.rank(),
+                       l.num_learners);
+  }
+  if (m.value().size() > kMaxStoreValueBytes) {
+    return fmt::format("value of {} bytes: must be at most {}", m.value().size(),
+                       kMaxStoreValueBytes);
   }
   return "";
 }

@@ -82,4 +82,12 @@ std::string CheckActorStatus(const pb::ActorStatus& m, std::string_view sender, 
 std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_view sender,
                                    const RunLimits& l);
 
+// The learner group's store: from "learner", a rank of the group (requests: not rank 0, which
+// answers itself), keys and values within bounds.
+inline constexpr int kMaxStoreKeys = 64;
+inline constexpr size_t kMaxStoreKeyBytes = 1024;
+inline constexpr size_t kMaxStoreValueBytes = size_t{32} << 10;  // within kSmallMessages
+std::string CheckStoreRequest(const pb::StoreRequest& m, std::string_view sender, const RunLimits& l);
+std::string CheckStoreReply(const pb::StoreReply& m, std::string_view sender, const RunLimits& l);
+
 }  // namespace skysep::wire

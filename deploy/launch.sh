@@ -11,7 +11,7 @@
 # ROLE: replay | replay+resume | learner | learner+resume | learner:R | learner:R+resume |
 # actor:ID (ID: a number unique in the run). learner:R is rank R of learner.num_learners
 # data-parallel learners (learner = rank 0, which alone needs the run directory; the others
-# meet it at learner.rendezvous_host). The +resume roles continue from the run directory's
+# meet it over the run's bus). The +resume roles continue from the run directory's
 # checkpoint and replay table.
 # --state DIR (default ./skysep-node) holds ROLE.log and ROLE.pid. --bin PATH picks the skysep
 # binary (default: build/skysep next to this script's repository, else skysep on PATH).

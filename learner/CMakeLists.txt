@@ -2,7 +2,7 @@
 # transport seam (learner_runner.h).
 skysep_library(NAME learner
   SRCS learner_config.cc sac.cc batch.cc checkpoint.cc batch_source.cc learner_loop.cc
-       learner_runner.cc episode_log.cc speed.cc gloo_group.cc tensorboard.cc
+       learner_runner.cc episode_log.cc speed.cc gloo_group.cc bus_store.cc tensorboard.cc
   DEPS skysep::common skysep::nets skysep::wire skysep::render)
 # c10d's Gloo process group: Debian's LibTorch is built with it; its headers need Gloo's
 # (libgloo-dev) and USE_C10D_GLOO.

@@ -1,10 +1,12 @@
 #include "learner/gloo_group.h"
 
+#include <unistd.h>
+
 #include <thread>
 
 #include <fmt/format.h>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <torch/csrc/distributed/c10d/Store.hpp>
 
 #include "common/checkpoint_file.h"
 #include "common/error.h"
@@ -14,46 +16,61 @@ namespace skysep::learner {
 using Clock = std::chrono::steady_clock;
 
 struct GlooGroup::Impl {
-  c10::intrusive_ptr<c10d::TCPStore> store;
+  c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
 };
 
 namespace {
 
-std::string Where(const GlooOptions& o) {
-  return fmt::format("{}:{}", o.rendezvous_host, o.port);
+std::string ClaimKey(int rank) { return fmt::format("skysep/rank/{}/claims", rank); }
+std::string WhoKey(int rank) { return fmt::format("skysep/rank/{}/who", rank); }
+
+std::string String(const std::vector<uint8_t>& v) { return {v.begin(), v.end()}; }
+
+std::string ThisProcess() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return fmt::format("pid {} on {}", getpid(), host);
 }
 
 }  // namespace
 
-int DerivedRendezvousPort(int domain_id, const std::string& run_id) {
-  return 7400 + 250 * domain_id + 150 +
-         static_cast<int>(Fnv1a64(run_id.data(), run_id.size()) % 100);
-}
-
-GlooGroup::GlooGroup(const GlooOptions& options) : options_(options), impl_(new Impl) {
+GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store> store)
+    : options_(options), impl_(new Impl) {
+  impl_->store = std::move(store);
   auto logger = log::Get("learner");
   if (options.size < 1 || options.rank < 0 || options.rank >= options.size) {
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("learner rank {} is outside [0, {})", options.rank, options.size));
   }
-  if (options.port < 1 || options.port > 65535) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("rendezvous port {} is outside [1, 65535]", options.port));
-  }
   const std::string bind =
       options.bind_address.empty() ? "interface " + options.bind_interface
                                    : "address " + options.bind_address;
-  logger->info("learner rank {}/{}: meeting the others at {} (Gloo bound to {}), waiting up to {} s",
-               options.rank, options.size, Where(options), bind, options.timeout.count() / 1000);
+  logger->info("learner rank {}/{}: meeting the others over the run's bus (Gloo bound to {}), "
+               "waiting up to {} s", options.rank, options.size, bind,
+               options.timeout.count() / 1000);
+  const std::string me = ThisProcess();
+  int64_t claims = 0;
+  std::string first;
   try {
-    c10d::TCPStoreOptions so;
-    so.port = static_cast<uint16_t>(options.port);
-    so.isServer = options.rank == 0;
-    so.numWorkers = static_cast<size_t>(options.size);
-    so.waitWorkers = false;
-    so.timeout = options.timeout;
-    impl_->store = c10::make_intrusive<c10d::TCPStore>(options.rendezvous_host, so);
+    claims = impl_->store->add(ClaimKey(options.rank), 1);
+    if (claims == 1) {
+      impl_->store->set(WhoKey(options.rank), std::vector<uint8_t>(me.begin(), me.end()));
+    } else {
+      first = String(impl_->store->get(WhoKey(options.rank)));
+    }
+  } catch (const std::exception& e) {
+    throw Error(ErrorCode::kUnavailable,
+                fmt::format("learner rank {}/{} could not reach the learner group's store: {}",
+                            options.rank, options.size, e.what()));
+  }
+  if (claims != 1) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("learner rank {}/{}: another process already joined this run as rank "
+                            "{} ({}); each learner process needs its own --rank",
+                            options.rank, options.size, options.rank, first));
+  }
+  try {
     auto go = c10d::ProcessGroupGloo::Options::create(options.timeout);
     go->devices.push_back(options.bind_address.empty()
                               ? c10d::ProcessGroupGloo::createDeviceForInterface(options.bind_interface)
@@ -63,12 +80,33 @@ GlooGroup::GlooGroup(const GlooOptions& options) : options_(options), impl_(new 
                                                               options.size, go);
   } catch (const std::exception& e) {
     throw Error(ErrorCode::kUnavailable,
-                fmt::format("learner rank {}/{} could not join the learner group at {} (Gloo on "
-                            "{}): {}; every rank needs the same learner.num_learners, "
-                            "rendezvous host and port, and rank 0 must be reachable there",
-                            options.rank, options.size, Where(options), bind, e.what()));
+                fmt::format("learner rank {}/{} could not join the learner group (Gloo on {}): "
+                            "{}; every rank needs the same run, DDS domain and "
+                            "learner.num_learners, and rank 0 must be running",
+                            options.rank, options.size, bind, e.what()));
   }
-  logger->info("learner rank {}/{}: the group is complete", options.rank, options.size);
+  // Before the first collective: every rank was claimed once, by whom.
+  std::string members;
+  for (int r = 0; r < options.size; ++r) {
+    try {
+      const int64_t n = impl_->store->add(ClaimKey(r), 0);
+      if (n != 1) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to "
+                                "train with this group", options.rank, options.size, r, n));
+      }
+      members += fmt::format("{}rank {}: {}", r == 0 ? "" : ", ", r,
+                             String(impl_->store->get(WhoKey(r))));
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(ErrorCode::kUnavailable,
+                  fmt::format("learner rank {}/{}: checking rank {} in the store failed: {}",
+                              options.rank, options.size, r, e.what()));
+    }
+  }
+  logger->info("learner rank {}/{}: the group is complete ({})", options.rank, options.size,
+               members);
 }
 
 GlooGroup::~GlooGroup() = default;
@@ -99,6 +137,7 @@ std::vector<int> GlooGroup::LostRanks(std::chrono::milliseconds wait) {
   std::vector<int> missing;
   const auto key = [&](int r) { return fmt::format("skysep/survived/{}", r); };
   try {
+    impl_->store->setTimeout(wait);  // a store that does not answer within it is rank 0's end
     impl_->store->set(key(options_.rank), std::vector<uint8_t>{1});
     const auto deadline = Clock::now() + wait;
     for (int r = 0; r < options_.size; ++r) {
@@ -109,7 +148,7 @@ std::vector<int> GlooGroup::LostRanks(std::chrono::milliseconds wait) {
       if (!impl_->store->check({key(r)})) missing.push_back(r);
     }
   } catch (const std::exception&) {
-    // The store is rank 0's: when it is gone, so is rank 0.
+    // The store is rank 0's: when it does not answer, rank 0 is gone.
     if (options_.rank != 0) missing = {0};
   }
   return missing;

@@ -1,6 +1,7 @@
 // The Collective of K learner processes over PyTorch's c10d: ProcessGroupGloo, ranks meeting
-// at a TCPStore that rank 0 serves. Gloo's connections are bound to one interface or address
-// only (the DDS configuration's: loopback unless a multi-host file names another).
+// through a c10d Store (the run's bus: learner/bus_store.h). Gloo's connections are bound to
+// one interface or address only (the DDS configuration's: loopback unless a multi-host file
+// names another).
 #pragma once
 
 #include <chrono>
@@ -8,9 +9,12 @@
 #include <memory>
 #include <string>
 
+#include <c10/util/intrusive_ptr.h>
+
 #include "learner/collective.h"
 
 namespace c10d {
+class Store;
 class Work;
 }  // namespace c10d
 
@@ -19,8 +23,6 @@ namespace skysep::learner {
 struct GlooOptions {
   int rank = 0;
   int size = 1;
-  std::string rendezvous_host = "127.0.0.1";
-  int port = 0;
   // Gloo binds to this interface ("lo") or, when `bind_address` is set, to that address.
   std::string bind_interface = "lo";
   std::string bind_address;
@@ -29,9 +31,11 @@ struct GlooOptions {
 
 class GlooGroup : public Collective {
  public:
-  // Meets the other ranks: waits up to `timeout` for all of them. Throws Error(kUnavailable)
-  // naming the address when they do not come (or the port is taken).
-  explicit GlooGroup(const GlooOptions& options);
+  // Meets the other ranks through `store` (shared with them): claims this rank (a second
+  // process claiming it is refused, naming the first), waits up to `timeout` for all of them,
+  // then checks that every rank 0..size-1 was claimed exactly once before the first collective.
+  // Throws Error(kUnavailable) when they do not come, Error(kInvalidArgument) for a rank taken.
+  GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store> store);
   ~GlooGroup() override;
 
   int rank() const override { return options_.rank; }
@@ -41,7 +45,7 @@ class GlooGroup : public Collective {
   Stats stats() const override { return stats_; }
 
   // Each surviving rank sets a key in the store (rank 0's); those not set within `wait` are
-  // lost. Rank 0 itself is lost when the store is gone.
+  // lost. Rank 0 itself is lost when the store does not answer.
   std::vector<int> LostRanks(std::chrono::milliseconds wait) override;
 
  private:
@@ -54,9 +58,5 @@ class GlooGroup : public Collective {
   std::unique_ptr<Impl> impl_;
   Stats stats_;
 };
-
-// 7400 + 250 * domain + 150 + FNV(run_id) % 100: in the part of the domain's DDS port block
-// that Cyclone leaves unused (participant indices < 64), so runs on other domains never meet.
-int DerivedRendezvousPort(int domain_id, const std::string& run_id);
 
 }  // namespace skysep::learner

@@ -115,7 +115,7 @@ XML
   echo '<?xml version="1.0" encoding="UTF-8"?>'
   echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">'
   echo '  <permissions>'
-  grant learner "weights control batch_requests status/learner" "batches batches/* episodes control status/replay status/actor"
+  grant learner "weights control batch_requests status/learner learner_store learner_store/reply" "batches batches/* episodes control status/replay status/actor learner_store learner_store/reply"
   grant replay "permit batches batches/* status/replay" "steps batch_requests control"
   grant actor "steps episodes status/actor trajectories" "weights permit control"
   grant monitor "" "status/replay status/learner status/actor trajectories episodes control"

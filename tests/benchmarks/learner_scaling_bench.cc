@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <torch/torch.h>
 
 #include "common/error.h"
@@ -72,9 +73,16 @@ int main(int argc, char** argv) {
       learner::GlooOptions o;
       o.rank = rank;
       o.size = ranks;
-      o.port = port;
       o.timeout = std::chrono::seconds(600);
-      group = std::make_unique<learner::GlooGroup>(o);
+      // The ranks meet at c10d's TCPStore on loopback here: the benchmark measures Gloo, not
+      // the run's rendezvous (skysep's learners meet over the bus: learner/bus_store.h).
+      c10d::TCPStoreOptions so;
+      so.port = static_cast<uint16_t>(port);
+      so.isServer = rank == 0;
+      so.numWorkers = static_cast<size_t>(ranks);
+      so.timeout = o.timeout;
+      group = std::make_unique<learner::GlooGroup>(
+          o, c10::make_intrusive<c10d::TCPStore>("127.0.0.1", so));
     }
     if (sweep) {
       // Median time of one all-reduce per size, after warm-up calls.

@@ -371,5 +371,50 @@ TEST(WireChecksTest, StepBatchesAreTheNamedActorsOwn) {
             std::string::npos);
 }
 
+TEST(WireChecksTest, LearnerStoreMessagesAreTheGroupsOwnAndBounded) {
+  RunLimits l;
+  l.num_learners = 3;
+  pb::StoreRequest r;
+  r.set_rank(2);
+  r.set_op(pb::StoreRequest::SET);
+  r.add_keys("gloo/0");
+  r.set_value(std::string(100, 'v'));
+  EXPECT_EQ(CheckStoreRequest(r, "learner", l), "");
+  EXPECT_NE(CheckStoreRequest(r, "actor-0", l).find("only the run's learner"), std::string::npos);
+  pb::StoreRequest bad = r;
+  bad.set_rank(0);  // rank 0 answers itself
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("rank = 0: must be in [1, 3)"), std::string::npos);
+  bad.set_rank(3);
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("rank = 3"), std::string::npos);
+  bad = r;
+  bad.add_keys("second");  // SET takes one key
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("keys: 2 for op SET: must be 1"), std::string::npos);
+  bad = r;
+  bad.set_op(pb::StoreRequest::CHECK);
+  for (int k = 0; k < kMaxStoreKeys; ++k) bad.add_keys("k" + std::to_string(k));
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("must be 1 to 64"), std::string::npos);
+  bad = r;
+  bad.set_keys(0, std::string(kMaxStoreKeyBytes + 1, 'k'));
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("a key of 1025 bytes"), std::string::npos);
+  bad = r;
+  bad.set_value(std::string(kMaxStoreValueBytes + 1, 'v'));
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("at most"), std::string::npos);
+  bad = r;
+  bad.set_op(static_cast<pb::StoreRequest::Op>(99));
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("op = 99: unknown"), std::string::npos);
+  pb::StoreRequest count;
+  count.set_rank(1);
+  count.set_op(pb::StoreRequest::NUM_KEYS);
+  EXPECT_EQ(CheckStoreRequest(count, "learner", l), "");
+
+  pb::StoreReply a;
+  a.set_rank(1);
+  a.set_value("x");
+  EXPECT_EQ(CheckStoreReply(a, "learner", l), "");
+  EXPECT_NE(CheckStoreReply(a, "replay", l).find("only the run's learner"), std::string::npos);
+  a.set_rank(0);
+  EXPECT_NE(CheckStoreReply(a, "learner", l).find("rank = 0"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace skysep::wire

@@ -18,6 +18,7 @@ inline pb::Config SmallRun() {
   c.mutable_env()->set_num_aircraft(4);
   c.mutable_env()->set_episode_steps(10);
   c.mutable_learner()->set_batch_size(8);
+  c.mutable_learner()->set_num_learners(2);  // so the learner store's rank checks pass for rank 1
   c.mutable_actor()->set_num_envs(2);
   return c;
 }

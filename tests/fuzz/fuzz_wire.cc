@@ -59,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const uint8_t* p = data + 2;
   const size_t n = size - 2;
   const auto now = monitor::Clock::now();
-  switch (data[1] % 11) {
+  switch (data[1] % 13) {
     case 0: {
       pb::StepBatch m;
       if (m.ParseFromArray(p, static_cast<int>(n)) && wire::CheckStepBatch(m, sender, limits).empty()) {
@@ -100,6 +100,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           p, n, [&](const auto& m) { return wire::CheckEpisodeTrajectory(m, sender, limits); },
           [&](const auto& m) { Monitor().OnTrajectory("fuzz", m, now); Show(); });
       break;
+    case 11: ParseAndCheck<pb::StoreRequest>(p, n, [&](const auto& m) { return wire::CheckStoreRequest(m, sender, limits); }); break;
+    case 12: ParseAndCheck<pb::StoreReply>(p, n, [&](const auto& m) { return wire::CheckStoreReply(m, sender, limits); }); break;
   }
   return 0;
 }

@@ -114,6 +114,21 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 8; ++i) tr.add_xy(50);
   tr.set_conflict(std::string(4, '\0'));
   Put(w, "trajectory", Wire(2, 10, tr));
+  pb::StoreRequest sq;
+  sq.set_rank(1);
+  sq.set_incarnation(7);
+  sq.set_id(3);
+  sq.set_op(pb::StoreRequest::ADD);
+  sq.add_keys("skysep/rank/1/claims");
+  sq.set_delta(1);
+  Put(w, "store_request", Wire(0, 11, sq));
+  pb::StoreReply sr;
+  sr.set_rank(1);
+  sr.set_incarnation(7);
+  sr.set_id(3);
+  sr.set_ok(true);
+  sr.set_number(1);
+  Put(w, "store_reply", Wire(0, 12, sr));
 
   // config: overrides, "--", a config file.
   const fs::path c = out / "fuzz_config";

@@ -1,4 +1,5 @@
-// Data-parallel learners over c10d/Gloo, two ranks as two threads of this process (loopback).
+// Data-parallel learners over c10d/Gloo, two ranks as two threads of this process (loopback),
+// meeting through the bus store over shared in-memory topics.
 #include <cstdio>
 #include <future>
 #include <thread>
@@ -18,7 +19,7 @@
 #include "tests/testing/episodes.h"
 #include "tests/testing/fakes.h"
 #include "tests/common/nets/nets_test_util.h"
-#include "tests/integration/test_domains.h"
+#include "tests/testing/store_bus.h"
 
 namespace skysep::learner {
 namespace {
@@ -26,21 +27,22 @@ namespace {
 using nets::testing::NetFixture;
 using namespace std::chrono_literals;
 
-GlooOptions Options(int rank, int domain, std::chrono::milliseconds timeout = 30s) {
-  GlooOptions o;
-  o.rank = rank;
-  o.size = 2;
-  o.port = DerivedRendezvousPort(domain, "data-parallel-test");
-  o.timeout = timeout;
-  return o;
-}
+// A rank's group with the bus its store uses; the bus (a base) outlives the group.
+struct BusOwner {
+  std::shared_ptr<testing::StoreBus> bus;
+};
+struct TestGroup : BusOwner, GlooGroup {
+  TestGroup(std::shared_ptr<testing::StoreBus> b, int rank, std::chrono::milliseconds timeout)
+      : BusOwner{b}, GlooGroup(testing::RankOfTwo(rank, timeout), b->Store(rank, 2, timeout)) {}
+};
 
 // Both ranks of a group, made concurrently (each waits for the other).
-std::pair<std::unique_ptr<GlooGroup>, std::unique_ptr<GlooGroup>> Pair(
-    int domain, std::chrono::milliseconds timeout = 30s) {
+std::pair<std::unique_ptr<TestGroup>, std::unique_ptr<TestGroup>> Pair(
+    std::chrono::milliseconds timeout = 30s) {
+  auto bus = std::make_shared<testing::StoreBus>();
   auto one = std::async(std::launch::async,
-                        [&] { return std::make_unique<GlooGroup>(Options(1, domain, timeout)); });
-  auto zero = std::make_unique<GlooGroup>(Options(0, domain, timeout));
+                        [&] { return std::make_unique<TestGroup>(bus, 1, timeout); });
+  auto zero = std::make_unique<TestGroup>(bus, 0, timeout);
   return {std::move(zero), one.get()};
 }
 
@@ -86,15 +88,6 @@ TEST(DataParallelTest, BatchSharesSplitTheRemainderOverTheFirstRanks) {
   EXPECT_EQ(BatchShare(10, 3, 2), 3);
 }
 
-TEST(DataParallelTest, DerivedPortsStayInTheDomainsFreePartOfItsDdsBlock) {
-  for (int d : {0, 1, 124, 230}) {
-    const int p = DerivedRendezvousPort(d, "run");
-    EXPECT_GE(p, 7400 + 250 * d + 150);
-    EXPECT_LT(p, 7400 + 250 * d + 250);
-  }
-  EXPECT_NE(DerivedRendezvousPort(0, "a"), DerivedRendezvousPort(1, "a"));
-}
-
 // Two ranks, each updating on its half of a batch, end with parameters equal to each other
 // bit for bit, and equal (fp32, relative 1e-5) to one learner's that updated on the union.
 TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
@@ -112,7 +105,7 @@ TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
     Sac r0(c, s.spec, fp32), r1(c, s.spec, fp32);
     r0.LoadFromString(start);
     r1.LoadFromString(start);
-    auto [g0, g1] = Pair(testing::kDomainDataParallelEqual);
+    auto [g0, g1] = Pair();
     r0.set_collective(g0.get());
     r1.set_collective(g1.get());
     constexpr int kUpdates = 5;
@@ -138,7 +131,7 @@ TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
 // A rank that goes away fails the other's next collective (no hang), naming what failed; a
 // rank that stays silent fails it after the timeout.
 TEST(DataParallelTest, ALostRankFailsTheOthersCollectiveInsteadOfHangingIt) {
-  auto [g0, g1] = Pair(testing::kDomainDataParallelLost, 3s);
+  auto [g0, g1] = Pair(3s);
   auto t = torch::ones({4});
   auto other = std::async(std::launch::async, [&, g = g1.get()] {
     auto u = torch::ones({4});
@@ -206,7 +199,7 @@ class TwoLoopsTest : public ::testing::Test {
 // Rank 0 sends its networks at start; both update in step; rank 0's vote stops both at the
 // same update; only rank 0 publishes weights and writes the run directory.
 TEST_F(TwoLoopsTest, RanksStartAlikeStepAlikeAndStopTogether) {
-  auto [g0, g1] = Pair(testing::kDomainDataParallelVote);
+  auto [g0, g1] = Pair();
   auto src0 = Source(0), src1 = Source(1);
   testing::RecordingPublisher<pb::Weights> w0, w1;
   const std::string dir1 = (dir_ / "rank1").string();
@@ -245,7 +238,7 @@ TEST_F(TwoLoopsTest, RanksStartAlikeStepAlikeAndStopTogether) {
 // Ranks whose networks drift apart (here: a different critic learning rate) stop at the next
 // checksum with an error naming the first network that differs.
 TEST_F(TwoLoopsTest, RanksThatDisagreeStopNamingTheFirstDifferingNetwork) {
-  auto [g0, g1] = Pair(testing::kDomainDataParallelChecksum);
+  auto [g0, g1] = Pair();
   auto src0 = Source(0), src1 = Source(1);
   testing::RecordingPublisher<pb::Weights> w0, w1;
   const auto step_until_error = [](LearnerLoop* loop) -> std::string {
