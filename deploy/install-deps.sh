@@ -2,15 +2,18 @@
 # Installs the Debian 12 packages skysep builds and runs with (idempotent), then reports which
 # BLAS LibTorch will use. Run as root or with sudo available.
 # --python also installs what the Python package (python/, docs/python.md) and its tests need;
-# --dashboard what `skysep monitor --http` (docs/monitoring.md) and its browser test need.
+# --dashboard what `skysep monitor --http` (docs/monitoring.md) and its browser test need;
+# --test what only the test suite needs (nftables: the multi-host network-fault cases).
 set -euo pipefail
 with_python=0
 with_dashboard=0
+with_test=0
 for arg in "$@"; do
   case "$arg" in
     --python) with_python=1 ;;
     --dashboard) with_dashboard=1 ;;
-    *) echo "install-deps: unknown argument '$arg' (known: --python, --dashboard)" >&2; exit 2 ;;
+    --test) with_test=1 ;;
+    *) echo "install-deps: unknown argument '$arg' (known: --python, --dashboard, --test)" >&2; exit 2 ;;
   esac
 done
 
@@ -34,6 +37,10 @@ fi
 if [ "$with_dashboard" -eq 1 ]; then
   # The monitor's web server; Debian's Chromium for the dashboard's browser test.
   PACKAGES+=(libcpp-httplib-dev chromium)
+fi
+if [ "$with_test" -eq 1 ]; then
+  # Network namespaces and the faults put into them (tests/integration/multihost_test.sh).
+  PACKAGES+=(iproute2 nftables)
 fi
 
 missing=()

@@ -4,7 +4,7 @@
 # from any current directory.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/deploy/install-deps.sh" --python --dashboard
+"$root/deploy/install-deps.sh" --python --dashboard --test
 "$root/deploy/build.sh" -DSKYSEP_PYTHON=ON -DSKYSEP_DASHBOARD=ON
 cd "$root/build"
 ctest --output-on-failure -j "${SKYSEP_JOBS:-2}" -LE slow --timeout 300

@@ -41,6 +41,13 @@ add_test(NAME multihost_integration_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} 107)
 set_tests_properties(multihost_integration_test PROPERTIES
   LABELS "integration;multihost" TIMEOUT 300 SKIP_RETURN_CODE 77)
+# The same run under network faults (nftables in the namespaces); each prints its throughput.
+foreach(fault loss5 loss20 partition-actor partition-learner)
+  add_test(NAME multihost_${fault}_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} 107 ${fault})
+  set_tests_properties(multihost_${fault}_test PROPERTIES
+    LABELS "integration;multihost;chaos" TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+endforeach()
 
 skysep_test(NAME experiment_integration_test
   SRCS experiment_test.cc
