@@ -12,6 +12,7 @@
 #include "actor/trajectory.h"
 #include "cli/commands.h"
 #include "cli/security.h"
+#include "common/config.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
 #include "common/stop.h"
@@ -76,10 +77,10 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       const pb::Config c = Prepare(*common, {}, false);
-      if (f->run != "*" && !monitor::ValidRunId(f->run)) {
+      if (f->run != "*" && !ValidRunId(f->run)) {
         throw Error(ErrorCode::kInvalidArgument,
-                    "--run = '" + f->run + "': must be a run id (1-64 letters, digits, '-', '_') "
-                    "or '*' for every run");
+                    "--run = '" + f->run + "': must be a run id (" + kRunIdRule +
+                        ") or '*' for every run");
       }
       std::optional<monitor::DashboardOptions> http;
       if (!f->http.empty()) {

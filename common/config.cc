@@ -1,5 +1,7 @@
 #include "common/config.h"
 
+#include <algorithm>
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -294,13 +296,16 @@ void RequireFiniteNumbers(const gp::Message& config, ConfigErrors* errors) {
   RequireFiniteIn(config, "", errors);
 }
 
+bool ValidRunId(std::string_view id) {
+  if (id.empty() || id.size() > 64) return false;
+  return std::all_of(id.begin(), id.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_';
+  });
+}
+
 void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors) {
-  bool id_ok = !c.run_id().empty() && c.run_id().size() <= 64;
-  for (char ch : c.run_id()) {
-    id_ok = id_ok && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_');
-  }
-  errors->Require(id_ok, "run.run_id", "'" + c.run_id() + "'",
-                  "must be 1-64 characters of letters, digits, '-' and '_'");
+  errors->Require(ValidRunId(c.run_id()), "run.run_id", "'" + c.run_id() + "'",
+                  std::string("must be ") + kRunIdRule);
   errors->Require(!c.out_dir().empty(), "run.out_dir", "''", "must not be empty");
   errors->Require(c.episodes() >= 1, "run.episodes", c.episodes(), "must be >= 1");
   errors->Require(c.tensorboard_every_updates() >= 1 && c.tensorboard_every_updates() <= 1000000,

@@ -62,6 +62,10 @@ void SaveConfig(const pb::Config& config, const std::string& path);
 void RequireFiniteNumbers(const google::protobuf::Message& config, ConfigErrors* errors);
 
 // Rules of the sections common/ owns.
+// A run id (run.run_id; a DDS partition, a directory name, an argument of `monitor --run`):
+// 1-64 characters of letters, digits, '-' and '_'.
+inline constexpr const char* kRunIdRule = "1-64 characters of letters, digits, '-' and '_'";
+bool ValidRunId(std::string_view id);
 void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors);
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors);
 void ValidateTransportConfig(const pb::TransportConfig& c, ConfigErrors* errors);

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <httplib.h>
 
+#include "common/config.h"
 #include "common/error.h"
 #include "common/json.h"
 #include "common/log.h"
@@ -68,7 +69,7 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
   });
   s.Get("/api/run", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.get_param_value("id");
-    if (!ValidRunId(id)) return JsonError(res, 400, "id: must be a run id (1-64 letters, digits, '-', '_')");
+    if (!ValidRunId(id)) return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
     int64_t since = 0;
     if (req.has_param("since")) {
       const std::string v = req.get_param_value("since");
@@ -85,7 +86,7 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
   });
   s.Get("/api/airspace", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.get_param_value("id");
-    if (!ValidRunId(id)) return JsonError(res, 400, "id: must be a run id (1-64 letters, digits, '-', '_')");
+    if (!ValidRunId(id)) return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
     std::lock_guard<std::mutex> lock(*mu_);
     const std::string body = state_->AirspaceJson(id);
     if (body.empty()) return JsonError(res, 404, "no airspace published for run '" + id + "' yet");

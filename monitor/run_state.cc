@@ -91,14 +91,6 @@ std::string TrajectoryJson(const pb::EpisodeTrajectory& t) {
       floats(t.airspace_xy()), floats(t.target_xy()), floats(t.xy()), conflict);
 }
 
-bool ValidRunId(const std::string& id) {
-  if (id.empty() || id.size() > 64) return false;
-  for (char c : id) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) return false;
-  }
-  return true;
-}
-
 RunLine SummaryOf(const RunState& r) {
   RunLine l;
   const Means m = LastMeans(r.episodes, 100);

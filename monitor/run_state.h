@@ -69,9 +69,6 @@ struct RunState {
 // `skysep render --out x.json` writes.
 std::string TrajectoryJson(const pb::EpisodeTrajectory& t);
 
-// A run id as run.run_id allows: 1-64 letters, digits, '-' and '_'.
-bool ValidRunId(const std::string& id);
-
 // What the terminal line and the CSV row show of a run.
 struct RunLine {
   double reward = 0, intrusions = 0, drift_deg = 0;  // the last 100 episodes' means
