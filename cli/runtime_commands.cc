@@ -38,6 +38,12 @@
 #include "replay/table_file.h"
 
 namespace skysep::cli {
+
+void NameProcess(const std::string& role) {
+  const std::string name = ("skysep-" + role).substr(0, 15);
+  prctl(PR_SET_NAME, name.c_str(), 0, 0, 0);
+}
+
 namespace {
 
 using namespace std::chrono_literals;
@@ -129,13 +135,6 @@ class RetryingPublisher : public Publisher<M> {
  private:
   dds::DdsPublisher<M>* inner_;
 };
-
-// The process's name as ps, top, ss -p and pgrep show it: "skysep-<role>" (15 characters at
-// most), not "exe" from the supervisor's /proc/self/exe.
-void NameProcess(const std::string& role) {
-  const std::string name = ("skysep-" + role).substr(0, 15);
-  prctl(PR_SET_NAME, name.c_str(), 0, 0, 0);
-}
 
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   NameProcess("replay");

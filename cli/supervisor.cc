@@ -65,6 +65,7 @@ std::string DescribeExit(int status) {
 
 int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,
                  bool accept_older_table) {
+  NameProcess("train");
   auto logger = log::Get("train");
   const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
   std::filesystem::create_directories(run_dir);

@@ -64,3 +64,8 @@ skysep_test(NAME hostile_integration_test
   TIMEOUT 240)
 target_compile_definitions(hostile_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")
 add_dependencies(hostile_integration_test skysep)
+
+# Two hours all-in-one (4 actors, 2 learner ranks): no process grows after its first 10 minutes.
+add_test(NAME soak_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} 135 7200)
+set_tests_properties(soak_test PROPERTIES LABELS "slow;soak" TIMEOUT 7800 RUN_SERIAL TRUE)

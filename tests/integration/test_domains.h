@@ -37,6 +37,7 @@ enum TestDomain : int {
   kDomainDdsGuardPlain = 132,
   kDomainDdsGuardSecure = 133,
   kDomainRuntimeBlocked = 134,
+  kDomainSoak = 135,  // tests/integration/CMakeLists.txt passes it to soak.sh
 };
 
 }  // namespace skysep::testing
