@@ -24,8 +24,10 @@ if [ -f "$runs/$run/checkpoint.skyckpt" ]; then
   fi
 else
   mkdir -p "$runs/$run"
-  for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$here/runs/$run/$f" "$runs/$run/$f"; done
-  [ -f "$here/runs/$run/events.csv" ] && cp "$here/runs/$run/events.csv" "$runs/$run/events.csv"
+  snap="$here/running/$run"
+  [ -d "$snap" ] || snap="$here/runs/$run"
+  for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$snap/$f" "$runs/$run/$f"; done
+  [ -f "$snap/events.csv" ] && cp "$snap/events.csv" "$runs/$run/events.csv"
   echo "resume: copied the committed snapshot of $run into $runs/$run (the replay table refills)"
 fi
 bin="${SKYSEP_BIN:-$root/build/skysep}"
