@@ -128,7 +128,7 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   p.server = std::make_unique<replay::ReplayServer>(
       server_config, p.service.get(),
       replay::ReplayTopics{p.steps_in.get(), p.requests_in.get(), p.batches_out.get(),
-                           p.replay_status_out.get(), p.permit_out.get()},
+                           p.replay_status_out.get(), p.permit_out.get(), {}},
       run_dir + "/" + replay::kTableFile);
   p.requests.OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
   p.source = std::make_unique<learner::RequestingBatchSource>(

@@ -38,7 +38,7 @@ struct Fixture {
         service(c.replay(), wire::RunLimitsFor(c).record, 1),
         table(std::filesystem::temp_directory_path() /
               ("skysep_server_" + std::to_string(::getpid()) + ".skyrt")),
-        server(c, &service, {&steps, &requests, &batches, &status, &permit}, table.string()) {}
+        server(c, &service, {&steps, &requests, &batches, &status, &permit, {}}, table.string()) {}
   ~Fixture() { std::filesystem::remove(table); }
   pb::Config config;
   QueueSubscriber<pb::StepBatch> steps;
