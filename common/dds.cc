@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
-#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -129,19 +129,17 @@ bool ProbeAccessControl(int32_t participant) {
   dds_qos_t* qos = MakeQos(TopicKind::kStatus);
   const int32_t topic = dds_create_topic(participant, &skysep_wire_Envelope_desc,
                                          kSecurityProbeTopic, qos, nullptr);
-  if (topic < 0 && !RefusedBySecurity(topic)) {
-    dds_delete_qos(qos);
-    Fail(std::string("create the security probe's topic '") + kSecurityProbeTopic + "'", topic);
-  }
-  bool refused = RefusedBySecurity(topic);
+  int32_t writer = topic;
   if (topic > 0) {
-    const int32_t writer = dds_create_writer(participant, topic, qos, nullptr);
-    refused = RefusedBySecurity(writer);
+    writer = dds_create_writer(participant, topic, qos, nullptr);
     if (writer > 0) dds_delete(writer);
     dds_delete(topic);
   }
   dds_delete_qos(qos);
-  return refused;
+  if (topic < 0 && !RefusedBySecurity(topic)) {
+    Fail(std::string("create the security probe's topic '") + kSecurityProbeTopic + "'", topic);
+  }
+  return RefusedBySecurity(writer);
 }
 
 dds_qos_t* PartitionQos(const std::string& run_id) {

@@ -8,7 +8,6 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/Store.hpp>
 
-#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -88,22 +87,22 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
   // Before the first collective: every rank was claimed once, by whom.
   std::string members;
   for (int r = 0; r < options.size; ++r) {
+    int64_t n = 0;
+    std::string who;
     try {
-      const int64_t n = impl_->store->add(ClaimKey(r), 0);
-      if (n != 1) {
-        throw Error(ErrorCode::kInvalidArgument,
-                    fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to "
-                                "train with this group", options.rank, options.size, r, n));
-      }
-      members += fmt::format("{}rank {}: {}", r == 0 ? "" : ", ", r,
-                             String(impl_->store->get(WhoKey(r))));
-    } catch (const Error&) {
-      throw;
+      n = impl_->store->add(ClaimKey(r), 0);
+      if (n == 1) who = String(impl_->store->get(WhoKey(r)));
     } catch (const std::exception& e) {
       throw Error(ErrorCode::kUnavailable,
                   fmt::format("learner rank {}/{}: checking rank {} in the store failed: {}",
                               options.rank, options.size, r, e.what()));
     }
+    if (n != 1) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to "
+                              "train with this group", options.rank, options.size, r, n));
+    }
+    members += fmt::format("{}rank {}: {}", r == 0 ? "" : ", ", r, who);
   }
   logger->info("learner rank {}/{}: the group is complete ({})", options.rank, options.size,
                members);

@@ -1,8 +1,6 @@
 // What the DDS adapter refuses at start-up: a domain whose ports other processes hold (named as
 // such, not as a bare "Error"), and a secured participant on which access control is not in
 // force (the probe must tell a secured participant from a plain one).
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -15,25 +13,12 @@
 #include "common/dds.h"
 #include "common/error.h"
 #include "tests/integration/test_domains.h"
+#include "tests/testing/util.h"
 
 namespace skysep::dds {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Binds UDP `port` on every address, as a local user blocking a domain would; -1 if taken.
-int BindUdp(int port) {
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_ANY);
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    close(fd);
-    return -1;
-  }
-  return fd;
-}
 
 TEST(DdsGuardTest, TheBuiltInConfigurationHasTheIndexLimitTheDiagnosisAssumes) {
   EXPECT_NE(LoopbackConfigXml().find("<MaxAutoParticipantIndex>" +
@@ -44,11 +29,8 @@ TEST(DdsGuardTest, TheBuiltInConfigurationHasTheIndexLimitTheDiagnosisAssumes) {
 TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
   const int domain = testing::kDomainDdsBlocked;
   const int first = kPortBase + kDomainGain * domain + 10;
-  std::vector<int> fds;
-  for (int port = first; port < first + 2 * (kLoopbackMaxParticipantIndex + 1); ++port) {
-    // A port already taken (the domain's ports lie in Linux's ephemeral range) is as blocked.
-    if (const int fd = BindUdp(port); fd >= 0) fds.push_back(fd);
-  }
+  const std::vector<int> fds =
+      testing::BindUdpPorts(first, 2 * (kLoopbackMaxParticipantIndex + 1));
   try {
     Participant p(domain, "");
     ADD_FAILURE() << "a participant was made on a domain whose ports are all taken";

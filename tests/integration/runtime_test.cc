@@ -1,8 +1,6 @@
 // The distributed runtime as a user starts it: `skysep train --transport dds` runs the replay
 // service, the learner and two actor processes over DDS on loopback, on a test domain.
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -328,20 +326,7 @@ TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
 TEST(RuntimeTest, ABlockedDomainIsReportedAsSuch) {
   const int domain = skysep::testing::kDomainRuntimeBlocked;
   const int first = 7400 + 250 * domain + 10;
-  std::vector<int> fds;
-  for (int port = first; port < first + 130; ++port) {
-    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_ANY);
-    a.sin_port = htons(static_cast<uint16_t>(port));
-    // A port already taken (the domain's ports lie in Linux's ephemeral range) is as blocked.
-    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
-      fds.push_back(fd);
-    } else {
-      close(fd);
-    }
-  }
+  const std::vector<int> fds = skysep::testing::BindUdpPorts(first, 130);
   const auto dir = std::filesystem::temp_directory_path() / ("skysep_blocked_" + std::to_string(::getpid()));
   const auto r = RunCommand(std::string(SKYSEP_BINARY) + " train --transport dds --episodes 2" +
                                 " --set transport.domain_id=" + std::to_string(domain) +

@@ -1,8 +1,11 @@
 // Helpers shared by the tests that run the skysep binary or read what it wrote. Header-only.
 #pragma once
 
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <chrono>
@@ -12,8 +15,29 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace skysep::testing {
+
+// Binds UDP ports [first, first + count) on every address, as a local user blocking a DDS
+// domain would, and returns the sockets (close them to free the ports). A port already taken
+// (a domain's ports lie in Linux's ephemeral range) is as blocked and is skipped.
+inline std::vector<int> BindUdpPorts(int first, int count) {
+  std::vector<int> fds;
+  for (int port = first; port < first + count; ++port) {
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_ANY);
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+      fds.push_back(fd);
+    } else {
+      close(fd);
+    }
+  }
+  return fds;
+}
 
 struct CommandResult {
   int exit_code = -1;  // -1 when the command did not exit normally (killed by a signal)
