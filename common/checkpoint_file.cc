@@ -1,13 +1,18 @@
 #include "common/checkpoint_file.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -48,6 +53,15 @@ std::string PackSections(const std::string& magic, uint32_t version, const Secti
 
 Sections UnpackSections(const std::string& bytes, const std::string& magic, uint32_t version,
                         const std::string& source) {
+  Sections sections;
+  for (const auto& [name, data] : ViewSections(bytes, magic, version, source)) {
+    sections.emplace(name, std::string(data));
+  }
+  return sections;
+}
+
+SectionViews ViewSections(std::string_view bytes, const std::string& magic, uint32_t version,
+                          const std::string& source) {
   const auto corrupt = [&](const std::string& why) {
     throw Error(ErrorCode::kCorrupt, "'" + source + "': " + why);
   };
@@ -70,12 +84,12 @@ Sections UnpackSections(const std::string& bytes, const std::string& magic, uint
   get(&v, 4);
   if (v != version) corrupt(fmt::format("format version {}: this build reads {}", v, version));
   get(&count, 4);
-  Sections sections;
+  SectionViews sections;
   for (uint32_t i = 0; i < count; ++i) {
     uint32_t name_len;
     get(&name_len, 4);
     if (pos + name_len > end) corrupt("truncated section name");
-    std::string name = bytes.substr(pos, name_len);
+    std::string name(bytes.substr(pos, name_len));
     pos += name_len;
     uint64_t data_len;
     get(&data_len, 8);
@@ -96,9 +110,10 @@ namespace {
   throw Error(ErrorCode::kIo, "cannot " + what + " '" + path + "': " + reason);
 }
 
-}  // namespace
-
-void WriteFileAtomic(const std::string& path, const std::string& bytes) {
+// Writes `path`.tmp through `fill` (given a sink for bytes), fsyncs it and renames it to `path`.
+// On failure the temporary is removed and `path` is unchanged.
+void WriteAtomic(const std::string& path,
+                 const std::function<void(const std::function<void(std::string_view)>&)>& fill) {
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) WriteFailed("create", tmp, errno);
@@ -107,11 +122,20 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
     ::unlink(tmp.c_str());
     WriteFailed(what, tmp, err);
   };
-  for (size_t done = 0; done < bytes.size();) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) fail("write", errno);
-    done += static_cast<size_t>(n);
+  const auto sink = [&](std::string_view bytes) {
+    for (size_t done = 0; done < bytes.size();) {
+      const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) WriteFailed("write", tmp, errno);  // the catch below closes and removes tmp
+      done += static_cast<size_t>(n);
+    }
+  };
+  try {
+    fill(sink);
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
   }
   // On disk before the rename: a crash leaves the old file or the new one, never a torn one.
   if (::fsync(fd) != 0) fail("write", errno);
@@ -127,6 +151,51 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   }
 }
 
+}  // namespace
+
+void WriteFileAtomic(const std::string& path, const std::string& bytes) {
+  WriteAtomic(path, [&](const auto& sink) { sink(bytes); });
+}
+
+void WriteSectionsAtomic(const std::string& path, const std::string& magic, uint32_t version,
+                         std::vector<SectionPieces> sections) {
+  std::sort(sections.begin(), sections.end(),
+            [](const SectionPieces& a, const SectionPieces& b) { return a.name < b.name; });
+  for (size_t i = 1; i < sections.size(); ++i) {
+    if (sections[i].name == sections[i - 1].name) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "'" + path + "': section '" + sections[i].name + "' given twice");
+    }
+  }
+  WriteAtomic(path, [&](const auto& sink) {
+    uint64_t hash = 0xcbf29ce484222325ULL;
+    std::string head;  // small fields, sent before each section's data
+    const auto flush_head = [&] {
+      hash = Fnv1a64(head.data(), head.size(), hash);
+      sink(head);
+      head.clear();
+    };
+    head = magic;
+    Put<uint32_t>(&head, version);
+    Put<uint32_t>(&head, static_cast<uint32_t>(sections.size()));
+    for (const SectionPieces& s : sections) {
+      uint64_t size = 0;
+      for (const std::string_view p : s.pieces) size += p.size();
+      Put<uint32_t>(&head, static_cast<uint32_t>(s.name.size()));
+      head += s.name;
+      Put<uint64_t>(&head, size);
+      flush_head();
+      for (const std::string_view p : s.pieces) {
+        hash = Fnv1a64(p.data(), p.size(), hash);
+        sink(p);
+      }
+    }
+    flush_head();
+    Put<uint64_t>(&head, hash);
+    sink(head);
+  });
+}
+
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kNotFound, "'" + path + "': cannot open");
@@ -134,6 +203,37 @@ std::string ReadFile(const std::string& path) {
   ss << in.rdbuf();
   if (in.bad()) throw Error(ErrorCode::kIo, "'" + path + "': read failed");
   return ss.str();
+}
+
+MappedFile::MappedFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    if (err == ENOENT) throw Error(ErrorCode::kNotFound, "'" + path + "': cannot open");
+    throw Error(ErrorCode::kIo, "'" + path + "': cannot open: " + std::strerror(err));
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw Error(ErrorCode::kIo, "'" + path + "': cannot stat: " + std::strerror(err));
+  }
+  size_ = static_cast<size_t>(st.st_size);
+  if (size_ > 0) {
+    data_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    if (data_ == MAP_FAILED) {
+      const int err = errno;
+      data_ = nullptr;
+      ::close(fd);
+      throw Error(ErrorCode::kIo, "'" + path + "': cannot map: " + std::strerror(err));
+    }
+    ::madvise(data_, size_, MADV_SEQUENTIAL);
+  }
+  ::close(fd);  // the mapping holds the file
+}
+
+MappedFile::~MappedFile() {
+  if (data_ != nullptr) ::munmap(data_, size_);
 }
 
 }  // namespace skysep

@@ -8,10 +8,21 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
+#include <vector>
 
 namespace skysep {
 
 using Sections = std::map<std::string, std::string>;
+// Sections as views into bytes someone else owns (a mapped file, the caller's buffers).
+using SectionViews = std::map<std::string, std::string_view>;
+
+// A section whose data is the concatenation of pieces the caller owns, so a large one (a
+// replay table's records) is written without being copied into one string first.
+struct SectionPieces {
+  std::string name;
+  std::vector<std::string_view> pieces;
+};
 
 // FNV-1a, 64 bit.
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed = 0xcbf29ce484222325ULL);
@@ -20,11 +31,34 @@ std::string PackSections(const std::string& magic, uint32_t version, const Secti
 // Throws Error(kCorrupt) naming `source` when the magic, version, layout or checksum is wrong.
 Sections UnpackSections(const std::string& bytes, const std::string& magic, uint32_t version,
                         const std::string& source);
+// As UnpackSections, without copying: the views point into `bytes`.
+SectionViews ViewSections(std::string_view bytes, const std::string& magic, uint32_t version,
+                          const std::string& source);
 
 // Writes atomically: `path`.tmp, fsync, rename. On failure the temporary is removed, `path` is
 // unchanged, and Error(kIo) names the file and the reason (a full disk as such).
 void WriteFileAtomic(const std::string& path, const std::string& bytes);
+// Writes the bytes PackSections would (sections in name order), as WriteFileAtomic does, streaming
+// each section's pieces to the file: memory use does not grow with the sections' size. Throws
+// Error(kInvalidArgument) for a name given twice.
+void WriteSectionsAtomic(const std::string& path, const std::string& magic, uint32_t version,
+                         std::vector<SectionPieces> sections);
 // Throws Error(kNotFound / kIo).
 std::string ReadFile(const std::string& path);
+
+// A file mapped read-only, for reading a large one without a copy in memory. Throws
+// Error(kNotFound / kIo) naming it.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  std::string_view bytes() const { return {static_cast<const char*>(data_), size_}; }
+
+ private:
+  void* data_ = nullptr;
+  size_t size_ = 0;
+};
 
 }  // namespace skysep

@@ -27,8 +27,7 @@ RequestingBatchSource::RequestingBatchSource(const pb::Config& config,
       batches_(batches),
       options_(options),
       batch_size_(options.batch_size > 0 ? options.batch_size : config.learner().batch_size()),
-      first_id_(static_cast<uint64_t>(options.rank) << kRankIdShift),
-      next_id_(first_id_) {}
+      next_id_(static_cast<uint64_t>(options.rank) << kRankIdShift) {}
 
 std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::milliseconds timeout) {
   auto logger = log::Get("learner");
@@ -42,10 +41,14 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
   if (options_.resend_after.count() > 0 && !outstanding_.empty() &&
       Clock::now() - last_answer_ > options_.resend_after) {
     logger->warn("no batch for {} ms; requesting again", options_.resend_after.count());
+    // A late answer to the last unanswered requests is still taken; older ones are dropped.
+    resent_ = std::move(outstanding_);
     outstanding_.clear();
     last_answer_ = Clock::now();
   }
-  while (static_cast<int>(outstanding_.size()) < options_.prefetch) {
+  // Batches taken but not yet used count as prefetched: requesting past them would queue one
+  // more batch each time two answers come in one take, without bound.
+  while (static_cast<int>(outstanding_.size() + ready_.size()) < options_.prefetch) {
     pb::BatchRequest r;
     r.set_request_id(++next_id_);
     r.set_batch_mode(config_.batch_mode());
@@ -57,12 +60,15 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
   }
   const auto deadline = Clock::now() + timeout;
   do {
-    const auto left = std::max(0ms, std::chrono::duration_cast<std::chrono::milliseconds>(
-                                        deadline - Clock::now()));
+    // With a batch in hand, only what has already come is taken.
+    const auto left = ready_.empty()
+                          ? std::max(0ms, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                              deadline - Clock::now()))
+                          : 0ms;
     for (auto& b : batches_->Take(left)) {
       const pb::SampledBatch& m = b.message;
-      const bool asked = m.request_id() > first_id_ && m.request_id() <= next_id_ &&
-                         answered_.insert(m.request_id()).second;
+      const bool asked =
+          outstanding_.erase(m.request_id()) == 1 || resent_.erase(m.request_id()) == 1;
       if (!asked || m.batch_mode() != config_.batch_mode() || m.states_size() != batch_size_) {
         if (unsolicited_++ == 0) {
           logger->warn("dropped a batch from '{}' that answers no request of this learner "
@@ -71,7 +77,6 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
         }
         continue;
       }
-      outstanding_.erase(m.request_id());
       ready_.push_back(std::move(b.message));
       last_answer_ = Clock::now();
     }

@@ -42,9 +42,10 @@ class RequestingBatchSource : public BatchSource {
  public:
   RequestingBatchSource(const pb::Config& config, Publisher<pb::BatchRequest>* requests,
                         Subscriber<pb::SampledBatch>* batches, RequestOptions options = {});
-  // Sends no request before the replay service is matched. Takes only answers to this
-  // learner's outstanding requests, of the mode and size asked for (one answer per request);
-  // a batch nobody asked for is dropped and counted.
+  // Sends no request before the replay service is matched. Keeps `prefetch` batches requested
+  // or in hand, never more (memory stays flat; a batch is used at most `prefetch` updates after
+  // it was sampled). Takes only answers to this learner's outstanding requests, of the mode and
+  // size asked for (one answer per request); a batch nobody asked for is dropped and counted.
   std::optional<pb::SampledBatch> Next(std::chrono::milliseconds timeout) override;
 
  private:
@@ -53,11 +54,11 @@ class RequestingBatchSource : public BatchSource {
   Publisher<pb::BatchRequest>* requests_;
   Subscriber<pb::SampledBatch>* batches_;
   RequestOptions options_;
-  std::set<uint64_t> outstanding_;
-  std::set<uint64_t> answered_;
+  std::set<uint64_t> outstanding_;  // requested, not answered
+  std::set<uint64_t> resent_;       // unanswered when last requested again (at most prefetch)
   int64_t unsolicited_ = 0;
   int batch_size_;
-  uint64_t first_id_, next_id_;
+  uint64_t next_id_;
   std::chrono::steady_clock::time_point last_answer_ = std::chrono::steady_clock::now();
   const std::chrono::steady_clock::time_point created_ = std::chrono::steady_clock::now();
   bool warned_unmatched_ = false;

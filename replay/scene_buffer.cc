@@ -181,7 +181,7 @@ void Put(std::string* out, T v) {
 // Reads fixed-size fields from one section; throws Error(kCorrupt) past its end.
 class Reader {
  public:
-  Reader(const std::string& data, const char* name) : data_(data), name_(name) {}
+  Reader(std::string_view data, const char* name) : data_(data), name_(name) {}
   template <class T>
   T Get() {
     T v;
@@ -195,7 +195,7 @@ class Reader {
   bool at_end() const { return pos_ == data_.size(); }
 
  private:
-  const std::string& data_;
+  std::string_view data_;
   const char* name_;
   size_t pos_ = 0;
 };
@@ -204,7 +204,7 @@ class Reader {
 // version, step, has-action.
 constexpr size_t kSavedMetaBytes = 5 * sizeof(int64_t) + sizeof(int32_t) + sizeof(uint8_t);
 
-const std::string& Section(const Sections& sections, const char* name) {
+std::string_view Section(const SectionViews& sections, const char* name) {
   const auto it = sections.find(name);
   if (it == sections.end()) {
     throw Error(ErrorCode::kCorrupt, fmt::format("replay table: section '{}' is missing", name));
@@ -215,6 +215,19 @@ const std::string& Section(const Sections& sections, const char* name) {
 }  // namespace
 
 void SceneBuffer::Save(Sections* out) const {
+  SectionPieces records;
+  Save(out, &records);
+  std::string& all = (*out)[records.name];
+  for (const std::string_view p : records.pieces) all += p;
+}
+
+void SceneBuffer::Restore(const Sections& sections) {
+  SectionViews views;
+  for (const auto& [name, data] : sections) views.emplace(name, data);
+  Restore(views);
+}
+
+void SceneBuffer::Save(Sections* out, SectionPieces* records) const {
   std::string shape;
   Put<int64_t>(&shape, n_);
   Put<int64_t>(&shape, capacity_);
@@ -232,13 +245,13 @@ void SceneBuffer::Save(Sections* out) const {
     Put<int32_t>(&meta, m.step);
     Put<uint8_t>(&meta, m.has_action ? 1 : 0);
   }
-  std::string floats;
-  floats.reserve(meta_.size() * static_cast<size_t>(floats_per_record_) * sizeof(float));
+  records->name = "table.records";
+  records->pieces.clear();
   for (size_t c = 0; c < chunks_.size(); ++c) {
-    const int64_t records =
+    const int64_t n =
         std::min<int64_t>(kChunk, static_cast<int64_t>(meta_.size()) - static_cast<int64_t>(c) * kChunk);
-    floats.append(reinterpret_cast<const char*>(chunks_[c].get()),
-                  static_cast<size_t>(records * floats_per_record_) * sizeof(float));
+    records->pieces.emplace_back(reinterpret_cast<const char*>(chunks_[c].get()),
+                                 static_cast<size_t>(n * floats_per_record_) * sizeof(float));
   }
   // Aircraft per record (a section of its own: tables saved before mixed traffic lack it,
   // and every record of theirs has num_aircraft aircraft).
@@ -254,12 +267,11 @@ void SceneBuffer::Save(Sections* out) const {
   }
   (*out)["table.shape"] = std::move(shape);
   (*out)["table.meta"] = std::move(meta);
-  (*out)["table.records"] = std::move(floats);
   (*out)["table.tails"] = std::move(tails);
   (*out)["table.counts"] = std::move(counts);
 }
 
-void SceneBuffer::Restore(const Sections& sections) {
+void SceneBuffer::Restore(const SectionViews& sections) {
   Reader shape(Section(sections, "table.shape"), "table.shape");
   const auto n = shape.Get<int64_t>();
   const auto capacity = shape.Get<int64_t>();
@@ -279,8 +291,8 @@ void SceneBuffer::Restore(const Sections& sections) {
   if (inserted < 0 || slots != expected_slots || linked < 0 || linked > held) {
     throw Error(ErrorCode::kCorrupt, "replay table: inconsistent shape");
   }
-  const std::string& meta_bytes = Section(sections, "table.meta");
-  const std::string& floats = Section(sections, "table.records");
+  const std::string_view meta_bytes = Section(sections, "table.meta");
+  const std::string_view floats = Section(sections, "table.records");
   const size_t record_bytes = static_cast<size_t>(floats_per_record_) * sizeof(float);
   if (meta_bytes.size() != static_cast<size_t>(slots) * kSavedMetaBytes ||
       floats.size() != static_cast<size_t>(slots) * record_bytes) {

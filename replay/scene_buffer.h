@@ -68,6 +68,10 @@ class SceneBuffer {
   // and Error(kCorrupt) when the sections are inconsistent; the buffer is unchanged then.
   void Save(Sections* sections) const;
   void Restore(const Sections& sections);
+  // As Save, with the records (nearly all of a table's bytes) as views of this buffer's memory,
+  // valid until it next changes: `small` gets the other sections.
+  void Save(Sections* small, SectionPieces* records) const;
+  void Restore(const SectionViews& sections);
 
  private:
   struct Meta {

@@ -57,5 +57,68 @@ TEST(WriteFileAtomicTest, AFailedWriteKeepsTheOldFileAndRemovesTheTemporary) {
   fs::remove_all(d);
 }
 
+TEST(WriteSectionsAtomicTest, WritesWhatPackSectionsWouldAndViewsReadItBack) {
+  const fs::path p = fs::path(::testing::TempDir()) / "sections.bin";
+  const std::string big(100000, 'b'), tail = "tail";
+  // Given out of name order and in pieces; an empty section and an empty piece are kept.
+  WriteSectionsAtomic(p.string(), "SKYSEPTS", 3,
+                      {{"zeta", {std::string_view(big).substr(0, 40000), "",
+                                 std::string_view(big).substr(40000), tail}},
+                       {"alpha", {"one"}},
+                       {"empty", {}}});
+  const Sections want = {{"alpha", "one"}, {"empty", ""}, {"zeta", big + tail}};
+  EXPECT_EQ(testing::ReadFile(p), PackSections("SKYSEPTS", 3, want));
+  const MappedFile mapped(p.string());
+  const SectionViews views = ViewSections(mapped.bytes(), "SKYSEPTS", 3, p.string());
+  ASSERT_EQ(views.size(), 3u);
+  EXPECT_EQ(views.at("zeta"), big + tail);
+  EXPECT_EQ(views.at("empty"), "");
+  EXPECT_EQ(UnpackSections(testing::ReadFile(p), "SKYSEPTS", 3, p.string()), want);
+  EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+  try {
+    WriteSectionsAtomic(p.string(), "SKYSEPTS", 3, {{"a", {"1"}}, {"a", {"2"}}});
+    FAIL() << "a section named twice was written";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("'a' given twice"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ViewSections(MappedFile(p.string()).bytes(), "SKYSEPTS", 3, "x").size(), 3u)
+      << "a refused write leaves the file as it was";
+  fs::remove(p);
+}
+
+TEST(WriteSectionsAtomicTest, AFailedWriteKeepsTheOldFileAndRemovesTheTemporary) {
+  const fs::path p = fs::path(::testing::TempDir()) / "sections_fail.bin";
+  WriteFileAtomic(p.string(), "old");
+  rlimit old_limit{};
+  getrlimit(RLIMIT_FSIZE, &old_limit);
+  signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old_limit;
+  small.rlim_cur = 1000;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const std::string big(5000, 'x');
+  EXPECT_THROW(WriteSectionsAtomic(p.string(), "SKYSEPTS", 1, {{"big", {big}}}), Error);
+  setrlimit(RLIMIT_FSIZE, &old_limit);
+  signal(SIGXFSZ, SIG_DFL);
+  EXPECT_EQ(testing::ReadFile(p), "old");
+  EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+  fs::remove(p);
+}
+
+TEST(MappedFileTest, AMissingFileIsNotFoundAndAnEmptyOneIsEmpty) {
+  const fs::path p = fs::path(::testing::TempDir()) / "mapped_empty.bin";
+  try {
+    MappedFile missing(p.string() + ".none");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("mapped_empty.bin.none"), std::string::npos);
+  }
+  WriteFileAtomic(p.string(), "");
+  EXPECT_TRUE(MappedFile(p.string()).bytes().empty());
+  EXPECT_THROW(ViewSections(MappedFile(p.string()).bytes(), "SKYSEPTS", 1, p.string()), Error);
+  fs::remove(p);
+}
+
 }  // namespace
 }  // namespace skysep

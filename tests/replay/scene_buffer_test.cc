@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <vector>
 
@@ -310,6 +311,51 @@ TEST(SceneBufferTest, TableFileRoundTripsAndRefusesADamagedFile) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+double ResidentMb() {
+  long total = 0, resident = 0;
+  FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return -1;
+  const int n = std::fscanf(f, "%ld %ld", &total, &resident);
+  std::fclose(f);
+  return n == 2 ? static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6
+                : -1;
+}
+
+// Saving and restoring a table must not copy it in memory: with page decay off (common/
+// allocator.cc) a copy stays in the footprint, and a replay service that snapshotted a table
+// through two copies (its sections, then the packed file) grew by twice the table at its
+// first snapshot.
+TEST(SceneBufferTest, SavingAndRestoringATableCopyItNoTimeInMemory) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("skysep_table_mem_" + std::to_string(::getpid()) + ".skyrt"))
+                               .string();
+  constexpr int kN = 20;
+  constexpr int64_t kCapacity = 4'000'000;  // transitions: 200,000 records of 20 aircraft
+  SceneBuffer a(kCapacity, kN);
+  for (uint64_t e = 0; a.allocated_bytes() < 96'000'000; ++e) {
+    ASSERT_LT(a.inserted_records(), kCapacity / kN) << "the table fills before 96 MB";
+    InsertSized(&a, 0, e, kN, 150, 1.f);
+  }
+  const double table_mb = static_cast<double>(a.allocated_bytes()) / 1e6;
+  const double before = ResidentMb();
+  ASSERT_GT(before, 0);
+  WriteTableFile(path, a, {{"owner.count", "1"}});
+  const double after_save = ResidentMb();
+  EXPECT_LT(after_save - before, 0.2 * table_mb)
+      << "saving a " << table_mb << " MB table grew the footprint from " << before << " to "
+      << after_save << " MB";
+  {
+    SceneBuffer b(kCapacity, kN);
+    ReadTableFile(path, &b);
+    EXPECT_EQ(b.transitions(), a.transitions());
+    const double after_restore = ResidentMb();
+    EXPECT_LT(after_restore - after_save, 1.2 * table_mb)
+        << "restoring a " << table_mb << " MB table (held once by the new buffer) grew the "
+        << "footprint from " << after_save << " to " << after_restore << " MB";
   }
   std::filesystem::remove(path);
 }
