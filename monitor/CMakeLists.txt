@@ -23,6 +23,8 @@ if(HTTPLIB_FOUND)
   skysep_library(NAME dashboard
     SRCS dashboard.cc
     DEPS skysep::monitor PkgConfig::HTTPLIB)
+elseif(SKYSEP_DASHBOARD STREQUAL "OFF")
+  message(STATUS "skysep: the dashboard (monitor --http) is not built (SKYSEP_DASHBOARD=OFF)")
 else()
   message(STATUS "skysep: the dashboard (monitor --http) is not built: install the Debian package "
                  "'libcpp-httplib-dev' (deploy/install-deps.sh --dashboard)")
