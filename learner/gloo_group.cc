@@ -32,6 +32,12 @@ std::string ThisProcess() {
   return fmt::format("pid {} on {}", getpid(), host);
 }
 
+Error ClaimedTwice(const GlooOptions& o, int rank, int64_t claims) {
+  return Error(ErrorCode::kInvalidArgument,
+               fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to train "
+                           "with this group", o.rank, o.size, rank, claims));
+}
+
 }  // namespace
 
 GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store> store)
@@ -78,6 +84,17 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
     impl_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, options.rank,
                                                               options.size, go);
   } catch (const std::exception& e) {
+    // A rank claimed twice makes the group fail one way or another (its second claimant leaves
+    // mid-connection, or the first does once it sees the claims): name that cause when it is.
+    for (int r = 0; r < options.size; ++r) {
+      int64_t n = 0;
+      try {
+        n = impl_->store->add(ClaimKey(r), 0);
+      } catch (const std::exception&) {
+        break;
+      }
+      if (n > 1) throw ClaimedTwice(options, r, n);
+    }
     throw Error(ErrorCode::kUnavailable,
                 fmt::format("learner rank {}/{} could not join the learner group (Gloo on {}): "
                             "{}; every rank needs the same run, DDS domain and "
@@ -97,11 +114,7 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
                   fmt::format("learner rank {}/{}: checking rank {} in the store failed: {}",
                               options.rank, options.size, r, e.what()));
     }
-    if (n != 1) {
-      throw Error(ErrorCode::kInvalidArgument,
-                  fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to "
-                              "train with this group", options.rank, options.size, r, n));
-    }
+    if (n != 1) throw ClaimedTwice(options, r, n);
     members += fmt::format("{}rank {}: {}", r == 0 ? "" : ", ", r, who);
   }
   logger->info("learner rank {}/{}: the group is complete ({})", options.rank, options.size,

@@ -3,8 +3,9 @@
 # SECONDS (default 7200), sampling each minute the resident memory, threads and open files of
 # every process of the run (/proc). Passes when, from the 10-minute sample to the last, no
 # process grows by more than 5 % in any of them (its replay table fills within the first
-# minutes: replay.capacity_transitions is small), the run stops cleanly, and every actor's
-# step records are stored exactly once. Writes OUT/samples.csv, OUT/soak.png and OUT/verdict.txt.
+# minutes: replay.capacity_transitions is small), the run never stalls (after 10 minutes no
+# 60 s pass without a finished episode, through to the end), the run stops cleanly, and every
+# actor's step records are stored exactly once. Writes OUT/samples.csv, OUT/soak.png and OUT/verdict.txt.
 #   tests/integration/soak.sh SKYSEP_BINARY REPO_ROOT DOMAIN_ID [SECONDS] [OUT]
 set -uo pipefail
 bin="$1" root="$2" domain="$3" secs="${4:-7200}" out="${5:-}"
@@ -64,9 +65,9 @@ for ledger in "$run"/actor-*_ledger.txtpb; do
   [[ -n "$sent" && "$sent" == "${got:-0}" ]] || lost+=" $name"
 done
 cp "$run/episodes.csv" "$out/episodes.csv" 2>/dev/null
-/usr/bin/python3 - "$out" "$lost" <<'PY'
-import csv, sys, collections
-out, lost = sys.argv[1], sys.argv[2].split()
+/usr/bin/python3 - "$out" "$lost" "$secs" <<'PY'
+import csv, os, sys, collections
+out, lost, secs = sys.argv[1], sys.argv[2].split(), float(sys.argv[3])
 rows = list(csv.DictReader(open(f"{out}/samples.csv")))
 by = collections.defaultdict(dict)  # process -> t -> row (the pid of each name is fixed)
 for r in rows:
@@ -82,8 +83,19 @@ for name, series in sorted(by.items()):
     worst = max(worst, *growth.values())
     lines.append(f"{name}: rss {float(b['rss_kb'])/1024:.1f} -> {float(e['rss_kb'])/1024:.1f} MB ({growth['rss_kb']:+.1%}), "
                  f"threads {b['threads']} -> {e['threads']}, open files {b['open_files']} -> {e['open_files']}")
-ok = worst <= 0.05 and not lost
+# Progress: episodes.csv's wall_s counts from the learner's start, a second or two after the
+# soak's; the gap to the end is measured against the soak's length.
+walls = []
+if os.path.exists(f"{out}/episodes.csv"):
+    walls = sorted(float(r["wall_s"]) for r in csv.DictReader(open(f"{out}/episodes.csv")))
+late = [w for w in walls if w >= 600]
+gap = max([b - a for a, b in zip(late, late[1:])] + [secs - late[-1] if late else secs])
+stalled = not late or gap > 60
+lines.append(f"episodes: {len(walls)}, {len(late)} after 10 min; the longest wait for one after 10 min "
+             f"{gap:.1f} s (limit 60 s)")
+ok = worst <= 0.05 and not lost and not stalled
 verdict = ("PASSED" if ok else "FAIL") + f": largest growth after 10 min {worst:+.1%} (limit +5 %)" + \
+    ("; the run stalled" if stalled else "; no stall") + \
     (f"; records lost or duplicated: {' '.join(lost)}" if lost else "; every actor's records stored once")
 open(f"{out}/verdict.txt", "w").write("\n".join(lines + [verdict]) + "\n")
 print("\n".join(lines + [verdict]))
