@@ -65,6 +65,9 @@ struct EnvParams {
   double intrusion_weight = -1.0;
   IntrusionPenalty intrusion = IntrusionPenalty::kBoolean;
   ObsLayout obs_layout = ObsLayout::kPaper;
+  // Rejected spawn candidates allowed per airspace for up to 20 aircraft (the published code's
+  // 250 for its 20), and proportionally more beyond: at one density, the expected rejections
+  // per aircraft stay the same (SpawnRejectionBudget).
   int spawn_rejections_per_airspace = 250;
   int spawn_airspace_attempts = 50;
   // Target = a boundary point scaled by this about the origin (the published code: 10).

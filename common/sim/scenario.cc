@@ -66,8 +66,17 @@ Polygon RandomAirspace(const EnvParams& p, Rng* rng) {
   return hull;
 }
 
+int SpawnRejectionBudget(const EnvParams& p) {
+  constexpr int64_t kPublishedAircraft = 20;
+  const int64_t n = p.num_aircraft;
+  if (n <= kPublishedAircraft) return p.spawn_rejections_per_airspace;
+  return static_cast<int>((int64_t{p.spawn_rejections_per_airspace} * n + kPublishedAircraft - 1) /
+                          kPublishedAircraft);
+}
+
 Scene GenerateScenario(const EnvParams& p, Rng* rng) {
   const int n = p.num_aircraft;
+  const int budget = SpawnRejectionBudget(p);
   const double d2 = p.spawn_distance_m * p.spawn_distance_m;
   Scene s;
   s.Resize(n);
@@ -76,7 +85,7 @@ Scene GenerateScenario(const EnvParams& p, Rng* rng) {
     const double perimeter = Perimeter(s.airspace);
     int accepted = 0;
     int rejections = 0;
-    while (accepted < n && rejections < p.spawn_rejections_per_airspace) {
+    while (accepted < n && rejections < budget) {
       const Vec2 pos = RandomPointInPolygon(s.airspace, rng);
       const Vec2 target = PointAlongBoundary(s.airspace, rng->Uniform(0.0, perimeter)) *
                           p.target_scale;
@@ -107,7 +116,7 @@ Scene GenerateScenario(const EnvParams& p, Rng* rng) {
                           "tried); lower env.num_aircraft or env.separation_m, or raise "
                           "env.airspace_area_m2",
                           n, p.spawn_distance_m, p.area_m2 / 1e6, p.spawn_airspace_attempts,
-                          p.spawn_rejections_per_airspace));
+                          budget));
 }
 
 }  // namespace skysep::sim

@@ -15,9 +15,13 @@ Polygon RandomAirspace(const EnvParams& params, Rng* rng);
 // airspace by rejection from its bounding box; target = a uniform boundary point scaled by
 // target_scale about the origin; speed uniform in [min, max]; track pointing at the target).
 // A candidate strictly closer than spawn_distance_m to an accepted aircraft is rejected; after
-// spawn_rejections_per_airspace rejections a new airspace is drawn, at most
+// SpawnRejectionBudget(params) rejections a new airspace is drawn, at most
 // spawn_airspace_attempts times. Throws Error(kInvalidArgument) when no scenario fits, naming
 // the aircraft count, the separation and the area.
 Scene GenerateScenario(const EnvParams& params, Rng* rng);
+
+// Rejections allowed per airspace: spawn_rejections_per_airspace up to 20 aircraft (as the
+// published code, whose scenarios have 20), scaled by num_aircraft / 20 beyond.
+int SpawnRejectionBudget(const EnvParams& params);
 
 }  // namespace skysep::sim

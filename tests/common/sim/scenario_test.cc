@@ -74,6 +74,34 @@ TEST_P(ScenarioTest, AirspaceIsTheHullOfEveryPointDrawn) {
   }
 }
 
+// At the training density (the area grown with N), a thousand aircraft fit as twenty do: the
+// rejection budget grows with N (with the published code's 250 for any N, about 580 rejections
+// are expected at N = 1,000 and nearly every airspace ran out).
+TEST_P(ScenarioTest, AThousandAircraftFitAtTheTrainingDensity) {
+  EnvParams p = Params(GetParam(), 1000);
+  p.area_m2 *= 1000.0 / 20.0;
+  EXPECT_EQ(SpawnRejectionBudget(p), 12500);
+  Rng rng(5);
+  for (int k = 0; k < 3; ++k) {
+    const Scene s = GenerateScenario(p, &rng);
+    ASSERT_EQ(s.num_aircraft(), 1000);
+    double closest = 1e300;
+    for (int i = 0; i < s.num_aircraft(); ++i) {
+      ASSERT_TRUE(StrictlyContains(s.airspace, {s.x[i], s.y[i]}));
+      for (int j = i + 1; j < s.num_aircraft(); ++j) {
+        closest = std::min(closest, std::hypot(s.x[i] - s.x[j], s.y[i] - s.y[j]));
+      }
+    }
+    EXPECT_GE(closest, p.spawn_distance_m);
+  }
+}
+
+TEST(ScenarioErrorTest, TheRejectionBudgetIsThePublishedOneUpTo20Aircraft) {
+  for (const int n : {1, 10, 20}) EXPECT_EQ(SpawnRejectionBudget(Params(pb::ATCENV, n)), 250) << n;
+  EXPECT_EQ(SpawnRejectionBudget(Params(pb::ATCENV, 21)), 263);  // ceil(250 * 21 / 20)
+  EXPECT_EQ(SpawnRejectionBudget(Params(pb::PAPER, 40)), 500);
+}
+
 TEST(ScenarioErrorTest, TooManyAircraftGiveAClearError) {
   EnvParams p = Params(pb::PAPER, 400);
   Rng rng(1);
