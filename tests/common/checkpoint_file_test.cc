@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -15,6 +16,19 @@ namespace skysep {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Runs `write` under a 1,000-byte file size limit (a write past it fails, as on a full disk).
+void WithSmallFileLimit(const std::function<void()>& write) {
+  rlimit old_limit{};
+  getrlimit(RLIMIT_FSIZE, &old_limit);
+  signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old_limit;
+  small.rlim_cur = 1000;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  write();
+  setrlimit(RLIMIT_FSIZE, &old_limit);
+  signal(SIGXFSZ, SIG_DFL);
+}
 
 TEST(WriteFileAtomicTest, ReplacesTheFileAndLeavesNoTemporary) {
   const fs::path p = fs::path(::testing::TempDir()) / "atomic_ok.bin";
@@ -30,21 +44,15 @@ TEST(WriteFileAtomicTest, ReplacesTheFileAndLeavesNoTemporary) {
 TEST(WriteFileAtomicTest, AFailedWriteKeepsTheOldFileAndRemovesTheTemporary) {
   const fs::path p = fs::path(::testing::TempDir()) / "atomic_fail.bin";
   WriteFileAtomic(p.string(), "old");
-  rlimit old_limit{};
-  getrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, SIG_IGN);
-  rlimit small = old_limit;
-  small.rlim_cur = 1000;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
   std::string error;
-  try {
-    WriteFileAtomic(p.string(), std::string(5000, 'x'));
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kIo);
-    error = e.what();
-  }
-  setrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, SIG_DFL);
+  WithSmallFileLimit([&] {
+    try {
+      WriteFileAtomic(p.string(), std::string(5000, 'x'));
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kIo);
+      error = e.what();
+    }
+  });
   EXPECT_NE(error.find("cannot write '" + p.string() + ".tmp'"), std::string::npos) << error;
   EXPECT_EQ(testing::ReadFile(p), "old");
   EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
@@ -90,16 +98,10 @@ TEST(WriteSectionsAtomicTest, WritesWhatPackSectionsWouldAndViewsReadItBack) {
 TEST(WriteSectionsAtomicTest, AFailedWriteKeepsTheOldFileAndRemovesTheTemporary) {
   const fs::path p = fs::path(::testing::TempDir()) / "sections_fail.bin";
   WriteFileAtomic(p.string(), "old");
-  rlimit old_limit{};
-  getrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, SIG_IGN);
-  rlimit small = old_limit;
-  small.rlim_cur = 1000;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
   const std::string big(5000, 'x');
-  EXPECT_THROW(WriteSectionsAtomic(p.string(), "SKYSEPTS", 1, {{"big", {big}}}), Error);
-  setrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, SIG_DFL);
+  WithSmallFileLimit([&] {
+    EXPECT_THROW(WriteSectionsAtomic(p.string(), "SKYSEPTS", 1, {{"big", {big}}}), Error);
+  });
   EXPECT_EQ(testing::ReadFile(p), "old");
   EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
   fs::remove(p);
