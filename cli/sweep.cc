@@ -19,6 +19,23 @@ std::string Num(double v) { return JsonNumber(v) == "null" ? "" : fmt::format("{
 // Rounding noise (an extra path of -1e-13 %) prints as 0.000, not -0.000.
 double Clean(double v) { return std::abs(v) < 5e-4 ? 0.0 : v; }
 
+// LoS events per pair-hour: per aircraft-hour x N / (N (N - 1) / 2), the same episodes'
+// events over the pairs' flying time (N is fixed in a cell, so the interval scales alike). At a
+// fixed density a resolver whose conflicts stay local keeps its per-aircraft rate as N grows,
+// and its per-pair rate falls as 1 / N.
+MeanInterval PerPairHour(const SweepRow& r) {
+  MeanInterval v;
+  for (size_t m = 0; m < Measures().size(); ++m) {
+    if (std::string_view(Measures()[m].key) == "los_per_aircraft_hour") v = r.measures[m];
+  }
+  const double k = r.aircraft > 1 ? 2.0 / (r.aircraft - 1) : 0.0;
+  v.mean *= k;
+  v.low *= k;
+  v.high *= k;
+  v.sd *= k;
+  return v;
+}
+
 }  // namespace
 
 std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const SweepPlan& plan,
@@ -73,7 +90,7 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
 std::string SweepCsv(const std::vector<SweepRow>& rows) {
   std::string s = "kind,aircraft,density_rel,aircraft_per_10k_km2,area_km2,policy,episodes";
   for (const EvalMeasure& m : Measures()) s += fmt::format(",{0},{0}_ci_low,{0}_ci_high", m.key);
-  s += "\n";
+  s += ",los_per_pair_hour,los_per_pair_hour_ci_low,los_per_pair_hour_ci_high\n";
   for (const SweepRow& r : rows) {
     std::string policy = r.policy;
     for (char& ch : policy) {
@@ -84,7 +101,8 @@ std::string SweepCsv(const std::vector<SweepRow>& rows) {
     for (const MeanInterval& m : r.measures) {
       s += fmt::format(",{},{},{}", Num(m.mean), Num(m.low), Num(m.high));
     }
-    s += "\n";
+    const MeanInterval pair = PerPairHour(r);
+    s += fmt::format(",{},{},{}\n", Num(pair.mean), Num(pair.low), Num(pair.high));
   }
   return s;
 }
@@ -101,6 +119,7 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
   const std::vector<std::pair<const char*, const char*>> shown = {
       {"intrusions", "intrusions"},
       {"los_per_aircraft_hour", "LoS / aircraft-hour"},
+      {"los_per_pair_hour", "LoS / pair-hour"},
       {"min_separation_frac", "min sep (x S)"},
       {"intrusion_free_share", "no-intrusion share"},
       {"extra_path_pct", "extra path %"},
@@ -122,12 +141,21 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
                        std::string(kind) == "aircraft" ? std::to_string(r.aircraft) : Num(r.density_rel),
                        r.area_km2, r.policy);
       for (const auto& [key, label] : shown) {
-        for (size_t m = 0; m < Measures().size(); ++m) {
-          if (std::string(Measures()[m].key) != key) continue;
-          const MeanInterval& v = r.measures[m];
-          s += v.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", Clean(v.mean), Clean(v.low), Clean(v.high))
-                       : fmt::format(" {:.3f} |", Clean(v.mean));
+        MeanInterval v;
+        if (std::string_view(key) == "los_per_pair_hour") {
+          v = PerPairHour(r);
+        } else {
+          for (size_t m = 0; m < Measures().size(); ++m) {
+            if (std::string(Measures()[m].key) == key) v = r.measures[m];
+          }
         }
+        // Per pair-hour rates are small: 4 significant digits rather than 3 decimals.
+        const bool small = std::string_view(key) == "los_per_pair_hour";
+        const auto f = [&](double x) {
+          return small ? fmt::format("{:.4g}", Clean(x)) : fmt::format("{:.3f}", Clean(x));
+        };
+        s += v.valid ? fmt::format(" {} [{}, {}] |", f(v.mean), f(v.low), f(v.high))
+                     : fmt::format(" {} |", f(v.mean));
       }
       s += "\n";
     }

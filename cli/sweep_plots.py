@@ -1,6 +1,7 @@
 # Plots of `skysep sweep`'s sweep.csv (built into the skysep binary, run with Debian's python3 +
-# python3-matplotlib): intrusions and loss-of-separation events per aircraft-hour against the
-# aircraft count (sweep_aircraft.png) and against density (sweep_density.png), one line per
+# python3-matplotlib): intrusions and loss-of-separation events per aircraft-hour and per
+# pair-hour against the aircraft count (sweep_aircraft.png) and against density
+# (sweep_density.png), one line per
 # policy with its 95 % interval as error bars; log scales where the values span a decade (an
 # interval reaching 0 is then cut at a third of its value, which the Markdown table gives whole).
 # usage: python3 - SWEEP_CSV OUT_DIR
@@ -21,7 +22,8 @@ sweep_csv, out_dir = sys.argv[1], sys.argv[2]
 rows = list(csv.DictReader(open(sweep_csv)))
 
 PANELS = [("intrusions", "intrusion time-steps per aircraft per episode"),
-          ("los_per_aircraft_hour", "loss-of-separation events per aircraft-hour")]
+          ("los_per_aircraft_hour", "loss-of-separation events per aircraft-hour"),
+          ("los_per_pair_hour", "loss-of-separation events per pair-hour")]
 
 
 def spans_decade(values):

@@ -285,11 +285,9 @@ void VectorEngine::Step(const double* actions, const StepArrays& out) {
     const sim::Kinematics& kin = env.kinematics();
     const std::span<const float> r = env.rewards();
     for (int i = 0; i < n; ++i) {
-      // The column without its zero diagonal, as two contiguous runs (vectorised).
-      const auto col = kin.dist.col(i);
-      double nearest = std::numeric_limits<double>::infinity();
-      if (i > 0) nearest = col.head(i).minCoeff();
-      if (i + 1 < n) nearest = std::min(nearest, col.tail(n - i - 1).minCoeff());
+      int nearest_j;
+      double nearest;  // infinity when alone
+      kin.near.Nearest(i, 1, &nearest_j, &nearest);
       if (out.rewards) out.rewards[row + i] = r[static_cast<size_t>(i)];
       if (out.intrusion) out.intrusion[row + i] = nearest < params_.separation_m ? 1 : 0;
       if (out.nearest_m) out.nearest_m[row + i] = static_cast<float>(nearest);

@@ -6,7 +6,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 configure_file(normstats_builtin.h.in ${PROJECT_BINARY_DIR}/common/sim/normstats_builtin.h @ONLY)
 
 skysep_library(NAME sim
-  SRCS params.cc geometry.cc scene.cc scenario.cc dynamics.cc observation.cc normalization.cc
+  SRCS params.cc geometry.cc proximity.cc scene.cc scenario.cc dynamics.cc observation.cc normalization.cc
        metrics.cc env.cc reference_policies.cc mvp.cc
   DEPS skysep::common Eigen3::Eigen)
 target_compile_options(skysep_sim PRIVATE -O3)

@@ -45,9 +45,7 @@ StepOutcome ComputeRewards(const EnvParams& p, const Kinematics& k, std::span<fl
   double reward_sum = 0;
   double drift_sum = 0;
   for (int i = 0; i < n; ++i) {
-    int count = 0;
-    const double* col = k.dist.col(i).data();
-    for (int j = 0; j < n; ++j) count += (j != i) & (col[j] < p.separation_m);
+    const int count = k.near.CountWithin(i, p.separation_m);
     const double abs_drift = std::abs(k.drift[i]);
     const double penalty =
         p.intrusion == IntrusionPenalty::kPerIntruder ? count : static_cast<double>(count > 0);

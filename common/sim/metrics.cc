@@ -23,31 +23,23 @@ void SafetyAccumulator::Begin(const EnvParams& params, const Scene& s, const Kin
   speed_.assign(s.speed.data(), s.speed.data() + n);
   to_target_.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) to_target_[static_cast<size_t>(i)] = DistanceToTarget(s, i);
-  intruding_.assign(static_cast<size_t>(n) * static_cast<size_t>(n > 0 ? n - 1 : 0) / 2, 0);
-  size_t p = 0;
-  for (int i = 1; i < n; ++i) {
-    for (int j = 0; j < i; ++j) intruding_[p++] = k.dist(i, j) < m_.separation_m;
-  }
+  k.near.PairsWithin(m_.separation_m, &intruding_);
 }
 
 void SafetyAccumulator::Add(const Scene& s, const Kinematics& k) {
   const int n = s.num_aircraft();
   SKYSEP_CHECK(static_cast<size_t>(n) == track_.size(), "SafetyAccumulator::Add needs Begin");
-  const double sep = m_.separation_m;
-  size_t p = 0;
-  double min_d = m_.min_separation_m;
+  // An event is a pair closer than the separation now and not before: both lists ascend.
+  double min_d;
+  k.near.PairsWithin(m_.separation_m, &now_, &min_d);
   int64_t entries = 0;
-  for (int i = 1; i < n; ++i) {
-    const double* col = k.dist.col(i).data();
-    for (int j = 0; j < i; ++j, ++p) {
-      const double d = col[j];
-      const uint8_t now = d < sep;
-      entries += now & (intruding_[p] ^ 1);
-      intruding_[p] = now;
-      min_d = std::min(min_d, d);
-    }
+  auto before = intruding_.begin();
+  for (const uint64_t pair : now_) {
+    while (before != intruding_.end() && *before < pair) ++before;
+    entries += before == intruding_.end() || *before != pair;
   }
-  m_.min_separation_m = min_d;
+  intruding_.swap(now_);
+  m_.min_separation_m = std::min(m_.min_separation_m, min_d);
   m_.los_events += entries;
   for (int i = 0; i < n; ++i) {
     const size_t u = static_cast<size_t>(i);

@@ -45,7 +45,7 @@ class SafetyAccumulator {
  private:
   double dt_s_ = 0;
   std::vector<double> track_, speed_, to_target_;
-  std::vector<uint8_t> intruding_;  // per pair j < i, row by row
+  std::vector<uint64_t> intruding_, now_;  // pairs closer than the separation (Proximity keys)
   SafetyMetrics m_;
 };
 

@@ -15,6 +15,20 @@ double CompassDeg(double x, double y) {
   return d;
 }
 
+// Time to and distance at the closest point of approach of i and j (i != j), the code's way.
+double Tcpa(const Scene& scene, const Kinematics& kin, int i, int j, double* dcpa) {
+  const double dx = scene.x[i] - scene.x[j];
+  const double dy = scene.y[i] - scene.y[j];
+  const double dist2 = dx * dx + dy * dy;
+  const double dvx = kin.vx[i] - kin.vx[j];
+  const double dvy = kin.vy[i] - kin.vy[j];
+  double dv2 = dvx * dvx + dvy * dvy;
+  if (std::abs(dv2) < 1e-6) dv2 = 1e-6;
+  const double tcpa = -(dvx * dx + dvy * dy) / dv2;
+  *dcpa = std::sqrt(std::abs(dist2 - tcpa * tcpa * dv2));
+  return tcpa;
+}
+
 }  // namespace
 
 MvpPolicy::MvpPolicy(const EnvParams& params, MvpOptions options)
@@ -39,37 +53,23 @@ void MvpPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double>
   SKYSEP_CHECK(actions.size() == static_cast<size_t>(2 * n), "actions must hold 2 per aircraft");
   const double detect = params_.separation_m * options_.margin;
   const double sep = params_.separation_m * options_.resolution_margin;  // what it resolves to
-  const size_t nn = static_cast<size_t>(n) * static_cast<size_t>(n);
-  tcpa_.resize(nn);
-  dcpa_.resize(nn);
   raw_.resize(2 * static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      const size_t ij = static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j);
-      const double dx = scene.x[i] - scene.x[j];
-      const double dy = scene.y[i] - scene.y[j];
-      const double dist2 = dx * dx + dy * dy;
-      const double dvx = kin.vx[i] - kin.vx[j];
-      const double dvy = kin.vy[i] - kin.vy[j];
-      double dv2 = dvx * dvx + dvy * dvy;
-      if (std::abs(dv2) < 1e-6) dv2 = 1e-6;
-      double tcpa = -(dvx * dx + dvy * dy) / dv2;
-      if (i == j) tcpa += 1e9;
-      tcpa_[ij] = tcpa;
-      dcpa_[ij] = std::sqrt(std::abs(dist2 - tcpa * tcpa * dv2));
-    }
-  }
+  // A conflict needs dist < detect now, or dcpa < detect within the look-ahead: then
+  // dist^2 = dcpa^2 + tcpa^2 dv2 < detect^2 + (lookahead x max(|dv|, 1e-3))^2 (dv2 is clamped
+  // at 1e-6 below), and |dv| <= 2 x the fastest speed. Only aircraft that near are candidates;
+  // the test below stays the code's.
+  const double vmax = n > 0 ? scene.speed.abs().maxCoeff() : 0.0;
+  const double reach = detect + options_.lookahead_s * std::max(2 * vmax, 1e-3) + 1.0;
   for (int i = 0; i < n; ++i) {
     double dvx_sum = 0, dvy_sum = 0;
     std::vector<int>& past = past_[static_cast<size_t>(i)];
-    for (int j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const size_t ij = static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j);
+    kin.near.Within(i, reach, &candidates_);
+    for (const int j : candidates_) {
       const double dx = scene.x[i] - scene.x[j];
       const double dy = scene.y[i] - scene.y[j];
+      double dcpa;
+      const double tcpa = Tcpa(scene, kin, i, j, &dcpa);
       const double dist = std::sqrt(dx * dx + dy * dy);
-      const double tcpa = tcpa_[ij];
-      double dcpa = dcpa_[ij];
       const bool conflict =
           (tcpa > 0 && tcpa < options_.lookahead_s && dcpa < detect) || dist < detect;
       if (!conflict) continue;
@@ -104,7 +104,8 @@ void MvpPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double>
     double heading = (old_track - new_track) * M_PI / 180.0;
     double speed = std::hypot(kin.vx[i], kin.vy[i]) - std::hypot(new_x, new_y);
     std::erase_if(past, [&](int j) {
-      return tcpa_[static_cast<size_t>(i) * static_cast<size_t>(n) + static_cast<size_t>(j)] < 0;
+      double unused;
+      return Tcpa(scene, kin, i, j, &unused) < 0;
     });
     if (past.empty()) {
       heading = kin.drift[i];

@@ -47,7 +47,7 @@ class MvpPolicy : public Policy {
   std::vector<double> optimal_speed_;
   std::vector<std::vector<int>> past_;
   std::vector<double> raw_;
-  std::vector<double> tcpa_, dcpa_;  // row-major N x N scratch
+  std::vector<int> candidates_;  // scratch: the aircraft near enough to conflict with one
 };
 
 }  // namespace skysep::sim

@@ -70,53 +70,6 @@ std::vector<std::string> ObsFeatureNames(ObsView view, const EnvParams& p) {
   return f;
 }
 
-void NearestOthers(const Kinematics& k, int i, int count, int* out) {
-  const int n = static_cast<int>(k.dist.rows());
-  const double* col = k.dist.col(i).data();
-  if (count == kNeighbours) {
-    // Insertion into a sorted triple. Only the test against the third best branches: it fails
-    // for most aircraft once the triple holds near ones, so it predicts well across scenes;
-    // the insertion itself is branch-free (values by min/max, exact since b0 <= b1 <= b2;
-    // indices by integer masks). Ties keep the lower index (strict comparisons).
-    double b0 = INFINITY, b1 = INFINITY, b2 = INFINITY;
-    int i0 = -1, i1 = -1, i2 = -1;
-    for (int j = 0; j < n; ++j) {
-      const double d = j == i ? INFINITY : col[j];
-      if (!(d < b2)) continue;
-      const int m0 = -static_cast<int>(d < b0), m1 = -static_cast<int>(d < b1);
-      i2 = (i1 & m1) | (j & ~m1);
-      i1 = (i0 & m0) | (~m0 & ((j & m1) | (i1 & ~m1)));
-      i0 = (j & m0) | (i0 & ~m0);
-      b2 = std::max(b1, d);
-      b1 = std::max(b0, std::min(b1, d));
-      b0 = std::min(b0, d);
-    }
-    out[0] = i0;
-    out[1] = i1;
-    out[2] = i2;
-    return;
-  }
-  double best[kNeighbours];
-  SKYSEP_CHECK(count >= 1 && count <= kNeighbours, "NearestOthers: count out of range");
-  for (int s = 0; s < count; ++s) {
-    out[s] = -1;
-    best[s] = INFINITY;
-  }
-  for (int j = 0; j < n; ++j) {
-    if (j == i) continue;
-    const double d = col[j];
-    if (!(d < best[count - 1])) continue;
-    int s = count - 1;
-    while (s > 0 && d < best[s - 1]) {
-      best[s] = best[s - 1];
-      out[s] = out[s - 1];
-      --s;
-    }
-    best[s] = d;
-    out[s] = j;
-  }
-}
-
 namespace {
 
 // [x, y, vx, vy, v, sin d, cos d] of aircraft i.
@@ -135,7 +88,7 @@ void AbsFnnPaper(const Scene& s, const Kinematics& k, float* out) {
   int nb[kNeighbours];
   for (int i = 0; i < n; ++i, out += 19) {
     OwnState(s, k, i, out);
-    NearestOthers(k, i, kNeighbours, nb);
+    k.near.Nearest(i, kNeighbours, nb);
     for (int m = 0; m < kNeighbours; ++m) {
       float* o = out + 7 + 4 * m;
       const int j = nb[m];
@@ -158,7 +111,7 @@ void AbsFnnAtcenv(const Scene& s, const Kinematics& k, float* out) {
     out[0] = static_cast<float>(k.sin_drift[i]);
     out[1] = static_cast<float>(k.cos_drift[i]);
     idx[0] = i;
-    NearestOthers(k, i, kNeighbours, idx + 1);
+    k.near.Nearest(i, kNeighbours, idx + 1);
     for (int m = 0; m <= kNeighbours; ++m) {
       const int j = idx[m];
       const bool ok = j >= 0;
@@ -183,7 +136,7 @@ inline Relative RelativeOf(const Scene& s, const Kinematics& k, int i, int j) {
   const double dvx = k.vx[j] - k.vx[i];
   const double dvy = k.vy[j] - k.vy[i];
   return {dx * st + dy * ct, dx * ct - dy * st, dvx * st + dvy * ct, dvx * ct - dvy * st,
-          k.dist(j, i)};
+          k.near.Distance(j, i)};
 }
 
 void RelFnn(const EnvParams& p, const Scene& s, const Kinematics& k, float* out) {
@@ -194,7 +147,7 @@ void RelFnn(const EnvParams& p, const Scene& s, const Kinematics& k, float* out)
     out[0] = static_cast<float>(s.speed[i]);
     out[1] = static_cast<float>(k.sin_drift[i]);
     out[2] = static_cast<float>(k.cos_drift[i]);
-    NearestOthers(k, i, kNeighbours, nb);
+    k.near.Nearest(i, kNeighbours, nb);
     for (int m = 0; m < kNeighbours; ++m) {
       const int j = nb[m];
       const Relative r = j >= 0 ? RelativeOf(s, k, i, j) : Relative{0, 0, 0, 0, 0};

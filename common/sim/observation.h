@@ -40,7 +40,4 @@ std::vector<std::string> ObsFeatureNames(ObsView view, const EnvParams& params);
 void BuildObservation(ObsView view, const EnvParams& params, const Scene& scene,
                       const Kinematics& kin, std::span<float> out);
 
-// The up-to-k nearest other aircraft of `i`, ascending distance (ties by index); -1 pads.
-void NearestOthers(const Kinematics& kin, int i, int k, int* out);
-
 }  // namespace skysep::sim

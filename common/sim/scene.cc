@@ -13,7 +13,6 @@ void Resize(int n, Kinematics* k) {
   k->drift.resize(n);
   k->sin_drift.resize(n);
   k->cos_drift.resize(n);
-  k->dist.resize(n, n);
 }
 }  // namespace
 
@@ -45,16 +44,7 @@ void ComputeKinematicsFromTrig(const Scene& s, Kinematics* k) {
     k->cos_drift[i] = cd;
     k->drift[i] = std::atan2(sd, cd);
   }
-  for (int j = 0; j < n; ++j) {
-    k->dist(j, j) = 0.0;
-    for (int i = j + 1; i < n; ++i) {
-      const double dx = s.x[i] - s.x[j];
-      const double dy = s.y[i] - s.y[j];
-      const double d = std::sqrt(dx * dx + dy * dy);
-      k->dist(i, j) = d;
-      k->dist(j, i) = d;
-    }
-  }
+  k->near.Build(s.x, s.y, k->proximity);
 }
 
 }  // namespace skysep::sim

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include "common/sim/geometry.h"
+#include "common/sim/proximity.h"
 
 namespace skysep::sim {
 
@@ -35,7 +36,8 @@ struct Kinematics {
   Eigen::ArrayXd sin_track, cos_track;
   Eigen::ArrayXd drift;         // bearing to target minus track, in (-pi, pi], rad
   Eigen::ArrayXd sin_drift, cos_drift;
-  Eigen::MatrixXd dist;         // pairwise distances, m; symmetric, zero diagonal
+  Proximity near;               // who is near whom (pairwise distances, nearest others)
+  Proximity::Mode proximity = Proximity::Mode::kAuto;  // how `near` indexes (tests force one)
 };
 
 // Fills `out` from `scene`, reusing its storage.

@@ -1,5 +1,7 @@
 // Simulator speed: one env step with reward, each observation builder, and the actor's hot
-// path (step + reward + relative observation, normalised), at N = 10, 20, 40 aircraft.
+// path (step + reward + relative observation, normalised), at N = 10 to 1,000 aircraft at the
+// training density. The second argument of the step benchmarks picks the pair index
+// (0 = auto, 1 = all pairs, 2 = grid; common/sim/proximity.h), "Proximity" below.
 // Run: build/bench/sim_bench   (agent_steps/s = aircraft x steps per second, one core)
 #include <memory>
 #include <vector>
@@ -20,15 +22,16 @@ namespace {
 EnvParams Params(int n) {
   pb::EnvConfig c;
   c.set_num_aircraft(n);
-  // Keep the density of 20 aircraft in 10,000 km^2 so that N = 40 still spawns.
+  // The density of 20 aircraft in 10,000 km^2 at every N (the sweeps' rule).
   c.set_airspace_area_m2(1e10 * n / 20.0);
   return ResolveEnvParams(c);
 }
 
 struct Fixture {
-  explicit Fixture(int n) : params(Params(n)) {
+  explicit Fixture(int n, int64_t mode = 0) : params(Params(n)) {
     Rng rng(1);
     scene = GenerateScenario(params, &rng);
+    kin.proximity = static_cast<Proximity::Mode>(mode);
     ComputeKinematics(scene, &kin);
     actions.resize(static_cast<size_t>(2 * n * 64));
     for (double& a : actions) a = 0.33 * rng.Normal();
@@ -52,7 +55,7 @@ void SetRate(benchmark::State& state, int n) {
 
 void BM_StepWithReward(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  Fixture f(n);
+  Fixture f(n, state.range(1));
   int64_t k = 0;
   for (auto _ : state) {
     StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
@@ -65,7 +68,7 @@ void BM_StepWithReward(benchmark::State& state) {
 // BM_StepWithReward of the same run.
 void BM_StepRewardSafety(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  Fixture f(n);
+  Fixture f(n, state.range(1));
   SafetyAccumulator acc;
   acc.Begin(f.params, f.scene, f.kin);
   int64_t k = 0;
@@ -80,7 +83,7 @@ void BM_StepRewardSafety(benchmark::State& state) {
 
 void BM_StepRewardRelObs(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  Fixture f(n);
+  Fixture f(n, state.range(1));
   pb::EnvConfig env;
   const Normalizer norm = LoadNormalizer(env, f.params);
   std::vector<float> obs(static_cast<size_t>(n * ObsWidth(ObsView::kRelFnn, f.params)));
@@ -100,7 +103,7 @@ void BM_Kinematics(benchmark::State& state) {
   Fixture f(n);
   for (auto _ : state) {
     ComputeKinematics(f.scene, &f.kin);
-    benchmark::DoNotOptimize(f.kin.dist.data());
+    benchmark::DoNotOptimize(f.kin.near.size());
   }
   SetRate(state, n);
 }
@@ -168,16 +171,23 @@ void BM_EnvLoopRelObs(benchmark::State& state) {
 }
 
 #define SKYSEP_SIZES ->Arg(10)->Arg(20)->Arg(40)
-BENCHMARK(BM_StepWithReward) SKYSEP_SIZES;
-BENCHMARK(BM_StepRewardSafety) SKYSEP_SIZES;
-BENCHMARK(BM_StepRewardRelObs) SKYSEP_SIZES;
+// Proximity: auto at every N, and both indexes where the switch (kGridMinAircraft) is decided
+// and at N = 1,000 (all pairs there is what the simulator cost before the grid).
+#define SKYSEP_STEP_SIZES                                                                   \
+  ->Args({10, 0})->Args({20, 0})->Args({40, 0})->Args({100, 0})->Args({1000, 0})           \
+      ->Args({20, 1})->Args({20, 2})->Args({32, 1})->Args({32, 2})->Args({48, 1})           \
+      ->Args({48, 2})->Args({64, 1})->Args({64, 2})->Args({100, 1})->Args({100, 2})         \
+      ->Args({200, 1})->Args({200, 2})->Args({1000, 1})
+BENCHMARK(BM_StepWithReward) SKYSEP_STEP_SIZES;
+BENCHMARK(BM_StepRewardSafety) SKYSEP_STEP_SIZES;
+BENCHMARK(BM_StepRewardRelObs) SKYSEP_STEP_SIZES;
 BENCHMARK(BM_Kinematics) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsFnn) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelFnn) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kAbsTokens) SKYSEP_SIZES;
 BENCHMARK_TEMPLATE(BM_Observation, ObsView::kRelTokens) SKYSEP_SIZES;
-BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kAbsFnn) SKYSEP_SIZES;
-BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kRelFnn) SKYSEP_SIZES;
+BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kAbsFnn) SKYSEP_SIZES->Arg(100)->Arg(1000);
+BENCHMARK_TEMPLATE(BM_ObservationManyScenes, ObsView::kRelFnn) SKYSEP_SIZES->Arg(100)->Arg(1000);
 BENCHMARK(BM_EnvLoopRelObs) SKYSEP_SIZES;
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -18,6 +19,18 @@ using skysep::testing::CommandResult;
 
 CommandResult RunSkysep(const std::string& args) {
   return skysep::testing::RunCommand(std::string(SKYSEP_BINARY) + " " + args);
+}
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out(1);
+  for (const char c : s) {
+    if (c == sep) {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
 }
 
 TEST(CliTest, HelpListsEverySubcommand) {
@@ -344,7 +357,24 @@ TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9) << csv;
   EXPECT_NE(csv.find("\naircraft,3,1,20,1500,mvp,3,"), std::string::npos) << csv;  // 3 / 20 x 10,000 km^2
   EXPECT_NE(csv.find("\ndensity,20,2,40,5000,no-drift,3,"), std::string::npos) << csv;
+  // Per pair-hour = per aircraft-hour x 2 / (N - 1), row by row.
+  const auto lines = Split(csv, '\n');
+  const auto header = Split(lines[0], ',');
+  const auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  ASSERT_LT(col("los_per_pair_hour_ci_high"), header.size()) << lines[0];
+  int rows_with_los = 0;
+  for (size_t l = 1; l < lines.size(); ++l) {
+    if (lines[l].empty()) continue;
+    const auto f = Split(lines[l], ',');
+    const double n = std::stod(f[col("aircraft")]), ac = std::stod(f[col("los_per_aircraft_hour")]);
+    EXPECT_NEAR(std::stod(f[col("los_per_pair_hour")]), ac * 2 / (n - 1), 1e-5 * ac + 1e-12) << lines[l];
+    rows_with_los += ac > 0;
+  }
+  EXPECT_GT(rows_with_los, 0);
   const std::string md = skysep::testing::ReadFile(out + "/sweep.md");
+  EXPECT_NE(md.find("LoS / pair-hour"), std::string::npos) << md;
   EXPECT_NE(md.find("## Aircraft count at the base density"), std::string::npos) << md;
   EXPECT_NE(md.find("## Density at the base count"), std::string::npos) << md;
   for (const char* png : {"/sweep_aircraft.png", "/sweep_density.png"}) {

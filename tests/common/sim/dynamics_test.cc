@@ -61,7 +61,9 @@ TEST(DynamicsTest, FusedKinematicsEqualComputeKinematicsBitForBit) {
                              {&fused.cos_drift, &plain.cos_drift}}) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ((*x)[i], (*y)[i]);
   }
-  EXPECT_TRUE((fused.dist.array() == plain.dist.array()).all());
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(fused.near.Distance(i, j), plain.near.Distance(i, j));
+  }
 }
 
 TEST(DynamicsTest, DriftWrapsIntoPlusMinusPi) {
