@@ -7,6 +7,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "common/heap.h"
 #include "common/log.h"
 #include "common/nets/weights.h"
 #include "common/sim/render.h"
@@ -245,7 +246,12 @@ void LearnerLoop::WriteUpdateScalars() {
 }
 
 void LearnerLoop::Checkpoint() {
-  if (rank() != 0) return;
+  if (rank() != 0) {
+    // Only rank 0 writes; every rank hands back its freed pages at the same cadence.
+    last_checkpoint_ = sac_->updates();
+    heap::ReturnFreedPages();
+    return;
+  }
   CheckpointMeta meta;
   meta.config = config_;
   meta.normstats = normalizer_->stats();
@@ -263,6 +269,7 @@ void LearnerLoop::Checkpoint() {
                                           episodes_),
                               100, run_dir_ + "/learning_curves.png", marks);
   }
+  heap::ReturnFreedPages();  // the checkpoint's and the figure's transients (common/heap.h)
 }
 
 pb::LearnerStatus LearnerLoop::Status() {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "common/error.h"
+#include "common/heap.h"
 #include "common/log.h"
 
 namespace skysep::replay {
@@ -144,6 +145,7 @@ bool ReplayServer::SaveTable(const char* why) {
   try {
     const auto t0 = Clock::now();
     service_->Save(table_path_);
+    heap::ReturnFreedPages();  // the snapshot's transients (common/heap.h)
     logger->info("replay table saved ({}): {} ({:.0f} MB, {:.1f} s)", why, table_path_,
                  static_cast<double>(fs::file_size(table_path_)) / 1e6,
                  std::chrono::duration<double>(Clock::now() - t0).count());

@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include "common/blas_env.h"
+#include "common/heap.h"
 #include "common/nets/networks.h"
 #include "common/nets/token_attention.h"
 #include "learner/speed.h"
@@ -33,6 +34,26 @@ void BM_SacUpdate(benchmark::State& state) {
   state.counters["threads"] = static_cast<double>(state.range(2));
   state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows") +
                  (bf16 ? " bf16" : " fp32"));
+}
+
+// BM_SacUpdate with the heap's freed pages handed back before every update (common/heap.h):
+// the most a ReturnFreedPages can cost the update after it (the learner calls it once per
+// checkpoint, every learner.checkpoint_every_updates updates). Same arguments.
+void BM_SacUpdateAfterPurge(benchmark::State& state) {
+  const auto arch = static_cast<pb::Architecture>(state.range(0));
+  const bool joint = state.range(1) != 0;
+  const bool bf16 = state.range(3) != 0;
+  torch::set_num_threads(static_cast<int>(state.range(2)));
+  learner::UpdateBench bench(arch, joint ? pb::JOINT_STEPS : pb::AGENT_ROWS, bf16);
+  bench.Update();
+  for (auto _ : state) {
+    state.PauseTiming();
+    heap::ReturnFreedPages();
+    state.ResumeTiming();
+    bench.Update();
+  }
+  state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows") +
+                 (bf16 ? " bf16" : " fp32") + ", pages returned before each");
 }
 
 // Args: rows, threads, bf16.
@@ -71,6 +92,12 @@ void BM_TokenAttention(benchmark::State& state) {
 }
 
 void Register() {
+  for (int arch : {pb::REL_FNN, pb::REL_TRANSFORMER}) {
+    benchmark::RegisterBenchmark("BM_SacUpdateAfterPurge", BM_SacUpdateAfterPurge)
+        ->Args({arch, 0, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+  }
+  benchmark::RegisterBenchmark("BM_SacUpdateAfterPurge", BM_SacUpdateAfterPurge)
+      ->Args({pb::REL_FNN, 1, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
   for (int threads : {1, 2}) {
     for (int backward : {0, 1}) {
       benchmark::RegisterBenchmark("BM_TokenAttention", BM_TokenAttention)

@@ -30,14 +30,17 @@ setsid "$bin" train --transport dds --actors 4 --learners 2 --run-id soak --epis
   --set replay.capacity_transitions=200000 --set transport.domain_id="$domain" \
   --set run.out_dir="$work/out" > "$work/train.log" 2>&1 &
 train_pid=$!
-echo "t_s,process,pid,rss_kb,threads,open_files" > "$out/samples.csv"
+# rss_kb is the verdict's measure; its anonymous (heap, stacks) and file-backed (mapped code)
+# parts are kept beside it to tell a heap's growth from code pages coming in.
+echo "t_s,process,pid,rss_kb,threads,open_files,rss_anon_kb,rss_file_kb" > "$out/samples.csv"
 sample() {  # T: one row per process of the run's session
   local t="$1" pid comm
   for pid in $(ps -o pid= -s "$train_pid" 2>/dev/null); do
     [[ -r "/proc/$pid/status" ]] || continue
     comm="$(cat "/proc/$pid/comm" 2>/dev/null)" || continue
     awk -v t="$t" -v c="$comm" -v p="$pid" -v f="$(ls "/proc/$pid/fd" 2>/dev/null | wc -l)" \
-      '$1 == "VmRSS:" { r = $2 } $1 == "Threads:" { th = $2 } END { if (r != "") print t "," c "," p "," r "," th "," f }' \
+      '$1 == "VmRSS:" { r = $2 } $1 == "Threads:" { th = $2 } $1 == "RssAnon:" { a = $2 }
+       $1 == "RssFile:" { fb = $2 } END { if (r != "") print t "," c "," p "," r "," th "," f "," a "," fb }' \
       "/proc/$pid/status" >> "$out/samples.csv"
   done
 }
@@ -103,12 +106,17 @@ try:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    keys = ["rss_kb", "rss_anon_kb", "threads", "open_files"]
+    labels = ["resident memory (MB)", "of which anonymous (MB)", "threads", "open files"]
+    if "rss_anon_kb" not in rows[0]:  # samples from before the column was kept
+        del keys[1], labels[1]
+    fig, axes = plt.subplots(len(keys), 1, figsize=(9, 3 * len(keys)), sharex=True)
     for name, series in sorted(by.items()):
         ts = sorted(series)
-        for ax, k, scale in zip(axes, ("rss_kb", "threads", "open_files"), (1 / 1024, 1, 1)):
+        for ax, k in zip(axes, keys):
+            scale = 1 / 1024 if k.endswith("_kb") else 1
             ax.plot([t / 60 for t in ts], [float(series[t][k]) * scale for t in ts], label=name)
-    for ax, label in zip(axes, ("resident memory (MB)", "threads", "open files")):
+    for ax, label in zip(axes, labels):
         ax.set_ylabel(label)
         ax.axvline(10, color="grey", lw=0.8, ls="--")
         ax.grid(alpha=0.3)
