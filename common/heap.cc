@@ -33,10 +33,8 @@ Stats Read() {
   size_t esize = sizeof epoch;
   if (m("epoch", &epoch, &esize, &epoch, esize) != 0) return s;  // refreshes the statistics
   size_t allocated = 0, resident = 0, page = 4096, pdirty = 0;
-  unsigned arenas = 0;
   if (!Get(m, "stats.allocated", &allocated) || !Get(m, "stats.resident", &resident)) return s;
   Get(m, "arenas.page", &page);
-  Get(m, "arenas.narenas", &arenas);
   // MALLCTL_ARENAS_ALL (4096) merges every arena.
   if (Get(m, "stats.arenas.4096.pdirty", &pdirty)) s.dirty = static_cast<int64_t>(pdirty * page);
   s.available = true;

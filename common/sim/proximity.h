@@ -3,7 +3,7 @@
 //
 // Two modes, one set of answers. With few aircraft (Mode::kAuto below kGridMinAircraft) a
 // dense distance matrix serves every query, as cheap as it gets at the paper's N = 20. Beyond
-// that a uniform grid over the aircraft's bounding box (about one aircraft per cell) restricts
+// that a uniform grid over the aircraft's bounding box (about four cells per aircraft) restricts
 // each query to the cells it can reach. Both modes compute a distance as
 // sqrt(dx * dx + dy * dy) of the same coordinates, so they agree bit for bit: the same
 // neighbours, the same order (ascending distance, ties by the lower index), the same values
@@ -103,7 +103,8 @@ class Proximity {
   bool grid_ = false;
   std::vector<double> x_, y_;
   Eigen::MatrixXd dist_;  // all-pairs mode: symmetric, zero diagonal
-  // Grid mode (about four cells per aircraft): cell (c, r) covers [x0 + c h, x0 + (c + 1) h) x [y0 + r h, ...), the last
+  // Grid mode (about four cells per aircraft): cell (c, r) covers
+  // [x0 + c h, x0 + (c + 1) h) x [y0 + r h, ...), the last
   // column and row extended to the box's edge; cell_start_[c + r * cols_] indexes order_, which
   // lists each cell's aircraft in ascending index.
   double x0_ = 0, y0_ = 0, h_ = 1;

@@ -22,39 +22,33 @@ namespace skysep {
 namespace {
 
 // Args: architecture, joint (0 = agent rows, 1 = joint steps), threads, bf16 (0 or 1).
-void BM_SacUpdate(benchmark::State& state) {
+// With `purge`, the heap's freed pages are handed back before every update (common/heap.h):
+// the most a ReturnFreedPages can cost the update after it (the learner calls it once per
+// checkpoint cadence, every learner.checkpoint_every_updates updates).
+void RunSacUpdate(benchmark::State& state, bool purge) {
   const auto arch = static_cast<pb::Architecture>(state.range(0));
   const bool joint = state.range(1) != 0;
   const bool bf16 = state.range(3) != 0;
   torch::set_num_threads(static_cast<int>(state.range(2)));
   learner::UpdateBench bench(arch, joint ? pb::JOINT_STEPS : pb::AGENT_ROWS, bf16);
   bench.Update();  // warm-up: allocator, Adam state
-  for (auto _ : state) bench.Update();
+  for (auto _ : state) {
+    if (purge) {
+      state.PauseTiming();
+      heap::ReturnFreedPages();
+      state.ResumeTiming();
+    }
+    bench.Update();
+  }
   state.counters["rows"] = static_cast<double>(bench.rows());
   state.counters["threads"] = static_cast<double>(state.range(2));
   state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows") +
-                 (bf16 ? " bf16" : " fp32"));
+                 (bf16 ? " bf16" : " fp32") + (purge ? ", pages returned before each" : ""));
 }
 
-// BM_SacUpdate with the heap's freed pages handed back before every update (common/heap.h):
-// the most a ReturnFreedPages can cost the update after it (the learner calls it once per
-// checkpoint, every learner.checkpoint_every_updates updates). Same arguments.
-void BM_SacUpdateAfterPurge(benchmark::State& state) {
-  const auto arch = static_cast<pb::Architecture>(state.range(0));
-  const bool joint = state.range(1) != 0;
-  const bool bf16 = state.range(3) != 0;
-  torch::set_num_threads(static_cast<int>(state.range(2)));
-  learner::UpdateBench bench(arch, joint ? pb::JOINT_STEPS : pb::AGENT_ROWS, bf16);
-  bench.Update();
-  for (auto _ : state) {
-    state.PauseTiming();
-    heap::ReturnFreedPages();
-    state.ResumeTiming();
-    bench.Update();
-  }
-  state.SetLabel(std::string(nets::ArchitectureName(arch)) + (joint ? " joint" : " rows") +
-                 (bf16 ? " bf16" : " fp32") + ", pages returned before each");
-}
+void BM_SacUpdate(benchmark::State& state) { RunSacUpdate(state, false); }
+// BM_SacUpdate after ReturnFreedPages every time. Same arguments.
+void BM_SacUpdateAfterPurge(benchmark::State& state) { RunSacUpdate(state, true); }
 
 // Args: rows, threads, bf16.
 void BM_GemmBoundOfFnnUpdate(benchmark::State& state) {
