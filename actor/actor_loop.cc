@@ -23,7 +23,7 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
   torch::manual_seed(sim::EnvSeed(config.run().seed(), actor_id, 0) ^ 0x5eed5eed5eed5eedULL);
-  actor_ = nets::Actor(featurizer_->Spec(config.learner().hidden(), config.learner().networks()));
+  actor_ = nets::Actor(featurizer_->Spec(config.learner()));
   policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);
   for (int e = 0; e < config.actor().num_envs(); ++e) {
     envs_.emplace_back(params_, sim::EnvSeed(config.run().seed(), actor_id, static_cast<uint64_t>(e)));

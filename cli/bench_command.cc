@@ -86,11 +86,12 @@ double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mod
 }
 
 pb::Architecture ParseArchitecture(const std::string& name) {
-  for (pb::Architecture a : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+  for (pb::Architecture a :
+       {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER, pb::REL_GRU}) {
     if (name == nets::ArchitectureName(a)) return a;
   }
   throw Error(ErrorCode::kInvalidArgument, "--architectures: '" + name + "' is not one of abs-fnn, "
-                                           "rel-fnn, abs-transformer, rel-transformer");
+                                           "rel-fnn, abs-transformer, rel-transformer, rel-gru");
 }
 
 const char* ModeName(pb::BatchMode m) { return m == pb::JOINT_STEPS ? "joint_steps" : "agent_rows"; }
@@ -302,7 +303,7 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     out += "], \"updates\": [";
     first = true;
     for (const auto& r : rows) {
-      const bool fnn = !nets::IsTransformer(r.architecture);
+      const bool fnn = !nets::ReadsTokens(r.architecture);
       out += fmt::format(
           "{}{{\"architecture\": \"{}\", \"batch_mode\": \"{}\", \"precision\": \"{}\", "
           "\"threads\": {}, \"rows\": {}, \"ms\": {:.2f}, \"gemm_bound_ms\": {}}}",
@@ -345,7 +346,7 @@ int RunBench(const CommonOptions& common, const Flags& f) {
   std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10} {:>9}\n", "architecture", "batch",
                            "rows", "precision", "ms", "x bound");
   for (const auto& r : rows) {
-    const bool fnn = !nets::IsTransformer(r.architecture);
+    const bool fnn = !nets::ReadsTokens(r.architecture);
     std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10.1f} {:>9}\n",
                              nets::ArchitectureName(r.architecture), ModeName(r.mode), r.rows,
                              r.bf16 ? "bf16" : "fp32", r.ms,
@@ -381,7 +382,7 @@ void AddBenchCommand(CLI::App* app, CommandContext* ctx) {
   auto f = std::make_shared<Flags>();
   cmd->add_option("--architectures", f->architectures, "Comma-separated architectures")
       ->delimiter(',')
-      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"}))
+      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer", "rel-gru"}))
       ->capture_default_str();
   cmd->add_option("--batch-mode", f->batch_modes, "joint_steps and/or agent_rows, comma-separated")
       ->delimiter(',')

@@ -34,6 +34,13 @@ const pb::Config* BaseConfig(const std::vector<PolicySpec>& specs) {
 
 bool AnyTrained(const std::vector<PolicySpec>& specs) { return BaseConfig(specs) != nullptr; }
 
+void AddAttentionKOption(CLI::App* cmd, int64_t* k) {
+  cmd->add_option("--attention-k", *k,
+                  "Trained transformer and rel-gru policies read only their K nearest other "
+                  "aircraft (0 = all; default: as trained)")
+      ->check(CLI::Range(0, 4096));
+}
+
 void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
   cmd->add_option("--policy", *policies,
                   "no-drift, random, mvp (the authors' MVP: look-ahead 300 s), mvp:SECONDS, "
@@ -115,6 +122,7 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
     bool per_episode = false;
     std::string scenarios_csv;
     bool deterministic = false;
+    int64_t attention_k = -1;
   };
   auto f = std::make_shared<Flags>();
   AddPolicyOption(cmd, &f->policies);
@@ -124,6 +132,7 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
   AddSimFlags(cmd, f.get());
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");
+  AddAttentionKOption(cmd, &f->attention_k);
   cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
   cmd->add_flag("--per-episode", f->per_episode,
                 "With --json: each policy also lists every scenario's measures (per_episode)");
@@ -135,7 +144,8 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
       if (f->per_episode && !f->json) {
         throw Error(ErrorCode::kInvalidArgument, "--per-episode: needs --json (or use --scenarios-csv FILE)");
       }
-      const std::vector<PolicySpec> specs = ParsePolicies(f->policies);
+      std::vector<PolicySpec> specs = ParsePolicies(f->policies);
+      if (f->attention_k >= 0) SetAttentionK(f->attention_k, &specs);
       const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
                                         BaseConfig(specs), /*training=*/false);
       ScenarioSet set;
@@ -227,6 +237,7 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
     std::string profile;
     int64_t seed = -1;
     bool deterministic = false;
+    int64_t attention_k = -1;
   };
   auto f = std::make_shared<Flags>();
   AddPolicyOption(cmd, &f->policies);
@@ -251,10 +262,12 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");
+  AddAttentionKOption(cmd, &f->attention_k);
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       RefuseNonSimulationOverrides(*common, "sweep");
-      const std::vector<PolicySpec> specs = ParsePolicies(f->policies);
+      std::vector<PolicySpec> specs = ParsePolicies(f->policies);
+      if (f->attention_k >= 0) SetAttentionK(f->attention_k, &specs);
       std::vector<std::string> extra;
       if (!f->profile.empty()) extra.push_back("env.profile=" + f->profile);
       if (f->seed >= 0) extra.push_back("run.seed=" + std::to_string(f->seed));

@@ -36,7 +36,7 @@ class ReferenceEvalPolicy : public EvalPolicy {
 class CheckpointEvalPolicy : public EvalPolicy {
  public:
   CheckpointEvalPolicy(const PolicySpec& spec, const sim::EnvParams& params, bool deterministic)
-      : loaded_(learner::LoadActorFor(spec.checkpoint, params)),
+      : loaded_(learner::LoadActorFor(spec.checkpoint, params, spec.config.learner().attention_k())),
         policy_(std::make_unique<actor::TorchPolicy>(loaded_.actor, loaded_.featurizer.get(),
                                                      deterministic)) {}
   sim::Policy* policy() override { return policy_.get(); }
@@ -132,6 +132,24 @@ PolicySpec ParsePolicy(const std::string& given) {
                 "checkpoint:DIR");
   }
   return spec;
+}
+
+void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs) {
+  if (k < 0 || k > 4096) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("--attention-k = {}: must be in [0, 4096] (0 = every other aircraft)", k));
+  }
+  int applied = 0;
+  for (auto& s : *specs) {
+    if (!s.trained || !nets::ReadsTokens(s.config.learner().architecture())) continue;
+    s.config.mutable_learner()->set_attention_k(static_cast<int32_t>(k));
+    ++applied;
+  }
+  if (applied == 0) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("--attention-k = {}: no --policy is a trained transformer or rel-gru "
+                            "(FNNs read env.num_neighbors aircraft)", k));
+  }
 }
 
 std::string PolicyLabel(const PolicySpec& spec, bool deterministic) {

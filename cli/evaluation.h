@@ -28,6 +28,10 @@ struct PolicySpec {
   pb::Config config;       // the checkpoint's config, for trained policies
   std::string display;     // a shorter label for tables (e.g. "rel-fnn-s1"); empty: the name
 };
+// --attention-k K: every trained transformer or rel-gru policy of `specs` reads its K nearest
+// other aircraft (its config's learner.attention_k = K; 0 = all). Throws
+// Error(kInvalidArgument) when K < 0 or none of them reads tokens.
+void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs);
 // Throws Error(kInvalidArgument) for an unknown name and what reading a checkpoint throws.
 PolicySpec ParsePolicy(const std::string& name);
 

@@ -64,6 +64,55 @@ struct ExperimentFlags {
   uint64_t heldout_seed = 1000;
 };
 
+// The methods an experiment trains: the paper's four, then the variants of its discussion
+// (docs/learner.md, "Attention variants"), each a set of config settings. `episodes` is the
+// run's run.episodes (the schedule's episodes scale with it).
+struct Method {
+  const char* name;
+  std::vector<std::string> (*settings)(int64_t episodes);
+};
+
+const std::vector<Method>& Methods() {
+  static const std::vector<Method> kMethods = {
+      {"abs-fnn", [](int64_t) { return std::vector<std::string>{"learner.architecture=abs-fnn"}; }},
+      {"rel-fnn", [](int64_t) { return std::vector<std::string>{"learner.architecture=rel-fnn"}; }},
+      {"abs-transformer",
+       [](int64_t) { return std::vector<std::string>{"learner.architecture=abs-transformer"}; }},
+      {"rel-transformer",
+       [](int64_t) { return std::vector<std::string>{"learner.architecture=rel-transformer"}; }},
+      {"rel-transformer-additive",
+       [](int64_t) {
+         return std::vector<std::string>{"learner.architecture=rel-transformer",
+                                         "learner.attention=additive"};
+       }},
+      // The attention's learning rates fall linearly from a third of the run to zero (frozen)
+      // at two thirds.
+      {"rel-transformer-decay",
+       [](int64_t episodes) {
+         return std::vector<std::string>{
+             "learner.architecture=rel-transformer",
+             "learner.attention_lr_decay_start_episode=" + std::to_string(episodes / 3),
+             "learner.attention_lr_decay_end_episode=" + std::to_string(2 * episodes / 3),
+             "learner.attention_lr_final_scale=0"};
+       }},
+      {"rel-gru", [](int64_t) { return std::vector<std::string>{"learner.architecture=rel-gru"}; }},
+  };
+  return kMethods;
+}
+
+const Method* FindMethod(const std::string& name) {
+  for (const auto& m : Methods()) {
+    if (name == m.name) return &m;
+  }
+  return nullptr;
+}
+
+std::string MethodNames() {
+  std::string out;
+  for (const auto& m : Methods()) out += (out.empty() ? "" : ", ") + std::string(m.name);
+  return out;
+}
+
 struct PlanItem {
   std::string name;
   bool reference;
@@ -166,12 +215,9 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   auto logger = log::Get("experiment");
   const std::vector<std::string> methods = SplitCommas(f.methods);
   const std::vector<std::string> references = SplitCommas(f.references);
-  static const std::vector<std::string> kMethods = {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"};
-
   for (const auto& m : methods) {
-    if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end()) {
-      throw Error(ErrorCode::kInvalidArgument,
-                  "--methods: '" + m + "' is not one of abs-fnn, rel-fnn, abs-transformer, rel-transformer");
+    if (FindMethod(m) == nullptr) {
+      throw Error(ErrorCode::kInvalidArgument, "--methods: '" + m + "' is not one of " + MethodNames());
     }
   }
   for (const auto& r : references) {
@@ -207,8 +253,11 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
                                       "transport.kind=" + f.transport};
     if (f.episodes > 0) extra.push_back("run.episodes=" + std::to_string(f.episodes));
     if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
-    if (!it.reference) extra.push_back("learner.architecture=" + it.name);
-    const pb::Config config = Prepare(common, extra, /*uses_torch=*/!it.reference);
+    pb::Config config = Prepare(common, extra, /*uses_torch=*/!it.reference);
+    if (!it.reference) {
+      for (auto& s : FindMethod(it.name)->settings(config.run().episodes())) extra.push_back(s);
+      config = Prepare(common, extra, /*uses_torch=*/true);
+    }
     const int64_t want = config.run().episodes();
     const int64_t have = EpisodesLogged(dir / "episodes.csv");
     const std::string head = fmt::format("[{}/{}] {}", k + 1, plan.size(), run_id);
@@ -300,7 +349,8 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
         "experiment", "Train each method and run the reference policies, resumable (the paper's experiment)");
     auto common = AddCommonOptions(cmd);
     auto f = std::make_shared<ExperimentFlags>();
-    cmd->add_option("--methods", f->methods, "Comma-separated architectures")->capture_default_str();
+    cmd->add_option("--methods", f->methods, "Comma-separated methods: " + MethodNames())
+        ->capture_default_str();
     cmd->add_option("--references", f->references, "Comma-separated reference policies (may be empty)")
         ->capture_default_str();
     cmd->add_option("--profile", f->profile, "paper or atcenv (= --set env.profile=...)")

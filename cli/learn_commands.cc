@@ -41,8 +41,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--run-id", f->run_id, "Run name (= --set run.run_id=ID)");
   cmd->add_option("--architecture", f->architecture,
-                  "abs-fnn, rel-fnn, abs-transformer or rel-transformer")
-      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"},
+                  "abs-fnn, rel-fnn, abs-transformer, rel-transformer or rel-gru")
+      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer", "rel-gru"},
                             CLI::ignore_case));
   cmd->add_flag("--resume", f->resume, "Continue the run from its checkpoint");
   cmd->add_flag("--accept-older-table", f->accept_older_table,

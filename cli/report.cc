@@ -100,8 +100,9 @@ RunSeries LoadRun(const fs::path& dir) {
 
 // Known methods first in the paper's order, then the rest by name.
 int Rank(const std::string& m) {
-  static const std::vector<std::string> order = {"abs-fnn", "rel-fnn", "abs-transformer",
-                                                 "rel-transformer", "no-drift", "random", "mvp"};
+  static const std::vector<std::string> order = {
+      "abs-fnn",          "rel-fnn",   "abs-transformer", "rel-transformer", "rel-transformer-additive",
+      "rel-transformer-decay", "rel-gru", "no-drift", "random", "mvp"};
   const auto it = std::find(order.begin(), order.end(), m);
   return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
 }

@@ -263,13 +263,15 @@ void LoadCheckpointActor(const std::string& path, nets::Actor* actor) {
   }
 }
 
-LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params) {
+LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params,
+                         int64_t attention_k) {
   LoadedActor a;
   a.meta = ReadCheckpointMeta(path);
+  if (attention_k >= 0) a.meta.config.mutable_learner()->set_attention_k(static_cast<int32_t>(attention_k));
   a.normalizer = std::make_unique<sim::Normalizer>(a.meta.normstats, params, path);
   const pb::LearnerConfig& l = a.meta.config.learner();
   a.featurizer = std::make_unique<nets::Featurizer>(l.architecture(), params, *a.normalizer);
-  a.actor = nets::Actor(a.featurizer->Spec(l.hidden(), l.networks()));
+  a.actor = nets::Actor(a.featurizer->Spec(l));
   LoadCheckpointActor(path, &a.actor);
   return a;
 }

@@ -69,6 +69,9 @@ struct LoadedActor {
   std::unique_ptr<nets::Featurizer> featurizer;  // reads *normalizer
   nets::Actor actor{nullptr};
 };
-LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params);
+// `attention_k` >= 0 replaces the checkpoint's learner.attention_k (the keys a transformer or
+// rel-gru reads; no weight depends on it); -1 keeps it.
+LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params,
+                         int64_t attention_k = -1);
 
 }  // namespace skysep::learner

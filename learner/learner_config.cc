@@ -37,6 +37,43 @@ void ValidateLearnerConfig(const pb::LearnerConfig& c, ConfigErrors* errors) {
                   "must be in [1, 86400]");
   errors->Require(c.checksum_every_updates() >= 1, "learner.checksum_every_updates",
                   c.checksum_every_updates(), "must be >= 1");
+  const bool tokens = c.architecture() == pb::ABS_TRANSFORMER ||
+                      c.architecture() == pb::REL_TRANSFORMER || c.architecture() == pb::REL_GRU;
+  const bool attention = tokens && c.architecture() != pb::REL_GRU;
+  const bool atcenv = c.networks() == pb::LearnerConfig::ATCENV;
+  errors->Require(c.attention() == pb::LearnerConfig::DOT || (attention && !atcenv),
+                  "learner.attention", "additive",
+                  "needs a transformer (abs-transformer, rel-transformer) and learner.networks = "
+                  "clean (the published code's attention is dot)");
+  errors->Require(c.attention_k() >= 0 && c.attention_k() <= 4096, "learner.attention_k",
+                  c.attention_k(), "must be in [0, 4096] (0 = every other aircraft)");
+  errors->Require(c.attention_k() == 0 || tokens, "learner.attention_k", c.attention_k(),
+                  "needs a transformer or rel-gru (FNNs read a fixed number of neighbours "
+                  "already: env.num_neighbors)");
+  errors->Require(c.networks() != pb::LearnerConfig::ATCENV || c.architecture() != pb::REL_GRU,
+                  "learner.networks", "atcenv",
+                  "has no rel-gru (the published code has no RNN): use learner.networks = clean");
+  errors->Require(c.attention_lr_final_scale() >= 0 && c.attention_lr_final_scale() <= 1,
+                  "learner.attention_lr_final_scale", c.attention_lr_final_scale(),
+                  "must be in [0, 1] (0 freezes the encoder)");
+  errors->Require(c.attention_lr_decay_start_episode() >= 0, "learner.attention_lr_decay_start_episode",
+                  c.attention_lr_decay_start_episode(), "must be >= 0");
+  errors->Require(c.attention_lr_decay_end_episode() >= c.attention_lr_decay_start_episode(),
+                  "learner.attention_lr_decay_end_episode", c.attention_lr_decay_end_episode(),
+                  "must be >= learner.attention_lr_decay_start_episode");
+  errors->Require(c.attention_lr_final_scale() == 1 || tokens,
+                  "learner.attention_lr_final_scale", c.attention_lr_final_scale(),
+                  "needs an encoder with weights (a transformer or rel-gru): FNNs have none");
+}
+
+double EncoderLrScale(const pb::LearnerConfig& c, int64_t episodes) {
+  const double end_scale = c.attention_lr_final_scale();
+  if (end_scale == 1 || episodes <= c.attention_lr_decay_start_episode()) return 1;
+  if (episodes >= c.attention_lr_decay_end_episode()) return end_scale;
+  const double span = static_cast<double>(c.attention_lr_decay_end_episode() -
+                                          c.attention_lr_decay_start_episode());
+  const double f = static_cast<double>(episodes - c.attention_lr_decay_start_episode()) / span;
+  return 1 + f * (end_scale - 1);
 }
 
 }  // namespace skysep::learner

@@ -14,10 +14,15 @@
 #include "learner/batch.h"
 #include "learner/checkpoint.h"
 #include "learner/episode_log.h"
+#include "learner/learner_config.h"
 
 namespace skysep::learner {
 
 namespace {
+
+const char* AttentionName(pb::LearnerConfig::Attention a) {
+  return a == pb::LearnerConfig::ADDITIVE ? "additive" : "dot";
+}
 
 // The networks a config asks for must match a checkpoint's exactly.
 void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::string& path) {
@@ -34,6 +39,12 @@ void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::stri
                 fmt::format("checkpoint '{}' was trained with learner.networks = {}; the config "
                             "asks for {} (their networks compute differently)",
                             path, nets::NetworksName(lb.networks()), nets::NetworksName(la.networks())));
+  }
+  if (la.attention() != lb.attention()) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("checkpoint '{}' was trained with learner.attention = {}; the config "
+                            "asks for {} (their networks differ)",
+                            path, AttentionName(lb.attention()), AttentionName(la.attention())));
   }
   if (la.architecture() != lb.architecture() || la.hidden() != lb.hidden() ||
       a.env().profile() != b.env().profile()) {
@@ -91,7 +102,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
   torch::manual_seed(config.run().seed());
-  sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner().hidden(), config.learner().networks()));
+  sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner()));
   sac_->set_collective(collective_);
   if (!lead) {
     sac_->LoadFromString(ShareBytes(collective_, ""));
@@ -99,6 +110,20 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
     // Its own policy noise: the ranks' shards are different rows, their draws must differ too.
     torch::manual_seed(config.run().seed() ^ (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(rank())));
     return;
+  }
+  const pb::LearnerConfig& l = config.learner();
+  if (l.attention() != pb::LearnerConfig::DOT || l.attention_k() > 0 ||
+      l.attention_lr_final_scale() != 1) {
+    log::Get("learner")->info(
+        "encoder: {}, {} keys{}",
+        l.architecture() == pb::REL_GRU ? "GRU"
+        : l.attention() == pb::LearnerConfig::ADDITIVE ? "additive attention"
+                                                        : "dot-product attention",
+        l.attention_k() > 0 ? fmt::format("the {} nearest", l.attention_k()) : std::string("all"),
+        l.attention_lr_final_scale() != 1
+            ? fmt::format(", learning rates x1 to x{:g} from episode {} to {}", l.attention_lr_final_scale(),
+                          l.attention_lr_decay_start_episode(), l.attention_lr_decay_end_episode())
+            : std::string());
   }
   std::filesystem::create_directories(run_dir);
   const std::string csv = run_dir + "/episodes.csv";
@@ -140,9 +165,12 @@ void LearnerLoop::PublishWeights() {
 }
 
 bool LearnerLoop::Vote(StopVote vote) {
-  auto t = torch::zeros({collective_->size()}, torch::kInt64);
+  // The last slot carries rank 0's episode count: every rank schedules by the same one.
+  auto t = torch::zeros({collective_->size() + 1}, torch::kInt64);
   t[collective_->rank()] = static_cast<int64_t>(vote);
+  if (collective_->rank() == 0) t[collective_->size()] = episodes_;
   collective_->AllReduceSum(t);
+  group_episodes_ = t[collective_->size()].item<int64_t>();
   votes_.clear();
   bool stop = false;
   for (int r = 0; r < collective_->size(); ++r) {
@@ -191,6 +219,19 @@ LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, Sto
     return StepResult::kStop;
   }
   const TrainingBatch b = BatchFromWire(*wire, *featurizer_);
+  const int64_t schedule_episodes = collective_ != nullptr ? group_episodes_ : episodes_;
+  const double scale = EncoderLrScale(config_.learner(), schedule_episodes);
+  if (scale != sac_->encoder_lr_scale() && rank() == 0 &&
+      (sac_->encoder_lr_scale() == 1 || scale == config_.learner().attention_lr_final_scale())) {
+    log::Get("learner")->info("episode {}: the encoder's learning rates {} (x{:g})",
+                              schedule_episodes,
+                              scale == 0 ? "are frozen"
+                              : scale == config_.learner().attention_lr_final_scale()
+                                  ? "reach their final scale"
+                                  : "start to decay",
+                              scale);
+  }
+  sac_->set_encoder_lr_scale(scale);
   try {
     last_ = sac_->Update(b.batch);
   } catch (const Error& e) {

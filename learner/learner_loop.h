@@ -100,6 +100,7 @@ class LearnerLoop {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   int64_t status_updates_ = 0;
   Collective* collective_ = nullptr;
+  int64_t group_episodes_ = 0;  // rank 0's episode count at the last vote
   std::vector<StopVote> votes_;
   Collective::Stats status_collective_;
   // run.tensorboard on rank 0; its interval's rates, apart from Status()'s.

@@ -68,6 +68,34 @@ void AverageOverRanks(Collective* c, const std::vector<torch::Tensor>& params,
   }
 }
 
+// The parameters of `m`'s encoder (attention or GRU weights).
+std::vector<torch::Tensor> EncoderParameters(const torch::nn::Module& m) {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : m.named_parameters()) {
+    if (p.key().rfind("encoder.", 0) == 0) out.push_back(p.value());
+  }
+  return out;
+}
+
+// opt's step, with the step of the `encoder` parameters multiplied by `scale`: exactly Adam's
+// step at learning rate scale * lr for them (Adam's step is proportional to its learning rate;
+// its moments do not depend on it), so a checkpoint keeps one parameter group per optimiser.
+void StepScaled(torch::optim::Optimizer* opt, const std::vector<torch::Tensor>& encoder,
+                double scale) {
+  if (scale == 1 || encoder.empty()) {
+    opt->step();
+    return;
+  }
+  torch::NoGradGuard g;
+  std::vector<torch::Tensor> before;
+  before.reserve(encoder.size());
+  for (const auto& p : encoder) before.push_back(p.detach().clone());
+  opt->step();
+  for (size_t i = 0; i < encoder.size(); ++i) {
+    encoder[i].copy_(before[i].add_(encoder[i] - before[i], scale));
+  }
+}
+
 }  // namespace
 
 void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source) {
@@ -177,7 +205,8 @@ UpdateMetrics Sac::UpdateTwinQ(const Batch& b, double rows) {
   const int64_t n = updates_ + 1;
   RequireFinite(critic_losses[0], "critic loss", n);
   RequireFinite(m.critic_grad_norm, "critic gradient norm", n);
-  critic_opt_->step();
+  StepScaled(critic_opt_.get(), Concat(EncoderParameters(*q1_), EncoderParameters(*q2_)),
+             encoder_lr_scale_);
 
   // Actor: minimise alpha log pi - min Q(s, a~pi). The critics' weights are frozen for this
   // backward pass: only the gradient through their inputs is needed.
@@ -211,7 +240,7 @@ UpdateMetrics Sac::UpdateTwinQ(const Batch& b, double rows) {
   RequireFinite(m.actor_grad_norm, "actor gradient norm", n);
   RequireFinite(losses[1], "alpha loss", n);
   RequireFinite(log_alpha_.grad().item<double>(), "alpha gradient", n);
-  actor_opt_->step();
+  StepScaled(actor_opt_.get(), EncoderParameters(*actor_), encoder_lr_scale_);
   alpha_opt_->step();
 
   PolyakUpdate(*q1_target_, *q1_, config_.tau());
@@ -299,10 +328,11 @@ UpdateMetrics Sac::UpdateValue(const Batch& b, double rows) {
   RequireFinite(m.critic_grad_norm, "critic gradient norm", n);
   RequireFinite(losses[3], "value loss", n);
   RequireFinite(GradNorm(v_->parameters()), "value gradient norm", n);
-  actor_opt_->step();
+  StepScaled(actor_opt_.get(), EncoderParameters(*actor_), encoder_lr_scale_);
   PolyakUpdate(*v_target_, *v_, config_.tau());
-  critic_opt_->step();
-  value_opt_->step();
+  StepScaled(critic_opt_.get(), Concat(EncoderParameters(*q1_), EncoderParameters(*q2_)),
+             encoder_lr_scale_);
+  StepScaled(value_opt_.get(), EncoderParameters(*v_), encoder_lr_scale_);
   ++updates_;
 
   m.critic_loss = (losses[1] + losses[2]) / 2;

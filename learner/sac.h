@@ -57,6 +57,11 @@ class Sac {
   // ranks' rows, in two all-reduces (the critics; the actor and alpha), so every rank takes the
   // same step; the losses reported are the union's.
   UpdateMetrics Update(const Batch& batch);
+  // The factor on the encoders' (attention or GRU) learning rates from the next update on
+  // (learner.attention_lr_*: EncoderLrScale); 1 at construction. Not saved in checkpoints: the
+  // loop sets it from the episode count before each update.
+  void set_encoder_lr_scale(double scale) { encoder_lr_scale_ = scale; }
+  double encoder_lr_scale() const { return encoder_lr_scale_; }
   // Data-parallel learners; nullptr (the default) trains alone. Not owned.
   void set_collective(Collective* collective) { collective_ = collective; }
 
@@ -95,6 +100,7 @@ class Sac {
   torch::Tensor log_alpha_;
   std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_, alpha_opt_, value_opt_;
   int64_t updates_ = 0;
+  double encoder_lr_scale_ = 1;
   Collective* collective_ = nullptr;
 
   UpdateMetrics UpdateTwinQ(const Batch& b, double rows);

@@ -20,9 +20,10 @@ Observation ParseObservation(const std::string& name) {
   if (name == "rel-fnn") return Observation::kRelFnn;
   if (name == "abs-transformer") return Observation::kAbsTransformer;
   if (name == "rel-transformer") return Observation::kRelTransformer;
+  if (name == "rel-gru") return Observation::kRelGru;
   throw Error(ErrorCode::kInvalidArgument,
               "observation = '" + name +
-                  "': must be rel-fnn, abs-fnn, rel-transformer or abs-transformer");
+                  "': must be rel-fnn, abs-fnn, rel-transformer, abs-transformer or rel-gru");
 }
 
 const char* ObservationName(Observation o) {
@@ -31,12 +32,14 @@ const char* ObservationName(Observation o) {
     case Observation::kRelFnn: return "rel-fnn";
     case Observation::kAbsTransformer: return "abs-transformer";
     case Observation::kRelTransformer: return "rel-transformer";
+    case Observation::kRelGru: return "rel-gru";
   }
   return "?";
 }
 
 bool IsTokens(Observation o) {
-  return o == Observation::kAbsTransformer || o == Observation::kRelTransformer;
+  return o == Observation::kAbsTransformer || o == Observation::kRelTransformer ||
+         o == Observation::kRelGru;
 }
 
 sim::ObsView ViewOf(Observation o) {
@@ -44,7 +47,8 @@ sim::ObsView ViewOf(Observation o) {
     case Observation::kAbsFnn: return sim::ObsView::kAbsFnn;
     case Observation::kRelFnn: return sim::ObsView::kRelFnn;
     case Observation::kAbsTransformer: return sim::ObsView::kAbsTokens;
-    case Observation::kRelTransformer: return sim::ObsView::kRelTokens;
+    case Observation::kRelTransformer:
+    case Observation::kRelGru: return sim::ObsView::kRelTokens;
   }
   return sim::ObsView::kRelFnn;
 }

@@ -25,7 +25,8 @@ namespace skysep::python {
 // training (FNN views by the env's normalisation; token views: the 7 absolute values by the
 // transformers' token scaling, the relative transformer's track column raw, as the networks
 // read them).
-enum class Observation { kAbsFnn, kRelFnn, kAbsTransformer, kRelTransformer };
+// rel-gru reads the rel-transformer's tokens under its own name (a policy names its observation).
+enum class Observation { kAbsFnn, kRelFnn, kAbsTransformer, kRelTransformer, kRelGru };
 // "abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"; throws Error(kInvalidArgument).
 Observation ParseObservation(const std::string& name);
 const char* ObservationName(Observation o);

@@ -41,6 +41,14 @@ NetSpec Featurizer::Spec(int64_t hidden, pb::LearnerConfig::Networks networks) c
   return s;
 }
 
+NetSpec Featurizer::Spec(const pb::LearnerConfig& learner) const {
+  SKYSEP_CHECK(learner.architecture() == architecture_, "Featurizer::Spec: another architecture");
+  NetSpec s = Spec(learner.hidden(), learner.networks());
+  s.attention = learner.attention();
+  s.attention_k = learner.attention_k();
+  return s;
+}
+
 NetInput Featurizer::AllAircraft(std::span<const sim::Scene> scenes) const {
   return Build(scenes, {});
 }
@@ -62,7 +70,7 @@ NetInput Featurizer::Build(std::span<const sim::Scene> scenes, std::span<const i
   sim::Kinematics kin;
   std::vector<float> buf;
   NetInput in;
-  if (!IsTransformer(architecture_)) {
+  if (!ReadsTokens(architecture_)) {
     in.x = torch::empty({rows, width_});
     float* out = in.x.data_ptr<float>();
     for (int64_t k = 0; k < b; ++k) {

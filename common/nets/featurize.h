@@ -23,6 +23,9 @@ class Featurizer {
   // atcenv critic action scale from the environment's action limits).
   NetSpec Spec(int64_t hidden,
                pb::LearnerConfig::Networks networks = pb::LearnerConfig::CLEAN) const;
+  // The NetSpec of `learner` (its architecture must be this featurizer's): hidden, networks,
+  // attention and attention_k.
+  NetSpec Spec(const pb::LearnerConfig& learner) const;
   // One output row per aircraft of every scene, scene by scene (joint steps, inference).
   NetInput AllAircraft(std::span<const sim::Scene> scenes) const;
   // One output row per scene, for aircraft agents[b] of scene b (agent rows).

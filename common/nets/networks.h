@@ -31,6 +31,17 @@
 //    rotated position's length in normalised units, key = [x'/r, y'/r, dvx', dvy',
 //    1 / (1 + exp(-1 + 5 (r - 0.2)))]; 15 + 8 (+ action) into the MLP.
 // FNNs are the same in both sets.
+//
+// The variants of the paper's discussion (docs/learner.md):
+// - NetSpec::attention = ADDITIVE (clean networks): both transformers score a key x_m by
+//   v_h^T tanh(W_q,h q + W_k,h x_m) (per head, no scaling) instead of a dot product; v (h, d) is
+//   the only extra weight.
+// - NetSpec::attention_k = k > 0 (both sets): the transformers (and rel-gru) read only the k
+//   nearest other aircraft (the atcenv absolute transformer: itself and its k nearest); an
+//   inference setting, not a weight.
+// 5. REL_GRU: a GRU (kGruHidden) over the relative transformer's pair tokens, the other
+//    aircraft sorted by distance, farthest first and nearest last; its final state and the
+//    query's 3 values (+ action) into the MLP.
 #pragma once
 
 #include <array>
@@ -49,6 +60,8 @@ inline constexpr int64_t kActionDim = 2;
 inline constexpr int64_t kHeads = 3;
 inline constexpr double kRelDistanceUnitM = 26479.0;  // the published code's unit (~26.5 km)
 inline constexpr double kRelSpeedUnitMps = 50.0;
+// rel-gru's state width: its networks within 2 % of the relative transformer's size.
+inline constexpr int64_t kGruHidden = 16;
 
 // What a transformer's encoder reads of an input before any weight touches it: the same for
 // every network of one NetSpec, so computed once per input (ActorImpl::Prepare) and shared.
@@ -60,6 +73,9 @@ struct AttentionInputs {
   torch::Tensor keys;   // (R, N, e) key/value tokens, before projection
   torch::Tensor valid;  // (R, N) bool: keys to attend (real aircraft other than the query;
                         // atcenv absolute transformer: the query aircraft too)
+  // With NetSpec::attention_k = k (and always for rel-gru) keys and valid hold K = min(k, N)
+  // (rel-gru: k or N) keys per row instead of N, sorted by distance, nearest first (rel-gru:
+  // nearest last); rows with fewer real neighbours end (rel-gru: begin) with invalid keys.
 };
 
 struct NetInput {
@@ -85,13 +101,17 @@ struct NetSpec {
   // with atcenv networks, as the published code stores them (spec 7.6). Critics are queried
   // with the actor's [-1, 1] actions in both sets.
   std::array<float, 2> critic_train_action_scale{1.f, 1.f};
+  pb::LearnerConfig::Attention attention = pb::LearnerConfig::DOT;
+  int64_t attention_k = 0;  // 0 = every other aircraft
 };
 
-// "architecture=rel-fnn obs_dim=18 hidden=256" (+ " networks=atcenv"): what weights and
-// checkpoints must match.
+// "architecture=rel-fnn obs_dim=18 hidden=256" (+ " networks=atcenv", " attention=additive"):
+// what weights and checkpoints must match (attention_k changes no weight: not part of it).
 std::string DescribeSpec(const NetSpec& spec);
 
 bool IsTransformer(pb::Architecture a);
+// Transformers and rel-gru: inputs are raw tokens with a mask and query rows (NetInput).
+bool ReadsTokens(pb::Architecture a);
 const char* ArchitectureName(pb::Architecture a);
 const char* NetworksName(pb::LearnerConfig::Networks n);  // "clean", "atcenv"
 
@@ -164,8 +184,16 @@ TORCH_MODULE(Value);
 // softmax kernel over the raw tokens (token_attention.h), so no (R, M, h d) tensor exists. Masks
 // !in.valid; a row with no valid key gives 0. Runs in fp32 inside a LowPrecisionScope too.
 // Returns (R, h d).
+// Over kTokenAttentionMaxKeys keys the same function runs unfused (an (R, h, M) tensor).
 torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, const torch::Tensor& w_k,
                         const torch::Tensor& w_v, const AttentionInputs& in);
+
+// Additive attention with the same projections and v (h, d): per head, weights = softmax over
+// the valid m of v_h . tanh(Wq_h qin + Wk_h x_m), out_h = Wv_h sum_m w_hm x_m. A row with no
+// valid key gives 0. fp32 inside a LowPrecisionScope too. Returns (R, h d).
+torch::Tensor AdditiveAttention(const torch::Tensor& qin, const torch::Tensor& w_q,
+                                const torch::Tensor& w_k, const torch::Tensor& w_v,
+                                const torch::Tensor& v, const AttentionInputs& in);
 
 // log density of a = tanh(z), z ~ N(mu, sigma^2), summed over the last dimension: (R, 1).
 torch::Tensor TanhGaussianLogProb(const torch::Tensor& z, const torch::Tensor& mu,

@@ -48,7 +48,7 @@ inline float ExpNonPositive(float x) {
 // reassociation allowed, common/nets/CMakeLists.txt). MP > 0: the keys are padded to MP with
 // masked zeros, a trip count known at compile time (no loop remainders); MP = 0: m itself.
 // m <= kMaxKeys, e <= kMaxE.
-constexpr int64_t kMaxKeys = 256, kMaxE = 8;
+constexpr int64_t kMaxKeys = kTokenAttentionMaxKeys, kMaxE = 8;
 
 template <int MP>
 void ForwardRows(const float* q, const float* k, const bool* v, float* x, float* wp, int64_t r,

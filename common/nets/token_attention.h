@@ -6,6 +6,9 @@
 
 namespace skysep::nets {
 
+// The most keys TokenAttention reads per row.
+inline constexpr int64_t kTokenAttentionMaxKeys = 256;
+
 // xbar[r, h, :] = sum_m w[r, h, m] keys[r, m, :], with w = softmax over the valid m of
 // scale * qk[r, h, :] . keys[r, m, :]; a row without a valid key gives 0. fp32 only:
 // qk (R, H, E), keys (R, M, E), valid (R, M) bool. Differentiable in qk (keys and valid are

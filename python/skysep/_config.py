@@ -4,7 +4,7 @@ import numbers
 
 from . import _core
 
-OBSERVATIONS = ("rel-fnn", "abs-fnn", "rel-transformer", "abs-transformer")
+OBSERVATIONS = ("rel-fnn", "abs-fnn", "rel-transformer", "abs-transformer", "rel-gru")
 PROFILES = ("paper", "atcenv")
 
 

@@ -180,7 +180,8 @@ def parallel_env(**kwargs):
     """A PettingZoo Parallel environment of skysep's simulator.
 
     profile: "paper" or "atcenv"; num_aircraft: int, or (min, max) for mixed traffic;
-    observation: "rel-fnn", "abs-fnn", "rel-transformer" or "abs-transformer" (normalised as in
+    observation: "rel-fnn", "abs-fnn", "rel-transformer", "abs-transformer" or "rel-gru" (the
+    rel-transformer's tokens, for a rel-gru policy; normalised as in
     training); max_cycles: steps per episode (default: the profile's 150); render_mode: None or
     "rgb_array"; set: any env config field, e.g. {"env.separation_m": 8000}.
     """

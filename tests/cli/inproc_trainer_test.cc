@@ -99,7 +99,7 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
   ASSERT_EQ(p.size(), q.size());
   for (size_t k = 0; k < p.size(); ++k) EXPECT_TRUE(torch::equal(p[k], q[k])) << k;
   try {
-    learner::Sac sac(c.learner(), full.featurizer->Spec(c.learner().hidden(), c.learner().networks()));
+    learner::Sac sac(c.learner(), full.featurizer->Spec(c.learner()));
     learner::LoadCheckpointModel(actor_file, &sac);
     FAIL() << "a run resumed from the actor alone";
   } catch (const Error& e) {

@@ -41,6 +41,52 @@ TEST(ValidateConfigTest, SnapshotIntervalIsZeroOrAtLeastASecond) {
   EXPECT_NO_THROW(ValidateConfig(c));
 }
 
+TEST(ValidateConfigTest, AttentionVariantsNeedANetworkThatHasThem) {
+  pb::Config c = DefaultConfig();  // rel-fnn
+  c.mutable_learner()->set_attention(pb::LearnerConfig::ADDITIVE);
+  EXPECT_NE(ValidationError(c).find("learner.attention = additive: needs a transformer"),
+            std::string::npos) << ValidationError(c);
+  c.mutable_learner()->set_architecture(pb::REL_TRANSFORMER);
+  EXPECT_NO_THROW(ValidateConfig(c));
+  c.mutable_learner()->set_networks(pb::LearnerConfig::ATCENV);
+  EXPECT_NE(ValidationError(c).find("learner.attention = additive"), std::string::npos);
+  c.mutable_learner()->set_attention(pb::LearnerConfig::DOT);
+  c.mutable_learner()->set_attention_k(16);  // either network set
+  EXPECT_NO_THROW(ValidateConfig(c));
+  c.mutable_learner()->set_architecture(pb::REL_FNN);
+  EXPECT_NE(ValidationError(c).find("learner.attention_k = 16: needs a transformer or rel-gru"),
+            std::string::npos) << ValidationError(c);
+  c.mutable_learner()->set_architecture(pb::REL_TRANSFORMER);
+  c.mutable_learner()->set_networks(pb::LearnerConfig::CLEAN);
+  EXPECT_NO_THROW(ValidateConfig(c));
+  c.mutable_learner()->set_attention_k(-1);
+  EXPECT_NE(ValidationError(c).find("learner.attention_k = -1: must be in [0, 4096]"),
+            std::string::npos);
+  c.mutable_learner()->set_attention_k(0);
+  c.mutable_learner()->set_architecture(pb::REL_GRU);
+  c.mutable_learner()->set_networks(pb::LearnerConfig::ATCENV);
+  EXPECT_NE(ValidationError(c).find("learner.networks = atcenv: has no rel-gru"), std::string::npos);
+}
+
+TEST(ValidateConfigTest, AttentionScheduleIsOrderedAndNeedsAnEncoder) {
+  pb::Config c = DefaultConfig();
+  c.mutable_learner()->set_attention_lr_final_scale(0.1);
+  EXPECT_NE(ValidationError(c).find("learner.attention_lr_final_scale = 0.1: needs an encoder with "
+                                    "weights"),
+            std::string::npos);
+  c.mutable_learner()->set_architecture(pb::REL_GRU);
+  c.mutable_learner()->set_attention_lr_decay_start_episode(500);
+  c.mutable_learner()->set_attention_lr_decay_end_episode(100);
+  EXPECT_NE(ValidationError(c).find("learner.attention_lr_decay_end_episode = 100: must be >= "
+                                    "learner.attention_lr_decay_start_episode"),
+            std::string::npos);
+  c.mutable_learner()->set_attention_lr_decay_end_episode(900);
+  EXPECT_NO_THROW(ValidateConfig(c));
+  c.mutable_learner()->set_attention_lr_final_scale(1.5);
+  EXPECT_NE(ValidationError(c).find("learner.attention_lr_final_scale = 1.5: must be in [0, 1]"),
+            std::string::npos);
+}
+
 TEST(ValidateConfigTest, OutOfRangeValueNamesFieldValueAndLimit) {
   pb::Config c = DefaultConfig();
   c.mutable_learner()->set_batch_size(0);

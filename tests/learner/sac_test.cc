@@ -10,6 +10,7 @@
 #include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "learner/checkpoint.h"
+#include "learner/learner_config.h"
 #include "tests/common/nets/nets_test_util.h"
 
 namespace skysep::learner {
@@ -70,16 +71,89 @@ TEST(SacTest, PolyakMovesTargetTowardsSourceByTau) {
 }
 
 TEST(SacTest, CriticLossFallsOnAFixedBatch) {
-  for (pb::Architecture arch : {pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+  for (pb::Architecture arch : {pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER, pb::REL_GRU}) {
+    for (auto attention : {pb::LearnerConfig::DOT, pb::LearnerConfig::ADDITIVE}) {
+      if (attention == pb::LearnerConfig::ADDITIVE && !nets::IsTransformer(arch)) continue;
+      NetFixture s(arch);
+      s.spec.attention = attention;
+      torch::manual_seed(2);
+      Sac sac(Config(), s.spec);
+      const Batch batch = FixedBatch(s, 2, 3);
+      const double first = sac.Update(batch).critic_loss;
+      double last = first;
+      for (int k = 0; k < 60; ++k) last = sac.Update(batch).critic_loss;
+      EXPECT_LT(last, 0.5 * first) << nets::DescribeSpec(s.spec);
+      EXPECT_EQ(sac.updates(), 61);
+    }
+  }
+}
+
+TEST(SacTest, EncoderLrScaleFollowsTheScheduleOfEpisodes) {
+  pb::LearnerConfig c = Config();
+  EXPECT_EQ(EncoderLrScale(c, 0), 1);
+  EXPECT_EQ(EncoderLrScale(c, 1000000), 1);
+  c.set_attention_lr_decay_start_episode(100);
+  c.set_attention_lr_decay_end_episode(200);
+  c.set_attention_lr_final_scale(0.2);
+  EXPECT_EQ(EncoderLrScale(c, 50), 1);
+  EXPECT_EQ(EncoderLrScale(c, 100), 1);
+  EXPECT_NEAR(EncoderLrScale(c, 150), 0.6, 1e-12);
+  EXPECT_NEAR(EncoderLrScale(c, 175), 0.4, 1e-12);
+  EXPECT_EQ(EncoderLrScale(c, 200), 0.2);
+  EXPECT_EQ(EncoderLrScale(c, 5000), 0.2);
+  // Frozen after episode 300.
+  c.set_attention_lr_decay_start_episode(300);
+  c.set_attention_lr_decay_end_episode(300);
+  c.set_attention_lr_final_scale(0);
+  EXPECT_EQ(EncoderLrScale(c, 300), 1);
+  EXPECT_EQ(EncoderLrScale(c, 301), 0);
+}
+
+// One update from the same state at encoder scales 1, 0.5 and 0: the critics' step is the same
+// but for their encoders, whose step is scaled exactly; at 0 no encoder moves.
+TEST(SacTest, EncoderLrScaleScalesOnlyTheEncodersStep) {
+  for (pb::Architecture arch : {pb::REL_TRANSFORMER, pb::REL_GRU}) {
     const NetFixture s(arch);
-    torch::manual_seed(2);
-    Sac sac(Config(), s.spec);
-    const Batch batch = FixedBatch(s, 2, 3);
-    const double first = sac.Update(batch).critic_loss;
-    double last = first;
-    for (int k = 0; k < 60; ++k) last = sac.Update(batch).critic_loss;
-    EXPECT_LT(last, 0.5 * first) << nets::ArchitectureName(arch);
-    EXPECT_EQ(sac.updates(), 61);
+    Batch batch = FixedBatch(s, 2, 5);
+    batch.noise_next = torch::randn({batch.obs.rows(), 2});
+    batch.noise_fresh = torch::randn({batch.obs.rows(), 2});
+    // AllParameters() order: the actor's, q1's, q2's, then the targets' and log alpha.
+    std::vector<std::string> names;
+    for (const auto& p : nets::Actor(s.spec)->named_parameters()) names.push_back("actor." + p.key());
+    for (const char* net : {"q1.", "q2."}) {
+      for (const auto& p : nets::Critic(s.spec)->named_parameters()) names.push_back(net + p.key());
+    }
+    std::vector<std::vector<torch::Tensor>> steps;  // per scale: after - before, per parameter
+    for (double scale : {1.0, 0.5, 0.0}) {
+      torch::manual_seed(4);
+      Sac sac(Config(), s.spec, nets::PrecisionChoice{});
+      std::vector<torch::Tensor> before;
+      for (const auto& t : sac.AllParameters()) before.push_back(t.detach().clone());
+      sac.set_encoder_lr_scale(scale);
+      sac.Update(batch);
+      const auto after = sac.AllParameters();
+      std::vector<torch::Tensor> step;
+      for (size_t k = 0; k < names.size(); ++k) step.push_back(after[k].detach() - before[k]);
+      steps.push_back(step);
+    }
+    int encoders = 0;
+    for (size_t k = 0; k < names.size(); ++k) {
+      const bool encoder = names[k].find(".encoder.") != std::string::npos;
+      if (encoder) {
+        ++encoders;
+        EXPECT_GT(steps[0][k].abs().max().item<float>(), 0.f) << names[k];
+        EXPECT_EQ(steps[2][k].abs().max().item<float>(), 0.f) << names[k];
+      }
+      // The actor's step reads the critics just updated (scaled): compared no further.
+      if (names[k].rfind("actor.", 0) == 0) continue;
+      if (encoder) {
+        EXPECT_TRUE(torch::allclose(steps[1][k], 0.5 * steps[0][k], 1e-4, 1e-9)) << names[k];
+      } else {
+        EXPECT_TRUE(torch::allclose(steps[1][k], steps[0][k], 1e-5, 1e-9)) << names[k];
+        EXPECT_TRUE(torch::allclose(steps[2][k], steps[0][k], 1e-5, 1e-9)) << names[k];
+      }
+    }
+    EXPECT_GE(encoders, 9) << nets::ArchitectureName(arch);  // actor, q1, q2: 3+ each
   }
 }
 

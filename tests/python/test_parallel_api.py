@@ -8,7 +8,7 @@ import pytest
 
 import skysep
 
-OBSERVATIONS = ["rel-fnn", "abs-fnn", "rel-transformer", "abs-transformer"]
+OBSERVATIONS = ["rel-fnn", "abs-fnn", "rel-transformer", "abs-transformer", "rel-gru"]
 
 
 def sample_actions(env, rng):

@@ -11,7 +11,7 @@ from conftest import eval_json
 from test_eval_match import assert_same_episode
 
 
-@pytest.mark.parametrize("architecture", ["rel-fnn", "rel-transformer", "abs-fnn", "abs-transformer"])
+@pytest.mark.parametrize("architecture", ["rel-fnn", "rel-transformer", "abs-fnn", "abs-transformer", "rel-gru"])
 def test_load_policy_scores_as_eval_deterministic(trained, architecture):
     run = trained(architecture)
     policy = skysep.load_policy(run, deterministic=True)
