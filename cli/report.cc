@@ -81,6 +81,16 @@ void ReadEpisodes(const fs::path& csv, RunSeries* run) {
   }
 }
 
+// A trained run's method: its architecture, then what `experiment` names its variants by
+// (-additive, -decay for an attention schedule, -k<K> for k nearest keys).
+std::string MethodOf(const pb::LearnerConfig& l) {
+  std::string m = nets::ArchitectureName(l.architecture());
+  if (l.attention() == pb::LearnerConfig::ADDITIVE) m += "-additive";
+  if (l.attention_lr_final_scale() != 1) m += "-decay";
+  if (l.attention_k() > 0) m += "-k" + std::to_string(l.attention_k());
+  return m;
+}
+
 RunSeries LoadRun(const fs::path& dir) {
   RunSeries r;
   r.dir = dir.string();
@@ -92,7 +102,7 @@ RunSeries LoadRun(const fs::path& dir) {
     std::ifstream in(dir / "reference_policy.txt");
     std::getline(in, r.method);
   } else {
-    r.method = nets::ArchitectureName(c.learner().architecture());
+    r.method = MethodOf(c.learner());
   }
   ReadEpisodes(dir / "episodes.csv", &r);
   return r;

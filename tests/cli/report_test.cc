@@ -85,6 +85,27 @@ TEST_F(ReportTest, LoadsRunsInThePapersOrder) {
   EXPECT_EQ(runs[2].reward.size(), 160u);
 }
 
+TEST_F(ReportTest, AttentionVariantsAreMethodsOfTheirOwn) {
+  const fs::path v = dir_ / "variants";
+  const std::vector<double> r(120, -5.0), i(120, 1.0), d(120, 9.0);
+  MakeRun(v / "rel-gru-s1", "REL_GRU", 1, r, i, d);
+  MakeRun(v / "rel-transformer-decay-s1",
+          "REL_TRANSFORMER attention_lr_decay_start_episode: 40 attention_lr_decay_end_episode: 80 "
+          "attention_lr_final_scale: 0",
+          1, r, i, d);
+  MakeRun(v / "rel-transformer-additive-s1", "REL_TRANSFORMER attention: ADDITIVE", 1, r, i, d);
+  MakeRun(v / "rel-transformer-s1", "REL_TRANSFORMER", 1, r, i, d);
+  const auto runs = LoadRuns({v.string()});
+  ASSERT_EQ(runs.size(), 4u);
+  EXPECT_EQ(runs[0].method, "rel-transformer");
+  EXPECT_EQ(runs[1].method, "rel-transformer-additive");
+  EXPECT_EQ(runs[2].method, "rel-transformer-decay");
+  EXPECT_EQ(runs[3].method, "rel-gru");
+  EXPECT_NE(MarkdownTables(runs, 100).find("| rel-transformer-additive | -5.0000 | - | 1 | 120 |"),
+            std::string::npos)
+      << MarkdownTables(runs, 100);
+}
+
 TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
   const auto runs = LoadRuns({(dir_ / "exp").string()});
   const auto reward = Table(runs, Measure::kReward, 100);
