@@ -63,13 +63,17 @@ class Attacker {
     steps_.AdvanceSequence(~uint64_t{0} - 100);  // far ahead of the real actor-0's
   }
 
-  void Round(bool oversized) {
+  // Both forged weights fail the same check (one counter, one log line per reader): the
+  // impersonated learner's is sent only in the `last` round, so the stranger's is the one logged.
+  void Round(bool oversized, bool last) {
     pb::Weights w;
-    w.set_version(~uint64_t{0});
     w.set_blob(std::string(1000, 'w'));
-    weights_learner_.Write(w, 1);    // a version far ahead
     w.set_version(5);
     weights_mallory_.Write(w, 1);    // not from the learner
+    if (last) {
+      w.set_version(~uint64_t{0});
+      weights_learner_.Write(w, 1);  // a version far ahead
+    }
     steps_.WriteBytes("\x0a\xff\xff\xff garbage step batch", 1);
     pb::StepBatch sb;
     pb::StepRecord* r = sb.add_records();
@@ -105,7 +109,10 @@ class Attacker {
     permit_.Write(no, 1);
   }
 
-  bool RunIsUp() const { return steps_.WaitForReaders(1, 0ms) && weights_learner_.WaitForReaders(2, 0ms); }
+  bool RunIsUp() const {
+    return steps_.WaitForReaders(1, 0ms) && weights_learner_.WaitForReaders(2, 0ms) &&
+           weights_mallory_.WaitForReaders(2, 0ms);
+  }
   // Whether any of the run's readers matched any of this participant's writers.
   bool AnyoneMatched() const {
     for (const EnvelopeWriter* w : {&weights_learner_, &steps_, &requests_, &batches_,
@@ -167,7 +174,7 @@ TEST(HostileParticipantTest, WithSecurityTheStrangerIsNeverMatched) {
     }
     for (int k = 0; k < 50 && !ever_matched; ++k) {
       ever_matched = attacker.AnyoneMatched();
-      attacker.Round(/*oversized=*/false);
+      attacker.Round(/*oversized=*/false, /*last=*/k == 49);
       std::this_thread::sleep_for(100ms);
     }
     run.join();
@@ -200,7 +207,7 @@ TEST(HostileParticipantTest, MessageChecksHoldWithoutAuthentication) {
     }
     EXPECT_TRUE(attacker.RunIsUp()) << "the run's replay and actors never matched";
     for (int k = 0; k < 5; ++k) {
-      attacker.Round(/*oversized=*/k == 0);
+      attacker.Round(/*oversized=*/k == 0, /*last=*/k == 4);
       std::this_thread::sleep_for(1s);
     }
     run.join();
