@@ -1,6 +1,7 @@
 #include "actor/actor_runner.h"
 
 #include <algorithm>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -69,10 +70,70 @@ void ActorRunner::ReadPermit(std::chrono::milliseconds timeout) {
   }
 }
 
+// Both topics are volatile: what is written while no reader is matched is lost. Discovery can
+// lose a reader for a while (its process's lease expired while it or this one was starved of
+// CPU); the actor holds until the reader is back.
+bool ActorRunner::ReadersMatched() {
+  const bool steps = topics_.steps->WaitForReaders(1, 0ms);
+  const bool episodes = topics_.episodes->WaitForReaders(1, 0ms);
+  const auto now = Clock::now();
+  if (steps && episodes) {
+    if (readers_lost_since_) {
+      log::Get("actor")->info("{}: readers matched again after {:.1f} s; stepping on", name_,
+                              std::chrono::duration<double>(now - *readers_lost_since_).count());
+      readers_lost_since_.reset();
+      if (topics_.resync) topics_.resync();
+    }
+    return true;
+  }
+  if (!readers_lost_since_) {
+    readers_lost_since_ = now;
+    log::Get("actor")->warn("{}: {} no longer matched (DDS discovery lost it); holding until it "
+                            "is back, so that nothing is sent to no one",
+                            name_, !steps ? "the replay's step-record reader is"
+                                          : "the learner's episode-report reader is");
+  }
+  return false;
+}
+
+// A match one side lost and the other kept: a lease that expired while a process was starved
+// of CPU, after which (with DDS Security) the new handshake can time out for good. The peer
+// then neither reads nor acknowledges what this actor sends, while its readers still look
+// matched here. Joining the bus again (a new participant) makes a new match on both sides.
+void ActorRunner::CheckBus() {
+  if (!topics_.rejoin) return;
+  const auto now = Clock::now();
+  if (now < next_bus_check_) return;
+  next_bus_check_ = now + 10s;
+  std::string why;
+  if (readers_lost_since_ && now - *readers_lost_since_ >= 30s) {
+    why = "a reader has been unmatched for 30 s";
+  } else if (!topics_.steps->WaitForAcks(250ms) || !topics_.episodes->WaitForAcks(250ms)) {
+    if (++unacked_checks_ >= 3) {
+      why = "what it sent was still not acknowledged at three checks 10 s apart";
+    }
+  } else {
+    unacked_checks_ = 0;
+  }
+  if (why.empty()) return;
+  log::Get("actor")->warn("{}: {} (a peer lost its DDS match with this actor); joining the run "
+                          "again with a new DDS participant",
+                          name_, why);
+  topics_.rejoin(why);
+  ++rejoins_;
+  unacked_checks_ = 0;
+  readers_lost_since_.reset();  // rejoin sent again what was lost
+  next_bus_check_ = Clock::now() + 10s;
+}
+
 bool ActorRunner::Step(std::chrono::milliseconds timeout) {
   ApplyWeights(0ms);
   ReadPermit(timeout);
   if (!accepting_ || !loop_.has_weights()) return false;
+  if (!ReadersMatched()) {
+    std::this_thread::sleep_for(20ms);
+    return false;
+  }
   loop_.Step();
   return true;
 }
@@ -91,9 +152,13 @@ pb::ActorLedger ActorRunner::Run() {
     ApplyWeights(200ms);
     warn_waiting("no weights from the learner");
   }
-  // Step records are volatile: none may be sent before the replay's reader is matched.
+  // Step records and episode reports are volatile: none may be sent before the replay's and
+  // the learner's readers are matched.
   while (!topics_.steps->WaitForReaders(1, 200ms) && !Stopped()) {
     warn_waiting("no replay service has matched");
+  }
+  while (!topics_.episodes->WaitForReaders(1, 200ms) && !Stopped()) {
+    warn_waiting("the learner's episode-report reader has not matched");
   }
   pb::ActorLedger ledger;
   ledger.set_first_weights_version(static_cast<int64_t>(loop_.policy_version()));
@@ -108,14 +173,16 @@ pb::ActorLedger ActorRunner::Run() {
     const bool stepped = Step(accepting_ ? 0ms : 50ms);
     if (!stepped) held_back_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
     PublishStatus();
+    CheckBus();
   }
   ledger.set_messages(loop_.messages_published());
   ledger.set_records(loop_.records_published());
   ledger.set_env_steps(loop_.env_steps());
   ledger.set_episodes(loop_.episodes());
   logger->info("{} stopped: {} env steps, {} episodes, {} step records sent, {:.1f} s held back "
-               "by the replay", name_, loop_.env_steps(), loop_.episodes(),
-               loop_.records_published(), held_back_s_);
+               "by the replay{}", name_, loop_.env_steps(), loop_.episodes(),
+               loop_.records_published(), held_back_s_,
+               rejoins_ > 0 ? fmt::format(", joined the run again {} time(s)", rejoins_) : "");
   return ledger;
 }
 

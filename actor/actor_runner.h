@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "actor/actor_loop.h"
@@ -23,6 +25,13 @@ struct ActorTopics {
   // Optional: this actor's status about once a second (Run), and actor 0's trajectories.
   Publisher<pb::ActorStatus>* status = nullptr;
   Publisher<pb::EpisodeTrajectory>* trajectories = nullptr;
+  // Optional: leaves the bus and joins it again (a new DDS participant), these topics bound to
+  // the new one; called with the reason when a peer seems to have lost its match with this
+  // actor while this actor kept it.
+  std::function<void(const std::string&)> rejoin = nullptr;
+  // Optional: called when the readers match again after a loss, before anything is sent: sends
+  // again what the replay had not accepted.
+  std::function<void()> resync = nullptr;
 };
 
 class ActorRunner {
@@ -43,10 +52,17 @@ class ActorRunner {
   const ActorLoop& loop() const { return loop_; }
   ActorLoop& loop() { return loop_; }
   const std::string& name() const { return name_; }
+  int rejoins() const { return rejoins_; }
 
  private:
   void ApplyWeights(std::chrono::milliseconds timeout);
   void ReadPermit(std::chrono::milliseconds timeout);
+  // Whether the step and episode-report topics each have a matched reader; says when one is
+  // lost and when it is back.
+  bool ReadersMatched();
+  // Every 10 s: a reader unmatched for 30 s, or what was sent still not acknowledged at three
+  // checks in a row, calls topics.rejoin.
+  void CheckBus();
 
   std::string name_;
   std::string where_;  // "run 'R' on DDS domain D", for what it waits for
@@ -56,6 +72,10 @@ class ActorRunner {
   ActorLoop loop_;
   bool accepting_ = false;
   double held_back_s_ = 0;
+  std::optional<std::chrono::steady_clock::time_point> readers_lost_since_;
+  std::chrono::steady_clock::time_point next_bus_check_ = std::chrono::steady_clock::now();
+  int unacked_checks_ = 0;
+  int rejoins_ = 0;
   // The last status's counters.
   std::chrono::steady_clock::time_point status_time_ = std::chrono::steady_clock::now();
   int64_t status_steps_ = 0;

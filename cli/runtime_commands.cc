@@ -2,9 +2,12 @@
 // loop to DDS. The only place that does (with the monitor and the supervisor's children).
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <regex>
 #include <thread>
@@ -20,6 +23,7 @@
 #include "common/dds_transport.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/rebinding_transport.h"
 #include "common/stop.h"
 #include "common/topics.h"
 #include "common/torch_runtime.h"
@@ -109,32 +113,6 @@ std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> ControlReader(const dds::Par
       p, topics::kControl, dds::TopicKind::kLatest, c.run().run_id(), dds::kSmallMessages,
       Check(&wire::CheckRunControl));
 }
-
-// Retries a publish the bus refused (a reader that stays full for 60 s) until it goes through
-// or the process stops, so that no record is dropped on the sending side. Only the bus's
-// refusal (Error(kUnavailable)) is retried; anything else is thrown on.
-template <class M>
-class RetryingPublisher : public Publisher<M> {
- public:
-  explicit RetryingPublisher(dds::DdsPublisher<M>* inner) : inner_(inner) {}
-  void Publish(const M& m) override {
-    while (true) {
-      try {
-        inner_->Publish(m);
-        return;
-      } catch (const Error& e) {
-        if (e.code() != ErrorCode::kUnavailable || stop::Requested()) throw;
-        log::Get("actor")->warn("publish refused ({}); retrying", e.what());
-      }
-    }
-  }
-  bool WaitForReaders(int count, std::chrono::milliseconds timeout) override {
-    return inner_->WaitForReaders(count, timeout);
-  }
-
- private:
-  dds::DdsPublisher<M>* inner_;
-};
 
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   NameProcess("replay");
@@ -338,30 +316,106 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   return outcome != learner::LearnerRunner::Outcome::kDone && !loop.done() ? 130 : 0;
 }
 
+// An actor's DDS participant and its topics: what RunActor makes again to join the run anew.
+struct ActorBus {
+  ActorBus(const pb::Config& c, uint32_t actor_id) : p(JoinRun(c, "actor")) {
+    const std::string run = c.run().run_id();
+    const std::string me = "actor-" + std::to_string(actor_id);
+    steps = std::make_unique<dds::DdsPublisher<pb::StepBatch>>(*p, topics::kSteps, dds::TopicKind::kData, run, me);
+    episodes = std::make_unique<dds::DdsPublisher<pb::EpisodeReport>>(*p, topics::kEpisodes,
+                                                                       dds::TopicKind::kData, run, me);
+    weights = std::make_unique<dds::DdsSubscriber<pb::Weights>>(
+        *p, topics::kWeights, dds::TopicKind::kLatest, run, dds::TopicLimits{1, p->max_sample_bytes()},
+        Check(&wire::CheckWeights));
+    control = ControlReader(*p, c);
+    permit = std::make_unique<dds::DdsSubscriber<pb::InsertPermit>>(
+        *p, topics::kPermit, dds::TopicKind::kLatest, run, dds::kSmallMessages,
+        Check(&wire::CheckInsertPermit));
+    status = std::make_unique<dds::DdsPublisher<pb::ActorStatus>>(*p, topics::kActorStatus,
+                                                                   dds::TopicKind::kStatus, run, me);
+    if (actor_id == 0 && c.actor().trajectory_every_episodes() > 0) {
+      trajectories = std::make_unique<dds::DdsPublisher<pb::EpisodeTrajectory>>(
+          *p, topics::kTrajectories, dds::TopicKind::kLatest, run, me);
+    }
+  }
+  std::unique_ptr<dds::Participant> p;  // declared first: destroyed last
+  std::unique_ptr<dds::DdsPublisher<pb::StepBatch>> steps;
+  std::unique_ptr<dds::DdsPublisher<pb::EpisodeReport>> episodes;
+  std::unique_ptr<dds::DdsSubscriber<pb::Weights>> weights;
+  std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> control;
+  std::unique_ptr<dds::DdsSubscriber<pb::InsertPermit>> permit;
+  std::unique_ptr<dds::DdsPublisher<pb::ActorStatus>> status;
+  std::unique_ptr<dds::DdsPublisher<pb::EpisodeTrajectory>> trajectories;
+};
+
 int RunActor(const pb::Config& c, uint32_t actor_id) {
   NameProcess("actor" + std::to_string(actor_id));
-  auto p = JoinRun(c, "actor");
-  const std::string run = c.run().run_id();
+  auto logger = log::Get("actor");
   const std::string me = "actor-" + std::to_string(actor_id);
-  dds::DdsPublisher<pb::StepBatch> steps_dds(*p, topics::kSteps, dds::TopicKind::kData, run, me);
-  dds::DdsPublisher<pb::EpisodeReport> episodes_dds(*p, topics::kEpisodes, dds::TopicKind::kData, run, me);
-  RetryingPublisher<pb::StepBatch> steps(&steps_dds);
-  RetryingPublisher<pb::EpisodeReport> episodes(&episodes_dds);
-  dds::DdsSubscriber<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run,
-                                          dds::TopicLimits{1, p->max_sample_bytes()},
-                                          Check(&wire::CheckWeights));
-  auto control = ControlReader(*p, c);
-  dds::DdsSubscriber<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run,
-                                              dds::kSmallMessages, Check(&wire::CheckInsertPermit));
-  dds::DdsPublisher<pb::ActorStatus> status(*p, topics::kActorStatus, dds::TopicKind::kStatus, run, me);
-  std::optional<dds::DdsPublisher<pb::EpisodeTrajectory>> trajectories;
-  if (actor_id == 0 && c.actor().trajectory_every_episodes() > 0) {
-    trajectories.emplace(*p, topics::kTrajectories, dds::TopicKind::kLatest, run, me);
-  }
-  actor::ActorRunner runner(c, actor_id,
-                            {&steps, &episodes, &weights, &permit, control.get(), &status,
-                             trajectories ? &*trajectories : nullptr},
-                            stop::Flag());
+  auto bus = std::make_unique<ActorBus>(c, actor_id);
+  const auto stopped = [] { return stop::Requested(); };
+  std::function<void(const std::string&)> rejoin;
+  const auto refused = [&](const std::string& why) {
+    logger->warn("publish refused ({}); joining the run again with a new DDS participant", why);
+    rejoin(why);
+  };
+  // Step records are kept until the replay acknowledges them and sent again after a rejoin;
+  // episode reports are not (several processes read them): the learner counts what is lost.
+  RebindingPublisher<pb::StepBatch> steps(/*keep=*/true, refused, stopped);
+  RebindingPublisher<pb::EpisodeReport> episodes(/*keep=*/false, refused, stopped);
+  RebindingPublisher<pb::ActorStatus> status(/*keep=*/false, refused, stopped);
+  RebindingPublisher<pb::EpisodeTrajectory> trajectories(/*keep=*/false, refused, stopped);
+  RebindingSubscriber<pb::Weights> weights;
+  RebindingSubscriber<pb::RunControl> control;
+  RebindingSubscriber<pb::InsertPermit> permit;
+  const auto bind = [&] {
+    steps.Bind(bus->steps.get());
+    episodes.Bind(bus->episodes.get());
+    status.Bind(bus->status.get());
+    if (bus->trajectories) trajectories.Bind(bus->trajectories.get());
+    weights.Bind(bus->weights.get());
+    control.Bind(bus->control.get());
+    permit.Bind(bus->permit.get());
+  };
+  bind();
+  // Sends again the step messages after the last one the replay accepted (its permits for 2 s:
+  // the newest counts what the last messages before the loss brought), under their own
+  // numbers: the replay sees neither a gap nor a duplicate.
+  const auto resync = [&] {
+    const uint64_t last = steps.last_sequence();
+    uint64_t accepted = 0;
+    const auto until = std::chrono::steady_clock::now() + 2s;
+    while (std::chrono::steady_clock::now() < until) {
+      for (const auto& m : bus->permit->Take(200ms)) {
+        for (const auto& s : m.message.last_step_messages()) {
+          if (s.sender() == me) accepted = s.seq();
+        }
+      }
+    }
+    const uint64_t first = steps.first_kept_sequence();
+    const uint64_t from = first == 0 ? last : std::max(accepted, first - 1);
+    bus->steps->writer().set_seq(from);
+    const size_t again = steps.PublishKept(from);
+    logger->info("the replay had step messages through {} of {}: {} sent again", accepted, last,
+                 again);
+  };
+  rejoin = [&](const std::string&) {
+    const uint64_t last = steps.last_sequence();
+    bus.reset();  // the old participant goes first: its peers see it leave
+    bus = std::make_unique<ActorBus>(c, actor_id);
+    bus->steps->writer().AdvanceSequence(last);  // numbered on, comparable with the replay's count
+    bind();
+    if (!bus->steps->WaitForReaders(1, 30s)) {
+      logger->warn("no replay reader matched the new participant within 30 s");
+    }
+    logger->info("joined the run again");
+    resync();
+  };
+  actor::ActorTopics topics{&steps, &episodes, &weights, &permit, &control, &status,
+                            bus->trajectories ? &trajectories : nullptr};
+  topics.rejoin = rejoin;
+  topics.resync = resync;
+  actor::ActorRunner runner(c, actor_id, topics, stop::Flag());
   pb::ActorLedger ledger = runner.Run();
   ledger.set_actor_id(actor_id);
   WriteLedger(c, me + "_ledger.txtpb", ledger);

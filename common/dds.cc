@@ -547,7 +547,7 @@ int EnvelopeReader::TakeEach(std::chrono::milliseconds timeout,
     EnvelopeView v;
     v.run_id = s->run_id ? s->run_id : "";
     v.sender = s->sender ? s->sender : "";
-    v.writer = infos_[static_cast<size_t>(i)].publication_handle;
+    v.writer = WriterId(infos_[static_cast<size_t>(i)].publication_handle);
     v.seq = s->seq;
     v.schema_version = s->schema_version;
     v.payload = {reinterpret_cast<const char*>(s->payload._buffer), s->payload._length};
@@ -564,6 +564,21 @@ int EnvelopeReader::TakeEach(std::chrono::milliseconds timeout,
     }
   }
   return count;
+}
+
+uint64_t EnvelopeReader::WriterId(uint64_t handle) {
+  if (auto it = writer_ids_.find(handle); it != writer_ids_.end()) return it->second;
+  const uint64_t fresh = writer_ids_.size() + 1;
+  uint64_t id = fresh;
+  // NULL when the writer is no longer matched (its samples outlive it): then the handle alone.
+  if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader_, handle)) {
+    std::array<uint8_t, 16> guid;
+    std::memcpy(guid.data(), e->key.v, guid.size());
+    dds_builtintopic_free_endpoint(e);
+    id = guid_ids_.try_emplace(guid, fresh).first->second;
+  }
+  writer_ids_.emplace(handle, id);
+  return id;
 }
 
 bool EnvelopeReader::WaitForWriters(int n, std::chrono::milliseconds timeout) const {

@@ -3,9 +3,11 @@
 // DDS return codes become skysep::Error(kUnavailable) here. Nothing else includes dds/dds.h.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -90,7 +92,9 @@ bool AccessControlInForce(const Participant& participant);
 struct Envelope {
   std::string run_id;
   std::string sender;
-  uint64_t writer = 0;  // DDS's handle of the writing endpoint: unique per writer, not forgeable
+  // The reader's id of the writing endpoint: one per DDS writer (its GUID), kept when discovery
+  // loses the writer and finds it again; not set by the message's content.
+  uint64_t writer = 0;
   uint64_t seq = 0;
   uint32_t schema_version = 0;
   std::string payload;
@@ -128,8 +132,11 @@ class EnvelopeWriter {
   // Waits until every matched reliable reader has acknowledged all samples written so far;
   // false on timeout.
   bool WaitForAcks(std::chrono::milliseconds timeout) const;
-  // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting).
+  // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting;
+  // a writer that goes on from another's numbers).
   void AdvanceSequence(uint64_t n) { seq_ += n; }
+  uint64_t seq() const { return seq_; }  // of the last sample written (0: none)
+  void set_seq(uint64_t last) { seq_ = last; }  // the next sample is numbered last + 1
   // Goes back `n` sequence numbers, as if samples were sent again (tests of duplicates).
   void RewindSequence(uint64_t n) { seq_ -= n; }
 
@@ -161,12 +168,19 @@ class EnvelopeReader {
   bool WaitForWriters(int n, std::chrono::milliseconds timeout) const;
 
  private:
+  // The stable id of the writer DDS knows by `handle`. A writer whose lease expired and that
+  // discovery found again has a new handle but the same GUID, so the same id: its sequence
+  // numbers go on, and what it sends again is a duplicate, what was lost a gap.
+  uint64_t WriterId(uint64_t handle);
+
   int32_t subscriber_ = 0;
   int32_t reader_ = 0;
   int32_t waitset_ = 0;
   int32_t readcond_ = 0;
   std::vector<void*> samples_;
   std::vector<dds_sample_info> infos_;  // complete in dds.cc
+  std::map<uint64_t, uint64_t> writer_ids_;                   // handle -> id
+  std::map<std::array<uint8_t, 16>, uint64_t> guid_ids_;     // GUID -> id
 };
 
 }  // namespace skysep::dds

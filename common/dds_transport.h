@@ -37,6 +37,8 @@ class DdsPublisher : public Publisher<M> {
   bool WaitForReaders(int count, std::chrono::milliseconds timeout) override {
     return writer_.WaitForReaders(count, timeout);
   }
+  bool WaitForAcks(std::chrono::milliseconds timeout) override { return writer_.WaitForAcks(timeout); }
+  uint64_t last_sequence() const override { return writer_.seq(); }
   EnvelopeWriter& writer() { return writer_; }
 
  private:

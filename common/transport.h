@@ -101,6 +101,14 @@ class Publisher {
     (void)timeout;
     return true;
   }
+  // The sequence number of the last message published (0: none, or a transport without).
+  virtual uint64_t last_sequence() const { return 0; }
+  // Waits up to `timeout` until every matched reader has acknowledged what was published (a
+  // transport without acknowledgements has them at once).
+  virtual bool WaitForAcks(std::chrono::milliseconds timeout) {
+    (void)timeout;
+    return true;
+  }
 };
 
 // Receives messages of type M from one topic. Not thread-safe.

@@ -263,6 +263,11 @@ std::string CheckRunControl(const pb::RunControl&, std::string_view sender) {
 
 std::string CheckInsertPermit(const pb::InsertPermit& m, std::string_view sender) {
   if (sender != "replay") return NotFrom(sender, "replay service");
+  for (const auto& s : m.last_step_messages()) {
+    if (ActorIdOf(s.sender()) < 0) {
+      return fmt::format("last_step_messages names '{}': not an actor (actor-<id>)", s.sender());
+    }
+  }
   return RequireNonNegative({{"inserted_transitions", m.inserted_transitions()}});
 }
 

@@ -8,6 +8,7 @@
 #include "common/bottleneck.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "learner/episode_log.h"
 
 namespace skysep::learner {
 using namespace std::chrono_literals;
@@ -34,7 +35,52 @@ LearnerRunner::LearnerRunner(const pb::Config& config, LearnerLoop* loop, Learne
       updates_at_start_(loop->updates()) {}
 
 void LearnerRunner::TakeEpisodes(std::chrono::milliseconds timeout) {
-  for (const auto& e : topics_.episodes->Take(timeout)) loop_->OnEpisode(e.message);
+  for (const auto& e : topics_.episodes->Take(timeout)) {
+    CheckEpisodeNumber(e);
+    loop_->OnEpisode(e.message);
+  }
+}
+
+void LearnerRunner::CheckEpisodeNumber(const Received<pb::EpisodeReport>& e) {
+  const uint64_t number = e.message.episode();
+  const auto [it, fresh] = next_episode_.try_emplace({e.sender, e.message.env_id()}, 0);
+  const uint64_t expected = it->second;
+  // Lower: an actor of that name started again (its numbers start again): a new start.
+  it->second = number + 1;
+  if (fresh || number <= expected) return;
+  const auto lost = static_cast<int64_t>(number - expected);
+  lost_reports_ += lost;
+  if (!lost_said_.insert(e.sender).second) return;
+  const std::string what = fmt::format(
+      "{} env {} reported episode {} after {}: {} episode report(s) lost on the bus (further "
+      "losses are only counted, on the progress line); the episode log lacks them and the run "
+      "flies as many episodes more",
+      e.sender, e.message.env_id(), number, expected - 1, lost);
+  log::Get("learner")->warn("{}", what);
+  if (loop_->rank() == 0) {
+    try {
+      AppendRunEvent(config_.run().out_dir() + "/" + config_.run().run_id(),
+                     {loop_->episodes(), "lost-reports", what});
+    } catch (const Error& err) {
+      log::Get("learner")->warn("cannot record the lost reports in events.csv: {}", err.what());
+    }
+  }
+}
+
+// An actor whose status stops arriving while the run goes on: its match with this learner
+// may be lost (its episode reports with it), or it has stopped.
+void LearnerRunner::WarnSilentActors(Clock::time_point now) {
+  for (const auto& [name, held] : actors_held_) {
+    const double silent = std::chrono::duration<double>(now - held.second).count();
+    if (silent < 30) {
+      if (silent_said_.erase(name) > 0) log::Get("learner")->info("{} is heard again", name);
+      continue;
+    }
+    if (!silent_said_.insert(name).second) continue;
+    log::Get("learner")->warn("no status from {} for {:.0f} s: it has stopped, or its DDS match "
+                              "with this learner is lost (its episode reports with it)",
+                              name, silent);
+  }
 }
 
 std::string LearnerRunner::Verdict() {
@@ -45,6 +91,7 @@ std::string LearnerRunner::Verdict() {
     replay_at_ = now;
   }
   for (auto& m : topics_.actor_status->Take(0ms)) actors_held_[m.sender] = {m.message.held_fraction(), now};
+  WarnSilentActors(now);
   // What has not been heard of for 3 s is not counted (as the monitor's silent processes).
   const auto fresh = [&](Clock::time_point t) { return now - t <= 3s; };
   BottleneckInputs in;
@@ -99,10 +146,11 @@ void LearnerRunner::Report(bool final) {
   const int64_t todo = config_.run().episodes() - loop_->episodes();
   log::Get("learner")->info(
       "{}episode {}/{} | last {}: reward {:.2f}, intrusions {:.2f}, drift {:.1f} deg | {} "
-      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%{} | {}",
+      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%{}{} | {}",
       final ? "done: " : "", loop_->episodes(), config_.run().episodes(), w, r, in, d,
       loop_->updates(), static_cast<double>(loop_->updates() - updates_at_start_) / elapsed,
       status_.alpha(), status_.policy_lag(), 100 * status_.wait_fraction(), Verdict(),
+      lost_reports_ > 0 ? fmt::format(" | {} episode reports lost", lost_reports_) : "",
       final ? "elapsed " + FormatDuration(elapsed)
             : "ETA " + FormatDuration(done > 0 ? elapsed / static_cast<double>(done) *
                                                      static_cast<double>(todo)

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -43,8 +44,11 @@ class LearnerRunner {
   // survivor throws Error(kUnavailable) naming the lost ranks.
   Outcome Run();
 
-  // Logs the episode reports that arrived within `timeout`.
+  // Logs the episode reports that arrived within `timeout`. An actor numbers each env's
+  // episodes consecutively: the numbers one skips were lost on the bus; they are counted, and
+  // said once per actor (a warning and a row "lost-reports" in events.csv).
   void TakeEpisodes(std::chrono::milliseconds timeout);
+  int64_t lost_reports() const { return lost_reports_; }
   // Publishes the status (each second) and logs progress (every 5 s, or now with `final`):
   // episodes, the last 100 episodes' means, updates/s, ETA.
   void Report(bool final = false);
@@ -64,6 +68,14 @@ class LearnerRunner {
   std::chrono::steady_clock::time_point replay_at_;
   std::map<std::string, std::pair<double, std::chrono::steady_clock::time_point>> actors_held_;
   std::string Verdict();
+  void CheckEpisodeNumber(const Received<pb::EpisodeReport>& e);
+  void WarnSilentActors(std::chrono::steady_clock::time_point now);
+  // Per (sender, env): the next episode number expected. Not per writer: an actor that joins
+  // the bus again (a new DDS writer) numbers on.
+  std::map<std::pair<std::string, uint32_t>, uint64_t> next_episode_;
+  std::set<std::string> lost_said_;    // senders whose lost reports were said
+  std::set<std::string> silent_said_;  // actors said to be silent, until heard again
+  int64_t lost_reports_ = 0;
 };
 
 }  // namespace skysep::learner

@@ -68,6 +68,11 @@ void ReplayServer::SendPermit() {
   pb::InsertPermit m;
   m.set_accepting(accepting_);
   m.set_inserted_transitions(service_->Transitions());
+  for (const auto& [sender, s] : topics_.steps->senders()) {
+    pb::SenderSequence* q = m.add_last_step_messages();
+    q->set_sender(sender);
+    q->set_seq(s.last_seq);
+  }
   topics_.permit->Publish(m);
   last_permit_ = Clock::now();
 }

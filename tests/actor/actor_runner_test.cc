@@ -73,6 +73,43 @@ TEST(ActorRunnerTest, StepsOnlyWithWeightsAndAPermit) {
   ASSERT_EQ(f.steps.messages.size(), 1u);
 }
 
+TEST(ActorRunnerTest, HoldsWhileAReaderIsUnmatchedAndSendsAgainWhenItIsBack) {
+  SetTorchThreads(1);
+  const pb::Config c = SmallConfig();
+  RecordingPublisher<pb::StepBatch> steps;
+  RecordingPublisher<pb::EpisodeReport> episodes;
+  QueueSubscriber<pb::Weights> weights;
+  QueueSubscriber<pb::InsertPermit> permit;
+  QueueSubscriber<pb::RunControl> control;
+  std::atomic<bool> stop{false};
+  bool replay_matched = true, learner_matched = true;
+  steps.on_wait = [&] { return replay_matched; };
+  episodes.on_wait = [&] { return learner_matched; };
+  ActorTopics topics{&steps, &episodes, &weights, &permit, &control};
+  size_t published_at_resync = 99;
+  int resyncs = 0;
+  topics.resync = [&] {
+    ++resyncs;
+    published_at_resync = steps.messages.size();
+  };
+  ActorRunner runner(c, 3, topics, &stop);
+  permit.Push(Permit(true), "replay");
+  weights.Push(WeightsFor(c, 5), "learner");
+  ASSERT_TRUE(runner.Step(0ms));
+  replay_matched = false;
+  EXPECT_FALSE(runner.Step(0ms)) << "stepped with no replay reader";
+  replay_matched = true;
+  learner_matched = false;
+  EXPECT_FALSE(runner.Step(0ms)) << "stepped with no episode-report reader";
+  EXPECT_EQ(steps.messages.size(), 1u);
+  EXPECT_EQ(resyncs, 0);
+  learner_matched = true;
+  ASSERT_TRUE(runner.Step(0ms));
+  EXPECT_EQ(resyncs, 1) << "readers back: what the replay lacks goes again";
+  EXPECT_EQ(published_at_resync, 1u) << "before anything new is sent";
+  EXPECT_EQ(steps.messages.size(), 2u);
+}
+
 TEST(ActorRunnerTest, RecordsAreWellFormedAndStampedWithThePolicyVersion) {
   SetTorchThreads(1);
   const pb::Config c = SmallConfig();

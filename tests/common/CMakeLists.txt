@@ -4,7 +4,7 @@ skysep_test(NAME common_test
   DEPS skysep::common)
 
 skysep_test(NAME wire_test
-  SRCS wire_checks_test.cc transport_test.cc
+  SRCS wire_checks_test.cc transport_test.cc rebinding_transport_test.cc
   DEPS skysep::wire)
 
 skysep_test(NAME sim_test

@@ -49,6 +49,16 @@ foreach(fault loss5 loss20 partition-actor partition-learner)
     LABELS "integration;multihost;chaos" TIMEOUT 400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endforeach()
 
+# An actor lost and found by DDS discovery (SIGSTOP past a participant lease): every step
+# record stored once, no episode report logged twice.
+set(lease_domain 136)
+foreach(case starved stopped)
+  add_test(NAME lease_${case}_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lease_test.sh $<TARGET_FILE:skysep> ${PROJECT_SOURCE_DIR} ${lease_domain} ${case})
+  set_tests_properties(lease_${case}_test PROPERTIES LABELS "integration;chaos" TIMEOUT 240)
+  math(EXPR lease_domain "${lease_domain} + 1")
+endforeach()
+
 skysep_test(NAME experiment_integration_test
   SRCS experiment_test.cc
   DEPS skysep::common

@@ -38,6 +38,8 @@ enum TestDomain : int {
   kDomainDdsGuardSecure = 133,
   kDomainRuntimeBlocked = 134,
   kDomainSoak = 135,  // tests/integration/CMakeLists.txt passes it to soak.sh
+  kDomainLeaseStarved = 136,  // the same, to lease_test.sh
+  kDomainLeaseStopped = 137,
 };
 
 }  // namespace skysep::testing

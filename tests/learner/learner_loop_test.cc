@@ -18,6 +18,7 @@
 #include "common/nets/weights.h"
 #include "common/torch_runtime.h"
 #include "learner/checkpoint.h"
+#include "learner/episode_log.h"
 #include "learner/learner_runner.h"
 #include "replay/service.h"
 #include "tests/testing/episodes.h"
@@ -262,6 +263,48 @@ TEST_F(LearnerLoopTest, RunnerTrainsUntilTheRunsEpisodesAreLogged) {
   EXPECT_EQ(loop.episodes(), 3);
   EXPECT_EQ(loop.updates(), 1) << "one update, then the reports end the run";
   EXPECT_EQ(status.messages.back().episodes(), 3);
+}
+
+TEST_F(LearnerLoopTest, RunnerCountsTheReportsAnActorsEpisodeNumbersSkip) {
+  config_.mutable_run()->set_episodes(100);
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  QueueSubscriber<pb::EpisodeReport> episodes;
+  QueueSubscriber<pb::RunControl> control;
+  RecordingPublisher<pb::LearnerStatus> status;
+  std::atomic<bool> stop{false};
+  LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+  LearnerRunner runner(config_, &loop, {&episodes, &control, &status}, &stop);
+  const auto report = [](uint32_t env, uint64_t episode) {
+    pb::EpisodeReport r = Report(episode);
+    r.set_env_id(env);
+    return r;
+  };
+  // env 0: 0, 1, 4 (2 and 3 lost), then 0 (the actor started again: no loss); env 1: 5, 6 (an
+  // actor resumed at 5: its first is no gap); actor-1 env 0: 0, 2 (1 lost).
+  episodes.Push(report(0, 0), "actor-0");
+  episodes.Push(report(0, 1), "actor-0");
+  episodes.Push(report(1, 5), "actor-0");
+  runner.TakeEpisodes(0ms);
+  EXPECT_EQ(runner.lost_reports(), 0);
+  EXPECT_TRUE(ReadRunEvents(RunDir()).empty());
+  episodes.Push(report(0, 4), "actor-0");
+  episodes.Push(report(1, 6), "actor-0");
+  episodes.Push(report(0, 0), "actor-1");
+  episodes.Push(report(0, 2), "actor-1");
+  runner.TakeEpisodes(0ms);
+  EXPECT_EQ(runner.lost_reports(), 3);
+  episodes.Push(report(0, 0), "actor-0");
+  episodes.Push(report(0, 1), "actor-0");
+  runner.TakeEpisodes(0ms);
+  EXPECT_EQ(runner.lost_reports(), 3) << "a new start of actor-0 is no loss";
+  EXPECT_EQ(loop.episodes(), 9) << "what arrived is logged; what was lost is counted";
+  const auto events = ReadRunEvents(RunDir());
+  ASSERT_EQ(events.size(), 2u) << "one row per actor that lost reports";
+  EXPECT_EQ(events[0].event, "lost-reports");
+  EXPECT_NE(events[0].detail.find("actor-0 env 0 reported episode 4 after 1: 2 episode report(s) lost"),
+            std::string::npos) << events[0].detail;
+  EXPECT_NE(events[1].detail.find("actor-1 env 0"), std::string::npos) << events[1].detail;
 }
 
 }  // namespace
