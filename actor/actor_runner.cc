@@ -108,7 +108,7 @@ void ActorRunner::CheckBus() {
   std::string why;
   if (readers_lost_since_ && now - *readers_lost_since_ >= 30s) {
     why = "a reader has been unmatched for 30 s";
-  } else if (!topics_.steps->WaitForAcks(250ms) || !topics_.episodes->WaitForAcks(250ms)) {
+  } else if (!topics_.steps->WaitForAcks(1s) || !topics_.episodes->WaitForAcks(1s)) {
     if (++unacked_checks_ >= 3) {
       why = "what it sent was still not acknowledged at three checks 10 s apart";
     }

@@ -60,8 +60,8 @@ class ActorRunner {
   // Whether the step and episode-report topics each have a matched reader; says when one is
   // lost and when it is back.
   bool ReadersMatched();
-  // Every 10 s: a reader unmatched for 30 s, or what was sent still not acknowledged at three
-  // checks in a row, calls topics.rejoin.
+  // Every 10 s: a reader unmatched for 30 s, or what was sent still not acknowledged within
+  // 1 s at three checks in a row, calls topics.rejoin.
   void CheckBus();
 
   std::string name_;
