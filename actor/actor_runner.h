@@ -52,7 +52,6 @@ class ActorRunner {
   const ActorLoop& loop() const { return loop_; }
   ActorLoop& loop() { return loop_; }
   const std::string& name() const { return name_; }
-  int rejoins() const { return rejoins_; }
 
  private:
   void ApplyWeights(std::chrono::milliseconds timeout);

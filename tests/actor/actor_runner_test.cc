@@ -1,6 +1,8 @@
 // The actor runner at its seam: fake topics, no DDS, no subprocess.
 #include "actor/actor_runner.h"
 
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "common/config.h"
@@ -47,8 +49,13 @@ pb::InsertPermit Permit(bool accepting) {
 }
 
 struct Fixture {
-  explicit Fixture(const pb::Config& c)
-      : runner(c, 3, {&steps, &episodes, &weights, &permit, &control}, &stop) {}
+  explicit Fixture(const pb::Config& c, std::function<void()> resync = nullptr)
+      : runner(c, 3, Topics(std::move(resync)), &stop) {}
+  ActorTopics Topics(std::function<void()> resync) {
+    ActorTopics t{&steps, &episodes, &weights, &permit, &control};
+    t.resync = std::move(resync);
+    return t;
+  }
   RecordingPublisher<pb::StepBatch> steps;
   RecordingPublisher<pb::EpisodeReport> episodes;
   QueueSubscriber<pb::Weights> weights;
@@ -76,38 +83,32 @@ TEST(ActorRunnerTest, StepsOnlyWithWeightsAndAPermit) {
 TEST(ActorRunnerTest, HoldsWhileAReaderIsUnmatchedAndSendsAgainWhenItIsBack) {
   SetTorchThreads(1);
   const pb::Config c = SmallConfig();
-  RecordingPublisher<pb::StepBatch> steps;
-  RecordingPublisher<pb::EpisodeReport> episodes;
-  QueueSubscriber<pb::Weights> weights;
-  QueueSubscriber<pb::InsertPermit> permit;
-  QueueSubscriber<pb::RunControl> control;
-  std::atomic<bool> stop{false};
-  bool replay_matched = true, learner_matched = true;
-  steps.on_wait = [&] { return replay_matched; };
-  episodes.on_wait = [&] { return learner_matched; };
-  ActorTopics topics{&steps, &episodes, &weights, &permit, &control};
   size_t published_at_resync = 99;
   int resyncs = 0;
-  topics.resync = [&] {
+  Fixture* fixture = nullptr;
+  Fixture f(c, [&] {
     ++resyncs;
-    published_at_resync = steps.messages.size();
-  };
-  ActorRunner runner(c, 3, topics, &stop);
-  permit.Push(Permit(true), "replay");
-  weights.Push(WeightsFor(c, 5), "learner");
-  ASSERT_TRUE(runner.Step(0ms));
+    published_at_resync = fixture->steps.messages.size();
+  });
+  fixture = &f;
+  bool replay_matched = true, learner_matched = true;
+  f.steps.on_wait = [&] { return replay_matched; };
+  f.episodes.on_wait = [&] { return learner_matched; };
+  f.permit.Push(Permit(true), "replay");
+  f.weights.Push(WeightsFor(c, 5), "learner");
+  ASSERT_TRUE(f.runner.Step(0ms));
   replay_matched = false;
-  EXPECT_FALSE(runner.Step(0ms)) << "stepped with no replay reader";
+  EXPECT_FALSE(f.runner.Step(0ms)) << "stepped with no replay reader";
   replay_matched = true;
   learner_matched = false;
-  EXPECT_FALSE(runner.Step(0ms)) << "stepped with no episode-report reader";
-  EXPECT_EQ(steps.messages.size(), 1u);
+  EXPECT_FALSE(f.runner.Step(0ms)) << "stepped with no episode-report reader";
+  EXPECT_EQ(f.steps.messages.size(), 1u);
   EXPECT_EQ(resyncs, 0);
   learner_matched = true;
-  ASSERT_TRUE(runner.Step(0ms));
+  ASSERT_TRUE(f.runner.Step(0ms));
   EXPECT_EQ(resyncs, 1) << "readers back: what the replay lacks goes again";
   EXPECT_EQ(published_at_resync, 1u) << "before anything new is sent";
-  EXPECT_EQ(steps.messages.size(), 2u);
+  EXPECT_EQ(f.steps.messages.size(), 2u);
 }
 
 TEST(ActorRunnerTest, RecordsAreWellFormedAndStampedWithThePolicyVersion) {

@@ -335,6 +335,14 @@ TEST(WireChecksTest, ControlWeightsAndPermitsOnlyFromTheirRole) {
   EXPECT_NE(CheckInsertPermit(p, "learner"), "");
   p.set_inserted_transitions(-5);
   EXPECT_NE(CheckInsertPermit(p, "replay").find("inserted_transitions = -5"), std::string::npos);
+  p.set_inserted_transitions(0);
+  pb::SenderSequence* q = p.add_last_step_messages();
+  q->set_sender("actor-2");
+  q->set_seq(17);
+  EXPECT_EQ(CheckInsertPermit(p, "replay"), "");
+  q->set_sender("mallory");
+  EXPECT_NE(CheckInsertPermit(p, "replay").find("last_step_messages names 'mallory': not an actor"),
+            std::string::npos);
   pb::LearnerStatus ls;
   EXPECT_EQ(CheckLearnerStatus(ls, "learner"), "");
   ls.set_alpha(NAN);
