@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "common/error.h"
 
@@ -44,8 +45,7 @@ StepOutcome ComputeRewards(const EnvParams& p, const Kinematics& k, std::span<fl
   StepOutcome out;
   double reward_sum = 0;
   double drift_sum = 0;
-  for (int i = 0; i < n; ++i) {
-    const int count = k.near.CountWithin(i, p.separation_m);
+  const auto add = [&](int i, int count) {
     const double abs_drift = std::abs(k.drift[i]);
     const double penalty =
         p.intrusion == IntrusionPenalty::kPerIntruder ? count : static_cast<double>(count > 0);
@@ -55,6 +55,14 @@ StepOutcome ComputeRewards(const EnvParams& p, const Kinematics& k, std::span<fl
     reward_sum += r;
     drift_sum += abs_drift;
     out.aircraft_in_conflict += count > 0;
+  };
+  if (k.near.uses_grid()) {
+    // Every aircraft's intruders in one pass over the pairs.
+    std::vector<int> counts(static_cast<size_t>(n));
+    k.near.CountsWithin(p.separation_m, counts.data());
+    for (int i = 0; i < n; ++i) add(i, counts[static_cast<size_t>(i)]);
+  } else {
+    for (int i = 0; i < n; ++i) add(i, k.near.CountWithin(i, p.separation_m));
   }
   out.mean_reward = n > 0 ? reward_sum / n : 0;
   out.mean_abs_drift = n > 0 ? drift_sum / n : 0;

@@ -1,6 +1,7 @@
 #include "common/sim/proximity.h"
 
 #include <algorithm>
+#include <bit>
 #include <limits>
 
 #include "common/error.h"
@@ -93,20 +94,26 @@ void Proximity::Build(const Eigen::ArrayXd& x, const Eigen::ArrayXd& y, Mode mod
     int& slot = fill_[static_cast<size_t>(cell_of_[static_cast<size_t>(i)])];
     order_[static_cast<size_t>(slot++)] = i;
   }
-}
-
-int Proximity::Column(double x) const {
-  const double v = (x - x0_) / h_;
-  if (!(v > 0)) return 0;
-  if (v >= cols_ - 1) return cols_ - 1;
-  return static_cast<int>(v);
-}
-
-int Proximity::Row(double y) const {
-  const double v = (y - y0_) / h_;
-  if (!(v > 0)) return 0;
-  if (v >= rows_ - 1) return rows_ - 1;
-  return static_cast<int>(v);
+  // kRowChunk entries of padding: NearestGridFewK reads a row's first kRowChunk blindly.
+  order_.resize(static_cast<size_t>(n_ + kRowChunk), -1);
+  cx_.assign(static_cast<size_t>(n_ + kRowChunk), 0.0);
+  cy_.assign(static_cast<size_t>(n_ + kRowChunk), 0.0);
+  for (size_t p = 0; p < static_cast<size_t>(n_); ++p) {
+    cx_[p] = x_[static_cast<size_t>(order_[p])];
+    cy_[p] = y_[static_cast<size_t>(order_[p])];
+  }
+  // The 9 x 9 blocks' counts (FirstReach) from a summed-area table: sat_[c + r (cols + 1)] holds
+  // the aircraft in the cells left of column c and below row r.
+  sat_.assign(static_cast<size_t>(cols_ + 1) * static_cast<size_t>(rows_ + 1), 0);
+  for (int r = 0; r < rows_; ++r) {
+    int in_row = 0;
+    for (int c = 0; c < cols_; ++c) {
+      const size_t cell = static_cast<size_t>(c + r * cols_);
+      in_row += cell_start_[cell + 1] - cell_start_[cell];
+      sat_[static_cast<size_t>(c + 1 + (r + 1) * (cols_ + 1))] =
+          sat_[static_cast<size_t>(c + 1 + r * (cols_ + 1))] + in_row;
+    }
+  }
 }
 
 template <class F>
@@ -137,9 +144,172 @@ void Proximity::Within(int i, double radius, std::vector<int>* out) const {
 }
 
 int Proximity::CountWithinGrid(int i, double radius) const {
+  const double xi = x_[i], yi = y_[i], rw = Widen(radius);
+  const int c0 = Column(xi - rw), c1 = Column(xi + rw);
   int count = 0;
-  ForCandidates(x_[i], y_[i], radius, [&](int j) { count += (j != i) & (Distance(i, j) < radius); });
+  for (int row = Row(yi - rw), r1 = Row(yi + rw); row <= r1; ++row) {
+    const int end = cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)];
+    for (int p = cell_start_[static_cast<size_t>(c0 + row * cols_)]; p < end; ++p) {
+      const double dx = xi - cx_[static_cast<size_t>(p)], dy = yi - cy_[static_cast<size_t>(p)];
+      count += (order_[static_cast<size_t>(p)] != i) & (std::sqrt(dx * dx + dy * dy) < radius);
+    }
+  }
   return count;
+}
+
+void Proximity::CountsWithin(double radius, int* counts) const {
+  std::fill_n(counts, n_, 0);
+  if (!grid_) {
+    for (int i = 0; i < n_; ++i) counts[i] = CountWithin(i, radius);
+    return;
+  }
+  // Aircraft closer than `radius` lie at most `reach` columns (rows) apart; each pair is met
+  // once: from the one earlier in cell order, in its own cell, the cells right of it in its row,
+  // and the next `reach` rows.
+  const int reach = static_cast<int>(Widen(radius) / h_) + 1;
+  const auto pair = [&](int p, int q) {
+    const double dx = cx_[static_cast<size_t>(p)] - cx_[static_cast<size_t>(q)];
+    const double dy = cy_[static_cast<size_t>(p)] - cy_[static_cast<size_t>(q)];
+    const int close = std::sqrt(dx * dx + dy * dy) < radius;
+    counts[order_[static_cast<size_t>(p)]] += close;
+    counts[order_[static_cast<size_t>(q)]] += close;
+  };
+  for (int p = 0; p < n_; ++p) {
+    const int cell = cell_of_[static_cast<size_t>(order_[static_cast<size_t>(p)])];
+    const int c = cell % cols_, r = cell / cols_;
+    // The rest of p's cell and the cells right of it in its row: one range.
+    const int row_end = cell_start_[static_cast<size_t>(std::min(c + reach, cols_ - 1) + 1 + r * cols_)];
+    for (int q = p + 1; q < row_end; ++q) pair(p, q);
+    const int c0 = std::max(c - reach, 0), c1 = std::min(c + reach, cols_ - 1);
+    for (int row = r + 1, r1 = std::min(r + reach, rows_ - 1); row <= r1; ++row) {
+      const int end = cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)];
+      for (int q = cell_start_[static_cast<size_t>(c0 + row * cols_)]; q < end; ++q) pair(p, q);
+    }
+  }
+}
+
+double Proximity::FirstReach(int i, int k) const {
+  // 1.5x the k-th neighbour's expected distance at the density of the 9 x 9 cells around i (the
+  // grid's mean density when they hold fewer than 3 others): scenes spread unevenly as aircraft
+  // fly to their targets.
+  const int cell = cell_of_[static_cast<size_t>(i)];
+  const int cx = cell % cols_, cy = cell / cols_;
+  const int c0 = std::max(cx - 4, 0), c1 = std::min(cx + 4, cols_ - 1);
+  const int r0 = std::max(cy - 4, 0), r1 = std::min(cy + 4, rows_ - 1);
+  const auto sat = [&](int c, int r) { return sat_[static_cast<size_t>(c + r * (cols_ + 1))]; };
+  // Aircraft in the 9 x 9 block (clipped to the grid), i excluded.
+  const int around = sat(c1 + 1, r1 + 1) - sat(c0, r1 + 1) - sat(c1 + 1, r0) + sat(c0, r0) - 1;
+  const double block_cells = static_cast<double>(c1 - c0 + 1) * (r1 - r0 + 1);
+  const double area_per_aircraft = around >= 3 ? block_cells * h_ * h_ / around
+                                               : static_cast<double>(cols_) * rows_ * h_ * h_ / n_;
+  return 1.5 * std::sqrt(k / M_PI * area_per_aircraft);
+}
+
+template <int K>
+void Proximity::NearestGridFewK(int i, int* out, double* dist) const {
+  // One box: every candidate's squared distance into a buffer (i itself as NaN: all exponent
+  // bits set); the K smallest values by a min/max network (exact, no branch on the data); then
+  // only the candidates within sqrt's rounding of the K-th (NearestGeneral's cut) get a sqrt
+  // and are ordered by (distance, index), as all pairs order them.
+  constexpr int kBuffer = 512;
+  double d2[kBuffer + kRowChunk];
+  int idx[kBuffer + kRowChunk];
+  const double xi = x_[i], yi = y_[i];
+  double rho = FirstReach(i, K);
+  for (;;) {
+    const double rw = Widen(rho);
+    const int c0 = Column(xi - rw), c1 = Column(xi + rw);
+    const int r0 = Row(yi - rw), r1 = Row(yi + rw);
+    int m = 0;
+    for (int row = r0; row <= r1; ++row)
+      m += cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)] -
+           cell_start_[static_cast<size_t>(c0 + row * cols_)];
+    if (m > kBuffer) return NearestGeneral(i, K, out, dist);  // a dense cluster: rare
+    m = 0;
+    const auto take = [&](int p, int at) {
+      const double dx = xi - cx_[static_cast<size_t>(p)], dy = yi - cy_[static_cast<size_t>(p)];
+      const int j = order_[static_cast<size_t>(p)];
+      const uint64_t self = -static_cast<uint64_t>(j == i) & 0x7ff8000000000000ull;
+      d2[at] = std::bit_cast<double>(std::bit_cast<uint64_t>(dx * dx + dy * dy) | self);
+      idx[at] = j;
+    };
+    for (int row = r0; row <= r1; ++row) {
+      const int begin = cell_start_[static_cast<size_t>(c0 + row * cols_)];
+      const int len = cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)] - begin;
+      // A row's first kRowChunk always (the arrays' padding makes the reads valid; what is
+      // past the row is overwritten next), so a short row costs no mispredicted loop exit.
+      for (int q = 0; q < kRowChunk; ++q) take(begin + q, m + q);
+      for (int q = kRowChunk; q < len; ++q) take(begin + q, m + q);
+      m += len;
+    }
+    double b[K];
+    for (int s = 0; s < K; ++s) b[s] = kInf;
+    for (int q = 0; q < m; ++q) {
+      const double v = d2[q];  // NaN changes nothing: min(b, NaN) = b
+      for (int s = K - 1; s > 0; --s) b[s] = std::max(b[s - 1], std::min(b[s], v));
+      b[0] = std::min(b[0], v);
+    }
+    const double cut = b[K - 1] * (1 + 1e-15);
+    int near = 0;  // candidates within the cut, compacted to the front (positions only)
+    int sel[kBuffer];
+    for (int q = 0; q < m; ++q) {
+      sel[near] = q;
+      near += d2[q] <= cut;
+    }
+    // Order them by (distance, index), as all pairs order them. near is K but for ties at the
+    // K-th distance or fewer than K others in the box: then by insertion.
+    double sd[kBuffer];
+    int sj[kBuffer];
+    for (int a = 0; a < near; ++a) {
+      sd[a] = std::sqrt(d2[sel[a]]);
+      sj[a] = idx[sel[a]];
+    }
+    if (near == K) {
+      // Odd-even transposition: K rounds of compare-exchanges of neighbours, branch-free.
+      for (int round = 0; round < K; ++round) {
+        for (int a = round % 2; a + 1 < K; a += 2) {
+          const int swap = -static_cast<int>((sd[a + 1] < sd[a]) | ((sd[a + 1] == sd[a]) & (sj[a + 1] < sj[a])));
+          const double lo = std::min(sd[a], sd[a + 1]), hi = std::max(sd[a], sd[a + 1]);
+          const int ja = (sj[a] & ~swap) | (sj[a + 1] & swap), jb = (sj[a + 1] & ~swap) | (sj[a] & swap);
+          sd[a] = lo;
+          sd[a + 1] = hi;
+          sj[a] = ja;
+          sj[a + 1] = jb;
+        }
+      }
+    } else {
+      for (int a = 1; a < near; ++a) {
+        const double v = sd[a];
+        const int j = sj[a];
+        int t = a;
+        while (t > 0 && (v < sd[t - 1] || (v == sd[t - 1] && j < sj[t - 1]))) {
+          sd[t] = sd[t - 1];
+          sj[t] = sj[t - 1];
+          --t;
+        }
+        sd[t] = v;
+        sj[t] = j;
+      }
+    }
+    if ((near >= K && sd[K - 1] < rho) ||
+        (c0 == 0 && c1 == cols_ - 1 && r0 == 0 && r1 == rows_ - 1)) {
+      for (int s = 0; s < K; ++s) {
+        out[s] = s < near ? sj[s] : -1;
+        if (dist != nullptr) dist[s] = s < near ? sd[s] : kInf;
+      }
+      return;
+    }
+    rho *= 2;
+  }
+}
+
+void Proximity::NearestGridFew(int i, int k, int* out, double* dist) const {
+  switch (k) {
+    case 1: return NearestGridFewK<1>(i, out, dist);
+    case 2: return NearestGridFewK<2>(i, out, dist);
+    case 3: return NearestGridFewK<3>(i, out, dist);
+    default: return NearestGridFewK<4>(i, out, dist);
+  }
 }
 
 void Proximity::NearestGeneral(int i, int k, int* out, double* dist) const {
@@ -161,22 +331,8 @@ void Proximity::NearestGeneral(int i, int k, int* out, double* dist) const {
   }
   // The cells of a box around i, grown until its k-th best is nearer than the box's half-side
   // (every aircraft outside the scanned cells is farther than that) or the box covers the grid.
-  // First half-side: 1.5x the k-th neighbour's expected distance at the density of the 9 x 9
-  // cells around i (the grid's mean density when they hold fewer than 3 others): scenes spread
-  // unevenly as aircraft fly to their targets.
   const double xi = x_[i], yi = y_[i];
-  const int cell = cell_of_[static_cast<size_t>(i)];
-  const int cx = cell % cols_, cy = cell / cols_;
-  int around = -1;  // aircraft in the 9 x 9 block (clipped to the grid), i excluded
-  const int c0 = std::max(cx - 4, 0), c1 = std::min(cx + 4, cols_ - 1);
-  const int r0 = std::max(cy - 4, 0), r1 = std::min(cy + 4, rows_ - 1);
-  for (int row = r0; row <= r1; ++row)
-    around += cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)] -
-              cell_start_[static_cast<size_t>(c0 + row * cols_)];
-  const double block_cells = static_cast<double>(c1 - c0 + 1) * (r1 - r0 + 1);
-  const double area_per_aircraft = around >= 3 ? block_cells * h_ * h_ / around
-                                               : static_cast<double>(cols_) * rows_ * h_ * h_ / n_;
-  double rho = 1.5 * std::sqrt(k / M_PI * area_per_aircraft);
+  double rho = FirstReach(i, k);
   for (;;) {
     best.Reset();
     // A candidate whose squared distance exceeds the k-th best's by more than sqrt's rounding

@@ -23,7 +23,7 @@ class Proximity {
  public:
   enum class Mode { kAuto, kAllPairs, kGrid };
   // kAuto uses the grid from this many aircraft on (docs/benchmarks.md, "Traffic at scale").
-  static constexpr int kGridMinAircraft = 256;
+  static constexpr int kGridMinAircraft = 64;
 
   // Indexes the positions (metres), copying them: the queries need nothing else.
   void Build(const Eigen::ArrayXd& x, const Eigen::ArrayXd& y, Mode mode = Mode::kAuto);
@@ -46,11 +46,16 @@ class Proximity {
     for (int j = 0; j < n_; ++j) count += (j != i) & (col[j] < radius);
     return count;
   }
+  // counts[i] = CountWithin(i, radius) for every aircraft, each pair visited once (the grid
+  // scans half of each aircraft's neighbourhood). counts holds size() entries.
+  void CountsWithin(double radius, int* counts) const;
   // The up-to-k nearest other aircraft of i, ascending distance (ties: lower index first);
   // -1 pads. `dist`, when given, receives their distances (infinity for padding).
   void Nearest(int i, int k, int* out, double* dist = nullptr) const {
     if (!grid_ && k == 3) {
       NearestThreeDense(i, out, dist);
+    } else if (grid_ && k >= 1 && k <= 4) {
+      NearestGridFew(i, k, out, dist);
     } else {
       NearestGeneral(i, k, out, dist);
     }
@@ -64,6 +69,13 @@ class Proximity {
  private:
   int CountWithinGrid(int i, double radius) const;
   void NearestGeneral(int i, int k, int* out, double* dist) const;
+  // The grid's search for k <= 4 (the observations' three, MinDistance's one): every candidate
+  // through one compare-and-select network, no data-dependent branch per candidate.
+  void NearestGridFew(int i, int k, int* out, double* dist) const;
+  template <int K>
+  void NearestGridFewK(int i, int* out, double* dist) const;
+  // The first half-side of a k-nearest search box around i (NearestGeneral explains it).
+  double FirstReach(int i, int k) const;
   // The paper's three neighbours at the paper's N: insertion into a sorted triple. Only the
   // test against the third best branches: it fails for most aircraft once the triple holds
   // near ones, so it predicts well across scenes; the insertion itself is branch-free (values
@@ -93,8 +105,18 @@ class Proximity {
       dist[2] = b2;
     }
   }
-  int Column(double x) const;
-  int Row(double y) const;
+  int Column(double x) const {
+    const double v = (x - x0_) / h_;
+    if (!(v > 0)) return 0;
+    if (v >= cols_ - 1) return cols_ - 1;
+    return static_cast<int>(v);
+  }
+  int Row(double y) const {
+    const double v = (y - y0_) / h_;
+    if (!(v > 0)) return 0;
+    if (v >= rows_ - 1) return rows_ - 1;
+    return static_cast<int>(v);
+  }
   // Calls f(j) for every aircraft in the cells covering [x - r, x + r] x [y - r, y + r].
   template <class F>
   void ForCandidates(double x, double y, double r, F&& f) const;
@@ -106,10 +128,13 @@ class Proximity {
   // Grid mode (about four cells per aircraft): cell (c, r) covers
   // [x0 + c h, x0 + (c + 1) h) x [y0 + r h, ...), the last
   // column and row extended to the box's edge; cell_start_[c + r * cols_] indexes order_, which
-  // lists each cell's aircraft in ascending index.
+  // lists each cell's aircraft in ascending index, and cx_, cy_ their positions in that order
+  // (a query's scan reads them in sequence).
   double x0_ = 0, y0_ = 0, h_ = 1;
   int cols_ = 0, rows_ = 0;
-  std::vector<int> cell_start_, order_, cell_of_, fill_;
+  std::vector<int> cell_start_, order_, cell_of_, fill_, sat_;
+  std::vector<double> cx_, cy_;
+  static constexpr int kRowChunk = 4;
 };
 
 }  // namespace skysep::sim

@@ -31,18 +31,29 @@ struct Fixture {
   explicit Fixture(int n, int64_t mode = 0) : params(Params(n)) {
     Rng rng(1);
     scene = GenerateScenario(params, &rng);
+    start = scene;
     kin.proximity = static_cast<Proximity::Mode>(mode);
     ComputeKinematics(scene, &kin);
     actions.resize(static_cast<size_t>(2 * n * 64));
     for (double& a : actions) a = 0.33 * rng.Normal();
     rewards.resize(static_cast<size_t>(n));
   }
+  // Step k of episodes of the scenario: every episode_steps steps it starts again from its
+  // first state, so the timer measures scenes as an episode flies them (one scene flown for all
+  // of the timer's steps, ~10,000 at N = 1,000, spreads far beyond its airspace). True when the
+  // scene was reset (the caller starts what it accumulates per episode again).
+  bool Step(int64_t k) {
+    const bool reset = k > 0 && k % params.episode_steps == 0;
+    if (reset) scene = start;
+    StepDynamics(params, Actions(k), &scene, &kin);
+    return reset;
+  }
   std::span<const double> Actions(int64_t k) const {
     const size_t w = static_cast<size_t>(2 * params.num_aircraft);
     return std::span<const double>(actions).subspan((static_cast<size_t>(k) % 64) * w, w);
   }
   EnvParams params;
-  Scene scene;
+  Scene scene, start;
   Kinematics kin;
   std::vector<double> actions;
   std::vector<float> rewards;
@@ -58,7 +69,7 @@ void BM_StepWithReward(benchmark::State& state) {
   Fixture f(n, state.range(1));
   int64_t k = 0;
   for (auto _ : state) {
-    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    f.Step(k++);
     benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
   }
   SetRate(state, n);
@@ -72,12 +83,16 @@ void BM_StepRewardSafety(benchmark::State& state) {
   SafetyAccumulator acc;
   acc.Begin(f.params, f.scene, f.kin);
   int64_t k = 0;
+  double los = 0;
   for (auto _ : state) {
-    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    if (f.Step(k++)) {
+      los += acc.Result().los_events;
+      acc.Begin(f.params, f.scene, f.kin);
+    }
     benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
     acc.Add(f.scene, f.kin);
   }
-  benchmark::DoNotOptimize(acc.Result().los_events);
+  benchmark::DoNotOptimize(los + acc.Result().los_events);
   SetRate(state, n);
 }
 
@@ -89,7 +104,7 @@ void BM_StepRewardRelObs(benchmark::State& state) {
   std::vector<float> obs(static_cast<size_t>(n * ObsWidth(ObsView::kRelFnn, f.params)));
   int64_t k = 0;
   for (auto _ : state) {
-    StepDynamics(f.params, f.Actions(k++), &f.scene, &f.kin);
+    f.Step(k++);
     benchmark::DoNotOptimize(ComputeRewards(f.params, f.kin, f.rewards));
     BuildObservation(ObsView::kRelFnn, f.params, f.scene, f.kin, obs);
     norm.For(ObsView::kRelFnn).Apply(obs);

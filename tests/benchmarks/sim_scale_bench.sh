@@ -2,8 +2,8 @@
 # The simulator from N = 20 to 1,000 (issue #29), and at N = 20 against a baseline build.
 # Runs build/bench/sim_bench's step benchmarks (auto index, all pairs and grid: the second
 # argument, tests/benchmarks/sim_bench.cc), then, when BASELINE names another sim_bench binary
-# (e.g. one built before the grid), the N = 20 rows of both alternately, ROUNDS times, so the
-# two are compared under the same load. Prints medians of CPU time per step (the machine may be
+# (one built before the grid, or before a change: its step rows named /20 or /20/0), the N = 20
+# rows of both alternately, ROUNDS times, so the two are compared under the same load. Prints medians of CPU time per step (the machine may be
 # shared; wall time then counts others' work).
 #   tests/benchmarks/sim_scale_bench.sh [BASELINE_SIM_BENCH] [ROUNDS=3]
 set -euo pipefail
@@ -21,7 +21,7 @@ echo "== N = 20: this build against $base, alternately, $rounds rounds"
 for r in $(seq 1 "$rounds"); do
   for which in baseline new; do
     if [[ "$which" == baseline ]]; then
-      "$base" --benchmark_filter='BM_Step(WithReward|RewardSafety|RewardRelObs)/20$|BM_EnvLoopRelObs/20$|BM_ObservationManyScenes<.*>/20$' \
+      "$base" --benchmark_filter='BM_Step(WithReward|RewardSafety|RewardRelObs)/20(/0)?$|BM_EnvLoopRelObs/20$|BM_ObservationManyScenes<.*>/20$' \
         --benchmark_time_unit=ns --benchmark_format=csv 2>/dev/null
     else
       "$new" --benchmark_filter='BM_Step(WithReward|RewardSafety|RewardRelObs)/20/0$|BM_EnvLoopRelObs/20$|BM_ObservationManyScenes<.*>/20$' \

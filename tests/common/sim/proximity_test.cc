@@ -113,12 +113,16 @@ TEST(ProximityTest, TheGridAnswersEveryQueryAsAllPairsDo) {
           EXPECT_EQ(pg, pa) << "n " << n << " r " << r;
           EXPECT_EQ(mg, ma);
           EXPECT_EQ(ma, all.MinDistance());
-          std::vector<int> wa, wg;
+          std::vector<int> wa, wg, counts_all(static_cast<size_t>(n)), counts_grid(static_cast<size_t>(n));
+          all.CountsWithin(r, counts_all.data());
+          grid.CountsWithin(r, counts_grid.data());
           for (int i = 0; i < n; ++i) {
             all.Within(i, r, &wa);
             grid.Within(i, r, &wg);
             ASSERT_EQ(wg, wa) << "n " << n << " r " << r << " aircraft " << i;
             ASSERT_EQ(grid.CountWithin(i, r), static_cast<int>(wa.size()));
+            ASSERT_EQ(counts_all[static_cast<size_t>(i)], static_cast<int>(wa.size()));
+            ASSERT_EQ(counts_grid[static_cast<size_t>(i)], static_cast<int>(wa.size())) << "n " << n << " r " << r;
             if (r == 9260.0) close_pairs += static_cast<int>(wa.size());
           }
         }
@@ -141,6 +145,40 @@ TEST(ProximityTest, TheGridAnswersEveryQueryAsAllPairsDo) {
   }
   EXPECT_GT(close_pairs, 100);  // the scenes do hold intrusions
   EXPECT_GT(checked_pairs, 100000);
+}
+
+// The grid's small-k search buffers a box's candidates; a box holding more (a dense cluster
+// in a wide airspace) takes the general search. Both give the all-pairs answer, and so does
+// the one-pass intruder count.
+TEST(ProximityTest, ADenseClusterInAWideAirspace) {
+  Rng rng(23);
+  const int n = 1200;
+  Eigen::ArrayXd x(n), y(n);
+  for (int i = 0; i < n; ++i) {
+    const double side = i % 2 == 0 ? 2e3 : 6e5;  // 600 aircraft within 2 km, the rest in 600 km
+    x[i] = side * rng.Uniform();
+    y[i] = side * rng.Uniform();
+  }
+  Proximity all, grid;
+  all.Build(x, y, Mode::kAllPairs);
+  grid.Build(x, y, Mode::kGrid);
+  ASSERT_TRUE(grid.uses_grid());
+  std::vector<int> ca(static_cast<size_t>(n)), cg(static_cast<size_t>(n));
+  all.CountsWithin(500.0, ca.data());
+  grid.CountsWithin(500.0, cg.data());
+  EXPECT_EQ(cg, ca);
+  for (int i = 0; i < n; ++i) {
+    for (const int k : {1, 3, 4}) {
+      int ja[4], jg[4];
+      double da[4], dg[4];
+      all.Nearest(i, k, ja, da);
+      grid.Nearest(i, k, jg, dg);
+      for (int s = 0; s < k; ++s) {
+        ASSERT_EQ(jg[s], ja[s]) << "aircraft " << i << " k " << k << " slot " << s;
+        ASSERT_EQ(dg[s], da[s]);
+      }
+    }
+  }
 }
 
 TEST(ProximityTest, FewAircraftAndDegenerateBoxes) {
