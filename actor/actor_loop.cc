@@ -22,6 +22,7 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
   normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
+  featurizer_->set_nearest_keys(config.learner().attention_k());
   torch::manual_seed(sim::EnvSeed(config.run().seed(), actor_id, 0) ^ 0x5eed5eed5eed5eedULL);
   actor_ = nets::Actor(featurizer_->Spec(config.learner()));
   policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);

@@ -271,6 +271,7 @@ LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params,
   a.normalizer = std::make_unique<sim::Normalizer>(a.meta.normstats, params, path);
   const pb::LearnerConfig& l = a.meta.config.learner();
   a.featurizer = std::make_unique<nets::Featurizer>(l.architecture(), params, *a.normalizer);
+  a.featurizer->set_nearest_keys(l.attention_k());
   a.actor = nets::Actor(a.featurizer->Spec(l));
   LoadCheckpointActor(path, &a.actor);
   return a;

@@ -101,6 +101,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   }
   featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
                                                    *normalizer_);
+  featurizer_->set_nearest_keys(config.learner().attention_k());
   torch::manual_seed(config.run().seed());
   sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner()));
   sac_->set_collective(collective_);

@@ -49,6 +49,11 @@ NetSpec Featurizer::Spec(const pb::LearnerConfig& learner) const {
   return s;
 }
 
+void Featurizer::set_nearest_keys(int64_t k) {
+  SKYSEP_CHECK(k >= 0, "Featurizer::set_nearest_keys: k must be >= 0");
+  nearest_k_ = ReadsTokens(architecture_) ? k : 0;
+}
+
 NetInput Featurizer::AllAircraft(std::span<const sim::Scene> scenes) const {
   return Build(scenes, {});
 }
@@ -97,6 +102,19 @@ NetInput Featurizer::Build(std::span<const sim::Scene> scenes, std::span<const i
   float* x = in.x.data_ptr<float>();
   bool* mask = in.mask.data_ptr<bool>();
   int64_t* q = in.query.data_ptr<int64_t>();
+  int64_t* near = nullptr;
+  std::vector<int> found(static_cast<size_t>(nearest_k_));
+  if (nearest_k_ > 0) {
+    in.nearest = torch::empty({rows, nearest_k_}, torch::kInt64);
+    near = in.nearest.data_ptr<int64_t>();
+  }
+  const auto add_row = [&](int64_t scene, int i) {
+    *q++ = scene;
+    *q++ = i;
+    if (near == nullptr) return;
+    kin.near.Nearest(i, static_cast<int>(nearest_k_), found.data());
+    near = std::copy(found.begin(), found.end(), near);
+  };
   for (int64_t k = 0; k < b; ++k) {
     const sim::Scene& s = scenes[static_cast<size_t>(k)];
     const int n = s.num_aircraft();
@@ -105,13 +123,9 @@ NetInput Featurizer::Build(std::span<const sim::Scene> scenes, std::span<const i
                           std::span<float>(x + k * max_n * kTokenDim, n * kTokenDim));
     std::fill_n(mask + k * max_n, n, true);
     if (all) {
-      for (int i = 0; i < n; ++i) {
-        *q++ = k;
-        *q++ = i;
-      }
+      for (int i = 0; i < n; ++i) add_row(k, i);
     } else {
-      *q++ = k;
-      *q++ = agents[static_cast<size_t>(k)];
+      add_row(k, agents[static_cast<size_t>(k)]);
     }
   }
   return in;

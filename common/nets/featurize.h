@@ -26,6 +26,10 @@ class Featurizer {
   // The NetSpec of `learner` (its architecture must be this featurizer's): hidden, networks,
   // attention and attention_k.
   NetSpec Spec(const pb::LearnerConfig& learner) const;
+  // Transformers: give every input the k nearest other aircraft of each row from the
+  // simulator's pair index (NetInput::nearest), so that networks with attention_k <= k read
+  // their keys in O(k) per row; 0 (the default) leaves them to the networks.
+  void set_nearest_keys(int64_t k);
   // One output row per aircraft of every scene, scene by scene (joint steps, inference).
   NetInput AllAircraft(std::span<const sim::Scene> scenes) const;
   // One output row per scene, for aircraft agents[b] of scene b (agent rows).
@@ -38,6 +42,7 @@ class Featurizer {
   const sim::Normalizer* normalizer_;
   sim::ObsView view_;
   int64_t width_;
+  int64_t nearest_k_ = 0;
 };
 
 }  // namespace skysep::nets

@@ -62,20 +62,33 @@ torch::Tensor ValidKeys(const NetInput& in) {
 
 // The keys each row reads: every aircraft of its scene (index undefined: RowsOf), or the
 // `k` nearest valid ones by distance, nearest first (index (R, K) into the scene, K = min(k, N),
-// valid false for the padding of rows with fewer). Equal distances come in topk's order
-// (deterministic for one input). O(N) per row for the distances, then a partial selection.
+// valid false for the padding of rows with fewer); with `self_first` the row's own aircraft,
+// then its k - 1 nearest others. From NetInput::nearest when it holds enough (O(k) per row);
+// else from every aircraft's distance (O(N) per row, then a partial selection; equal distances
+// in topk's order, deterministic for one input).
 struct KeySet {
   torch::Tensor index;
   torch::Tensor valid;
 };
 
-KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k) {
+KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k, bool self_first = false) {
   KeySet out;
   if (k <= 0) {
     out.valid = valid;
     return out;
   }
   const int64_t n = in.x.size(1), kk = std::min<int64_t>(k, n);
+  const int64_t others = self_first ? kk - 1 : kk;
+  if (in.nearest.defined() && in.nearest.size(1) >= std::min<int64_t>(others, n - 1)) {
+    auto idx = in.nearest.slice(1, 0, std::min<int64_t>(others, in.nearest.size(1)));
+    if (idx.size(1) < others) {
+      idx = torch::cat({idx, torch::full({idx.size(0), others - idx.size(1)}, -1, idx.options())}, 1);
+    }
+    if (self_first) idx = torch::cat({in.query.select(1, 1).unsqueeze(1), idx}, 1);
+    out.index = idx.clamp_min(0);
+    out.valid = (idx >= 0).logical_and(valid.gather(1, out.index));
+    return out;
+  }
   const auto own = in.x.index({in.query.select(1, 0), in.query.select(1, 1)}).slice(1, 0, 2);
   const auto d = RowsOf(in, in.x.slice(2, 0, 2)) - own.unsqueeze(1);  // (R, N, 2)
   const auto d2 = (d * d).sum(-1);                                     // (R, N)
@@ -196,7 +209,7 @@ class AbsAttentionEncoder : public AttentionEncoder {
     if (atcenv_) {
       // The aircraft itself is a key (at distance 0: first), then its k nearest others.
       const KeySet keys = SelectKeys(in, in.mask.index_select(0, in.query.select(1, 0)),
-                                     attention_k_ > 0 ? attention_k_ + 1 : 0);
+                                     attention_k_ > 0 ? attention_k_ + 1 : 0, /*self_first=*/true);
       out->keys = KeyRows(in, keys, norm.slice(2, 0, 4));                   // (R, K, 4)
       out->actor_query = out->query.slice(1, 0, 4);
       out->valid = keys.valid;

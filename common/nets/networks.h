@@ -84,6 +84,11 @@ struct NetInput {
   torch::Tensor query;  // Transformer: (R, 2) int64, (scene, aircraft) of each output row.
   // Transformer: set by Prepare with the same NetSpec; computed on the fly when null.
   std::shared_ptr<const AttentionInputs> prepared;
+  // Transformer, optional: each row's other aircraft, nearest first, (R, M) int64, -1 padding
+  // (Featurizer::set_nearest_keys, from the simulator's pair index). With it the k nearest keys
+  // of NetSpec::attention_k (k <= M) are read from here, O(k) per row, instead of from every
+  // aircraft's distance (the same keys but where distances tie within float rounding).
+  torch::Tensor nearest;
   int64_t rows() const { return query.defined() ? query.size(0) : x.size(0); }
 };
 

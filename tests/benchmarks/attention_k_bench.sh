@@ -9,7 +9,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 bin="${1:-$root/build/skysep}"
-policy="${2:-$root/docs/results/long/running/rel-transformer-s1/checkpoint.skyckpt}"
+policy="${2:-$root/docs/results/long/runs/rel-transformer-s1/checkpoint.skyckpt}"
 n="${3:-1000}"
 episodes="${4:-1}"
 shift $(( $# < 4 ? $# : 4 ))

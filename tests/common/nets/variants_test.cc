@@ -285,6 +285,44 @@ TEST_P(VariantTest, KNearestReadsOnlyTheKNearestAndAtLeastNMinusOneIsAll) {
   std::printf("max |action difference| k = 3 against all: %.3g\n", (near3 - full).abs().max().item<double>());
 }
 
+// The k nearest keys from the simulator's pair index (Featurizer::set_nearest_keys: O(k) per
+// row, the grid from 64 aircraft) are the keys the networks select from every distance: the
+// same actions and Q values at N = 20 (all pairs) and N = 300 (grid), joint rows and agent rows.
+TEST_P(VariantTest, TheSimulatorsNearestKeysAreTheNetworksOwn) {
+  if (GetParam().k == 0) GTEST_SKIP() << "reads every aircraft";
+  for (const int n : {20, 300}) {
+    NetFixture f = Make(n);
+    Actor actor(f.spec);
+    Critic critic(f.spec);
+    Spread(*actor, 0.3, 8);
+    Spread(*critic, 0.3, 9);
+    const sim::Scene scene = f.Scene(31 + static_cast<uint64_t>(n));
+    torch::NoGradGuard g;
+    const NetInput plain = Input(f, scene);
+    std::vector<sim::Scene> scenes(3, scene);
+    const std::vector<int> agents = {0, n / 2, n - 1};
+    const NetInput plain_rows = f.featurizer->OneAircraft(scenes, agents);
+    f.featurizer->set_nearest_keys(GetParam().k);
+    const NetInput indexed = Input(f, scene);
+    const NetInput indexed_rows = f.featurizer->OneAircraft(scenes, agents);
+    ASSERT_TRUE(indexed.nearest.defined());
+    ASSERT_EQ(indexed.nearest.sizes(), (std::vector<int64_t>{n, GetParam().k}));
+    ASSERT_FALSE(plain.nearest.defined());
+    const auto a = actor->forward(plain, true).action;
+    const auto b = actor->forward(indexed, true).action;
+    EXPECT_TRUE(torch::allclose(b, a, 1e-6, 1e-7)) << "n " << n << ": " << (b - a).abs().max();
+    EXPECT_TRUE(torch::allclose(critic->forward(indexed, a), critic->forward(plain, a), 1e-6, 1e-6)) << n;
+    const auto ra = actor->forward(plain_rows, true).action;
+    const auto rb = actor->forward(indexed_rows, true).action;
+    EXPECT_TRUE(torch::allclose(rb, ra, 1e-6, 1e-7)) << "n " << n;
+    EXPECT_TRUE(torch::allclose(ra, a.index_select(0, torch::tensor({0L, int64_t{n / 2}, int64_t{n - 1}})), 1e-5, 1e-6));
+    // The networks do read them: another row's neighbours change the actions.
+    NetInput wrong = indexed;
+    wrong.nearest = indexed.nearest.roll(1, 0);
+    EXPECT_GT((actor->forward(wrong, true).action - a).abs().max().item<double>(), 1e-3) << n;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     All, VariantTest,
     ::testing::Values(Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 0},
