@@ -37,7 +37,7 @@ class RebindingSubscriber : public Subscriber<M> {
 // Publishes on the bound publisher. When that refuses (Error kUnavailable: the bus's write
 // timeout), calls `on_refused` with the reason, and tries again on what is bound then, until
 // `stopped()`. With `keep`, it keeps what it published, with its sequence number, until every
-// matched reader has acknowledged it; `on_refused` must then bind a new publisher and call
+// matched reader (at least one) has acknowledged it; `on_refused` must then bind a new publisher and call
 // PublishKept, which sends that again (the refused message last). `keep` is for a topic with
 // one reader, which tells PublishKept the last number it accepted: a match lost on the
 // reader's side then swallows nothing, and nothing is sent twice.
@@ -54,7 +54,11 @@ class RebindingPublisher : public Publisher<M> {
   }
 
   void Publish(const M& message) override {
-    if (keep_ && inner_->WaitForAcks(std::chrono::milliseconds(0))) kept_.clear();
+    // Acknowledged by every matched reader, and there is one: with none matched (discovery lost
+    // it), "every reader acknowledged" holds vacuously and says nothing of what it received.
+    if (keep_ && inner_->WaitForReaders(1, std::chrono::milliseconds(0)) &&
+        inner_->WaitForAcks(std::chrono::milliseconds(0)))
+      kept_.clear();
     while (true) {
       try {
         inner_->Publish(message);

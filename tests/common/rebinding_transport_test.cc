@@ -16,12 +16,36 @@ struct FakeBusPublisher : Publisher<std::string> {
     sent.push_back(m);
   }
   bool WaitForAcks(std::chrono::milliseconds) override { return acked; }
+  bool WaitForReaders(int count, std::chrono::milliseconds) override { return readers >= count; }
   uint64_t last_sequence() const override { return seq; }
   uint64_t seq = 0;
   std::vector<std::string> sent;
   bool refuse = false;
-  bool acked = true;
+  bool acked = true;  // as DDS: true when no reader is matched
+  int readers = 1;
 };
+
+// While discovery has lost the reader, "every matched reader acknowledged" is vacuously true:
+// what was published then (and just before) stays kept for the resend (lease_stopped_test lost
+// one step message so: the replay had accepted through 924, message 925 was dropped from the
+// kept set while no reader was matched, and only 926 was sent again).
+TEST(RebindingPublisherTest, KeepsWhatWasSentWhileNoReaderIsMatched) {
+  FakeBusPublisher bus;
+  RebindingPublisher<std::string> pub(true, [](const std::string&) {}, [] { return false; });
+  pub.Bind(&bus);
+  bus.acked = false;
+  pub.Publish("a");  // unacknowledged
+  bus.readers = 0;
+  bus.acked = true;  // vacuous
+  pub.Publish("b");
+  pub.Publish("c");
+  EXPECT_EQ(pub.kept(), 3u) << "a, b and c: no reader has acknowledged them";
+  EXPECT_EQ(pub.PublishKept(/*accepted_through=*/0), 3u);
+  EXPECT_EQ(bus.sent, (std::vector<std::string>{"a", "b", "c", "a", "b", "c"}));
+  bus.readers = 1;
+  pub.Publish("d");  // the reader is back and has acknowledged everything before d
+  EXPECT_EQ(pub.kept(), 1u);
+}
 
 TEST(RebindingPublisherTest, SendsAgainOnTheNewBusWhatTheOldOneDidNotAcknowledge) {
   FakeBusPublisher old_bus, new_bus;
