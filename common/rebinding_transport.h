@@ -37,8 +37,8 @@ class RebindingSubscriber : public Subscriber<M> {
 // Publishes on the bound publisher. When that refuses (Error kUnavailable: the bus's write
 // timeout), calls `on_refused` with the reason, and tries again on what is bound then, until
 // `stopped()`. With `keep`, it keeps what it published, with its sequence number, until every
-// matched reader (at least one) has acknowledged it; `on_refused` must then bind a new publisher and call
-// PublishKept, which sends that again (the refused message last). `keep` is for a topic with
+// matched reader (at least one) has acknowledged it; `on_refused` must then bind a new
+// publisher and call PublishKept, which sends that again (the refused message last). `keep` is for a topic with
 // one reader, which tells PublishKept the last number it accepted: a match lost on the
 // reader's side then swallows nothing, and nothing is sent twice.
 template <class M>

@@ -144,16 +144,8 @@ void Proximity::Within(int i, double radius, std::vector<int>* out) const {
 }
 
 int Proximity::CountWithinGrid(int i, double radius) const {
-  const double xi = x_[i], yi = y_[i], rw = Widen(radius);
-  const int c0 = Column(xi - rw), c1 = Column(xi + rw);
   int count = 0;
-  for (int row = Row(yi - rw), r1 = Row(yi + rw); row <= r1; ++row) {
-    const int end = cell_start_[static_cast<size_t>(c1 + 1 + row * cols_)];
-    for (int p = cell_start_[static_cast<size_t>(c0 + row * cols_)]; p < end; ++p) {
-      const double dx = xi - cx_[static_cast<size_t>(p)], dy = yi - cy_[static_cast<size_t>(p)];
-      count += (order_[static_cast<size_t>(p)] != i) & (std::sqrt(dx * dx + dy * dy) < radius);
-    }
-  }
+  ForCandidates(x_[i], y_[i], radius, [&](int j) { count += (j != i) & (Distance(i, j) < radius); });
   return count;
 }
 
