@@ -67,7 +67,30 @@ void ActorRunner::ApplyWeights(std::chrono::milliseconds timeout) {
 void ActorRunner::ReadPermit(std::chrono::milliseconds timeout) {
   for (const auto& m : topics_.permit->Take(timeout)) {
     accepting_ = m.message.accepting();
+    if (!topics_.steps_accepted) continue;
+    for (const auto& s : m.message.last_step_messages()) {
+      if (s.sender() == name_) topics_.steps_accepted(s.seq());
+    }
   }
+}
+
+bool ActorRunner::StepsAcknowledged() {
+  if (!topics_.steps_unacknowledged_for) return true;
+  const auto waited = topics_.steps_unacknowledged_for();
+  if (waited < 5s) {
+    if (unacknowledged_hold_) {
+      log::Get("actor")->info("{}: the replay acknowledged the step messages; stepping on", name_);
+      unacknowledged_hold_ = false;
+    }
+    return true;
+  }
+  if (!unacknowledged_hold_) {
+    unacknowledged_hold_ = true;
+    log::Get("actor")->warn("{}: the replay has not acknowledged step messages for {:.1f} s; "
+                            "holding until it does, so that they can be sent again if lost",
+                            name_, std::chrono::duration<double>(waited).count());
+  }
+  return false;
 }
 
 // Both topics are volatile: what is written while no reader is matched is lost. Discovery can
@@ -108,6 +131,8 @@ void ActorRunner::CheckBus() {
   std::string why;
   if (readers_lost_since_ && now - *readers_lost_since_ >= 30s) {
     why = "a reader has been unmatched for 30 s";
+  } else if (topics_.steps_unacknowledged_for && topics_.steps_unacknowledged_for() >= 30s) {
+    why = "the replay has not acknowledged step messages for 30 s";
   } else if (!topics_.steps->WaitForAcks(1s) || !topics_.episodes->WaitForAcks(1s)) {
     if (++unacked_checks_ >= 3) {
       why = "what it sent was still not acknowledged at three checks 10 s apart";
@@ -130,7 +155,7 @@ bool ActorRunner::Step(std::chrono::milliseconds timeout) {
   ApplyWeights(0ms);
   ReadPermit(timeout);
   if (!accepting_ || !loop_.has_weights()) return false;
-  if (!ReadersMatched()) {
+  if (!ReadersMatched() || !StepsAcknowledged()) {
     std::this_thread::sleep_for(20ms);
     return false;
   }

@@ -32,6 +32,12 @@ struct ActorTopics {
   // Optional: called when the readers match again after a loss, before anything is sent: sends
   // again what the replay had not accepted.
   std::function<void()> resync = nullptr;
+  // Optional, together: the last step-message number the replay's permit says it accepted from
+  // this actor (the messages it covers need no resend), and how long the oldest step message it
+  // has not acknowledged has waited (zero: none). Past 5 s the actor holds; past 30 s it joins
+  // the bus again (the replay's permits no longer reach it).
+  std::function<void(uint64_t)> steps_accepted = nullptr;
+  std::function<std::chrono::steady_clock::duration()> steps_unacknowledged_for = nullptr;
 };
 
 class ActorRunner {
@@ -59,6 +65,8 @@ class ActorRunner {
   // Whether the step and episode-report topics each have a matched reader; says when one is
   // lost and when it is back.
   bool ReadersMatched();
+  // Whether the replay has acknowledged every step message older than 5 s; says when not.
+  bool StepsAcknowledged();
   // Every 10 s: a reader unmatched for 30 s, or what was sent still not acknowledged within
   // 1 s at three checks in a row, calls topics.rejoin.
   void CheckBus();
@@ -72,6 +80,7 @@ class ActorRunner {
   bool accepting_ = false;
   double held_back_s_ = 0;
   std::optional<std::chrono::steady_clock::time_point> readers_lost_since_;
+  bool unacknowledged_hold_ = false;
   std::chrono::steady_clock::time_point next_bus_check_ = std::chrono::steady_clock::now();
   int unacked_checks_ = 0;
   int rejoins_ = 0;

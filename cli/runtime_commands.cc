@@ -359,8 +359,9 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     logger->warn("publish refused ({}); joining the run again with a new DDS participant", why);
     rejoin(why);
   };
-  // Step records are kept until the replay acknowledges them and sent again after a rejoin;
-  // episode reports are not (several processes read them): the learner counts what is lost.
+  // Step records are kept until the replay's permit acknowledges them, and sent again after a
+  // rejoin or a lost match; episode reports are not (several processes read them): the
+  // learner counts what is lost.
   RebindingPublisher<pb::StepBatch> steps(/*keep=*/true, refused, stopped);
   RebindingPublisher<pb::EpisodeReport> episodes(/*keep=*/false, refused, stopped);
   RebindingPublisher<pb::ActorStatus> status(/*keep=*/false, refused, stopped);
@@ -392,6 +393,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
         }
       }
     }
+    steps.Acknowledge(accepted);
     const uint64_t first = steps.first_kept_sequence();
     const uint64_t from = first == 0 ? last : std::max(accepted, first - 1);
     bus->steps->writer().set_seq(from);
@@ -415,6 +417,8 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
                             bus->trajectories ? &trajectories : nullptr};
   topics.rejoin = rejoin;
   topics.resync = resync;
+  topics.steps_accepted = [&](uint64_t seq) { steps.Acknowledge(seq); };
+  topics.steps_unacknowledged_for = [&] { return steps.unacknowledged_for(); };
   actor::ActorRunner runner(c, actor_id, topics, stop::Flag());
   pb::ActorLedger ledger = runner.Run();
   ledger.set_actor_id(actor_id);

@@ -36,11 +36,13 @@ class RebindingSubscriber : public Subscriber<M> {
 
 // Publishes on the bound publisher. When that refuses (Error kUnavailable: the bus's write
 // timeout), calls `on_refused` with the reason, and tries again on what is bound then, until
-// `stopped()`. With `keep`, it keeps what it published, with its sequence number, until every
-// matched reader (at least one) has acknowledged it; `on_refused` must then bind a new
-// publisher and call PublishKept, which sends that again (the refused message last). `keep` is for a topic with
-// one reader, which tells PublishKept the last number it accepted: a match lost on the
-// reader's side then swallows nothing, and nothing is sent twice.
+// `stopped()`. With `keep`, it keeps what it published, with its sequence number and time,
+// until Acknowledge says the reader accepted it; `on_refused` must then bind a new publisher
+// and call PublishKept, which sends that again (the refused message last). `keep` is for a
+// topic with one reader that says, on a topic of its own, the last number it accepted: the
+// bus's own acknowledgements are not enough, since a match that discovery lost and found
+// again counts as acknowledged what the lost match swallowed (lease_stopped_test lost step
+// messages so, twice).
 template <class M>
 class RebindingPublisher : public Publisher<M> {
  public:
@@ -54,19 +56,14 @@ class RebindingPublisher : public Publisher<M> {
   }
 
   void Publish(const M& message) override {
-    // Acknowledged by every matched reader, and there is one: with none matched (discovery lost
-    // it), "every reader acknowledged" holds vacuously and says nothing of what it received.
-    if (keep_ && inner_->WaitForReaders(1, std::chrono::milliseconds(0)) &&
-        inner_->WaitForAcks(std::chrono::milliseconds(0)))
-      kept_.clear();
     while (true) {
       try {
         inner_->Publish(message);
-        if (keep_) kept_.push_back({inner_->last_sequence(), message});
+        if (keep_) Keep(message);
         return;
       } catch (const Error& e) {
         if (e.code() != ErrorCode::kUnavailable || stopped_()) throw;
-        if (keep_) kept_.push_back({inner_->last_sequence(), message});
+        if (keep_) Keep(message);
         const uint64_t binds = binds_;
         on_refused_(e.what());
         if (keep_ && binds_ != binds) return;  // PublishKept sent it
@@ -74,23 +71,32 @@ class RebindingPublisher : public Publisher<M> {
       }
     }
   }
+  // The reader accepted everything numbered up to `through`: that is kept no longer.
+  void Acknowledge(uint64_t through) {
+    while (!kept_.empty() && kept_.front().seq <= through) kept_.pop_front();
+  }
   // Sends again, on the publisher bound now, what the one before had not had acknowledged and
   // numbered after `accepted_through` (the reader's last accepted number), oldest first.
   // Returns how many.
   size_t PublishKept(uint64_t accepted_through) {
-    std::deque<std::pair<uint64_t, M>> again;
+    std::deque<Kept> again;
     again.swap(kept_);
     size_t sent = 0;
-    for (const auto& [seq, m] : again) {
-      if (seq <= accepted_through) continue;
-      Publish(m);
+    for (const Kept& k : again) {
+      if (k.seq <= accepted_through) continue;
+      Publish(k.message);
       ++sent;
     }
     return sent;
   }
   size_t kept() const { return kept_.size(); }
   // The number of the oldest message kept (0: none).
-  uint64_t first_kept_sequence() const { return kept_.empty() ? 0 : kept_.front().first; }
+  uint64_t first_kept_sequence() const { return kept_.empty() ? 0 : kept_.front().seq; }
+  // How long the oldest message kept has waited for its acknowledgement (zero: none kept).
+  std::chrono::steady_clock::duration unacknowledged_for() const {
+    return kept_.empty() ? std::chrono::steady_clock::duration::zero()
+                         : std::chrono::steady_clock::now() - kept_.front().sent;
+  }
   uint64_t last_sequence() const override { return inner_->last_sequence(); }
 
   bool WaitForReaders(int count, std::chrono::milliseconds timeout) override {
@@ -106,7 +112,15 @@ class RebindingPublisher : public Publisher<M> {
   std::function<bool()> stopped_;
   Publisher<M>* inner_ = nullptr;
   uint64_t binds_ = 0;
-  std::deque<std::pair<uint64_t, M>> kept_;
+  struct Kept {
+    uint64_t seq;
+    std::chrono::steady_clock::time_point sent;
+    M message;
+  };
+  void Keep(const M& message) {
+    kept_.push_back({inner_->last_sequence(), std::chrono::steady_clock::now(), message});
+  }
+  std::deque<Kept> kept_;
 };
 
 }  // namespace skysep

@@ -2,6 +2,8 @@
 #include "actor/actor_runner.h"
 
 #include <functional>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -108,6 +110,36 @@ TEST(ActorRunnerTest, HoldsWhileAReaderIsUnmatchedAndSendsAgainWhenItIsBack) {
   ASSERT_TRUE(f.runner.Step(0ms));
   EXPECT_EQ(resyncs, 1) << "readers back: what the replay lacks goes again";
   EXPECT_EQ(published_at_resync, 1u) << "before anything new is sent";
+  EXPECT_EQ(f.steps.messages.size(), 2u);
+}
+
+// The replay's permit says how far it accepted each actor's step messages; this actor hears
+// its own number only, and holds once a step message has waited 5 s for that word.
+TEST(ActorRunnerTest, HearsItsOwnAcknowledgementsAndHoldsWhileTheyLag) {
+  SetTorchThreads(1);
+  const pb::Config c = SmallConfig();
+  Fixture f(c);
+  std::vector<uint64_t> heard;
+  auto waited = std::chrono::steady_clock::duration::zero();
+  ActorTopics t = f.Topics(nullptr);
+  t.steps_accepted = [&](uint64_t seq) { heard.push_back(seq); };
+  t.steps_unacknowledged_for = [&] { return waited; };
+  ActorRunner runner(c, 3, t, &f.stop);
+  pb::InsertPermit p = Permit(true);
+  for (auto [who, seq] : {std::pair{"actor-2", 40}, std::pair{"actor-3", 7}}) {
+    pb::SenderSequence* q = p.add_last_step_messages();
+    q->set_sender(who);
+    q->set_seq(seq);
+  }
+  f.permit.Push(p, "replay");
+  f.weights.Push(WeightsFor(c, 5), "learner");
+  ASSERT_TRUE(runner.Step(0ms));
+  EXPECT_EQ(heard, std::vector<uint64_t>{7}) << "actor-2's number is not this actor's";
+  waited = 6s;
+  EXPECT_FALSE(runner.Step(0ms)) << "stepped with a step message unacknowledged for 6 s";
+  EXPECT_EQ(f.steps.messages.size(), 1u);
+  waited = 1s;
+  EXPECT_TRUE(runner.Step(0ms));
   EXPECT_EQ(f.steps.messages.size(), 2u);
 }
 

@@ -1,6 +1,8 @@
 #include "common/rebinding_transport.h"
 
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -25,26 +27,34 @@ struct FakeBusPublisher : Publisher<std::string> {
   int readers = 1;
 };
 
-// While discovery has lost the reader, "every matched reader acknowledged" is vacuously true:
-// what was published then (and just before) stays kept for the resend (lease_stopped_test lost
-// one step message so: the replay had accepted through 924, message 925 was dropped from the
-// kept set while no reader was matched, and only 926 was sent again).
-TEST(RebindingPublisherTest, KeepsWhatWasSentWhileNoReaderIsMatched) {
+// The bus's acknowledgements do not drop what is kept: a match that discovery lost and found
+// again counts as acknowledged what the lost match swallowed (lease_stopped_test lost step
+// messages so: the replay had accepted through 919, 920 and 921 were dropped from the kept set
+// on the new match's acknowledgement, and only 922 was sent again). Only the reader's own
+// word, Acknowledge, does.
+TEST(RebindingPublisherTest, KeepsWhatTheReaderHasNotAcknowledgedWhateverTheBusSays) {
   FakeBusPublisher bus;
   RebindingPublisher<std::string> pub(true, [](const std::string&) {}, [] { return false; });
   pub.Bind(&bus);
+  EXPECT_EQ(pub.unacknowledged_for(), std::chrono::steady_clock::duration::zero());
   bus.acked = false;
-  pub.Publish("a");  // unacknowledged
-  bus.readers = 0;
-  bus.acked = true;  // vacuous
+  pub.Publish("a");
+  bus.readers = 0;  // lost: "every matched reader acknowledged" holds vacuously
+  bus.acked = true;
   pub.Publish("b");
+  bus.readers = 1;  // found again: the new match acknowledges all
   pub.Publish("c");
-  EXPECT_EQ(pub.kept(), 3u) << "a, b and c: no reader has acknowledged them";
-  EXPECT_EQ(pub.PublishKept(/*accepted_through=*/0), 3u);
-  EXPECT_EQ(bus.sent, (std::vector<std::string>{"a", "b", "c", "a", "b", "c"}));
-  bus.readers = 1;
-  pub.Publish("d");  // the reader is back and has acknowledged everything before d
-  EXPECT_EQ(pub.kept(), 1u);
+  EXPECT_EQ(pub.kept(), 3u) << "a, b and c: the reader has acknowledged none";
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_GE(pub.unacknowledged_for(), std::chrono::milliseconds(5));
+  pub.Acknowledge(1);
+  EXPECT_EQ(pub.kept(), 2u);
+  EXPECT_EQ(pub.first_kept_sequence(), 2u);
+  EXPECT_EQ(pub.PublishKept(/*accepted_through=*/1), 2u);
+  EXPECT_EQ(bus.sent, (std::vector<std::string>{"a", "b", "c", "b", "c"}));
+  pub.Acknowledge(bus.last_sequence());
+  EXPECT_EQ(pub.kept(), 0u);
+  EXPECT_EQ(pub.unacknowledged_for(), std::chrono::steady_clock::duration::zero());
 }
 
 TEST(RebindingPublisherTest, SendsAgainOnTheNewBusWhatTheOldOneDidNotAcknowledge) {
@@ -61,21 +71,23 @@ TEST(RebindingPublisherTest, SendsAgainOnTheNewBusWhatTheOldOneDidNotAcknowledge
       [] { return false; });
   self = &pub;
   pub.Bind(&old_bus);
-  pub.Publish("a");  // acknowledged before the next one: not kept
-  old_bus.acked = false;
+  pub.Publish("a");
+  pub.Acknowledge(1);  // the reader accepted a
   pub.Publish("b");
   pub.Publish("c");
-  EXPECT_EQ(pub.kept(), 3u) << "a, b and c: none acknowledged since a was published";
+  EXPECT_EQ(pub.kept(), 2u) << "b and c: not acknowledged";
   old_bus.refuse = true;
   pub.Publish("d");  // refused: a rejoin sends b, c and d on the new bus
   ASSERT_EQ(reasons.size(), 1u);
   EXPECT_NE(reasons[0].find("Timeout"), std::string::npos);
   EXPECT_EQ(old_bus.sent, (std::vector<std::string>{"a", "b", "c"}));
-  EXPECT_EQ(new_bus.sent, (std::vector<std::string>{"a", "b", "c", "d"}))
-      << "every message the old bus's readers had not acknowledged, oldest first, once";
+  EXPECT_EQ(new_bus.sent, (std::vector<std::string>{"b", "c", "d"}))
+      << "every message the reader had not acknowledged, oldest first, once";
   pub.Publish("e");
   EXPECT_EQ(new_bus.sent.back(), "e");
-  EXPECT_EQ(pub.kept(), 1u) << "the new bus acknowledged the rest";
+  EXPECT_EQ(pub.kept(), 4u);
+  pub.Acknowledge(3);  // numbered on the new bus: b, c, d are 1, 2, 3
+  EXPECT_EQ(pub.kept(), 1u) << "e alone is not acknowledged";
 }
 
 TEST(RebindingPublisherTest, SendsAgainOnlyWhatCameAfterTheReadersLastAccepted) {
@@ -91,7 +103,6 @@ TEST(RebindingPublisherTest, SendsAgainOnlyWhatCameAfterTheReadersLastAccepted) 
       [] { return false; });
   self = &pub;
   pub.Bind(&old_bus);
-  old_bus.acked = false;
   for (const char* m : {"a", "b", "c"}) pub.Publish(m);  // numbers 1, 2, 3
   old_bus.refuse = true;
   pub.Publish("d");  // number 4, refused
