@@ -14,7 +14,7 @@
 
 namespace skysep::actor {
 
-// The most an EpisodeTrajectory message holds (its topic's size limit, common/topics.h).
+// The most an EpisodeTrajectory message holds (its topic's size limit, runtime/graph.h).
 inline constexpr size_t kMaxTrajectoryBytes = size_t{1} << 20;
 
 // `states`: the initial state then one per step, all with the same aircraft. Throws

@@ -5,7 +5,7 @@ skysep_library(NAME cli
        inproc_trainer.cc monitor_command.cc security.cc script.cc experiment_commands.cc report.cc
        bench_command.cc evaluation.cc eval_commands.cc sweep.cc
   DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
-       skysep::torch_runtime skysep::monitor CLI11::CLI11)
+       skysep::torch_runtime skysep::monitor skysep::runtime CLI11::CLI11)
 if(SKYSEP_DASHBOARD_BUILT)
   target_link_libraries(skysep_cli PUBLIC skysep::dashboard)
   target_compile_definitions(skysep_cli PRIVATE SKYSEP_HAVE_DASHBOARD)

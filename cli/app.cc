@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <new>
 #include <string>
 
@@ -17,6 +18,7 @@
 #include "common/log.h"
 #include "common/nets/precision.h"
 #include "common/torch_runtime.h"
+#include "runtime/graph.h"
 
 namespace skysep::cli {
 namespace {
@@ -89,6 +91,24 @@ void AddConfigCommand(CLI::App* app, CommandContext* ctx) {
   });
 }
 
+void AddTopicsCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand(
+      "topics", "Print the run graph (runtime/graph.h): every DDS topic, its QoS and its roles");
+  auto what = std::make_shared<std::string>("topics");
+  cmd->add_option("--as", *what,
+                  "topics: the topic table (Markdown); roles: what each role publishes and reads; "
+                  "grants: the permission lines of deploy/security/make-credentials.sh")
+      ->check(CLI::IsMember({"topics", "roles", "grants"}));
+  cmd->callback([ctx, what] {
+    ctx->action = [what] {
+      std::cout << (*what == "grants"  ? runtime::GrantLines()
+                    : *what == "roles" ? runtime::RoleTableMarkdown()
+                                       : runtime::TopicTableMarkdown());
+      return 0;
+    };
+  });
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"skysep: multi-agent reinforcement learning for air-traffic conflict resolution"};
   app.require_subcommand(1);
@@ -98,6 +118,7 @@ int Main(int argc, char** argv) {
 
   CommandContext ctx;
   AddConfigCommand(&app, &ctx);
+  AddTopicsCommand(&app, &ctx);
   AddTrainCommand(&app, &ctx);
   AddRuntimeCommands(&app, &ctx);
   AddMonitorCommand(&app, &ctx);

@@ -1,5 +1,5 @@
 // `skysep monitor`: a live view of every run on the DDS domain, from the status, episode and
-// trajectory topics (common/topics.h): a terminal line per run, optionally a CSV, and with --http
+// trajectory topics (runtime/graph.h): a terminal line per run, optionally a CSV, and with --http
 // the dashboard and /metrics (monitor/dashboard.h).
 #include <cctype>
 #include <chrono>
@@ -9,18 +9,17 @@
 #include <mutex>
 #include <optional>
 
-#include "actor/trajectory.h"
 #include "cli/commands.h"
 #include "cli/security.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
 #include "common/stop.h"
-#include "common/topics.h"
 #include "common/wire_checks.h"
 #include "monitor/http_options.h"
 #include "monitor/run_state.h"
 #include "proto/wire.pb.h"
+#include "runtime/bus.h"
 #ifdef SKYSEP_HAVE_DASHBOARD
 #include "monitor/dashboard.h"
 #endif
@@ -107,37 +106,36 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
                     "transport.security_dir, or transport.security=off");
       }
       dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
-                         dds::kDefaultMaxSampleBytes, RunCredentials(c, f->run, "monitor"));
+                         dds::kDefaultMaxSampleBytes, RunCredentials(c, f->run, std::string(runtime::RoleName(runtime::Role::kMonitor))));
       // The watched runs' configs are not known here: messages are checked for what any run
       // allows (finite, from an actor, within the largest env, aircraft and step counts).
       wire::RunLimits any_run;
       any_run.num_envs = 4096;
       any_run.record.num_aircraft = 1000;
       any_run.record.episode_steps = 100000;
-      const dds::TopicLimits small = dds::kSmallMessages;
-      dds::DdsSubscriber<pb::EpisodeReport> episodes(
-          p, topics::kEpisodes, dds::TopicKind::kData, f->run, small,
+      constexpr runtime::Role kMe = runtime::Role::kMonitor;
+      auto episodes = runtime::OpenReader(
+          p, kMe, runtime::kEpisodes, f->run,
           [any_run](const pb::EpisodeReport& m, std::string_view sender) {
             return wire::CheckEpisodeReport(m, sender, any_run);
           });
-      dds::DdsSubscriber<pb::ReplayStatus> replay(p, topics::kReplayStatus, dds::TopicKind::kStatus,
-                                                  f->run, small, &wire::CheckReplayStatus);
-      dds::DdsSubscriber<pb::LearnerStatus> learner(p, topics::kLearnerStatus,
-                                                    dds::TopicKind::kStatus, f->run, small,
-                                                    &wire::CheckLearnerStatus);
-      dds::DdsSubscriber<pb::ActorStatus> actors(
-          p, topics::kActorStatus, dds::TopicKind::kStatus, f->run, small,
+      auto replay = runtime::OpenReader(p, kMe, runtime::kReplayStatus, f->run,
+                                        &wire::CheckReplayStatus);
+      auto learner = runtime::OpenReader(
+          p, kMe, runtime::kLearnerStatus, f->run,
+          &wire::CheckLearnerStatus);
+      auto actors = runtime::OpenReader(
+          p, kMe, runtime::kActorStatus, f->run,
           [any_run](const pb::ActorStatus& m, std::string_view sender) {
             return wire::CheckActorStatus(m, sender, any_run);
           });
-      dds::DdsSubscriber<pb::EpisodeTrajectory> trajectories(
-          p, topics::kTrajectories, dds::TopicKind::kLatest, f->run,
-          dds::TopicLimits{1, actor::kMaxTrajectoryBytes},
+      auto trajectories = runtime::OpenReader(
+          p, kMe, runtime::kTrajectories, f->run,
           [any_run](const pb::EpisodeTrajectory& m, std::string_view sender) {
             return wire::CheckEpisodeTrajectory(m, sender, any_run);
           });
-      dds::DdsSubscriber<pb::RunControl> control(p, topics::kControl, dds::TopicKind::kLatest,
-                                                 f->run, small, &wire::CheckRunControl);
+      auto control = runtime::OpenReader(p, kMe, runtime::kControl, f->run,
+                                         &wire::CheckRunControl);
       bool run_done = false;
       std::ofstream csv;
       if (!f->csv.empty()) {
@@ -168,12 +166,12 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       std::cout << "skysep monitor: domain " << c.transport().domain_id() << ", run "
                 << (f->run == "*" ? "any" : f->run) << " (Ctrl-C to stop)\n";
       while (!stop::Requested()) {
-        auto eps = episodes.Take(50ms);
-        auto rs = replay.Take(0ms);
-        auto ls = learner.Take(0ms);
-        auto as = actors.Take(0ms);
-        auto ts = trajectories.Take(0ms);
-        auto cs = control.Take(0ms);
+        auto eps = episodes->Take(50ms);
+        auto rs = replay->Take(0ms);
+        auto ls = learner->Take(0ms);
+        auto as = actors->Take(0ms);
+        auto ts = trajectories->Take(0ms);
+        auto cs = control->Take(0ms);
         const auto now = std::chrono::steady_clock::now();
         {
           std::lock_guard<std::mutex> lock(mu);

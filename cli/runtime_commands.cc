@@ -25,7 +25,6 @@
 #include "common/log.h"
 #include "common/rebinding_transport.h"
 #include "common/stop.h"
-#include "common/topics.h"
 #include "common/torch_runtime.h"
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
@@ -40,6 +39,7 @@
 #include "replay/replay_server.h"
 #include "replay/service.h"
 #include "replay/table_file.h"
+#include "runtime/bus.h"
 
 namespace skysep::cli {
 
@@ -87,10 +87,10 @@ size_t MaxSampleBytes(const pb::Config& c) {
 }
 
 // This process's participant in the run, as `role` (its DDS Security identity).
-std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const std::string& role) {
-  return std::make_unique<dds::Participant>(c.transport().domain_id(),
-                                            c.transport().dds_config_file(), MaxSampleBytes(c),
-                                            RunCredentials(c, c.run().run_id(), role));
+std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, runtime::Role role) {
+  return std::make_unique<dds::Participant>(
+      c.transport().domain_id(), c.transport().dds_config_file(), MaxSampleBytes(c),
+      RunCredentials(c, c.run().run_id(), std::string(runtime::RoleName(role))));
 }
 
 // A topic's content check from a wire_checks function (common/wire_checks.h).
@@ -108,34 +108,32 @@ dds::Validator<M> Check(std::string (*check)(const M&, std::string_view, const w
 
 // The run's control topic, as every process reads it: only the learner's messages count.
 std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> ControlReader(const dds::Participant& p,
+                                                                   runtime::Role role,
                                                                    const pb::Config& c) {
-  return std::make_unique<dds::DdsSubscriber<pb::RunControl>>(
-      p, topics::kControl, dds::TopicKind::kLatest, c.run().run_id(), dds::kSmallMessages,
-      Check(&wire::CheckRunControl));
+  return runtime::OpenReader(p, role, runtime::kControl, c.run().run_id(),
+                             Check(&wire::CheckRunControl));
 }
 
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   NameProcess("replay");
   auto logger = log::Get("replay");
-  auto p = JoinRun(c, "replay");
+  constexpr runtime::Role kMe = runtime::Role::kReplay;
+  const std::string me = runtime::SenderName(kMe);
+  auto p = JoinRun(c, kMe);
   const std::string run = c.run().run_id();
-  dds::DdsSubscriber<pb::StepBatch> steps(*p, topics::kSteps, dds::TopicKind::kData, run,
-                                          dds::TopicLimits{1, p->max_sample_bytes()},
-                                          Check(&wire::CheckStepBatch, c));
-  dds::DdsSubscriber<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData,
-                                                run, dds::kSmallMessages,
-                                                Check(&wire::CheckBatchRequest, c));
-  dds::DdsPublisher<pb::SampledBatch> batches(*p, topics::kBatches, dds::TopicKind::kData, run, "replay");
+  auto steps = runtime::OpenReader(*p, kMe, runtime::kSteps, run, Check(&wire::CheckStepBatch, c));
+  auto requests = runtime::OpenReader(*p, kMe, runtime::kBatchRequests, run,
+                                      Check(&wire::CheckBatchRequest, c));
+  auto batches = runtime::OpenWriter(*p, kMe, runtime::kBatches, run, me);
   std::vector<std::unique_ptr<dds::DdsPublisher<pb::SampledBatch>>> rank_batches;
   std::vector<Publisher<pb::SampledBatch>*> rank_batch_writers;
   for (int r = 1; r < c.learner().num_learners(); ++r) {
-    rank_batches.push_back(std::make_unique<dds::DdsPublisher<pb::SampledBatch>>(
-        *p, topics::BatchesTopic(r), dds::TopicKind::kData, run, "replay"));
+    rank_batches.push_back(runtime::OpenWriter(*p, kMe, runtime::kBatches, run, me, r));
     rank_batch_writers.push_back(rank_batches.back().get());
   }
-  dds::DdsPublisher<pb::ReplayStatus> status(*p, topics::kReplayStatus, dds::TopicKind::kStatus, run, "replay");
-  auto control = ControlReader(*p, c);
-  dds::DdsPublisher<pb::InsertPermit> permit(*p, topics::kPermit, dds::TopicKind::kLatest, run, "replay");
+  auto status = runtime::OpenWriter(*p, kMe, runtime::kReplayStatus, run, me);
+  auto control = ControlReader(*p, kMe, c);
+  auto permit = runtime::OpenWriter(*p, kMe, runtime::kPermit, run, me);
   pb::ReplayConfig rc = c.replay();
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
   replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
@@ -154,7 +152,8 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
   replay::ReplayServer server(c, &service,
-                              replay::ReplayTopics{&steps, &requests, &batches, &status, &permit, rank_batch_writers},
+                              replay::ReplayTopics{steps.get(), requests.get(), batches.get(), status.get(),
+                                                   permit.get(), rank_batch_writers},
                               table_path);
   const std::atomic<bool>& stopping = *stop::Flag();
   std::thread serve([&] {
@@ -175,7 +174,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   if (!server.SaveTable("for a resume")) return 1;
   const pb::ReplayStatus s = service.Status();
   logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
-               s.transitions(), s.dropped_records() + steps.stats().dropped(), steps.stats().gaps);
+               s.transitions(), s.dropped_records() + steps->stats().dropped(), steps->stats().gaps);
   return 0;
 }
 
@@ -224,20 +223,18 @@ std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::P
   auto g = std::make_unique<LearnerGroup>();
   const std::string run = c.run().run_id();
   learner::BusStoreTopics t;
+  constexpr runtime::Role kMe = runtime::Role::kLearner;
+  const std::string me = runtime::SenderName(kMe);
   if (rank == 0) {
-    g->requests_in = std::make_unique<dds::DdsSubscriber<pb::StoreRequest>>(
-        p, topics::kLearnerStore, dds::TopicKind::kData, run, dds::kSmallMessages,
-        Check(&wire::CheckStoreRequest, c));
-    g->replies_out = std::make_unique<dds::DdsPublisher<pb::StoreReply>>(
-        p, topics::kLearnerStoreReply, dds::TopicKind::kData, run, "learner");
+    g->requests_in = runtime::OpenReader(p, kMe, runtime::kLearnerStore, run,
+                                         Check(&wire::CheckStoreRequest, c));
+    g->replies_out = runtime::OpenWriter(p, kMe, runtime::kLearnerStoreReply, run, me);
     t.requests_in = g->requests_in.get();
     t.replies_out = g->replies_out.get();
   } else {
-    g->requests_out = std::make_unique<dds::DdsPublisher<pb::StoreRequest>>(
-        p, topics::kLearnerStore, dds::TopicKind::kData, run, "learner");
-    g->replies_in = std::make_unique<dds::DdsSubscriber<pb::StoreReply>>(
-        p, topics::kLearnerStoreReply, dds::TopicKind::kData, run, dds::kSmallMessages,
-        Check(&wire::CheckStoreReply, c));
+    g->requests_out = runtime::OpenWriter(p, kMe, runtime::kLearnerStore, run, me);
+    g->replies_in = runtime::OpenReader(p, kMe, runtime::kLearnerStoreReply, run,
+                                        Check(&wire::CheckStoreReply, c));
     t.requests_out = g->requests_out.get();
     t.replies_in = g->replies_in.get();
   }
@@ -260,40 +257,37 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
                 fmt::format("--rank = {}: must be < learner.num_learners = {}", rank,
                             c.learner().num_learners()));
   }
-  auto p = JoinRun(c, "learner");
+  constexpr runtime::Role kMe = runtime::Role::kLearner;
+  const std::string me = runtime::SenderName(kMe);
+  auto p = JoinRun(c, kMe);
   std::unique_ptr<LearnerGroup> group;
   if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, *p, rank);
   const std::string run = c.run().run_id();
-  dds::DdsPublisher<pb::Weights> weights(*p, topics::kWeights, dds::TopicKind::kLatest, run, "learner");
-  dds::DdsPublisher<pb::RunControl> control(*p, topics::kControl, dds::TopicKind::kLatest, run, "learner");
-  dds::DdsPublisher<pb::LearnerStatus> status(*p, topics::kLearnerStatus, dds::TopicKind::kStatus, run, "learner");
-  dds::DdsSubscriber<pb::EpisodeReport> episodes(*p, topics::kEpisodes, dds::TopicKind::kData,
-                                                 run, dds::kSmallMessages,
-                                                 Check(&wire::CheckEpisodeReport, c));
-  auto stop_reader = ControlReader(*p, c);
-  dds::DdsPublisher<pb::BatchRequest> requests(*p, topics::kBatchRequests, dds::TopicKind::kData,
-                                               run, "learner");
-  dds::DdsSubscriber<pb::SampledBatch> batches(*p, topics::BatchesTopic(rank), dds::TopicKind::kData, run,
-                                               dds::TopicLimits{1, p->max_sample_bytes()},
-                                               Check(&wire::CheckSampledBatch, c));
+  auto weights = runtime::OpenWriter(*p, kMe, runtime::kWeights, run, me);
+  auto control = runtime::OpenWriter(*p, kMe, runtime::kControl, run, me);
+  auto status = runtime::OpenWriter(*p, kMe, runtime::kLearnerStatus, run, me);
+  auto episodes = runtime::OpenReader(*p, kMe, runtime::kEpisodes, run,
+                                      Check(&wire::CheckEpisodeReport, c));
+  auto stop_reader = ControlReader(*p, kMe, c);
+  auto requests = runtime::OpenWriter(*p, kMe, runtime::kBatchRequests, run, me);
+  auto batches = runtime::OpenReader(*p, kMe, runtime::kBatches, run,
+                                     Check(&wire::CheckSampledBatch, c), rank);
   learner::RequestOptions ro;
   ro.rank = rank;
   ro.batch_size = learner::BatchShare(c.learner().batch_size(), c.learner().num_learners(), rank);
-  learner::RequestingBatchSource source(c, &requests, &batches, ro);
+  learner::RequestingBatchSource source(c, requests.get(), batches.get(), ro);
   learner::LearnerOptions lo;
   lo.collective = group ? group->group.get() : nullptr;
-  learner::LearnerLoop loop(c, RunDir(c), resume, &source, &weights, lo);
+  learner::LearnerLoop loop(c, RunDir(c), resume, &source, weights.get(), lo);
   // The verdict on rank 0's progress line reads the replay's and the actors' statuses.
-  dds::DdsSubscriber<pb::ReplayStatus> replay_status(*p, topics::kReplayStatus, dds::TopicKind::kStatus,
-                                                     run, dds::kSmallMessages,
-                                                     Check(&wire::CheckReplayStatus));
-  dds::DdsSubscriber<pb::ActorStatus> actor_status(*p, topics::kActorStatus, dds::TopicKind::kStatus,
-                                                   run, dds::kSmallMessages,
-                                                   Check(&wire::CheckActorStatus, c));
-  learner::LearnerTopics lt{rank == 0 ? &episodes : nullptr, stop_reader.get(), &status};
+  auto replay_status = runtime::OpenReader(*p, kMe, runtime::kReplayStatus, run,
+                                           Check(&wire::CheckReplayStatus));
+  auto actor_status = runtime::OpenReader(*p, kMe, runtime::kActorStatus, run,
+                                          Check(&wire::CheckActorStatus, c));
+  learner::LearnerTopics lt{rank == 0 ? episodes.get() : nullptr, stop_reader.get(), status.get()};
   if (rank == 0) {
-    lt.replay_status = &replay_status;
-    lt.actor_status = &actor_status;
+    lt.replay_status = replay_status.get();
+    lt.actor_status = actor_status.get();
   }
   learner::LearnerRunner runner(c, &loop, lt, stop::Flag());
   const auto outcome = runner.Run();
@@ -303,13 +297,13 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   }
   pb::RunControl stop;
   stop.set_stop(true);
-  control.Publish(stop);
+  control->Publish(stop);
   logger->info("learner {}: {} episodes, {} updates; outputs in {}",
                loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
                loop.updates(), RunDir(c));
   // The stop must reach everyone before the writer goes (a late joiner still gets it while
   // the writer lives: the topic keeps its last sample).
-  if (!control.writer().WaitForAcks(5s)) {
+  if (!control->writer().WaitForAcks(5s)) {
     logger->warn("the stop message was not acknowledged by every process within 5 s");
   }
   std::this_thread::sleep_for(200ms);
@@ -318,26 +312,20 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
 
 // An actor's DDS participant and its topics: what RunActor makes again to join the run anew.
 struct ActorBus {
-  ActorBus(const pb::Config& c, uint32_t actor_id) : p(JoinRun(c, "actor")) {
+  ActorBus(const pb::Config& c, uint32_t actor_id) : p(JoinRun(c, kMe)) {
     const std::string run = c.run().run_id();
-    const std::string me = "actor-" + std::to_string(actor_id);
-    steps = std::make_unique<dds::DdsPublisher<pb::StepBatch>>(*p, topics::kSteps, dds::TopicKind::kData, run, me);
-    episodes = std::make_unique<dds::DdsPublisher<pb::EpisodeReport>>(*p, topics::kEpisodes,
-                                                                       dds::TopicKind::kData, run, me);
-    weights = std::make_unique<dds::DdsSubscriber<pb::Weights>>(
-        *p, topics::kWeights, dds::TopicKind::kLatest, run, dds::TopicLimits{1, p->max_sample_bytes()},
-        Check(&wire::CheckWeights));
-    control = ControlReader(*p, c);
-    permit = std::make_unique<dds::DdsSubscriber<pb::InsertPermit>>(
-        *p, topics::kPermit, dds::TopicKind::kLatest, run, dds::kSmallMessages,
-        Check(&wire::CheckInsertPermit));
-    status = std::make_unique<dds::DdsPublisher<pb::ActorStatus>>(*p, topics::kActorStatus,
-                                                                   dds::TopicKind::kStatus, run, me);
+    const std::string me = runtime::SenderName(kMe, actor_id);
+    steps = runtime::OpenWriter(*p, kMe, runtime::kSteps, run, me);
+    episodes = runtime::OpenWriter(*p, kMe, runtime::kEpisodes, run, me);
+    weights = runtime::OpenReader(*p, kMe, runtime::kWeights, run, Check(&wire::CheckWeights));
+    control = ControlReader(*p, kMe, c);
+    permit = runtime::OpenReader(*p, kMe, runtime::kPermit, run, Check(&wire::CheckInsertPermit));
+    status = runtime::OpenWriter(*p, kMe, runtime::kActorStatus, run, me);
     if (actor_id == 0 && c.actor().trajectory_every_episodes() > 0) {
-      trajectories = std::make_unique<dds::DdsPublisher<pb::EpisodeTrajectory>>(
-          *p, topics::kTrajectories, dds::TopicKind::kLatest, run, me);
+      trajectories = runtime::OpenWriter(*p, kMe, runtime::kTrajectories, run, me);
     }
   }
+  static constexpr runtime::Role kMe = runtime::Role::kActor;
   std::unique_ptr<dds::Participant> p;  // declared first: destroyed last
   std::unique_ptr<dds::DdsPublisher<pb::StepBatch>> steps;
   std::unique_ptr<dds::DdsPublisher<pb::EpisodeReport>> episodes;
@@ -351,7 +339,7 @@ struct ActorBus {
 int RunActor(const pb::Config& c, uint32_t actor_id) {
   NameProcess("actor" + std::to_string(actor_id));
   auto logger = log::Get("actor");
-  const std::string me = "actor-" + std::to_string(actor_id);
+  const std::string me = runtime::SenderName(runtime::Role::kActor, actor_id);
   auto bus = std::make_unique<ActorBus>(c, actor_id);
   const auto stopped = [] { return stop::Requested(); };
   std::function<void(const std::string&)> rejoin;

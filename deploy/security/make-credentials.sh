@@ -90,7 +90,7 @@ cat > governance.xml <<XML
 </dds>
 XML
 
-# What each role may publish and subscribe to (common/topics.h).
+# What each role may publish and subscribe to (the run graph, runtime/graph.h).
 topics() { local t; for t in "$@"; do printf '<topic>skysep/%s</topic>' "$t"; done; }
 rule() {  # rule publish|subscribe TOPIC...
   local what=$1; shift
@@ -115,10 +115,12 @@ XML
   echo '<?xml version="1.0" encoding="UTF-8"?>'
   echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">'
   echo '  <permissions>'
-  grant learner "weights control batch_requests status/learner learner_store learner_store/reply" "batches batches/* episodes control status/replay status/actor learner_store learner_store/reply"
-  grant replay "permit batches batches/* status/replay" "steps batch_requests control"
-  grant actor "steps episodes status/actor trajectories" "weights permit control"
-  grant monitor "" "status/replay status/learner status/actor trajectories episodes control"
+  # The run graph's edges (runtime/graph.h), as `skysep topics --as grants` prints them;
+  # tests/runtime/graph_test.cc fails when they differ.
+  grant learner "weights batch_requests control status/learner learner_store learner_store/reply" "episodes batches batches/* control status/replay status/actor learner_store learner_store/reply"
+  grant replay "batches batches/* permit status/replay" "steps batch_requests control"
+  grant actor "steps episodes status/actor trajectories" "weights control permit"
+  grant monitor "" "episodes control status/replay status/learner status/actor trajectories"
   echo '  </permissions>'
   echo '</dds>'
 } > permissions.xml

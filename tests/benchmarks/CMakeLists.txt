@@ -2,6 +2,6 @@ skysep_benchmark(NAME blas_bench SRCS blas_bench.cc DEPS skysep::common ${TORCH_
 skysep_benchmark(NAME sim_bench SRCS sim_bench.cc DEPS skysep::sim)
 target_compile_options(sim_bench PRIVATE -O3)
 skysep_benchmark(NAME sac_bench SRCS sac_bench.cc DEPS skysep::learner)
-skysep_benchmark(NAME transport_bench SRCS transport_bench.cc DEPS skysep::dds skysep::nets)
+skysep_benchmark(NAME transport_bench SRCS transport_bench.cc DEPS skysep::dds skysep::nets skysep::runtime)
 skysep_benchmark(NAME replay_memory_bench SRCS replay_memory_bench.cc DEPS skysep::replay)
 skysep_benchmark(NAME learner_scaling_bench SRCS learner_scaling_bench.cc DEPS skysep::learner skysep::torch_runtime)

@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "common/dds_transport.h"
-#include "common/topics.h"
+#include "runtime/graph.h"
 #include "common/nets/networks.h"
 #include "common/nets/weights.h"
 #include "proto/wire.pb.h"
@@ -62,7 +62,7 @@ dds::Participant Join(int domain, const std::string& security_dir, const std::st
 }
 
 template <class M>
-int Sub(int domain, const char* topic, dds::TopicKind kind, double seconds,
+int Sub(int domain, const std::string& topic, dds::TopicKind kind, double seconds,
         const std::string& security_dir, const std::string& role) {
   dds::Participant p = Join(domain, security_dir, role);
   dds::DdsSubscriber<M> sub(p, topic, kind, "bench");
@@ -92,7 +92,7 @@ int Sub(int domain, const char* topic, dds::TopicKind kind, double seconds,
 }
 
 template <class M>
-int Pub(int domain, const char* topic, dds::TopicKind kind, double seconds, double rate, const M& m,
+int Pub(int domain, const std::string& topic, dds::TopicKind kind, double seconds, double rate, const M& m,
         const std::string& security_dir, const std::string& role) {
   dds::Participant p = Join(domain, security_dir, role);
   dds::DdsPublisher<M> pub(p, topic, kind, "bench", "bench-pub");
@@ -138,9 +138,9 @@ int main(int argc, char** argv) {
   const auto k = skysep::dds::TopicKind::kData;
   // The run's topic names, so that the run's permissions apply.
   if (kind == "steps") {
-    return mode == "sub" ? Sub<pb::StepBatch>(domain, topics::kSteps, k, seconds, security, "replay")
-                         : Pub(domain, topics::kSteps, k, seconds, rate, MakeSteps(), security, "actor");
+    return mode == "sub" ? Sub<pb::StepBatch>(domain, runtime::kSteps.Name(), k, seconds, security, "replay")
+                         : Pub(domain, runtime::kSteps.Name(), k, seconds, rate, MakeSteps(), security, "actor");
   }
-  return mode == "sub" ? Sub<pb::Weights>(domain, topics::kWeights, k, seconds, security, "actor")
-                       : Pub(domain, topics::kWeights, k, seconds, rate, MakeWeights(), security, "learner");
+  return mode == "sub" ? Sub<pb::Weights>(domain, runtime::kWeights.Name(), k, seconds, security, "actor")
+                       : Pub(domain, runtime::kWeights.Name(), k, seconds, rate, MakeWeights(), security, "learner");
 }

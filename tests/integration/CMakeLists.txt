@@ -1,6 +1,6 @@
 skysep_test(NAME dds_integration_test
-  SRCS dds_smoke_test.cc transport_test.cc dds_guard_test.cc
-  DEPS skysep::dds
+  SRCS dds_smoke_test.cc transport_test.cc dds_guard_test.cc graph_security_test.cc
+  DEPS skysep::dds skysep::runtime
   LABELS integration)
 target_compile_definitions(dds_integration_test PRIVATE SKYSEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -69,7 +69,7 @@ add_dependencies(experiment_integration_test skysep)
 
 skysep_test(NAME hostile_integration_test
   SRCS hostile_test.cc
-  DEPS skysep::dds
+  DEPS skysep::dds skysep::runtime
   LABELS integration
   TIMEOUT 240)
 target_compile_definitions(hostile_integration_test PRIVATE SKYSEP_BINARY="$<TARGET_FILE:skysep>")

@@ -17,7 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "common/dds.h"
-#include "common/topics.h"
+#include "runtime/graph.h"
 #include "proto/status.pb.h"
 #include "proto/wire.pb.h"
 #include "tests/integration/test_domains.h"
@@ -30,7 +30,7 @@ using namespace std::chrono_literals;
 using skysep::dds::EnvelopeWriter;
 using skysep::dds::TopicKind;
 namespace pb = skysep::pb;
-namespace topics = skysep::topics;
+namespace runtime = skysep::runtime;
 
 const pb::SenderLedger* Find(const pb::ReplayLedger& l, const std::string& who) {
   for (const auto& s : l.senders()) {
@@ -50,16 +50,16 @@ M ReadText(const fs::path& p) {
 class Attacker {
  public:
   Attacker(const skysep::dds::Participant& p, const std::string& run)
-      : weights_learner_(p, topics::kWeights, TopicKind::kLatest, run, "learner"),
-        weights_mallory_(p, topics::kWeights, TopicKind::kLatest, run, "mallory"),
-        steps_(p, topics::kSteps, TopicKind::kData, run, "actor-0"),
-        steps_mallory_(p, topics::kSteps, TopicKind::kData, run, "mallory"),
-        requests_(p, topics::kBatchRequests, TopicKind::kData, run, "learner"),
-        batches_(p, topics::kBatches, TopicKind::kData, run, "replay"),
-        episodes_mallory_(p, topics::kEpisodes, TopicKind::kData, run, "mallory"),
-        episodes_actor_(p, topics::kEpisodes, TopicKind::kData, run, "actor-0"),
-        control_(p, topics::kControl, TopicKind::kLatest, run, "mallory"),
-        permit_(p, topics::kPermit, TopicKind::kLatest, run, "mallory") {
+      : weights_learner_(p, runtime::kWeights.Name(), TopicKind::kLatest, run, "learner"),
+        weights_mallory_(p, runtime::kWeights.Name(), TopicKind::kLatest, run, "mallory"),
+        steps_(p, runtime::kSteps.Name(), TopicKind::kData, run, "actor-0"),
+        steps_mallory_(p, runtime::kSteps.Name(), TopicKind::kData, run, "mallory"),
+        requests_(p, runtime::kBatchRequests.Name(), TopicKind::kData, run, "learner"),
+        batches_(p, runtime::kBatches.Name(), TopicKind::kData, run, "replay"),
+        episodes_mallory_(p, runtime::kEpisodes.Name(), TopicKind::kData, run, "mallory"),
+        episodes_actor_(p, runtime::kEpisodes.Name(), TopicKind::kData, run, "actor-0"),
+        control_(p, runtime::kControl.Name(), TopicKind::kLatest, run, "mallory"),
+        permit_(p, runtime::kPermit.Name(), TopicKind::kLatest, run, "mallory") {
     steps_.AdvanceSequence(~uint64_t{0} - 100);  // far ahead of the real actor-0's
   }
 

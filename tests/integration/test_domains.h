@@ -40,6 +40,7 @@ enum TestDomain : int {
   kDomainSoak = 135,  // tests/integration/CMakeLists.txt passes it to soak.sh
   kDomainLeaseStarved = 136,  // the same, to lease_test.sh
   kDomainLeaseStopped = 137,
+  kDomainGraphSecurity = 138,
 };
 
 }  // namespace skysep::testing

@@ -1,0 +1,69 @@
+// DDS Security enforces the run graph: with the credentials make-credentials.sh makes, each role
+// can open exactly the endpoints runtime/graph.h gives it, and DDS refuses every other one (the
+// endpoints are made raw here, past runtime::OpenWriter's own check).
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/dds.h"
+#include "common/error.h"
+#include "runtime/graph.h"
+#include "tests/integration/test_domains.h"
+
+namespace skysep::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
+  const fs::path dir = fs::temp_directory_path() / ("skysep_graph_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string make = std::string("bash '") + SKYSEP_SOURCE_DIR +
+                           "/deploy/security/make-credentials.sh' '" + dir.string() +
+                           "' --domain " + std::to_string(testing::kDomainGraphSecurity) +
+                           " > /dev/null";
+  ASSERT_EQ(std::system(make.c_str()), 0) << make;
+  int allowed = 0, refused = 0;
+  for (Role role : kRoles) {
+    dds::Participant p(testing::kDomainGraphSecurity, "", dds::kDefaultMaxSampleBytes,
+                       dds::Credentials{dir.string(), std::string(RoleName(role))});
+    for (const TopicInfo& t : kTopics) {
+      std::vector<std::string> names{std::string(t.name)};
+      if (t.per_rank) names.push_back(std::string(t.name) + "/2");  // learner rank 2's
+      for (const std::string& name : names) {
+        for (bool publish : {true, false}) {
+          const bool edge = (publish ? t.publishers : t.readers).Has(role);
+          std::unique_ptr<dds::EnvelopeWriter> w;
+          std::unique_ptr<dds::EnvelopeReader> r;
+          try {
+            if (publish) {
+              w = std::make_unique<dds::EnvelopeWriter>(p, name, t.kind, "graph-test",
+                                                        std::string(RoleName(role)));
+            } else {
+              r = std::make_unique<dds::EnvelopeReader>(p, name, t.kind, "graph-test");
+            }
+            EXPECT_TRUE(edge) << RoleName(role) << (publish ? " published " : " read ") << name
+                              << ": DDS Security let a role outside the graph's edges through";
+            ++allowed;
+          } catch (const Error& e) {
+            EXPECT_FALSE(edge) << RoleName(role) << (publish ? " publishing " : " reading ")
+                               << name << " was refused: " << e.what();
+            ++refused;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(allowed, 0);
+  EXPECT_GT(refused, 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace skysep::runtime
