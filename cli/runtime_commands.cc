@@ -40,6 +40,7 @@
 #include "replay/service.h"
 #include "replay/table_file.h"
 #include "runtime/bus.h"
+#include "runtime/supervision.h"
 
 namespace skysep::cli {
 
@@ -155,27 +156,11 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
                               replay::ReplayTopics{steps.get(), requests.get(), batches.get(), status.get(),
                                                    permit.get(), rank_batch_writers},
                               table_path);
-  const std::atomic<bool>& stopping = *stop::Flag();
-  std::thread serve([&] {
-    while (!stopping.load()) server.Serve(100ms, stopping);
+  const bool saved = server.Run(control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
+    WriteLedger(c, "replay_ledger.txtpb", l);
   });
-  const auto stopped = [&] {
-    for (const auto& m : control->Take(0ms)) {
-      if (m.message.stop()) stop::Request();
-    }
-    return stop::Requested();
-  };
-  while (!stopped()) server.Poll(20ms);
-  service.Cancel();
-  serve.join();
-  server.Drain();
-  const pb::ReplayLedger ledger = server.Ledger();
-  WriteLedger(c, "replay_ledger.txtpb", ledger);
-  if (!server.SaveTable("for a resume")) return 1;
-  const pb::ReplayStatus s = service.Status();
-  logger->info("replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
-               s.transitions(), s.dropped_records() + steps->stats().dropped(), steps->stats().gaps);
-  return 0;
+  if (!saved) return runtime::kExitFailed;
+  return runtime::kExitOk;
 }
 
 // Where the learner group's Gloo connections go: loopback, or the interface (name or address)
@@ -288,26 +273,20 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   if (rank == 0) {
     lt.replay_status = replay_status.get();
     lt.actor_status = actor_status.get();
+    lt.stop_out = control.get();
   }
   learner::LearnerRunner runner(c, &loop, lt, stop::Flag());
   const auto outcome = runner.Run();
   if (rank != 0) {
     logger->info("learner rank {}: {} updates", rank, loop.updates());
-    return outcome != learner::LearnerRunner::Outcome::kDone ? 130 : 0;
+    const bool early = outcome != learner::LearnerRunner::Outcome::kDone;
+    return early ? runtime::kExitInterrupted : runtime::kExitOk;
   }
-  pb::RunControl stop;
-  stop.set_stop(true);
-  control->Publish(stop);
   logger->info("learner {}: {} episodes, {} updates; outputs in {}",
                loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
                loop.updates(), RunDir(c));
-  // The stop must reach everyone before the writer goes (a late joiner still gets it while
-  // the writer lives: the topic keeps its last sample).
-  if (!control->writer().WaitForAcks(5s)) {
-    logger->warn("the stop message was not acknowledged by every process within 5 s");
-  }
-  std::this_thread::sleep_for(200ms);
-  return outcome != learner::LearnerRunner::Outcome::kDone && !loop.done() ? 130 : 0;
+  const bool early = outcome != learner::LearnerRunner::Outcome::kDone && !loop.done();
+  return early ? runtime::kExitInterrupted : runtime::kExitOk;
 }
 
 // An actor's DDS participant and its topics: what RunActor makes again to join the run anew.

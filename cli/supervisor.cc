@@ -21,9 +21,15 @@
 #include "common/log.h"
 #include "common/run_lock.h"
 #include "common/stop.h"
+#include "runtime/graph.h"
+#include "runtime/supervision.h"
 
 namespace skysep::cli {
 namespace {
+
+using runtime::DescribeExit;
+using runtime::ProcessKind;
+using runtime::SupervisionPolicy;
 
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
@@ -52,15 +58,6 @@ pid_t Spawn(const std::vector<std::string>& args) {
   return pid;
 }
 
-// "exit status N" or "signal N (name)", for a waitpid status.
-std::string DescribeExit(int status) {
-  if (WIFSIGNALED(status)) {
-    const int sig = WTERMSIG(status);
-    return fmt::format("signal {} ({})", sig, strsignal(sig));
-  }
-  return fmt::format("exit status {}", WIFEXITED(status) ? WEXITSTATUS(status) : -1);
-}
-
 }  // namespace
 
 int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,
@@ -85,6 +82,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   };
   struct Child {
     std::string name;
+    ProcessKind kind;
     pid_t pid;
     bool running = true;
     int status = 0;  // waitpid's, once it has ended
@@ -98,7 +96,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   std::vector<Child> others;
   std::vector<std::string> replay_args = {"replay"};
   if (resume && accept_older_table) replay_args.push_back("--accept-older-table");
-  others.push_back({"replay", Spawn(args(replay_args, resume))});
+  others.push_back({"replay", ProcessKind::kReplay, Spawn(args(replay_args, resume))});
   // Learner rank 0 is "the learner"; ranks 1.. are supervised with the others (their failure
   // ends the run: rank 0 checkpoints and exits when the group breaks).
   const int learners = config.learner().num_learners();
@@ -110,20 +108,22 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   const pid_t learner_pid = Spawn(learner_args(0));
   bool learner_running = true;
   for (int r = 1; r < learners; ++r) {
-    others.push_back({"learner rank " + std::to_string(r), Spawn(learner_args(r))});
+    others.push_back({"learner rank " + std::to_string(r), ProcessKind::kLearnerRank,
+                      Spawn(learner_args(r))});
   }
-  for (int i = 0; i < actors; ++i) others.push_back({"actor-" + std::to_string(i), Spawn(actor_args(i))});
+  for (int i = 0; i < actors; ++i) {
+    others.push_back({runtime::SenderName(runtime::Role::kActor, i), ProcessKind::kActor,
+                      Spawn(actor_args(i))});
+  }
   logger->info("started replay, {} and {} actor(s) on DDS domain {} (run '{}')",
                learners > 1 ? fmt::format("{} learner ranks", learners) : "learner", actors,
                config.transport().domain_id(), config.run().run_id());
 
   // Until the learner ends: an actor that dies is replaced by a new one (new id, so ledgers stay
-  // apart), up to kMaxActorRestarts; a dead replay, or too many actor deaths, stops the run
-  // (the learner checkpoints on SIGTERM), since the learner would otherwise wait forever.
-  constexpr int kMaxActorRestarts = 3;
-  int restarts = 0;
+  // apart), up to 3 times; a dead replay, or too many actor deaths, stops the run (the learner
+  // checkpoints on SIGTERM), since the learner would otherwise wait forever.
+  SupervisionPolicy policy(/*max_actor_restarts=*/3);
   int next_actor_id = actors;
-  std::string failure;
   int status = 0;
   bool learner_hung = false;
   std::optional<Clock::time_point> others_gone_at;
@@ -135,7 +135,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
                                                                     : "processes (they exit now)");
       if (learner_running) kill(learner_pid, SIGTERM);
       for (const Child& c : others) {
-        if (c.running && (!first || c.name != "replay")) kill(c.pid, SIGTERM);
+        if (c.running && (!first || c.kind != ProcessKind::kReplay)) kill(c.pid, SIGTERM);
       }
     }
   };
@@ -147,29 +147,21 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       if (!c.running || waitpid(c.pid, &st, WNOHANG) != c.pid) continue;
       c.running = false;
       c.status = st;
-      // Exit status 0 only follows a stop (the learner's or a signal).
-      if (stop::Requested() || !failure.empty() || (WIFEXITED(st) && WEXITSTATUS(st) == 0)) continue;
-      const bool is_actor = c.name.rfind("actor-", 0) == 0;
-      if (is_actor && restarts < kMaxActorRestarts) {
-        ++restarts;
-        const std::string name = "actor-" + std::to_string(next_actor_id);
+      const SupervisionPolicy::Action act = policy.OnEnded(c.kind, c.name, st, stop::Requested());
+      if (act == SupervisionPolicy::Action::kReplaceActor) {
+        const std::string name = runtime::SenderName(runtime::Role::kActor, next_actor_id);
         logger->warn("{} exited before the run ended ({}); starting {} in its place (restart {} "
-                     "of {})", c.name, DescribeExit(st), name, restarts, kMaxActorRestarts);
-        others.push_back({name, Spawn(actor_args(next_actor_id++))});
-        continue;
-      }
-      failure = fmt::format("{} exited before the run ended ({}){}", c.name, DescribeExit(st),
-                            is_actor ? fmt::format(" after {} actor restarts", restarts) : "");
-      if (c.name != "replay" && !is_actor) {
+                     "of {})", c.name, DescribeExit(st), name, policy.restarts(),
+                     policy.max_restarts());
+        others.push_back({name, ProcessKind::kActor, Spawn(actor_args(next_actor_id++))});
+      } else if (act == SupervisionPolicy::Action::kStopLearner) {
         // A learner rank: rank 0 notices at its next collective, checkpoints and exits.
-        logger->error("run '{}': {}; the learner group stops (rank 0 writes a checkpoint)",
-                      config.run().run_id(), failure);
+        logger->error("run '{}': {}; {}", config.run().run_id(), policy.failure(),
+                      c.kind == ProcessKind::kLearnerRank
+                          ? "the learner group stops (rank 0 writes a checkpoint)"
+                          : "stopping the learner (it writes a checkpoint)");
         kill(learner_pid, SIGTERM);
-        continue;
       }
-      logger->error("run '{}': {}; stopping the learner (it writes a checkpoint)",
-                    config.run().run_id(), failure);
-      kill(learner_pid, SIGTERM);
     }
     // Everyone else has stopped, so the learner has nothing left to do but exit.
     if (std::none_of(others.begin(), others.end(), running)) {
@@ -197,7 +189,7 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       forward_signals();
       bool left = false;
       for (Child& c : others) {
-        if (!c.running || (c.name == "replay") == actors_now) continue;
+        if (!c.running || (c.kind == ProcessKind::kReplay) == actors_now) continue;
         int st = 0;
         if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
           c.running = false;
@@ -219,44 +211,23 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
     }
   };
   // A learner that failed (not 0, not 130) may have sent no stop: signal at once.
-  const bool stop_sent = WIFEXITED(status) && (WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 130);
+  const bool stop_sent = SupervisionPolicy::LearnerSentStop(status);
   const std::chrono::seconds grace = stop_sent ? 10s : 0s;
   stop_children(/*actors_now=*/true, grace, 5s);
   stop_children(/*actors_now=*/false, grace, 120s);
-  // A learner that ended with an error (neither done nor stopped) failed the run itself; the
-  // others' ends follow from it (a domain it could not join fails every process alike).
-  if (failure.empty() && !learner_hung && WIFEXITED(status) && !stop_sent) {
-    failure = fmt::format("the learner exited before the run ended ({}; see its log above)",
-                          DescribeExit(status));
+  std::optional<int> replay_status;
+  for (const Child& c : others) {
+    if (c.kind == ProcessKind::kReplay) replay_status = c.status;
   }
-  // The replay's last act is saving its table: a failed or cut-short save is a failed run
-  // (a resume would restore an older table), whatever the learner did.
-  if (failure.empty()) {
-    for (const Child& c : others) {
-      if (c.name == "replay" && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
-        failure = fmt::format("the replay service ended with {} after the run, so its table in {} "
-                              "is not this run's latest (see its log above)",
-                              DescribeExit(c.status), run_dir);
-      }
-    }
-  }
-  if (!failure.empty() || learner_hung) {
-    logger->error("run '{}' failed: {}; outputs in {}", config.run().run_id(),
-                  learner_hung ? "the learner hung after the run" : failure, run_dir);
-    return 1;
-  }
-  if (WIFSIGNALED(status)) {
-    const int sig = WTERMSIG(status);
-    logger->error("run '{}': the learner was killed by {}{}; outputs in {}", config.run().run_id(),
-                  DescribeExit(status),
-                  sig == SIGKILL ? ", e.g. by the kernel's out-of-memory killer (see dmesg)" : "",
+  const auto result = policy.Finish(status, learner_hung, replay_status, run_dir);
+  if (!result.error.empty()) {
+    logger->error("run '{}' failed: {}; outputs in {}", config.run().run_id(), result.error,
                   run_dir);
-    return 1;
+  } else {
+    logger->info("run '{}' finished (learner exit status {}); outputs in {}",
+                 config.run().run_id(), result.exit_code, run_dir);
   }
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
-  logger->info("run '{}' finished (learner exit status {}); outputs in {}", config.run().run_id(),
-               code, run_dir);
-  return code;
+  return result.exit_code;
 }
 
 }  // namespace skysep::cli

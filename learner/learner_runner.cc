@@ -1,6 +1,7 @@
 #include "learner/learner_runner.h"
 
 #include <algorithm>
+#include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -212,6 +213,17 @@ LearnerRunner::Outcome LearnerRunner::Run() {
   if (!why.empty()) logger->info("the learner group stops: {}", fmt::join(why, "; "));
   loop_->Checkpoint();
   Report(/*final=*/true);
+  if (topics_.stop_out) {
+    pb::RunControl stop;
+    stop.set_stop(true);
+    topics_.stop_out->Publish(stop);
+    // The stop must reach everyone before the writer goes (a late joiner still gets it while
+    // the writer lives: the topic keeps its last sample).
+    if (!topics_.stop_out->WaitForAcks(5s)) {
+      logger->warn("the stop message was not acknowledged by every process within 5 s");
+    }
+    std::this_thread::sleep_for(200ms);
+  }
   return outcome;
 }
 

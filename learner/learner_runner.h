@@ -29,6 +29,9 @@ struct LearnerTopics {
   // progress line (common/bottleneck.h).
   Subscriber<pb::ReplayStatus>* replay_status = nullptr;
   Subscriber<pb::ActorStatus>* actor_status = nullptr;
+  // Optional (the run's learner: rank 0 of a process run): where Run ends by telling every
+  // process to stop; it waits up to 5 s for every reader to acknowledge.
+  Publisher<pb::RunControl>* stop_out = nullptr;
 };
 
 class LearnerRunner {
@@ -41,7 +44,8 @@ class LearnerRunner {
   // data-parallel learners every rank runs one; rank 0 decides when the run is done (episodes
   // are its topic alone), any rank's stop request stops them all. When the group fails (a rank
   // gone or hung past learner.collective_timeout_s), rank 0 writes a checkpoint and every
-  // survivor throws Error(kUnavailable) naming the lost ranks.
+  // survivor throws Error(kUnavailable) naming the lost ranks. Then publishes the run's stop
+  // (topics.stop_out).
   Outcome Run();
 
   // Logs the episode reports that arrived within `timeout`. An actor numbers each env's

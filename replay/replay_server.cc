@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -160,6 +161,32 @@ bool ReplayServer::SaveTable(const char* why) {
                   why, e.what());
     return false;
   }
+}
+
+bool ReplayServer::Run(Subscriber<pb::RunControl>* control, const std::atomic<bool>& stop,
+                       const std::function<void(const pb::ReplayLedger&)>& write_ledger) {
+  std::atomic<bool> stopping{false};
+  std::thread serve([&] {
+    while (!stopping.load()) Serve(100ms, stopping);
+  });
+  while (!stopping.load()) {
+    for (const auto& m : control->Take(0ms)) {
+      if (m.message.stop()) stopping = true;
+    }
+    if (stop.load()) stopping = true;
+    Poll(20ms);
+  }
+  service_->Cancel();
+  serve.join();
+  Drain();
+  write_ledger(Ledger());
+  if (!SaveTable("for a resume")) return false;
+  const pb::ReplayStatus s = service_->Status();
+  log::Get("replay")->info(
+      "replay service stopped: {} transitions held, {} bad records dropped, {} gaps",
+      s.transitions(), s.dropped_records() + topics_.steps->stats().dropped(),
+      topics_.steps->stats().gaps);
+  return true;
 }
 
 pb::ReplayLedger ReplayServer::Ledger() const {

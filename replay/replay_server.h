@@ -1,11 +1,13 @@
 // The replay process's work over the transport seam: step batches in (each sender's records
 // counted in a ledger), the actors' insert permit out, batch requests answered, status each
-// second, and snapshots of the table. The `skysep replay` program runs Poll on its main thread
-// and Serve on a second one; the single-process trainer calls both in turn.
+// second, and snapshots of the table. The `skysep replay` program calls Run (Poll on its thread,
+// Serve on a second one, then the stop sequence); the single-process trainer calls Poll and
+// Serve in turn.
 #pragma once
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -56,6 +58,13 @@ class ReplayServer {
   bool SaveTable(const char* why);
   // Records stored and rejected per sender, with the transport's counts.
   pb::ReplayLedger Ledger() const;
+
+  // The replay process's run: Serve on a second thread and Poll on this one until `control`
+  // says stop (its check admits the learner's messages only) or `stop` is set; then the
+  // service is cancelled, the records on their way are drained (Drain), `write_ledger` gets
+  // the ledger and the table is saved. False when the save failed (logged).
+  bool Run(Subscriber<pb::RunControl>* control, const std::atomic<bool>& stop,
+           const std::function<void(const pb::ReplayLedger&)>& write_ledger);
 
  private:
   void Insert(const Received<pb::StepBatch>& b);

@@ -257,12 +257,17 @@ TEST_F(LearnerLoopTest, RunnerTrainsUntilTheRunsEpisodesAreLogged) {
   RecordingPublisher<pb::LearnerStatus> status;
   std::atomic<bool> stop{false};
   LearnerLoop loop(config_, RunDir(), false, &source, &weights);
-  LearnerRunner runner(config_, &loop, {&episodes, &control, &status}, &stop);
+  RecordingPublisher<pb::RunControl> stop_out;
+  LearnerTopics topics{&episodes, &control, &status};
+  topics.stop_out = &stop_out;
+  LearnerRunner runner(config_, &loop, topics, &stop);
   for (uint64_t e = 0; e < 3; ++e) episodes.Push(Report(e), "actor-0");
   EXPECT_EQ(runner.Run(), LearnerRunner::Outcome::kDone);
   EXPECT_EQ(loop.episodes(), 3);
   EXPECT_EQ(loop.updates(), 1) << "one update, then the reports end the run";
   EXPECT_EQ(status.messages.back().episodes(), 3);
+  ASSERT_EQ(stop_out.messages.size(), 1u) << "the run ends by telling every process to stop";
+  EXPECT_TRUE(stop_out.messages[0].stop());
 }
 
 TEST_F(LearnerLoopTest, RunnerCountsTheReportsAnActorsEpisodeNumbersSkip) {

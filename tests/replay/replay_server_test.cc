@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -131,6 +132,38 @@ TEST(ReplayServerTest, DrainTakesWhatArrivesAfterTheStopAndSaves) {
   ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1);
   EXPECT_EQ(PrepareTable(&restored, f.table.string(), "/nonexistent", /*resume=*/true, false),
             2 * 10 * 4);
+}
+
+// The process's run: until the learner's stop on the control topic, then drain, ledger, save.
+TEST(ReplayServerTest, RunStopsOnTheControlTopicThenDrainsWritesTheLedgerAndSaves) {
+  Fixture f(SmallConfig());
+  QueueSubscriber<pb::RunControl> control;
+  f.steps.Push(EpisodeBatch(0, 0), "actor-0");
+  pb::RunControl stop;
+  stop.set_stop(true);
+  control.Push(stop, "learner");
+  std::optional<pb::ReplayLedger> written;
+  EXPECT_TRUE(f.server.Run(&control, std::atomic<bool>{false},
+                           [&](const pb::ReplayLedger& l) { written = l; }));
+  ASSERT_TRUE(written.has_value());
+  ASSERT_EQ(written->senders_size(), 1);
+  EXPECT_EQ(written->senders(0).records(), 11);
+  EXPECT_TRUE(std::filesystem::exists(f.table)) << "saved for a resume";
+  pb::Config c = SmallConfig();
+  ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1);
+  EXPECT_EQ(PrepareTable(&restored, f.table.string(), "/nonexistent", true, false), 10 * 4);
+}
+
+TEST(ReplayServerTest, RunStopsOnTheProcesssStopRequestAndReportsAFailedSave) {
+  pb::Config c = SmallConfig();
+  Fixture f(c);
+  QueueSubscriber<pb::RunControl> control;
+  ReplayServer unsaveable(c, &f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
+                          "/nonexistent/dir/table.skyrt");
+  int ledgers = 0;
+  EXPECT_FALSE(unsaveable.Run(&control, std::atomic<bool>{true},
+                              [&](const pb::ReplayLedger&) { ++ledgers; }));
+  EXPECT_EQ(ledgers, 1) << "the ledger is written before the save is tried";
 }
 
 }  // namespace
