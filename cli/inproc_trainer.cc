@@ -9,6 +9,7 @@
 #include "actor/actor_runner.h"
 #include "common/error.h"
 #include "common/inproc_transport.h"
+#include "runtime/endpoints.h"
 #include "common/log.h"
 #include "common/wire_checks.h"
 #include "learner/batch_source.h"
@@ -51,33 +52,12 @@ pb::ReplayConfig Unthrottled(pb::ReplayConfig c) {
 // Topics first (the loops hold their endpoints), then the actor before the learner: each seeds
 // the torch generator as its process would, and the learner's networks are initialised last.
 struct InprocTrainer::Parts {
-  inproc::Topic<pb::StepBatch> steps;
-  inproc::Topic<pb::EpisodeReport> episodes;
-  inproc::Topic<pb::Weights> weights;
-  inproc::Topic<pb::BatchRequest> requests;
-  inproc::Topic<pb::SampledBatch> batches;
-  inproc::Topic<pb::RunControl> control;
-  inproc::Topic<pb::InsertPermit> permit;
-  inproc::Topic<pb::ReplayStatus> replay_status;
-  inproc::Topic<pb::LearnerStatus> learner_status;
-
-  std::unique_ptr<Publisher<pb::StepBatch>> steps_out = steps.MakeWriter("actor-0");
-  std::unique_ptr<Publisher<pb::EpisodeReport>> episodes_out = episodes.MakeWriter("actor-0");
-  std::unique_ptr<Publisher<pb::Weights>> weights_out = weights.MakeWriter("learner");
-  std::unique_ptr<Publisher<pb::BatchRequest>> requests_out = requests.MakeWriter("learner");
-  std::unique_ptr<Publisher<pb::SampledBatch>> batches_out = batches.MakeWriter("replay");
-  std::unique_ptr<Publisher<pb::InsertPermit>> permit_out = permit.MakeWriter("replay");
-  std::unique_ptr<Publisher<pb::ReplayStatus>> replay_status_out = replay_status.MakeWriter("replay");
-  std::unique_ptr<Publisher<pb::LearnerStatus>> learner_status_out =
-      learner_status.MakeWriter("learner");
-  std::unique_ptr<Subscriber<pb::StepBatch>> steps_in = steps.MakeReader();
-  std::unique_ptr<Subscriber<pb::EpisodeReport>> episodes_in = episodes.MakeReader();
-  std::unique_ptr<Subscriber<pb::Weights>> weights_in = weights.MakeReader();
-  std::unique_ptr<Subscriber<pb::BatchRequest>> requests_in = requests.MakeReader();
-  std::unique_ptr<Subscriber<pb::SampledBatch>> batches_in = batches.MakeReader();
-  std::unique_ptr<Subscriber<pb::RunControl>> control_actor = control.MakeReader();
-  std::unique_ptr<Subscriber<pb::RunControl>> control_learner = control.MakeReader();
-  std::unique_ptr<Subscriber<pb::InsertPermit>> permit_in = permit.MakeReader();
+  // The same endpoints per role as the processes open (runtime/endpoints.h), in memory.
+  runtime::InprocBus bus;
+  runtime::ActorEndpoints<runtime::InprocBus> actor_io = runtime::OpenActor(bus, 0, false);
+  runtime::ReplayEndpoints<runtime::InprocBus> replay_io = runtime::OpenReplay(bus, 1);
+  runtime::LearnerEndpoints<runtime::InprocBus> learner_io =
+      runtime::OpenLearner(bus, 0, /*statuses=*/false);
 
   std::atomic<bool> stop{false};
   std::atomic<bool> one_try{true};  // the replay samples once per request: nothing to wait for
@@ -110,8 +90,9 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   }
   p.actor = std::make_unique<actor::ActorRunner>(
       config, 0,
-      actor::ActorTopics{p.steps_out.get(), p.episodes_out.get(), p.weights_in.get(),
-                         p.permit_in.get(), p.control_actor.get()},
+      actor::ActorTopics{p.actor_io.steps.get(), p.actor_io.episodes.get(),
+                         p.actor_io.weights.get(), p.actor_io.permit.get(),
+                         p.actor_io.control.get()},
       &p.stop);
   p.service = std::make_unique<replay::ReplayService>(
       Unthrottled(config.replay()), wire::RunLimitsFor(config).record,
@@ -127,12 +108,13 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   server_config.mutable_replay()->set_snapshot_every_s(0);  // the table is saved with the run's end
   p.server = std::make_unique<replay::ReplayServer>(
       server_config, p.service.get(),
-      replay::ReplayTopics{p.steps_in.get(), p.requests_in.get(), p.batches_out.get(),
-                           p.replay_status_out.get(), p.permit_out.get(), {}},
+      replay::ReplayTopics{p.replay_io.steps.get(), p.replay_io.requests.get(),
+                           p.replay_io.batches.get(), p.replay_io.status.get(),
+                           p.replay_io.permit.get(), {}},
       run_dir + "/" + replay::kTableFile);
-  p.requests.OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
+  p.bus.Queue(runtime::kBatchRequests).OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
   p.source = std::make_unique<learner::RequestingBatchSource>(
-      config, p.requests_out.get(), p.batches_in.get(),
+      config, p.learner_io.requests.get(), p.learner_io.batches.get(),
       learner::RequestOptions{/*prefetch=*/1, /*resend_after=*/0ms});
   learner::LearnerOptions options;
   options.periodic_checkpoints = false;  // only between episodes (Run), so resumes are exact
@@ -143,11 +125,11 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     m->torch_rng = TorchRngState();
   };
   p.loop = std::make_unique<learner::LearnerLoop>(config, run_dir, resume, p.source.get(),
-                                                  p.weights_out.get(), options);
+                                                  p.learner_io.weights.get(), options);
   p.runner = std::make_unique<learner::LearnerRunner>(
       config, p.loop.get(),
-      learner::LearnerTopics{p.episodes_in.get(), p.control_learner.get(),
-                             p.learner_status_out.get()},
+      learner::LearnerTopics{p.learner_io.episodes.get(), p.learner_io.stop.get(),
+                             p.learner_io.status.get()},
       &p.stop);
   if (resume) {
     env_steps_ = meta.counters.env_steps;

@@ -19,7 +19,7 @@
 #include "monitor/http_options.h"
 #include "monitor/run_state.h"
 #include "proto/wire.pb.h"
-#include "runtime/bus.h"
+#include "runtime/endpoints.h"
 #ifdef SKYSEP_HAVE_DASHBOARD
 #include "monitor/dashboard.h"
 #endif
@@ -105,37 +105,18 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
                     "--run ID (the run's own credentials, in run.out_dir/ID/security), set "
                     "transport.security_dir, or transport.security=off");
       }
+      constexpr runtime::Role kMe = runtime::Role::kMonitor;
       dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
-                         dds::kDefaultMaxSampleBytes, RunCredentials(c, f->run, std::string(runtime::RoleName(runtime::Role::kMonitor))));
+                         dds::kDefaultMaxSampleBytes,
+                         RunCredentials(c, f->run, std::string(runtime::RoleName(kMe))));
       // The watched runs' configs are not known here: messages are checked for what any run
       // allows (finite, from an actor, within the largest env, aircraft and step counts).
       wire::RunLimits any_run;
       any_run.num_envs = 4096;
       any_run.record.num_aircraft = 1000;
       any_run.record.episode_steps = 100000;
-      constexpr runtime::Role kMe = runtime::Role::kMonitor;
-      auto episodes = runtime::OpenReader(
-          p, kMe, runtime::kEpisodes, f->run,
-          [any_run](const pb::EpisodeReport& m, std::string_view sender) {
-            return wire::CheckEpisodeReport(m, sender, any_run);
-          });
-      auto replay = runtime::OpenReader(p, kMe, runtime::kReplayStatus, f->run,
-                                        &wire::CheckReplayStatus);
-      auto learner = runtime::OpenReader(
-          p, kMe, runtime::kLearnerStatus, f->run,
-          &wire::CheckLearnerStatus);
-      auto actors = runtime::OpenReader(
-          p, kMe, runtime::kActorStatus, f->run,
-          [any_run](const pb::ActorStatus& m, std::string_view sender) {
-            return wire::CheckActorStatus(m, sender, any_run);
-          });
-      auto trajectories = runtime::OpenReader(
-          p, kMe, runtime::kTrajectories, f->run,
-          [any_run](const pb::EpisodeTrajectory& m, std::string_view sender) {
-            return wire::CheckEpisodeTrajectory(m, sender, any_run);
-          });
-      auto control = runtime::OpenReader(p, kMe, runtime::kControl, f->run,
-                                         &wire::CheckRunControl);
+      runtime::DdsBus bus(p, f->run, any_run);
+      auto e = runtime::OpenMonitor(bus);
       bool run_done = false;
       std::ofstream csv;
       if (!f->csv.empty()) {
@@ -166,12 +147,12 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       std::cout << "skysep monitor: domain " << c.transport().domain_id() << ", run "
                 << (f->run == "*" ? "any" : f->run) << " (Ctrl-C to stop)\n";
       while (!stop::Requested()) {
-        auto eps = episodes->Take(50ms);
-        auto rs = replay->Take(0ms);
-        auto ls = learner->Take(0ms);
-        auto as = actors->Take(0ms);
-        auto ts = trajectories->Take(0ms);
-        auto cs = control->Take(0ms);
+        auto eps = e.episodes->Take(50ms);
+        auto rs = e.replay_status->Take(0ms);
+        auto ls = e.learner_status->Take(0ms);
+        auto as = e.actor_status->Take(0ms);
+        auto ts = e.trajectories->Take(0ms);
+        auto cs = e.control->Take(0ms);
         const auto now = std::chrono::steady_clock::now();
         {
           std::lock_guard<std::mutex> lock(mu);

@@ -39,7 +39,7 @@
 #include "replay/replay_server.h"
 #include "replay/service.h"
 #include "replay/table_file.h"
-#include "runtime/bus.h"
+#include "runtime/endpoints.h"
 #include "runtime/supervision.h"
 
 namespace skysep::cli {
@@ -94,47 +94,14 @@ std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, runtime::Role rol
       RunCredentials(c, c.run().run_id(), std::string(runtime::RoleName(role))));
 }
 
-// A topic's content check from a wire_checks function (common/wire_checks.h).
-template <class M>
-dds::Validator<M> Check(std::string (*check)(const M&, std::string_view)) {
-  return [check](const M& m, std::string_view sender) { return check(m, sender); };
-}
-template <class M>
-dds::Validator<M> Check(std::string (*check)(const M&, std::string_view, const wire::RunLimits&),
-                        const pb::Config& c) {
-  return [check, l = wire::RunLimitsFor(c)](const M& m, std::string_view sender) {
-    return check(m, sender, l);
-  };
-}
-
-// The run's control topic, as every process reads it: only the learner's messages count.
-std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> ControlReader(const dds::Participant& p,
-                                                                   runtime::Role role,
-                                                                   const pb::Config& c) {
-  return runtime::OpenReader(p, role, runtime::kControl, c.run().run_id(),
-                             Check(&wire::CheckRunControl));
-}
-
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   NameProcess("replay");
   auto logger = log::Get("replay");
-  constexpr runtime::Role kMe = runtime::Role::kReplay;
-  const std::string me = runtime::SenderName(kMe);
-  auto p = JoinRun(c, kMe);
-  const std::string run = c.run().run_id();
-  auto steps = runtime::OpenReader(*p, kMe, runtime::kSteps, run, Check(&wire::CheckStepBatch, c));
-  auto requests = runtime::OpenReader(*p, kMe, runtime::kBatchRequests, run,
-                                      Check(&wire::CheckBatchRequest, c));
-  auto batches = runtime::OpenWriter(*p, kMe, runtime::kBatches, run, me);
-  std::vector<std::unique_ptr<dds::DdsPublisher<pb::SampledBatch>>> rank_batches;
+  auto p = JoinRun(c, runtime::Role::kReplay);
+  runtime::DdsBus bus(*p, c.run().run_id(), wire::RunLimitsFor(c));
+  auto e = runtime::OpenReplay(bus, c.learner().num_learners());
   std::vector<Publisher<pb::SampledBatch>*> rank_batch_writers;
-  for (int r = 1; r < c.learner().num_learners(); ++r) {
-    rank_batches.push_back(runtime::OpenWriter(*p, kMe, runtime::kBatches, run, me, r));
-    rank_batch_writers.push_back(rank_batches.back().get());
-  }
-  auto status = runtime::OpenWriter(*p, kMe, runtime::kReplayStatus, run, me);
-  auto control = ControlReader(*p, kMe, c);
-  auto permit = runtime::OpenWriter(*p, kMe, runtime::kPermit, run, me);
+  for (const auto& w : e.rank_batches) rank_batch_writers.push_back(w.get());
   pb::ReplayConfig rc = c.replay();
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
   replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
@@ -153,10 +120,10 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
   replay::ReplayServer server(c, &service,
-                              replay::ReplayTopics{steps.get(), requests.get(), batches.get(), status.get(),
-                                                   permit.get(), rank_batch_writers},
+                              replay::ReplayTopics{e.steps.get(), e.requests.get(), e.batches.get(),
+                                                   e.status.get(), e.permit.get(), rank_batch_writers},
                               table_path);
-  const bool saved = server.Run(control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
+  const bool saved = server.Run(e.control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
     WriteLedger(c, "replay_ledger.txtpb", l);
   });
   if (!saved) return runtime::kExitFailed;
@@ -190,10 +157,7 @@ void BindGlooLikeDds(const pb::Config& c, learner::GlooOptions* o) {
 // (rank 0 answers on skysep/learner_store, the others ask) and the Gloo group it forms.
 // Members are destroyed in reverse: the group, then the store, then its topics.
 struct LearnerGroup {
-  std::unique_ptr<dds::DdsPublisher<pb::StoreRequest>> requests_out;
-  std::unique_ptr<dds::DdsSubscriber<pb::StoreReply>> replies_in;
-  std::unique_ptr<dds::DdsSubscriber<pb::StoreRequest>> requests_in;
-  std::unique_ptr<dds::DdsPublisher<pb::StoreReply>> replies_out;
+  runtime::LearnerStoreEndpoints<runtime::DdsBus> topics;  // first: destroyed last
   c10::intrusive_ptr<learner::BusStore> store;
   std::unique_ptr<learner::GlooGroup> group;
 };
@@ -206,23 +170,13 @@ std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::P
                               "used: the learner group meets over the run's DDS bus");
   }
   auto g = std::make_unique<LearnerGroup>();
-  const std::string run = c.run().run_id();
+  runtime::DdsBus bus(p, c.run().run_id(), wire::RunLimitsFor(c));
+  g->topics = runtime::OpenLearnerStore(bus, rank);
   learner::BusStoreTopics t;
-  constexpr runtime::Role kMe = runtime::Role::kLearner;
-  const std::string me = runtime::SenderName(kMe);
-  if (rank == 0) {
-    g->requests_in = runtime::OpenReader(p, kMe, runtime::kLearnerStore, run,
-                                         Check(&wire::CheckStoreRequest, c));
-    g->replies_out = runtime::OpenWriter(p, kMe, runtime::kLearnerStoreReply, run, me);
-    t.requests_in = g->requests_in.get();
-    t.replies_out = g->replies_out.get();
-  } else {
-    g->requests_out = runtime::OpenWriter(p, kMe, runtime::kLearnerStore, run, me);
-    g->replies_in = runtime::OpenReader(p, kMe, runtime::kLearnerStoreReply, run,
-                                        Check(&wire::CheckStoreReply, c));
-    t.requests_out = g->requests_out.get();
-    t.replies_in = g->replies_in.get();
-  }
+  t.requests_in = g->topics.requests_in.get();
+  t.replies_out = g->topics.replies_out.get();
+  t.requests_out = g->topics.requests_out.get();
+  t.replies_in = g->topics.replies_in.get();
   const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
   g->store = c10::make_intrusive<learner::BusStore>(rank, l.num_learners(), t, timeout);
   learner::GlooOptions o;
@@ -242,39 +196,25 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
                 fmt::format("--rank = {}: must be < learner.num_learners = {}", rank,
                             c.learner().num_learners()));
   }
-  constexpr runtime::Role kMe = runtime::Role::kLearner;
-  const std::string me = runtime::SenderName(kMe);
-  auto p = JoinRun(c, kMe);
+  auto p = JoinRun(c, runtime::Role::kLearner);
   std::unique_ptr<LearnerGroup> group;
   if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, *p, rank);
   const std::string run = c.run().run_id();
-  auto weights = runtime::OpenWriter(*p, kMe, runtime::kWeights, run, me);
-  auto control = runtime::OpenWriter(*p, kMe, runtime::kControl, run, me);
-  auto status = runtime::OpenWriter(*p, kMe, runtime::kLearnerStatus, run, me);
-  auto episodes = runtime::OpenReader(*p, kMe, runtime::kEpisodes, run,
-                                      Check(&wire::CheckEpisodeReport, c));
-  auto stop_reader = ControlReader(*p, kMe, c);
-  auto requests = runtime::OpenWriter(*p, kMe, runtime::kBatchRequests, run, me);
-  auto batches = runtime::OpenReader(*p, kMe, runtime::kBatches, run,
-                                     Check(&wire::CheckSampledBatch, c), rank);
+  runtime::DdsBus bus(*p, run, wire::RunLimitsFor(c));
+  auto e = runtime::OpenLearner(bus, rank, /*statuses=*/true);
   learner::RequestOptions ro;
   ro.rank = rank;
   ro.batch_size = learner::BatchShare(c.learner().batch_size(), c.learner().num_learners(), rank);
-  learner::RequestingBatchSource source(c, requests.get(), batches.get(), ro);
+  learner::RequestingBatchSource source(c, e.requests.get(), e.batches.get(), ro);
   learner::LearnerOptions lo;
   lo.collective = group ? group->group.get() : nullptr;
-  learner::LearnerLoop loop(c, RunDir(c), resume, &source, weights.get(), lo);
-  // The verdict on rank 0's progress line reads the replay's and the actors' statuses.
-  auto replay_status = runtime::OpenReader(*p, kMe, runtime::kReplayStatus, run,
-                                           Check(&wire::CheckReplayStatus));
-  auto actor_status = runtime::OpenReader(*p, kMe, runtime::kActorStatus, run,
-                                          Check(&wire::CheckActorStatus, c));
-  learner::LearnerTopics lt{rank == 0 ? episodes.get() : nullptr, stop_reader.get(), status.get()};
-  if (rank == 0) {
-    lt.replay_status = replay_status.get();
-    lt.actor_status = actor_status.get();
-    lt.stop_out = control.get();
-  }
+  learner::LearnerLoop loop(c, RunDir(c), resume, &source, e.weights.get(), lo);
+  // Rank 0's: the episode reports, the replay's and the actors' statuses (the verdict on its
+  // progress line), and the run's stop when it ends.
+  learner::LearnerTopics lt{e.episodes.get(), e.stop.get(), e.status.get()};
+  lt.replay_status = e.replay_status.get();
+  lt.actor_status = e.actor_status.get();
+  if (rank == 0) lt.stop_out = e.control.get();
   learner::LearnerRunner runner(c, &loop, lt, stop::Flag());
   const auto outcome = runner.Run();
   if (rank != 0) {
@@ -291,28 +231,14 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
 
 // An actor's DDS participant and its topics: what RunActor makes again to join the run anew.
 struct ActorBus {
-  ActorBus(const pb::Config& c, uint32_t actor_id) : p(JoinRun(c, kMe)) {
-    const std::string run = c.run().run_id();
-    const std::string me = runtime::SenderName(kMe, actor_id);
-    steps = runtime::OpenWriter(*p, kMe, runtime::kSteps, run, me);
-    episodes = runtime::OpenWriter(*p, kMe, runtime::kEpisodes, run, me);
-    weights = runtime::OpenReader(*p, kMe, runtime::kWeights, run, Check(&wire::CheckWeights));
-    control = ControlReader(*p, kMe, c);
-    permit = runtime::OpenReader(*p, kMe, runtime::kPermit, run, Check(&wire::CheckInsertPermit));
-    status = runtime::OpenWriter(*p, kMe, runtime::kActorStatus, run, me);
-    if (actor_id == 0 && c.actor().trajectory_every_episodes() > 0) {
-      trajectories = runtime::OpenWriter(*p, kMe, runtime::kTrajectories, run, me);
-    }
-  }
-  static constexpr runtime::Role kMe = runtime::Role::kActor;
+  ActorBus(const pb::Config& c, uint32_t actor_id)
+      : p(JoinRun(c, runtime::Role::kActor)),
+        bus(*p, c.run().run_id(), wire::RunLimitsFor(c)),
+        e(runtime::OpenActor(bus, actor_id,
+                             actor_id == 0 && c.actor().trajectory_every_episodes() > 0)) {}
   std::unique_ptr<dds::Participant> p;  // declared first: destroyed last
-  std::unique_ptr<dds::DdsPublisher<pb::StepBatch>> steps;
-  std::unique_ptr<dds::DdsPublisher<pb::EpisodeReport>> episodes;
-  std::unique_ptr<dds::DdsSubscriber<pb::Weights>> weights;
-  std::unique_ptr<dds::DdsSubscriber<pb::RunControl>> control;
-  std::unique_ptr<dds::DdsSubscriber<pb::InsertPermit>> permit;
-  std::unique_ptr<dds::DdsPublisher<pb::ActorStatus>> status;
-  std::unique_ptr<dds::DdsPublisher<pb::EpisodeTrajectory>> trajectories;
+  runtime::DdsBus bus;
+  runtime::ActorEndpoints<runtime::DdsBus> e;
 };
 
 int RunActor(const pb::Config& c, uint32_t actor_id) {
@@ -337,13 +263,13 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
   RebindingSubscriber<pb::RunControl> control;
   RebindingSubscriber<pb::InsertPermit> permit;
   const auto bind = [&] {
-    steps.Bind(bus->steps.get());
-    episodes.Bind(bus->episodes.get());
-    status.Bind(bus->status.get());
-    if (bus->trajectories) trajectories.Bind(bus->trajectories.get());
-    weights.Bind(bus->weights.get());
-    control.Bind(bus->control.get());
-    permit.Bind(bus->permit.get());
+    steps.Bind(bus->e.steps.get());
+    episodes.Bind(bus->e.episodes.get());
+    status.Bind(bus->e.status.get());
+    if (bus->e.trajectories) trajectories.Bind(bus->e.trajectories.get());
+    weights.Bind(bus->e.weights.get());
+    control.Bind(bus->e.control.get());
+    permit.Bind(bus->e.permit.get());
   };
   bind();
   // Sends again the step messages after the last one the replay accepted (its permits for 2 s:
@@ -354,7 +280,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     uint64_t accepted = 0;
     const auto until = std::chrono::steady_clock::now() + 2s;
     while (std::chrono::steady_clock::now() < until) {
-      for (const auto& m : bus->permit->Take(200ms)) {
+      for (const auto& m : bus->e.permit->Take(200ms)) {
         for (const auto& s : m.message.last_step_messages()) {
           if (s.sender() == me) accepted = s.seq();
         }
@@ -363,7 +289,7 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     steps.Acknowledge(accepted);
     const uint64_t first = steps.first_kept_sequence();
     const uint64_t from = first == 0 ? last : std::max(accepted, first - 1);
-    bus->steps->writer().set_seq(from);
+    bus->e.steps->writer().set_seq(from);
     const size_t again = steps.PublishKept(from);
     logger->info("the replay had step messages through {} of {}: {} sent again", accepted, last,
                  again);
@@ -372,16 +298,16 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     const uint64_t last = steps.last_sequence();
     bus.reset();  // the old participant goes first: its peers see it leave
     bus = std::make_unique<ActorBus>(c, actor_id);
-    bus->steps->writer().AdvanceSequence(last);  // numbered on, comparable with the replay's count
+    bus->e.steps->writer().AdvanceSequence(last);  // numbered on, comparable with the replay's count
     bind();
-    if (!bus->steps->WaitForReaders(1, 30s)) {
+    if (!bus->e.steps->WaitForReaders(1, 30s)) {
       logger->warn("no replay reader matched the new participant within 30 s");
     }
     logger->info("joined the run again");
     resync();
   };
   actor::ActorTopics topics{&steps, &episodes, &weights, &permit, &control, &status,
-                            bus->trajectories ? &trajectories : nullptr};
+                            bus->e.trajectories ? &trajectories : nullptr};
   topics.rejoin = rejoin;
   topics.resync = resync;
   topics.steps_accepted = [&](uint64_t seq) { steps.Acknowledge(seq); };

@@ -13,6 +13,7 @@
 
 #include "common/dds.h"
 #include "common/error.h"
+#include "runtime/endpoints.h"
 #include "runtime/graph.h"
 #include "tests/integration/test_domains.h"
 
@@ -62,6 +63,44 @@ TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
   }
   EXPECT_GT(allowed, 0);
   EXPECT_GT(refused, 0);
+  fs::remove_all(dir);
+}
+
+// The role openers the processes use open nothing DDS Security refuses.
+TEST(GraphSecurityTest, EveryRoleOpenerIsWithinItsPermissions) {
+  const fs::path dir = fs::temp_directory_path() / ("skysep_open_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string make = std::string("bash '") + SKYSEP_SOURCE_DIR +
+                           "/deploy/security/make-credentials.sh' '" + dir.string() +
+                           "' --domain " + std::to_string(testing::kDomainGraphSecurity) +
+                           " > /dev/null";
+  ASSERT_EQ(std::system(make.c_str()), 0) << make;
+  const auto join = [&](Role role) {
+    return std::make_unique<dds::Participant>(
+        testing::kDomainGraphSecurity, "", dds::kDefaultMaxSampleBytes,
+        dds::Credentials{dir.string(), std::string(RoleName(role))});
+  };
+  // One identity per domain in a process at a time (Cyclone's configuration is per domain).
+  const wire::RunLimits limits;
+  const auto opens = [&](Role role, const auto& open) {
+    try {
+      auto p = join(role);
+      DdsBus bus(*p, "graph-test", limits);
+      open(bus);
+    } catch (const Error& e) {
+      ADD_FAILURE() << "the " << RoleName(role)
+                    << " role's opener opened what its permissions refuse: " << e.what();
+    }
+  };
+  opens(Role::kActor, [](DdsBus& b) { auto a = OpenActor(b, 0, /*trajectories=*/true); });
+  opens(Role::kReplay, [](DdsBus& b) { auto r = OpenReplay(b, /*num_learners=*/3); });
+  opens(Role::kLearner, [](DdsBus& b) {
+    auto l0 = OpenLearner(b, 0, /*statuses=*/true);
+    auto l2 = OpenLearner(b, 2, /*statuses=*/true);
+    auto s0 = OpenLearnerStore(b, 0);
+    auto s2 = OpenLearnerStore(b, 2);
+  });
+  opens(Role::kMonitor, [](DdsBus& b) { auto m = OpenMonitor(b); });
   fs::remove_all(dir);
 }
 
