@@ -20,14 +20,15 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
     : config_(config), actor_id_(actor_id), steps_(steps), episodes_out_(episodes) {
   params_ = sim::ResolveEnvParams(config.env());
   normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
-  featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
-                                                   *normalizer_);
+  featurizer_ =
+      std::make_unique<nets::Featurizer>(config.learner().architecture(), params_, *normalizer_);
   featurizer_->set_nearest_keys(config.learner().attention_k());
   torch::manual_seed(sim::EnvSeed(config.run().seed(), actor_id, 0) ^ 0x5eed5eed5eed5eedULL);
   actor_ = nets::Actor(featurizer_->Spec(config.learner()));
   policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);
   for (int e = 0; e < config.actor().num_envs(); ++e) {
-    envs_.emplace_back(params_, sim::EnvSeed(config.run().seed(), actor_id, static_cast<uint64_t>(e)));
+    envs_.emplace_back(params_,
+                       sim::EnvSeed(config.run().seed(), actor_id, static_cast<uint64_t>(e)));
     episode_rng_.push_back(envs_.back().rng_state());
     envs_.back().Reset();
     episode_ids_.push_back(0);

@@ -37,7 +37,8 @@ void ActorRunner::PublishStatus() {
   s.set_episodes(loop_.episodes());
   s.set_env_steps_per_s(static_cast<double>(loop_.env_steps() - status_steps_) / dt);
   // Each env step is one joint transition of (at most) env.num_aircraft agents.
-  s.set_transitions_per_s(static_cast<double>(loop_.env_steps() - status_steps_) * num_aircraft_ / dt);
+  s.set_transitions_per_s(static_cast<double>(loop_.env_steps() - status_steps_) * num_aircraft_ /
+                          dt);
   s.set_held_fraction(std::clamp((held_back_s_ - status_held_s_) / dt, 0.0, 1.0));
   s.set_policy_version(loop_.policy_version());
   topics_.status->Publish(s);
@@ -86,9 +87,10 @@ bool ActorRunner::StepsAcknowledged() {
   }
   if (!unacknowledged_hold_) {
     unacknowledged_hold_ = true;
-    log::Get("actor")->warn("{}: the replay has not acknowledged step messages for {:.1f} s; "
-                            "holding until it does, so that they can be sent again if lost",
-                            name_, std::chrono::duration<double>(waited).count());
+    log::Get("actor")->warn(
+        "{}: the replay has not acknowledged step messages for {:.1f} s; "
+        "holding until it does, so that they can be sent again if lost",
+        name_, std::chrono::duration<double>(waited).count());
   }
   return false;
 }
@@ -111,10 +113,11 @@ bool ActorRunner::ReadersMatched() {
   }
   if (!readers_lost_since_) {
     readers_lost_since_ = now;
-    log::Get("actor")->warn("{}: {} no longer matched (DDS discovery lost it); holding until it "
-                            "is back, so that nothing is sent to no one",
-                            name_, !steps ? "the replay's step-record reader is"
-                                          : "the learner's episode-report reader is");
+    log::Get("actor")->warn(
+        "{}: {} no longer matched (DDS discovery lost it); holding until it "
+        "is back, so that nothing is sent to no one",
+        name_,
+        !steps ? "the replay's step-record reader is" : "the learner's episode-report reader is");
   }
   return false;
 }
@@ -141,9 +144,10 @@ void ActorRunner::CheckBus() {
     unacked_checks_ = 0;
   }
   if (why.empty()) return;
-  log::Get("actor")->warn("{}: {} (a peer lost its DDS match with this actor); joining the run "
-                          "again with a new DDS participant",
-                          name_, why);
+  log::Get("actor")->warn(
+      "{}: {} (a peer lost its DDS match with this actor); joining the run "
+      "again with a new DDS participant",
+      name_, why);
   topics_.rejoin(why);
   ++rejoins_;
   unacked_checks_ = 0;
@@ -204,10 +208,11 @@ pb::ActorLedger ActorRunner::Run() {
   ledger.set_records(loop_.records_published());
   ledger.set_env_steps(loop_.env_steps());
   ledger.set_episodes(loop_.episodes());
-  logger->info("{} stopped: {} env steps, {} episodes, {} step records sent, {:.1f} s held back "
-               "by the replay{}", name_, loop_.env_steps(), loop_.episodes(),
-               loop_.records_published(), held_back_s_,
-               rejoins_ > 0 ? fmt::format(", joined the run again {} time(s)", rejoins_) : "");
+  logger->info(
+      "{} stopped: {} env steps, {} episodes, {} step records sent, {:.1f} s held back "
+      "by the replay{}",
+      name_, loop_.env_steps(), loop_.episodes(), loop_.records_published(), held_back_s_,
+      rejoins_ > 0 ? fmt::format(", joined the run again {} time(s)", rejoins_) : "");
   return ledger;
 }
 

@@ -15,15 +15,18 @@ pb::EpisodeTrajectory MakeTrajectory(const sim::EnvParams& params,
   const int n = states.front().num_aircraft();
   for (const sim::Scene& s : states) {
     if (s.num_aircraft() != n) {
-      throw Error(ErrorCode::kInvalidArgument,
-                  fmt::format("a trajectory's states have {} and {} aircraft", n, s.num_aircraft()));
+      throw Error(
+          ErrorCode::kInvalidArgument,
+          fmt::format("a trajectory's states have {} and {} aircraft", n, s.num_aircraft()));
     }
   }
   // About 9 bytes per aircraft and frame (two floats, a flag) plus the fixed part.
-  const size_t fixed = 1024 + 8 * (states.front().airspace.vertices.size() + static_cast<size_t>(n));
+  const size_t fixed =
+      1024 + 8 * (states.front().airspace.vertices.size() + static_cast<size_t>(n));
   const size_t per_frame = 9 * static_cast<size_t>(n) + 4;
   const size_t room = max_bytes > fixed + per_frame ? (max_bytes - fixed) / per_frame : 1;
-  const size_t stride = std::max<size_t>(1, (states.size() + room - 1) / std::max<size_t>(1, room - 1));
+  const size_t stride =
+      std::max<size_t>(1, (states.size() + room - 1) / std::max<size_t>(1, room - 1));
   std::vector<size_t> picked;
   for (size_t i = 0; i < states.size(); i += stride) picked.push_back(i);
   if (picked.back() != states.size() - 1) picked.push_back(states.size() - 1);

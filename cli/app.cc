@@ -23,17 +23,17 @@
 namespace skysep::cli {
 namespace {
 
-
 std::string VersionText() {
   const std::string core = BlasCoreName();
   const nets::PrecisionChoice precision =
       nets::ResolvePrecision(pb::AUTO, nets::DetectBf16Support());
-  return fmt::format("skysep {} (commit {}; LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {}; "
-                     "learner precision auto: {}, {})",
-                     kVersion, GitCommit(), TORCH_VERSION_STRING, DDS_VERSION,
-                     google::protobuf::internal::VersionString(GOOGLE_PROTOBUF_VERSION),
-                     core.empty() ? "not OpenBLAS" : "OpenBLAS, " + core + " kernel",
-                     precision.name(), precision.reason.substr(6));  // drop the "auto: "
+  return fmt::format(
+      "skysep {} (commit {}; LibTorch {}, Cyclone DDS {}, protobuf {}; BLAS: {}; "
+      "learner precision auto: {}, {})",
+      kVersion, GitCommit(), TORCH_VERSION_STRING, DDS_VERSION,
+      google::protobuf::internal::VersionString(GOOGLE_PROTOBUF_VERSION),
+      core.empty() ? "not OpenBLAS" : "OpenBLAS, " + core + " kernel", precision.name(),
+      precision.reason.substr(6));  // drop the "auto: "
 }
 
 }  // namespace
@@ -51,8 +51,8 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd) {
   return o;
 }
 
-pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch, const pb::Config* base, bool training) {
+pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra, bool uses_torch,
+                   const pb::Config* base, bool training) {
   log::SetupLogging(log::ParseLevel(o.log_level), o.log_file);
   std::vector<std::string> overrides = o.overrides;
   overrides.insert(overrides.end(), extra.begin(), extra.end());
@@ -72,9 +72,10 @@ void RefuseNonSimulationOverrides(const CommonOptions& o, const std::string& com
     const std::string section = assignment.substr(0, assignment.find_first_of(".="));
     if (section != "run" && section != "runtime" && section != "env") {
       throw Error(ErrorCode::kInvalidArgument,
-                  "--set " + assignment + ": `" + command + "` reads only the run, runtime and "
-                  "env sections (a checkpoint fixes the learner's settings), so this override "
-                  "would have no effect");
+                  "--set " + assignment + ": `" + command +
+                      "` reads only the run, runtime and "
+                      "env sections (a checkpoint fixes the learner's settings), so this override "
+                      "would have no effect");
     }
   }
 }

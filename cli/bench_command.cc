@@ -67,7 +67,8 @@ double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mod
   const sim::Normalizer normalizer = sim::LoadNormalizer(config.env(), params);
   const nets::Featurizer featurizer(a, params, normalizer);
   const auto once = [&] {
-    const auto sampled = service.Sample(mode, config.learner().batch_size(), std::chrono::milliseconds(0));
+    const auto sampled =
+        service.Sample(mode, config.learner().batch_size(), std::chrono::milliseconds(0));
     if (!sampled) throw Error(ErrorCode::kInternal, "bench: the replay table gave no sample");
     pb::SampledBatch decoded;
     decoded.ParseFromString(sampled->SerializeAsString());
@@ -90,11 +91,15 @@ pb::Architecture ParseArchitecture(const std::string& name) {
        {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER, pb::REL_GRU}) {
     if (name == nets::ArchitectureName(a)) return a;
   }
-  throw Error(ErrorCode::kInvalidArgument, "--architectures: '" + name + "' is not one of abs-fnn, "
-                                           "rel-fnn, abs-transformer, rel-transformer, rel-gru");
+  throw Error(ErrorCode::kInvalidArgument,
+              "--architectures: '" + name +
+                  "' is not one of abs-fnn, "
+                  "rel-fnn, abs-transformer, rel-transformer, rel-gru");
 }
 
-const char* ModeName(pb::BatchMode m) { return m == pb::JOINT_STEPS ? "joint_steps" : "agent_rows"; }
+const char* ModeName(pb::BatchMode m) {
+  return m == pb::JOINT_STEPS ? "joint_steps" : "agent_rows";
+}
 
 // Agent-steps/s of one env stepping with random actions (step, reward, metrics), one core.
 double SimAgentStepsPerS(const sim::EnvParams& params, double seconds) {
@@ -163,7 +168,8 @@ Protocol ParseProtocol(const std::string& name, const char* text) {
 }
 
 struct Flags {
-  std::vector<std::string> architectures = {"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer"};
+  std::vector<std::string> architectures = {"abs-fnn", "rel-fnn", "abs-transformer",
+                                            "rel-transformer"};
   std::vector<std::string> batch_modes = {"agent_rows", "joint_steps"};
   std::vector<std::string> precisions;  // empty: fp32, and bf16 when the CPU has it
   int threads = 0;
@@ -192,7 +198,8 @@ int RunBench(const CommonOptions& common, const Flags& f) {
   std::vector<pb::Architecture> archs;
   for (const auto& a : f.architectures) archs.push_back(ParseArchitecture(a));
   std::vector<pb::BatchMode> modes;
-  for (const auto& m : f.batch_modes) modes.push_back(m == "joint_steps" ? pb::JOINT_STEPS : pb::AGENT_ROWS);
+  for (const auto& m : f.batch_modes)
+    modes.push_back(m == "joint_steps" ? pb::JOINT_STEPS : pb::AGENT_ROWS);
 
   const std::string core = BlasCoreName();
   std::fprintf(stderr, "bench: %d LibTorch thread(s), BLAS %s; learner.precision auto = %s (%s)\n",
@@ -271,15 +278,19 @@ int RunBench(const CommonOptions& common, const Flags& f) {
       e.learner_hours = p.updates() * ms / 3.6e6;
       e.hours = p.updates() *
                 (ms + actor_steps_per_update * actor_ms[a] +
-                 batch_ms[{a, p.config.learner().batch_mode()}]) / 3.6e6;
+                 batch_ms[{a, p.config.learner().batch_mode()}]) /
+                3.6e6;
       estimates[p.name][a] = e;
     }
   }
 
-  const auto bound = [&](const UpdateRow& r) { return learner::GemmBoundMs(r.rows, gflops[r.bf16]); };
+  const auto bound = [&](const UpdateRow& r) {
+    return learner::GemmBoundMs(r.rows, gflops[r.bf16]);
+  };
   if (f.json) {
     std::string out = fmt::format(
-        "{{\"threads\": {}, \"blas\": \"{}\", \"precision_auto\": \"{}\", \"precision_reason\": \"{}\", "
+        "{{\"threads\": {}, \"blas\": \"{}\", \"precision_auto\": \"{}\", \"precision_reason\": "
+        "\"{}\", "
         "\"sim_agent_steps_per_s\": {:.0f}, \"gemm_gflops\": {{",
         threads, core, auto_choice.name(), auto_choice.reason, sim_rate);
     bool first = true;
@@ -297,7 +308,8 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     first = true;
     for (const auto& [key, ms] : batch_ms) {
       out += fmt::format("{}{{\"architecture\": \"{}\", \"batch_mode\": \"{}\", \"ms\": {:.2f}}}",
-                         first ? "" : ", ", nets::ArchitectureName(key.first), ModeName(key.second), ms);
+                         first ? "" : ", ", nets::ArchitectureName(key.first), ModeName(key.second),
+                         ms);
       first = false;
     }
     out += "], \"updates\": [";
@@ -312,7 +324,8 @@ int RunBench(const CommonOptions& common, const Flags& f) {
           fnn ? fmt::format("{:.2f}", bound(r)) : std::string("null"));
       first = false;
     }
-    out += fmt::format("], \"protocol_precision\": \"{}\", \"protocol_hours\": {{", best ? "bf16" : "fp32");
+    out += fmt::format("], \"protocol_precision\": \"{}\", \"protocol_hours\": {{",
+                       best ? "bf16" : "fp32");
     std::string learner_only = "\"protocol_learner_hours\": {";
     first = true;
     for (const auto& p : protocols) {
@@ -320,9 +333,10 @@ int RunBench(const CommonOptions& common, const Flags& f) {
       learner_only += fmt::format("{}\"{}\": {{", first ? "" : ", ", p.name);
       bool inner = true;
       for (const auto& [a, e] : estimates[p.name]) {
-        out += fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ", nets::ArchitectureName(a), e.hours);
-        learner_only += fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ", nets::ArchitectureName(a),
-                                    e.learner_hours);
+        out +=
+            fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ", nets::ArchitectureName(a), e.hours);
+        learner_only += fmt::format("{}\"{}\": {:.3f}", inner ? "" : ", ",
+                                    nets::ArchitectureName(a), e.learner_hours);
         inner = false;
       }
       out += "}";
@@ -333,16 +347,19 @@ int RunBench(const CommonOptions& common, const Flags& f) {
     return 0;
   }
 
-  std::cout << fmt::format("skysep bench: {} thread(s), BLAS {}, learner.precision auto = {} ({})\n",
-                           threads, core.empty() ? "not OpenBLAS" : "OpenBLAS " + core,
-                           auto_choice.name(), auto_choice.reason);
+  std::cout << fmt::format(
+      "skysep bench: {} thread(s), BLAS {}, learner.precision auto = {} ({})\n", threads,
+      core.empty() ? "not OpenBLAS" : "OpenBLAS " + core, auto_choice.name(), auto_choice.reason);
   std::cout << fmt::format("simulator: {:.2f} M agent-steps/s ({} aircraft, one env, one core)\n",
                            sim_rate / 1e6, params.num_aircraft);
   for (const auto& [bf16, g] : gflops) {
-    std::cout << fmt::format("GEMM 2048x256 by 256x256, {}: {:.0f} GFLOP/s\n", bf16 ? "bf16" : "fp32", g);
+    std::cout << fmt::format("GEMM 2048x256 by 256x256, {}: {:.0f} GFLOP/s\n",
+                             bf16 ? "bf16" : "fp32", g);
   }
-  std::cout << fmt::format("\nSAC update, median of at least {} updates and {} s (ms; bound = the FNN "
-                           "update's GEMM FLOPs at the GEMM rate above)\n", f.iterations, f.min_seconds);
+  std::cout << fmt::format(
+      "\nSAC update, median of at least {} updates and {} s (ms; bound = the FNN "
+      "update's GEMM FLOPs at the GEMM rate above)\n",
+      f.iterations, f.min_seconds);
   std::cout << fmt::format("{:<16} {:<12} {:>7} {:>10} {:>10} {:>9}\n", "architecture", "batch",
                            "rows", "precision", "ms", "x bound");
   for (const auto& r : rows) {
@@ -352,21 +369,27 @@ int RunBench(const CommonOptions& common, const Flags& f) {
                              r.bf16 ? "bf16" : "fp32", r.ms,
                              fnn ? fmt::format("{:.2f}", r.ms / bound(r)) : std::string("-"));
   }
-  std::cout << fmt::format("\nActor step ({} envs, one batched inference):", config.actor().num_envs());
-  for (const auto& [a, ms] : actor_ms) std::cout << fmt::format(" {} {:.2f} ms", nets::ArchitectureName(a), ms);
+  std::cout << fmt::format("\nActor step ({} envs, one batched inference):",
+                           config.actor().num_envs());
+  for (const auto& [a, ms] : actor_ms)
+    std::cout << fmt::format(" {} {:.2f} ms", nets::ArchitectureName(a), ms);
   std::cout << "\nBatch path per update (replay sample, encode, decode, featurise):";
   for (const auto& [key, ms] : batch_ms) {
-    std::cout << fmt::format(" {} {} {:.1f} ms", nets::ArchitectureName(key.first), ModeName(key.second), ms);
+    std::cout << fmt::format(" {} {} {:.1f} ms", nets::ArchitectureName(key.first),
+                             ModeName(key.second), ms);
   }
-  std::cout << fmt::format("\n\nEstimated hours per method ({} updates; update + batch path + actor "
-                           "steps on these cores, the updates alone in brackets):\n", best ? "bf16" : "fp32");
+  std::cout << fmt::format(
+      "\n\nEstimated hours per method ({} updates; update + batch path + actor "
+      "steps on these cores, the updates alone in brackets):\n",
+      best ? "bf16" : "fp32");
   for (const auto& p : protocols) {
-    std::cout << fmt::format("  {} ({} episodes, {} updates of {} {}):", p.name, p.config.run().episodes(),
-                             p.updates(), p.config.learner().batch_size(),
-                             ModeName(p.config.learner().batch_mode()));
+    std::cout << fmt::format(
+        "  {} ({} episodes, {} updates of {} {}):", p.name, p.config.run().episodes(), p.updates(),
+        p.config.learner().batch_size(), ModeName(p.config.learner().batch_mode()));
     if (estimates[p.name].empty()) std::cout << " its batch mode was not measured";
     for (const auto& [a, e] : estimates[p.name]) {
-      std::cout << fmt::format(" {} {:.2f} h ({:.2f})", nets::ArchitectureName(a), e.hours, e.learner_hours);
+      std::cout << fmt::format(" {} {:.2f} h ({:.2f})", nets::ArchitectureName(a), e.hours,
+                               e.learner_hours);
     }
     std::cout << "\n";
   }
@@ -377,22 +400,26 @@ int RunBench(const CommonOptions& common, const Flags& f) {
 
 void AddBenchCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand(
-      "bench", "Measure this machine: simulator, actor and SAC update speed, GEMM bound, protocol times");
+      "bench",
+      "Measure this machine: simulator, actor and SAC update speed, GEMM bound, protocol times");
   auto common = AddCommonOptions(cmd);
   auto f = std::make_shared<Flags>();
   cmd->add_option("--architectures", f->architectures, "Comma-separated architectures")
       ->delimiter(',')
-      ->check(CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer", "rel-gru"}))
+      ->check(
+          CLI::IsMember({"abs-fnn", "rel-fnn", "abs-transformer", "rel-transformer", "rel-gru"}))
       ->capture_default_str();
   cmd->add_option("--batch-mode", f->batch_modes, "joint_steps and/or agent_rows, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"joint_steps", "agent_rows"}))
       ->capture_default_str();
-  cmd->add_option("--precision", f->precisions,
-                  "fp32, bf16 and/or auto, comma-separated (default: fp32, and bf16 when the CPU has it)")
+  cmd->add_option(
+         "--precision", f->precisions,
+         "fp32, bf16 and/or auto, comma-separated (default: fp32, and bf16 when the CPU has it)")
       ->delimiter(',')
       ->check(CLI::IsMember({"fp32", "bf16", "auto"}));
-  cmd->add_option("--threads", f->threads, "LibTorch threads (default: runtime.torch_threads; 0 = all cores)")
+  cmd->add_option("--threads", f->threads,
+                  "LibTorch threads (default: runtime.torch_threads; 0 = all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--iterations", f->iterations, "Timed updates per row at least (median reported)")
       ->check(CLI::Range(1, 1000))
@@ -402,9 +429,7 @@ void AddBenchCommand(CLI::App* app, CommandContext* ctx) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   cmd->add_flag("--json", f->json, "Print one JSON object instead of tables");
-  cmd->callback([ctx, common, f] {
-    ctx->action = [common, f] { return RunBench(*common, *f); };
-  });
+  cmd->callback([ctx, common, f] { ctx->action = [common, f] { return RunBench(*common, *f); }; });
 }
 
 }  // namespace skysep::cli

@@ -33,8 +33,8 @@ std::shared_ptr<CommonOptions> AddCommonOptions(CLI::App* cmd);
 // `extra` overrides from command-specific flags), validates it and, when `uses_torch`,
 // applies LibTorch settings.
 // Simulation commands pass `training = false`: they validate only run, runtime and env.
-pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra,
-                   bool uses_torch, const pb::Config* base = nullptr, bool training = true);
+pb::Config Prepare(const CommonOptions& o, const std::vector<std::string>& extra, bool uses_torch,
+                   const pb::Config* base = nullptr, bool training = true);
 
 // Simulation commands (eval, sweep, render) read only the run, runtime and env sections (a
 // checkpoint fixes the learner's): throws Error(kInvalidArgument) for a --set of any other

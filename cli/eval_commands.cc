@@ -77,22 +77,24 @@ std::string WriteTuneOutputs(const ScenarioSet& set, const std::vector<PolicyRun
     if (std::string_view(m.key) == "los_per_aircraft_hour") los = &m;
   }
   std::string md = "validation set: " + set.Describe() + "\n\n";
-  md += "| rank | policy | LoS / ac-hour | vs the authors' MVP (95 % paired t) | intrusions | "
-        "min sep p5 (x S) | extra path % | drift deg |\n|---|---|---|---|---|---|---|---|\n";
-  std::string csv = "rank,policy,los_per_aircraft_hour,los_diff_vs_authors,los_diff_ci_low,"
-                    "los_diff_ci_high,intrusions,min_separation_p5_frac,extra_path_pct,drift_deg\n";
+  md +=
+      "| rank | policy | LoS / ac-hour | vs the authors' MVP (95 % paired t) | intrusions | "
+      "min sep p5 (x S) | extra path % | drift deg |\n|---|---|---|---|---|---|---|---|\n";
+  std::string csv =
+      "rank,policy,los_per_aircraft_hour,los_diff_vs_authors,los_diff_ci_low,"
+      "los_diff_ci_high,intrusions,min_separation_p5_frac,extra_path_pct,drift_deg\n";
   for (size_t r = 0; r < order.size(); ++r) {
     const PolicyRun& run = runs[order[r]];
     const MeanInterval d = PairedTInterval(Values(run, *los), Values(runs[0], *los));
     std::vector<double> min_sep;
     for (const auto& e : run.episodes) min_sep.push_back(e.safety.min_separation_frac());
     const double p5 = Quantile(min_sep, 0.05);
-    md += fmt::format("| {} | {} | {:.4f} | {:+.4f} [{:+.4f}, {:+.4f}] | {:.4f} | {:.3f} | {:.2f} | {:.2f} |\n",
-                      r + 1, run.label, mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
-                      mean_of(run, "intrusions"), p5, mean_of(run, "extra_path_pct"),
-                      mean_of(run, "drift_deg"));
-    csv += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g}\n", r + 1, run.label,
-                       mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
+    md += fmt::format(
+        "| {} | {} | {:.4f} | {:+.4f} [{:+.4f}, {:+.4f}] | {:.4f} | {:.3f} | {:.2f} | {:.2f} |\n",
+        r + 1, run.label, mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
+        mean_of(run, "intrusions"), p5, mean_of(run, "extra_path_pct"), mean_of(run, "drift_deg"));
+    csv += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g}\n", r + 1,
+                       run.label, mean_of(run, "los_per_aircraft_hour"), d.mean, d.low, d.high,
                        mean_of(run, "intrusions"), p5, mean_of(run, "extra_path_pct"),
                        mean_of(run, "drift_deg"));
   }
@@ -142,7 +144,8 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
     ctx->action = [common, f] {
       RefuseNonSimulationOverrides(*common, "eval");
       if (f->per_episode && !f->json) {
-        throw Error(ErrorCode::kInvalidArgument, "--per-episode: needs --json (or use --scenarios-csv FILE)");
+        throw Error(ErrorCode::kInvalidArgument,
+                    "--per-episode: needs --json (or use --scenarios-csv FILE)");
       }
       std::vector<PolicySpec> specs = ParsePolicies(f->policies);
       if (f->attention_k >= 0) SetAttentionK(f->attention_k, &specs);
@@ -164,8 +167,9 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
 // tune-mvp: MVP's look-ahead and margin chosen on a validation scenario set.
 void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand(
-      "tune-mvp", "Choose MVP's look-ahead and margin on a validation scenario set: the fewest "
-                  "LoS events per aircraft-hour");
+      "tune-mvp",
+      "Choose MVP's look-ahead and margin on a validation scenario set: the fewest "
+      "LoS events per aircraft-hour");
   auto common = AddCommonOptions(cmd);
   struct Flags : SimFlags {
     std::vector<double> lookahead = {60, 120, 300, 600, 900, 1200, 1800, 3600};
@@ -203,7 +207,8 @@ void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
       // The authors' MVP first (what every candidate is paired against), BlueSky's next.
       std::vector<PolicySpec> specs = {ParsePolicy("mvp"), ParsePolicy("mvp:bluesky")};
       for (const double l : f->lookahead) {
-        for (const double m : f->margin) specs.push_back(ParsePolicy(fmt::format("mvp:{:g}:{:g}", l, m)));
+        for (const double m : f->margin)
+          specs.push_back(ParsePolicy(fmt::format("mvp:{:g}:{:g}", l, m)));
       }
       auto logger = log::Get("tune-mvp");
       logger->info("validation set: {}; {} candidates", set.Describe(), specs.size());
@@ -213,10 +218,13 @@ void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
         return grid.size() > 1 && (v == *std::min_element(grid.begin(), grid.end()) ||
                                    v == *std::max_element(grid.begin(), grid.end()));
       };
-      if (const auto o = sim::ParseMvpName(best); o && best != "mvp" && best != "mvp:bluesky" &&
-                                                   (edge(f->lookahead, o->lookahead_s) || edge(f->margin, o->margin))) {
-        logger->warn("the best candidate, {}, lies on an edge of the grid: widen --lookahead or "
-                     "--margin to see whether a better one lies beyond it", best);
+      if (const auto o = sim::ParseMvpName(best);
+          o && best != "mvp" && best != "mvp:bluesky" &&
+          (edge(f->lookahead, o->lookahead_s) || edge(f->margin, o->margin))) {
+        logger->warn(
+            "the best candidate, {}, lies on an edge of the grid: widen --lookahead or "
+            "--margin to see whether a better one lies beyond it",
+            best);
       }
       return 0;
     };
@@ -225,8 +233,9 @@ void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
 
 void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand(
-      "sweep", "Evaluate policies across traffic: aircraft counts at the training density, and "
-               "airspace densities");
+      "sweep",
+      "Evaluate policies across traffic: aircraft counts at the training density, and "
+      "airspace densities");
   auto common = AddCommonOptions(cmd);
   struct Flags {
     std::vector<std::string> policies = {"no-drift", "mvp"};

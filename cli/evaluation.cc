@@ -36,7 +36,8 @@ class ReferenceEvalPolicy : public EvalPolicy {
 class CheckpointEvalPolicy : public EvalPolicy {
  public:
   CheckpointEvalPolicy(const PolicySpec& spec, const sim::EnvParams& params, bool deterministic)
-      : loaded_(learner::LoadActorFor(spec.checkpoint, params, spec.config.learner().attention_k())),
+      : loaded_(
+            learner::LoadActorFor(spec.checkpoint, params, spec.config.learner().attention_k())),
         policy_(std::make_unique<actor::TorchPolicy>(loaded_.actor, loaded_.featurizer.get(),
                                                      deterministic)) {}
   sim::Policy* policy() override { return policy_.get(); }
@@ -57,7 +58,8 @@ std::string BestJson(const sim::RollingBest& b) { return b.valid ? JsonNumber(b.
 
 std::string FormatBest(const sim::RollingBest& b) {
   if (!b.valid) return fmt::format("{:>18}", "n/a");
-  return fmt::format("{:10.4f} ({:>5})", b.value, b.constant ? std::string("-") : std::to_string(b.episode));
+  return fmt::format("{:10.4f} ({:>5})", b.value,
+                     b.constant ? std::string("-") : std::to_string(b.episode));
 }
 
 // Every measure of one policy as JSON members (no braces).
@@ -65,7 +67,8 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
   const sim::EnvParams& p = set.params;
   std::string s = fmt::format(
       "\"policy\": {}, \"profile\": \"{}\", \"aircraft\": {}, \"seed\": {}, \"episodes\": {}",
-      JsonString(r.label), sim::ProfileName(p.profile), p.num_aircraft, set.seed, r.episodes.size());
+      JsonString(r.label), sim::ProfileName(p.profile), p.num_aircraft, set.seed,
+      r.episodes.size());
   for (const EvalMeasure& m : Measures()) {
     const std::vector<double> v = Values(r, m);
     const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/false);
@@ -79,11 +82,11 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
     drift.push_back(e.drift_deg);
     min_sep.push_back(e.safety.min_separation_m);
   }
-  s += fmt::format(
-      ", \"reward_best100\": {}, \"intrusions_best100\": {}, \"drift_deg_best100\": {}",
-      BestJson(sim::BestRollingMean(reward, 100, true)),
-      BestJson(sim::BestRollingMean(intrusions, 100, false)),
-      BestJson(sim::BestRollingMean(drift, 100, false)));
+  s +=
+      fmt::format(", \"reward_best100\": {}, \"intrusions_best100\": {}, \"drift_deg_best100\": {}",
+                  BestJson(sim::BestRollingMean(reward, 100, true)),
+                  BestJson(sim::BestRollingMean(intrusions, 100, false)),
+                  BestJson(sim::BestRollingMean(drift, 100, false)));
   const double p5 = Quantile(min_sep, 0.05), median = Quantile(min_sep, 0.5);
   s += fmt::format(
       ", \"min_separation_p5_m\": {}, \"min_separation_median_m\": {}, "
@@ -103,8 +106,9 @@ PolicySpec ParsePolicy(const std::string& given) {
   const size_t eq = given.find('=');
   if (eq != std::string::npos && given.find_first_of(":/") > eq) {
     if (eq == 0 || eq + 1 == given.size()) {
-      throw Error(ErrorCode::kInvalidArgument,
-                  "--policy = '" + given + "': LABEL=POLICY needs both, as in rel-fnn=checkpoint:runs/r1");
+      throw Error(
+          ErrorCode::kInvalidArgument,
+          "--policy = '" + given + "': LABEL=POLICY needs both, as in rel-fnn=checkpoint:runs/r1");
     }
     PolicySpec spec = ParsePolicy(given.substr(eq + 1));
     spec.display = given.substr(0, eq);
@@ -126,18 +130,19 @@ PolicySpec ParsePolicy(const std::string& given) {
     return spec;
   }
   if (!sim::IsReferencePolicy(name)) {
-    throw Error(ErrorCode::kInvalidArgument,
-                "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS, "
-                "mvp:SECONDS:MARGIN, mvp:bluesky or "
-                "checkpoint:DIR");
+    throw Error(ErrorCode::kInvalidArgument, "--policy = '" + name +
+                                                 "': must be no-drift, random, mvp, mvp:SECONDS, "
+                                                 "mvp:SECONDS:MARGIN, mvp:bluesky or "
+                                                 "checkpoint:DIR");
   }
   return spec;
 }
 
 void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs) {
   if (k < 0 || k > 4096) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("--attention-k = {}: must be in [0, 4096] (0 = every other aircraft)", k));
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("--attention-k = {}: must be in [0, 4096] (0 = every other aircraft)", k));
   }
   int applied = 0;
   for (auto& s : *specs) {
@@ -148,7 +153,8 @@ void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs) {
   if (applied == 0) {
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("--attention-k = {}: no --policy is a trained transformer or rel-gru "
-                            "(FNNs read env.num_neighbors aircraft)", k));
+                            "(FNNs read env.num_neighbors aircraft)",
+                            k));
   }
 }
 
@@ -178,11 +184,12 @@ std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvPa
 std::string ScenarioSet::Describe() const {
   const int lo = params.min_aircraft(), hi = params.num_aircraft;
   const double mean = 0.5 * (lo + hi);
-  return fmt::format("seed {}, {} scenarios, {} profile, {} aircraft, {:.0f} km^2 airspaces "
-                     "({}{:.2f} aircraft per 10,000 km^2)",
-                     seed, episodes, sim::ProfileName(params.profile),
-                     lo == hi ? std::to_string(hi) : fmt::format("{} to {} (uniform per scenario)", lo, hi),
-                     params.area_m2 / 1e6, lo == hi ? "" : "mean ", mean / (params.area_m2 / 1e10));
+  return fmt::format(
+      "seed {}, {} scenarios, {} profile, {} aircraft, {:.0f} km^2 airspaces "
+      "({}{:.2f} aircraft per 10,000 km^2)",
+      seed, episodes, sim::ProfileName(params.profile),
+      lo == hi ? std::to_string(hi) : fmt::format("{} to {} (uniform per scenario)", lo, hi),
+      params.area_m2 / 1e6, lo == hi ? "" : "mean ", mean / (params.area_m2 / 1e10));
 }
 
 std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
@@ -242,16 +249,18 @@ std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs
     for (const EvalMeasure& m : Measures()) {
       const std::vector<double> v = Values(r, m);
       const bool paper = row++ < 3;
-      const sim::SeriesSummary sum = sim::Summarize(v, 100, /*maximize=*/std::string_view(m.key) == "reward");
+      const sim::SeriesSummary sum =
+          sim::Summarize(v, 100, /*maximize=*/std::string_view(m.key) == "reward");
       any_best |= sum.best.valid;
       s += fmt::format("{:<20}{:>10} {:>9}  {}\n", m.label, Fixed(sum.mean), Fixed(sum.sem),
                        paper ? FormatBest(sum.best) : "");
     }
     std::vector<double> min_sep;
     for (const auto& e : r.episodes) min_sep.push_back(e.safety.min_separation_m);
-    s += fmt::format("min separation per episode: p5 {:.0f} m ({:.3f} S), median {:.0f} m ({:.3f} S)\n",
-                     Quantile(min_sep, 0.05), Quantile(min_sep, 0.05) / set.params.separation_m,
-                     Quantile(min_sep, 0.5), Quantile(min_sep, 0.5) / set.params.separation_m);
+    s += fmt::format(
+        "min separation per episode: p5 {:.0f} m ({:.3f} S), median {:.0f} m ({:.3f} S)\n",
+        Quantile(min_sep, 0.05), Quantile(min_sep, 0.05) / set.params.separation_m,
+        Quantile(min_sep, 0.5), Quantile(min_sep, 0.5) / set.params.separation_m);
     s += fmt::format("{:.0f} agent-steps/s\n", r.agent_steps_per_s);
     if (!any_best) s += "(best100 needs at least 100 episodes)\n";
     return s;
@@ -280,14 +289,16 @@ std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs
   s += "\npaired differences against P1: mean over scenarios of (P - P1), 95 % paired t interval\n";
   const std::vector<PairedDiff> diffs = PairAgainstFirst(runs);
   s += fmt::format("{:<20}", "");
-  for (size_t k = 1; k < runs.size(); ++k) s += fmt::format("{:>36}", fmt::format("P{} - P1", k + 1));
+  for (size_t k = 1; k < runs.size(); ++k)
+    s += fmt::format("{:>36}", fmt::format("P{} - P1", k + 1));
   s += "\n";
   const size_t nm = Measures().size();
   for (size_t i = 0; i < nm; ++i) {
     s += fmt::format("{:<20}", Measures()[i].label);
     for (size_t k = 1; k < runs.size(); ++k) {
       const MeanInterval& d = diffs[(k - 1) * nm + i].diff;
-      s += fmt::format("{:>36}", fmt::format("{} [{}, {}]", Signed(d.mean), Signed(d.low), Signed(d.high)));
+      s += fmt::format("{:>36}",
+                       fmt::format("{} [{}, {}]", Signed(d.mean), Signed(d.low), Signed(d.high)));
     }
     s += "\n";
   }
@@ -301,7 +312,8 @@ std::string HeldoutCsv(const std::vector<PolicyRun>& runs) {
       const std::vector<double> v = Values(r, m);
       const MeanInterval t = TInterval(v);
       const double sem = t.n > 1 ? t.sd / std::sqrt(t.n) : 0;
-      s += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g}\n", r.label, m.key, t.mean, sem, t.low, t.high);
+      s += fmt::format("{},{},{:.8g},{:.8g},{:.8g},{:.8g}\n", r.label, m.key, t.mean, sem, t.low,
+                       t.high);
     }
   }
   return s;
@@ -310,7 +322,8 @@ std::string HeldoutCsv(const std::vector<PolicyRun>& runs) {
 std::string EpisodeJson(const sim::EpisodeMetrics& e) {
   const int64_t aircraft = e.steps > 0 ? e.safety.agent_steps / e.steps : 0;
   std::string s = fmt::format("\"aircraft\": {}, \"steps\": {}", aircraft, e.steps);
-  for (const EvalMeasure& m : Measures()) s += fmt::format(", \"{}\": {}", m.key, JsonNumber(m.of(e)));
+  for (const EvalMeasure& m : Measures())
+    s += fmt::format(", \"{}\": {}", m.key, JsonNumber(m.of(e)));
   s += fmt::format(", \"los_events\": {}, \"min_separation_m\": {}", e.safety.los_events,
                    JsonNumber(e.safety.min_separation_m));
   return "{" + s + "}";
@@ -343,7 +356,8 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
     std::string s = PolicyMembers(set, r);
     if (!per_episode) return s;
     s += ", \"per_episode\": [";
-    for (size_t k = 0; k < r.episodes.size(); ++k) s += (k ? ", " : "") + EpisodeJson(r.episodes[k]);
+    for (size_t k = 0; k < r.episodes.size(); ++k)
+      s += (k ? ", " : "") + EpisodeJson(r.episodes[k]);
     return s + "]";
   };
   if (runs.size() == 1) {
@@ -364,10 +378,11 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
   const std::vector<PairedDiff> diffs = PairAgainstFirst(runs);
   for (size_t i = 0; i < diffs.size(); ++i) {
     const PairedDiff& d = diffs[i];
-    s += fmt::format("{}{{\"policy\": {}, \"against\": {}, \"measure\": \"{}\", "
-                     "\"mean_diff\": {}, \"ci95\": [{}, {}]}}",
-                     i ? ", " : "", JsonString(d.policy), JsonString(d.against), d.measure, JsonNumber(d.diff.mean),
-                     JsonNumber(d.diff.low), JsonNumber(d.diff.high));
+    s += fmt::format(
+        "{}{{\"policy\": {}, \"against\": {}, \"measure\": \"{}\", "
+        "\"mean_diff\": {}, \"ci95\": [{}, {}]}}",
+        i ? ", " : "", JsonString(d.policy), JsonString(d.against), d.measure,
+        JsonNumber(d.diff.mean), JsonNumber(d.diff.low), JsonNumber(d.diff.high));
   }
   s += "]}\n";
   return s;

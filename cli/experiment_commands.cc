@@ -129,13 +129,16 @@ void RunHeldout(const CommonOptions& common, const ExperimentFlags& f,
   std::vector<PolicySpec> specs;
   std::vector<std::string> refs;
   for (const auto& it : plan) {
-    if (it.reference && std::find(refs.begin(), refs.end(), it.name) == refs.end()) refs.push_back(it.name);
+    if (it.reference && std::find(refs.begin(), refs.end(), it.name) == refs.end())
+      refs.push_back(it.name);
   }
-  std::stable_partition(refs.begin(), refs.end(), [](const std::string& r) { return r.rfind("mvp", 0) == 0; });
+  std::stable_partition(refs.begin(), refs.end(),
+                        [](const std::string& r) { return r.rfind("mvp", 0) == 0; });
   for (const auto& r : refs) specs.push_back(ParsePolicy(r));
   const fs::path dir = fs::path(f.out) / "heldout";
   const fs::path json = dir / "heldout.json";
-  fs::file_time_type newest = fs::file_time_type::min();  // not {}: the file clock's epoch is in 2174
+  fs::file_time_type newest =
+      fs::file_time_type::min();  // not {}: the file clock's epoch is in 2174
   for (const auto& it : plan) {
     if (it.reference || !finished.count(it.run_id())) continue;
     const fs::path ckpt = fs::path(f.out) / it.run_id() / learner::kCheckpointFile;
@@ -161,26 +164,33 @@ void RunHeldout(const CommonOptions& common, const ExperimentFlags& f,
   }
   std::vector<std::string> extra = {"run.seed=" + std::to_string(f.heldout_seed)};
   if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
-  const pb::Config config = Prepare(common, extra, /*uses_torch=*/true, nullptr, /*training=*/false);
+  const pb::Config config =
+      Prepare(common, extra, /*uses_torch=*/true, nullptr, /*training=*/false);
   ScenarioSet set;
   set.params = sim::ResolveEnvParams(config.env());
   set.seed = f.heldout_seed;
   set.episodes = f.heldout_episodes;
   logger->info("held-out comparison of {} policies on {}", specs.size(), set.Describe());
-  const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, /*deterministic=*/true, "experiment");
+  const std::vector<PolicyRun> runs =
+      EvaluatePolicies(specs, set, /*deterministic=*/true, "experiment");
   fs::create_directories(dir);
   WriteFileAtomic(json.string(), EvalJson(set, runs));
-  WriteFileAtomic((dir / "heldout.md").string(),
-            "# Held-out comparison\n\nEach run's final checkpoint (deterministic: the mean action) "
-            "and the reference policies on the same scenarios, never seen in training (scenario "
-            "set: " + set.Describe() + "). Paired differences against P1 with 95 % paired t "
-            "intervals over scenarios; measures in docs/simulator.md.\n\n```\n" +
-            EvalTable(set, runs) + "```\n");
+  WriteFileAtomic(
+      (dir / "heldout.md").string(),
+      "# Held-out comparison\n\nEach run's final checkpoint (deterministic: the mean action) "
+      "and the reference policies on the same scenarios, never seen in training (scenario "
+      "set: " +
+          set.Describe() +
+          "). Paired differences against P1 with 95 % paired t "
+          "intervals over scenarios; measures in docs/simulator.md.\n\n```\n" +
+          EvalTable(set, runs) + "```\n");
   WriteFileAtomic((dir / "heldout.csv").string(), HeldoutCsv(runs));
   WriteFileAtomic((dir / "heldout_scenarios.csv").string(), ScenarioRowsCsv(runs));
   WriteFileAtomic((dir / "policies.txt").string(), listing);
-  logger->info("held-out comparison in {}: heldout.md, heldout.json, heldout.csv, "
-               "heldout_scenarios.csv", dir.string());
+  logger->info(
+      "held-out comparison in {}: heldout.md, heldout.json, heldout.csv, "
+      "heldout_scenarios.csv",
+      dir.string());
 }
 
 // A reference policy's episodes, logged as a training run's are (episodes.csv, config.txtpb).
@@ -217,19 +227,22 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   const std::vector<std::string> references = SplitCommas(f.references);
   for (const auto& m : methods) {
     if (FindMethod(m) == nullptr) {
-      throw Error(ErrorCode::kInvalidArgument, "--methods: '" + m + "' is not one of " + MethodNames());
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--methods: '" + m + "' is not one of " + MethodNames());
     }
   }
   for (const auto& r : references) {
     if (!sim::IsReferencePolicy(r)) {
       throw Error(ErrorCode::kInvalidArgument,
-                  "--references: '" + r + "' is not one of no-drift, random, mvp, mvp:SECONDS, "
-                  "mvp:SECONDS:MARGIN, mvp:bluesky");
+                  "--references: '" + r +
+                      "' is not one of no-drift, random, mvp, mvp:SECONDS, "
+                      "mvp:SECONDS:MARGIN, mvp:bluesky");
     }
     if (r.rfind("mvp:", 0) == 0) sim::MakeReferencePolicy(r, 1, sim::EnvParams());  // checks S
   }
   if (methods.empty() && references.empty()) {
-    throw Error(ErrorCode::kInvalidArgument, "--methods and --references are both empty: nothing to run");
+    throw Error(ErrorCode::kInvalidArgument,
+                "--methods and --references are both empty: nothing to run");
   }
   fs::create_directories(f.out);
   std::vector<PlanItem> plan;
@@ -267,7 +280,8 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
       continue;
     }
     if (f.heldout_only) {
-      logger->info("{}: {} of {} episodes, not finished: left out (--heldout-only)", head, have, want);
+      logger->info("{}: {} of {} episodes, not finished: left out (--heldout-only)", head, have,
+                   want);
       continue;
     }
     const bool resume = !it.reference && fs::exists(dir / learner::kCheckpointFile);
@@ -306,8 +320,10 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
                   failed.size(), plan.size(), fmt::join(failed, ", "));
     return 1;
   }
-  logger->info("experiment complete: {} runs in {}; tables and figures: skysep report {} --out "
-               "REPORT_DIR", plan.size(), f.out, f.out);
+  logger->info(
+      "experiment complete: {} runs in {}; tables and figures: skysep report {} --out "
+      "REPORT_DIR",
+      plan.size(), f.out, f.out);
   return 0;
 }
 
@@ -315,7 +331,8 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
   auto logger = log::Get("report");
   const std::vector<RunSeries> runs = LoadRuns(dirs);
   fs::create_directories(out);
-  std::string md = "# skysep report\n\nRuns:\n\n| method | seed | episodes | directory |\n|---|---|---|---|\n";
+  std::string md =
+      "# skysep report\n\nRuns:\n\n| method | seed | episodes | directory |\n|---|---|---|---|\n";
   for (const auto& r : runs) {
     md += fmt::format("| {} | {} | {} | `{}` |\n", r.method, r.seed, r.reward.size(), r.dir);
   }
@@ -331,13 +348,16 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
   WriteCurvesCsv(runs, curves);
   logger->info("{} runs; tables in {}; plotting", runs.size(), tables);
   PlotFigures(curves, out, window);
-  md += "![Figure 6: reward](fig6_reward.png)\n\n![Figure 7: intrusions](fig7_intrusions.png)\n\n"
-        "![Figure 8: drift](fig8_drift.png)\n";
+  md +=
+      "![Figure 6: reward](fig6_reward.png)\n\n![Figure 7: intrusions](fig7_intrusions.png)\n\n"
+      "![Figure 8: drift](fig8_drift.png)\n";
   const std::string report = out + "/report.md";
   std::ofstream(report, std::ios::trunc) << md;
   std::cout << table_md;
-  logger->info("report in {}: report.md, tables.md, curves.csv, fig6_reward.png, "
-               "fig7_intrusions.png, fig8_drift.png", out);
+  logger->info(
+      "report in {}: report.md, tables.md, curves.csv, fig6_reward.png, "
+      "fig7_intrusions.png, fig8_drift.png",
+      out);
   return 0;
 }
 
@@ -346,12 +366,14 @@ int RunReport(const std::vector<std::string>& dirs, const std::string& out, int 
 void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
   {
     CLI::App* cmd = app->add_subcommand(
-        "experiment", "Train each method and run the reference policies, resumable (the paper's experiment)");
+        "experiment",
+        "Train each method and run the reference policies, resumable (the paper's experiment)");
     auto common = AddCommonOptions(cmd);
     auto f = std::make_shared<ExperimentFlags>();
     cmd->add_option("--methods", f->methods, "Comma-separated methods: " + MethodNames())
         ->capture_default_str();
-    cmd->add_option("--references", f->references, "Comma-separated reference policies (may be empty)")
+    cmd->add_option("--references", f->references,
+                    "Comma-separated reference policies (may be empty)")
         ->capture_default_str();
     cmd->add_option("--profile", f->profile, "paper or atcenv (= --set env.profile=...)")
         ->check(CLI::IsMember({"paper", "atcenv"}, CLI::ignore_case));
@@ -380,16 +402,17 @@ void AddExperimentCommands(CLI::App* app, CommandContext* ctx) {
     cmd->callback([ctx, common, f, actors] {
       ctx->action = [common, f, actors] {
         if (actors->count() > 0 && (f->transport == "inproc" || f->transport == "INPROC")) {
-          throw Error(ErrorCode::kInvalidArgument,
-                      fmt::format("--actors = {}: only --transport dds starts actor processes",
-                                  f->actors));
+          throw Error(
+              ErrorCode::kInvalidArgument,
+              fmt::format("--actors = {}: only --transport dds starts actor processes", f->actors));
         }
         return RunExperiment(*common, *f);
       };
     });
   }
   {
-    CLI::App* cmd = app->add_subcommand("report", "Tables VI-VIII and figures 6-8 from run directories");
+    CLI::App* cmd =
+        app->add_subcommand("report", "Tables VI-VIII and figures 6-8 from run directories");
     auto common = AddCommonOptions(cmd);
     auto dirs = std::make_shared<std::vector<std::string>>();
     auto out = std::make_shared<std::string>();

@@ -78,7 +78,8 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("learner.num_learners = {}: data-parallel learners are processes; "
                             "use --transport dds (this run is in process: transport.kind = "
-                            "inproc)", config.learner().num_learners()));
+                            "inproc)",
+                            config.learner().num_learners()));
   }
   const std::string ckpt = run_dir + "/" + learner::kCheckpointFile;
   learner::CheckpointMeta meta;
@@ -94,9 +95,9 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
                          p.actor_io.weights.get(), p.actor_io.permit.get(),
                          p.actor_io.control.get()},
       &p.stop);
-  p.service = std::make_unique<replay::ReplayService>(
-      Unthrottled(config.replay()), wire::RunLimitsFor(config).record,
-      config.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+  p.service = std::make_unique<replay::ReplayService>(Unthrottled(config.replay()),
+                                                      wire::RunLimitsFor(config).record,
+                                                      config.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
   // The replay process's table policy: the table saved after the checkpoint's step continues
   // the run exactly; none refills; an older one (a crash after a later checkpoint) is refused
   // unless accepted. Decided before anything of the run is written.
@@ -106,12 +107,14 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
   }
   pb::Config server_config = config;
   server_config.mutable_replay()->set_snapshot_every_s(0);  // the table is saved with the run's end
-  p.server = std::make_unique<replay::ReplayServer>(
-      server_config, p.service.get(),
-      replay::ReplayTopics{p.replay_io.steps.get(), p.replay_io.requests.get(),
-                           p.replay_io.batches.get(), p.replay_io.status.get(),
-                           p.replay_io.permit.get(), {}},
-      run_dir + "/" + replay::kTableFile);
+  p.server = std::make_unique<replay::ReplayServer>(server_config, p.service.get(),
+                                                    replay::ReplayTopics{p.replay_io.steps.get(),
+                                                                         p.replay_io.requests.get(),
+                                                                         p.replay_io.batches.get(),
+                                                                         p.replay_io.status.get(),
+                                                                         p.replay_io.permit.get(),
+                                                                         {}},
+                                                    run_dir + "/" + replay::kTableFile);
   p.bus.Queue(runtime::kBatchRequests).OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
   p.source = std::make_unique<learner::RequestingBatchSource>(
       config, p.learner_io.requests.get(), p.learner_io.batches.get(),
@@ -144,12 +147,12 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
                                                     "for {} transitions",
                                                     config.replay().min_size_transitions())});
     }
-    log::Get("train")->info("resuming {} at episode {} ({} updates){}", run_dir,
-                            meta.counters.episodes, meta.counters.updates,
-                            p.service->Transitions() > 0
-                                ? fmt::format(", {} transitions in the replay table",
-                                              p.service->Transitions())
-                                : std::string("; the replay table refills first"));
+    log::Get("train")->info(
+        "resuming {} at episode {} ({} updates){}", run_dir, meta.counters.episodes,
+        meta.counters.updates,
+        p.service->Transitions() > 0
+            ? fmt::format(", {} transitions in the replay table", p.service->Transitions())
+            : std::string("; the replay table refills first"));
   }
   last_checkpoint_updates_ = p.loop->updates();
 }
@@ -196,9 +199,9 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
       "{} {}, one update per {} env steps",
       nets::ArchitectureName(config_.learner().architecture()),
       config_.learner().algorithm() == pb::SAC_VALUE ? "sac_value" : "sac_twin_q",
-      nets::NetworksName(config_.learner().networks()),
-      sim::ProfileName(params.profile), config_.run().episodes(), params.num_aircraft,
-      config_.actor().num_envs(), config_.learner().batch_size(),
+      nets::NetworksName(config_.learner().networks()), sim::ProfileName(params.profile),
+      config_.run().episodes(), params.num_aircraft, config_.actor().num_envs(),
+      config_.learner().batch_size(),
       config_.learner().batch_mode() == pb::JOINT_STEPS ? "joint steps" : "agent rows",
       config_.learner().update_every_env_steps());
   const auto stopped = [&] { return stop && stop->load(); };
@@ -208,7 +211,8 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
     while (p.loop->episodes() == episodes) Round();
     // Every env's episode ended: the actor acts with the learner's weights from here on.
     p.loop->PublishWeights();
-    if (p.loop->updates() - last_checkpoint_updates_ >= config_.learner().checkpoint_every_updates()) {
+    if (p.loop->updates() - last_checkpoint_updates_ >=
+        config_.learner().checkpoint_every_updates()) {
       Checkpoint();
     }
   }

@@ -61,8 +61,9 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
       if (!f->resume && std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile)) {
         throw Error(ErrorCode::kInvalidArgument,
-                    "run '" + run_dir + "' already has a checkpoint: pass --resume to continue "
-                    "it, or choose another --run-id");
+                    "run '" + run_dir +
+                        "' already has a checkpoint: pass --resume to continue "
+                        "it, or choose another --run-id");
       }
       if (f->resume && !std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile)) {
         const bool started = std::filesystem::exists(run_dir + "/episodes.csv");
@@ -76,7 +77,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                                           run_dir, learner::kCheckpointFile,
                                           config.learner().checkpoint_every_updates())
                             : fmt::format("--resume: no run at '{}' (no {}); check --run-id and "
-                                          "run.out_dir", run_dir, learner::kCheckpointFile));
+                                          "run.out_dir",
+                                          run_dir, learner::kCheckpointFile));
       }
       if (config.transport().kind() == pb::DDS) {
         return TrainOverDds(config, *common, f->actors, f->resume, f->accept_older_table);
@@ -84,7 +86,8 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
       if (actors->count() > 0) {
         throw Error(ErrorCode::kInvalidArgument,
                     fmt::format("--actors = {}: only --transport dds starts actor processes (this "
-                                "run is in process: transport.kind = inproc)", f->actors));
+                                "run is in process: transport.kind = inproc)",
+                                f->actors));
       }
       InprocTrainer trainer(config, run_dir, f->resume, f->accept_older_table);
       stop::InstallHandlers();

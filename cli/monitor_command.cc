@@ -39,7 +39,8 @@ std::string ReadToken(const std::string& path) {
   if (token.size() < 16) {
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("--http-token = '{}': its first line has {} characters; a token needs "
-                            "16 or more (e.g. openssl rand -hex 16 > {})", path, token.size(), path));
+                            "16 or more (e.g. openssl rand -hex 16 > {})",
+                            path, token.size(), path));
   }
   return token;
 }
@@ -77,9 +78,8 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
     ctx->action = [common, f] {
       const pb::Config c = Prepare(*common, {}, false);
       if (f->run != "*" && !ValidRunId(f->run)) {
-        throw Error(ErrorCode::kInvalidArgument,
-                    "--run = '" + f->run + "': must be a run id (" + kRunIdRule +
-                        ") or '*' for every run");
+        throw Error(ErrorCode::kInvalidArgument, "--run = '" + f->run + "': must be a run id (" +
+                                                     kRunIdRule + ") or '*' for every run");
       }
       std::optional<monitor::DashboardOptions> http;
       if (!f->http.empty()) {
@@ -87,8 +87,9 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
         if (!f->http_token.empty()) http->token = ReadToken(f->http_token);
         if (!monitor::IsLoopback(http->host) && http->token.empty()) {
           throw Error(ErrorCode::kInvalidArgument,
-                      "--http = '" + f->http + "': off loopback the dashboard shows the run to "
-                      "anyone who can reach it; give --http-token FILE (docs/monitoring.md)");
+                      "--http = '" + f->http +
+                          "': off loopback the dashboard shows the run to "
+                          "anyone who can reach it; give --http-token FILE (docs/monitoring.md)");
         }
 #ifndef SKYSEP_HAVE_DASHBOARD
         throw Error(ErrorCode::kNotImplemented,
@@ -137,8 +138,9 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       if (http) {
         dashboard = std::make_unique<monitor::Dashboard>(&state, &mu, *http);
         dashboard->Start();
-        std::cout << fmt::format("skysep monitor: dashboard at http://{}:{}/{}\n", dashboard->host(),
-                                 dashboard->port(), http->token.empty() ? "" : " (token required)");
+        std::cout << fmt::format("skysep monitor: dashboard at http://{}:{}/{}\n",
+                                 dashboard->host(), dashboard->port(),
+                                 http->token.empty() ? "" : " (token required)");
       }
 #endif
       const auto start = std::chrono::steady_clock::now();
@@ -176,17 +178,18 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
         const double t = state.SecondsAt(now);
         for (const auto& [run, v] : state.runs()) {
           const monitor::RunLine line = monitor::SummaryOf(v);
-          std::cout << fmt::format("[{:7.1f}s] {}\n", t, monitor::TerminalLine(run, v, state.VerdictOf(run, t), t));
+          std::cout << fmt::format("[{:7.1f}s] {}\n", t,
+                                   monitor::TerminalLine(run, v, state.VerdictOf(run, t), t));
           if (csv) {
-            csv << fmt::format("{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},"
-                               "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
-                               t, run, v.actors.size(), v.episodes_total, line.reward,
-                               line.intrusions, line.drift_deg, line.replay.transitions(),
-                               line.replay.inserts_per_s(), line.replay.samples_per_s(),
-                               line.replay.insert_wait_s(), line.learner.updates(),
-                               line.learner.updates_per_s(), line.learner.critic_loss(),
-                               line.learner.alpha(), line.learner.policy_lag(),
-                               line.learner.wait_fraction(), state.VerdictOf(run, t).kind);
+            csv << fmt::format(
+                "{:.1f},{},{},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},"
+                "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
+                t, run, v.actors.size(), v.episodes_total, line.reward, line.intrusions,
+                line.drift_deg, line.replay.transitions(), line.replay.inserts_per_s(),
+                line.replay.samples_per_s(), line.replay.insert_wait_s(), line.learner.updates(),
+                line.learner.updates_per_s(), line.learner.critic_loss(), line.learner.alpha(),
+                line.learner.policy_lag(), line.learner.wait_fraction(),
+                state.VerdictOf(run, t).kind);
             csv.flush();
           }
         }

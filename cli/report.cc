@@ -36,7 +36,8 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 void ReadEpisodes(const fs::path& csv, RunSeries* run) {
   std::ifstream in(csv);
   std::string line;
-  if (!std::getline(in, line)) throw Error(ErrorCode::kInvalidArgument, csv.string() + ": empty file");
+  if (!std::getline(in, line))
+    throw Error(ErrorCode::kInvalidArgument, csv.string() + ": empty file");
   std::vector<std::string> header;
   {
     std::stringstream ss(line);
@@ -95,7 +96,8 @@ RunSeries LoadRun(const fs::path& dir) {
   RunSeries r;
   r.dir = dir.string();
   const fs::path cfg = dir / "config.txtpb";
-  if (!fs::exists(cfg)) throw Error(ErrorCode::kInvalidArgument, dir.string() + ": no config.txtpb");
+  if (!fs::exists(cfg))
+    throw Error(ErrorCode::kInvalidArgument, dir.string() + ": no config.txtpb");
   const pb::Config c = LoadConfigFile(cfg.string());
   r.seed = c.run().seed();
   if (fs::exists(dir / "reference_policy.txt")) {
@@ -110,9 +112,16 @@ RunSeries LoadRun(const fs::path& dir) {
 
 // Known methods first in the paper's order, then the rest by name.
 int Rank(const std::string& m) {
-  static const std::vector<std::string> order = {
-      "abs-fnn",          "rel-fnn",   "abs-transformer", "rel-transformer", "rel-transformer-additive",
-      "rel-transformer-decay", "rel-gru", "no-drift", "random", "mvp"};
+  static const std::vector<std::string> order = {"abs-fnn",
+                                                 "rel-fnn",
+                                                 "abs-transformer",
+                                                 "rel-transformer",
+                                                 "rel-transformer-additive",
+                                                 "rel-transformer-decay",
+                                                 "rel-gru",
+                                                 "no-drift",
+                                                 "random",
+                                                 "mvp"};
   const auto it = std::find(order.begin(), order.end(), m);
   return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
 }
@@ -131,7 +140,8 @@ std::vector<RunSeries> LoadRuns(const std::vector<std::string>& dirs) {
   std::vector<RunSeries> runs;
   for (const std::string& d : dirs) {
     const fs::path p(d);
-    if (!fs::is_directory(p)) throw Error(ErrorCode::kInvalidArgument, "'" + d + "' is not a directory");
+    if (!fs::is_directory(p))
+      throw Error(ErrorCode::kInvalidArgument, "'" + d + "' is not a directory");
     if (fs::exists(p / "episodes.csv")) {
       runs.push_back(LoadRun(p));
       continue;
@@ -148,7 +158,8 @@ std::vector<RunSeries> LoadRuns(const std::vector<std::string>& dirs) {
     for (const auto& s : subs) runs.push_back(LoadRun(s));
   }
   std::stable_sort(runs.begin(), runs.end(), [](const RunSeries& a, const RunSeries& b) {
-    return std::make_tuple(Rank(a.method), a.method, a.seed) < std::make_tuple(Rank(b.method), b.method, b.seed);
+    return std::make_tuple(Rank(a.method), a.method, a.seed) <
+           std::make_tuple(Rank(b.method), b.method, b.seed);
   });
   return runs;
 }
@@ -203,34 +214,42 @@ std::string MarkdownTables(const std::vector<RunSeries>& runs, int window) {
   };
   const Spec specs[] = {
       {"Table VI: reward", Measure::kReward, "highest"},
-      {"Table VII: intrusions (time-steps in conflict per aircraft and episode)", Measure::kIntrusions, "lowest"},
+      {"Table VII: intrusions (time-steps in conflict per aircraft and episode)",
+       Measure::kIntrusions, "lowest"},
       {"Table VIII: drift (degrees, mean over steps and aircraft)", Measure::kDrift, "lowest"}};
   std::string md;
   for (const Spec& s : specs) {
     const auto rows = Table(runs, s.m, window);
     bool several = false;
     for (const auto& r : rows) several = several || r.seeds > 1;
-    md += fmt::format("### {}\n\nThe {} {}-episode rolling average and the episode where its window "
-                      "starts (0-based: the published code's convention, its `moving_average` and "
-                      "the {} of its plotting script; the paper's text does not say){}; \"-\" when "
-                      "every window averages the same (no episode is best).\n\n",
-                      s.title, s.best, window, s.m == Measure::kReward ? "maximum" : "minimum",
-                      several ? "; with several seeds, the mean over seeds and its 95 % t interval "
-                                "[low, high]" : "");
-    md += "| method | best rolling average | episode | seeds | episodes per run |\n|---|---|---|---|---|\n";
+    md += fmt::format(
+        "### {}\n\nThe {} {}-episode rolling average and the episode where its window "
+        "starts (0-based: the published code's convention, its `moving_average` and "
+        "the {} of its plotting script; the paper's text does not say){}; \"-\" when "
+        "every window averages the same (no episode is best).\n\n",
+        s.title, s.best, window, s.m == Measure::kReward ? "maximum" : "minimum",
+        several ? "; with several seeds, the mean over seeds and its 95 % t interval "
+                  "[low, high]"
+                : "");
+    md +=
+        "| method | best rolling average | episode | seeds | episodes per run "
+        "|\n|---|---|---|---|---|\n";
     for (const auto& r : rows) {
       if (r.seeds == 0) {
-        md += fmt::format("| {} | n/a (fewer than {} episodes) | | 0 | {} |\n", r.method, window, r.episodes);
+        md += fmt::format("| {} | n/a (fewer than {} episodes) | | 0 | {} |\n", r.method, window,
+                          r.episodes);
       } else {
-        const std::string value = r.seeds == 1 ? fmt::format("{:.4f}", r.value_mean)
-                                               : fmt::format("{:.4f} [{:.4f}, {:.4f}]", r.value_mean,
-                                                             r.value_low, r.value_high);
-        const std::string episode =
-            r.episode_seeds == 0 ? "-"
-            : r.episode_seeds == 1 ? fmt::format("{:.0f}", r.episode_mean)
-                                   : fmt::format("{:.0f} [{:.0f}, {:.0f}]", r.episode_mean,
-                                                 r.episode_low, r.episode_high);
-        md += fmt::format("| {} | {} | {} | {} | {} |\n", r.method, value, episode, r.seeds, r.episodes);
+        const std::string value =
+            r.seeds == 1
+                ? fmt::format("{:.4f}", r.value_mean)
+                : fmt::format("{:.4f} [{:.4f}, {:.4f}]", r.value_mean, r.value_low, r.value_high);
+        const std::string episode = r.episode_seeds == 0 ? "-"
+                                    : r.episode_seeds == 1
+                                        ? fmt::format("{:.0f}", r.episode_mean)
+                                        : fmt::format("{:.0f} [{:.0f}, {:.0f}]", r.episode_mean,
+                                                      r.episode_low, r.episode_high);
+        md += fmt::format("| {} | {} | {} | {} | {} |\n", r.method, value, episode, r.seeds,
+                          r.episodes);
       }
     }
     md += "\n";
@@ -253,7 +272,8 @@ std::string PairedFromScenarioRows(const fs::path& csv) {
   const auto column = [&](const char* name) {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) {
-      throw Error(ErrorCode::kInvalidArgument, fmt::format("{}: no column '{}'", csv.string(), name));
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("{}: no column '{}'", csv.string(), name));
     }
     return static_cast<size_t>(it - header.begin());
   };
@@ -274,7 +294,8 @@ std::string PairedFromScenarioRows(const fs::path& csv) {
     const double los = cells.size() >= need ? std::strtod(cells[c_los].c_str(), &e2) : NAN;
     const double intr = cells.size() >= need ? std::strtod(cells[c_int].c_str(), &e3) : NAN;
     if (cells.size() < need || *e1 != '\0' || *e2 != '\0' || *e3 != '\0' || scn < 0) {
-      throw Error(ErrorCode::kInvalidArgument, fmt::format("{}:{}: malformed row", csv.string(), line_no));
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("{}:{}: malformed row", csv.string(), line_no));
     }
     if (!rows.count(cells[c_pol])) order.push_back(cells[c_pol]);
     rows[cells[c_pol]][scn] = {los, intr};
@@ -297,8 +318,8 @@ std::string PairedFromScenarioRows(const fs::path& csv) {
       b_int.push_back(it->second.second);
     }
     const MeanInterval l = PairedTInterval(a_los, b_los), i = PairedTInterval(a_int, b_int);
-    md += fmt::format("| {} | {:+.3f} [{:+.3f}, {:+.3f}] | {:+.3f} [{:+.3f}, {:+.3f}] |\n", order[k],
-                      l.mean, l.low, l.high, i.mean, i.low, i.high);
+    md += fmt::format("| {} | {:+.3f} [{:+.3f}, {:+.3f}] | {:+.3f} [{:+.3f}, {:+.3f}] |\n",
+                      order[k], l.mean, l.low, l.high, i.mean, i.low, i.high);
   }
   return md + "\n";
 }
@@ -325,7 +346,8 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
     std::string line;
     std::getline(in, line);
     if (line.rfind("policy,measure,mean", 0) != 0) {
-      throw Error(ErrorCode::kInvalidArgument, csv.string() + ": not a held-out table (header '" + line + "')");
+      throw Error(ErrorCode::kInvalidArgument,
+                  csv.string() + ": not a held-out table (header '" + line + "')");
     }
     int line_no = 1;
     while (std::getline(in, line)) {
@@ -335,7 +357,8 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
       char* end = nullptr;
       const double v = cells.size() >= 3 ? std::strtod(cells[2].c_str(), &end) : NAN;
       if (cells.size() < 3 || end == cells[2].c_str()) {
-        throw Error(ErrorCode::kInvalidArgument, fmt::format("{}:{}: malformed row", csv.string(), line_no));
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("{}:{}: malformed row", csv.string(), line_no));
       }
       std::string method = cells[0];
       const size_t s = method.rfind("-s");
@@ -346,13 +369,14 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
       if (!values.count(method)) order.push_back(method);
       values[method][cells[1]].push_back(v);
     }
-    md += fmt::format("### Held-out comparison: `{}`\n\nEach run's final checkpoint, acting "
-                      "deterministically, and the reference policies on one scenario set no run "
-                      "trained on (`heldout/heldout.md` names it and gives every policy's paired "
-                      "differences against the first, with 95 % intervals over scenarios). Here: "
-                      "per method, the mean over its seeds; with several seeds, the 95 % t "
-                      "interval over seeds in brackets.\n\n| policy | runs |",
-                      d);
+    md += fmt::format(
+        "### Held-out comparison: `{}`\n\nEach run's final checkpoint, acting "
+        "deterministically, and the reference policies on one scenario set no run "
+        "trained on (`heldout/heldout.md` names it and gives every policy's paired "
+        "differences against the first, with 95 % intervals over scenarios). Here: "
+        "per method, the mean over its seeds; with several seeds, the 95 % t "
+        "interval over seeds in brackets.\n\n| policy | runs |",
+        d);
     for (const auto& [key, label] : kShown) md += " " + label + " |";
     md += "\n|---|---|";
     for (size_t i = 0; i < kShown.size(); ++i) md += "---|";
@@ -368,7 +392,8 @@ std::string HeldoutMarkdown(const std::vector<std::string>& dirs) {
         }
         const MeanInterval t = TInterval(per.at(key));
         const auto clean = [](double v) { return std::abs(v) < 5e-4 ? 0.0 : v; };  // no -0.000
-        md += t.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", clean(t.mean), clean(t.low), clean(t.high))
+        md += t.valid ? fmt::format(" {:.3f} [{:.3f}, {:.3f}] |", clean(t.mean), clean(t.low),
+                                    clean(t.high))
                       : fmt::format(" {:.3f} |", clean(t.mean));
       }
       md += "\n";
@@ -412,7 +437,8 @@ void RunPlotScript(const char* script_text, const std::string& name,
 }
 
 void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int window) {
-  RunPlotScript(kReportPlotsPy, "plot_report", {curves_csv, out_dir, std::to_string(window)}, out_dir);
+  RunPlotScript(kReportPlotsPy, "plot_report", {curves_csv, out_dir, std::to_string(window)},
+                out_dir);
 }
 
 }  // namespace skysep::cli

@@ -112,17 +112,19 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   const std::string ckpt = RunDir(c) + "/" + learner::kCheckpointFile;
   if (replay::PrepareTable(&service, table_path, ckpt, resume, accept_older_table) == 0 && resume &&
       std::filesystem::exists(ckpt)) {
-    learner::AppendRunEvent(RunDir(c), {learner::ReadCheckpointMeta(ckpt).counters.episodes, "refill",
-                                        fmt::format("no replay table restored: the learner waits "
-                                                    "for {} transitions",
-                                                    rc.min_size_transitions())});
+    learner::AppendRunEvent(RunDir(c),
+                            {learner::ReadCheckpointMeta(ckpt).counters.episodes, "refill",
+                             fmt::format("no replay table restored: the learner waits "
+                                         "for {} transitions",
+                                         rc.min_size_transitions())});
   }
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
                rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
-  replay::ReplayServer server(c, &service,
-                              replay::ReplayTopics{e.steps.get(), e.requests.get(), e.batches.get(),
-                                                   e.status.get(), e.permit.get(), rank_batch_writers},
-                              table_path);
+  replay::ReplayServer server(
+      c, &service,
+      replay::ReplayTopics{e.steps.get(), e.requests.get(), e.batches.get(), e.status.get(),
+                           e.permit.get(), rank_batch_writers},
+      table_path);
   const bool saved = server.Run(e.control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
     WriteLedger(c, "replay_ledger.txtpb", l);
   });
@@ -140,16 +142,20 @@ void BindGlooLikeDds(const pb::Config& c, learner::GlooOptions* o) {
   }
   const std::string xml = ReadFile(file);
   std::smatch m;
-  if (std::regex_search(xml, m, std::regex(R"re(<NetworkInterface\b[^>]*\baddress\s*=\s*"([^"]+)")re")) ||
+  if (std::regex_search(xml, m,
+                        std::regex(R"re(<NetworkInterface\b[^>]*\baddress\s*=\s*"([^"]+)")re")) ||
       std::regex_search(xml, m, std::regex(R"re(<NetworkInterfaceAddress>\s*([^<\s]+)\s*<)re"))) {
     o->bind_address = m[1];
-  } else if (std::regex_search(xml, m, std::regex(R"re(<NetworkInterface\b[^>]*\bname\s*=\s*"([^"]+)")re"))) {
+  } else if (std::regex_search(
+                 xml, m, std::regex(R"re(<NetworkInterface\b[^>]*\bname\s*=\s*"([^"]+)")re"))) {
     o->bind_interface = m[1];
   } else {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("transport.dds_config_file '{}' names no <NetworkInterface address=...> "
-                            "or name=...: data-parallel learners bind their Gloo connections to "
-                            "the interface DDS uses, so the file must name one", file));
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("transport.dds_config_file '{}' names no <NetworkInterface address=...> "
+                    "or name=...: data-parallel learners bind their Gloo connections to "
+                    "the interface DDS uses, so the file must name one",
+                    file));
   }
 }
 
@@ -166,8 +172,9 @@ std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::P
                                                int rank) {
   const auto& l = c.learner();
   if (l.rendezvous_port() != 0 || l.rendezvous_host() != "127.0.0.1") {
-    log::Get("learner")->warn("learner.rendezvous_host and learner.rendezvous_port are no longer "
-                              "used: the learner group meets over the run's DDS bus");
+    log::Get("learner")->warn(
+        "learner.rendezvous_host and learner.rendezvous_port are no longer "
+        "used: the learner group meets over the run's DDS bus");
   }
   auto g = std::make_unique<LearnerGroup>();
   runtime::DdsBus bus(p, c.run().run_id(), wire::RunLimitsFor(c));
@@ -177,7 +184,8 @@ std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::P
   t.replies_out = g->topics.replies_out.get();
   t.requests_out = g->topics.requests_out.get();
   t.replies_in = g->topics.replies_in.get();
-  const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
+  const auto timeout =
+      std::chrono::milliseconds(static_cast<int64_t>(l.collective_timeout_s() * 1000));
   g->store = c10::make_intrusive<learner::BusStore>(rank, l.num_learners(), t, timeout);
   learner::GlooOptions o;
   o.rank = rank;
@@ -298,7 +306,8 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     const uint64_t last = steps.last_sequence();
     bus.reset();  // the old participant goes first: its peers see it leave
     bus = std::make_unique<ActorBus>(c, actor_id);
-    bus->e.steps->writer().AdvanceSequence(last);  // numbered on, comparable with the replay's count
+    bus->e.steps->writer().AdvanceSequence(
+        last);  // numbered on, comparable with the replay's count
     bind();
     if (!bus->e.steps->WaitForReaders(1, 30s)) {
       logger->warn("no replay reader matched the new participant within 30 s");
@@ -306,7 +315,12 @@ int RunActor(const pb::Config& c, uint32_t actor_id) {
     logger->info("joined the run again");
     resync();
   };
-  actor::ActorTopics topics{&steps, &episodes, &weights, &permit, &control, &status,
+  actor::ActorTopics topics{&steps,
+                            &episodes,
+                            &weights,
+                            &permit,
+                            &control,
+                            &status,
                             bus->e.trajectories ? &trajectories : nullptr};
   topics.rejoin = rejoin;
   topics.resync = resync;
@@ -364,7 +378,8 @@ void AddRuntimeCommands(CLI::App* app, CommandContext* ctx) {
     });
   }
   {
-    CLI::App* cmd = app->add_subcommand("actor", "Run an actor process: step scenarios, publish transitions");
+    CLI::App* cmd =
+        app->add_subcommand("actor", "Run an actor process: step scenarios, publish transitions");
     auto common = AddCommonOptions(cmd);
     auto f = std::make_shared<ProcessFlags>();
     cmd->add_option("--actor-id", f->actor_id, "This actor's id, unique in the run")

@@ -23,10 +23,14 @@ namespace {
 
 const char* ProtectionName(pb::Security s) {
   switch (s) {
-    case pb::SIGN: return "sign";
-    case pb::ENCRYPT: return "encrypt";
-    case pb::AUTHENTICATE: return "none";
-    case pb::OFF: break;
+    case pb::SIGN:
+      return "sign";
+    case pb::ENCRYPT:
+      return "encrypt";
+    case pb::AUTHENTICATE:
+      return "none";
+    case pb::OFF:
+      break;
   }
   return "";
 }
@@ -57,14 +61,14 @@ std::string ThisScript() {
 // Runs the embedded make-credentials.sh; throws with its output when it fails.
 void MakeCredentials(const std::string& dir, int domain, const std::string& partition,
                      const std::string& protection) {
-  const ScriptResult r =
-      RunScript("bash", kMakeCredentialsSh, dir + ".make-credentials.sh",
-                {dir, "--domain", std::to_string(domain), "--partition", partition, "--protection",
-                 protection});
+  const ScriptResult r = RunScript("bash", kMakeCredentialsSh, dir + ".make-credentials.sh",
+                                   {dir, "--domain", std::to_string(domain), "--partition",
+                                    partition, "--protection", protection});
   if (r.status != 0) {
     throw Error(ErrorCode::kUnavailable,
                 fmt::format("cannot create the run's DDS Security credentials in {} (openssl; "
-                            "set transport.security=off to run without them):\n{}", dir, r.output));
+                            "set transport.security=off to run without them):\n{}",
+                            dir, r.output));
   }
   std::ofstream(dir + "/protection") << protection << "\n";
   std::ofstream(dir + "/script") << ThisScript() << "\n";
@@ -101,14 +105,17 @@ void CheckOwnCredentials(const std::string& dir) {
                             what, why, dir));
   };
   if (!S_ISDIR(st.st_mode)) refuse(dir, "is not a directory");
-  if (st.st_uid != ::geteuid()) refuse(dir, fmt::format("belongs to uid {}, not to this user ({})", st.st_uid, ::geteuid()));
+  if (st.st_uid != ::geteuid())
+    refuse(dir, fmt::format("belongs to uid {}, not to this user ({})", st.st_uid, ::geteuid()));
   if ((st.st_mode & 022) != 0) refuse(dir, "can be written by other users");
   for (const auto& entry : fs::directory_iterator(dir)) {
     struct stat fst {};
     const std::string f = entry.path().string();
     if (::lstat(f.c_str(), &fst) != 0) continue;
-    if (fst.st_uid != ::geteuid()) refuse(f, fmt::format("belongs to uid {}, not to this user", fst.st_uid));
-    if ((fst.st_mode & 022) != 0 || S_ISLNK(fst.st_mode)) refuse(f, "can be changed by other users (or is a link)");
+    if (fst.st_uid != ::geteuid())
+      refuse(f, fmt::format("belongs to uid {}, not to this user", fst.st_uid));
+    if ((fst.st_mode & 022) != 0 || S_ISLNK(fst.st_mode))
+      refuse(f, "can be changed by other users (or is a link)");
   }
 }
 
@@ -119,7 +126,9 @@ void WarnAboutLabCredentials(const std::string& dir) {
   std::vector<std::string> weak;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (name == "ca.key") weak.push_back("ca.key lies beside the identities (whoever reads it can make any role's identity)");
+    if (name == "ca.key")
+      weak.push_back(
+          "ca.key lies beside the identities (whoever reads it can make any role's identity)");
     struct stat st {};
     if (name.size() > 4 && name.substr(name.size() - 4) == ".key" &&
         ::stat(entry.path().c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
@@ -130,8 +139,10 @@ void WarnAboutLabCredentials(const std::string& dir) {
   warned = true;
   std::string list;
   for (const auto& w : weak) list += (list.empty() ? "" : "; ") + w;
-  log::Get("dds")->warn("transport.security_dir = '{}': {} (chmod 600 the keys; keep ca.key "
-                        "elsewhere)", dir, list);
+  log::Get("dds")->warn(
+      "transport.security_dir = '{}': {} (chmod 600 the keys; keep ca.key "
+      "elsewhere)",
+      dir, list);
 }
 
 }  // namespace
@@ -143,8 +154,10 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
     static bool warned = false;
     if (!warned) {
       warned = true;
-      log::Get("dds")->warn("transport.security = off: any participant on DDS domain {} can join "
-                            "this run, read its data and send it commands", t.domain_id());
+      log::Get("dds")->warn(
+          "transport.security = off: any participant on DDS domain {} can join "
+          "this run, read its data and send it commands",
+          t.domain_id());
     }
     return std::nullopt;
   }
@@ -152,10 +165,11 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
     static bool warned = false;
     if (!warned) {
       warned = true;
-      log::Get("dds")->warn("transport.security = authenticate: messages are not signed; a host "
-                            "that copies a participant's identifiers from discovery can send as "
-                            "any role of this run (docs/security.md); use sign unless every host "
-                            "on the network is trusted");
+      log::Get("dds")->warn(
+          "transport.security = authenticate: messages are not signed; a host "
+          "that copies a participant's identifiers from discovery can send as "
+          "any role of this run (docs/security.md); use sign unless every host "
+          "on the network is trusted");
     }
   }
   if (!t.security_dir().empty()) {
@@ -178,8 +192,10 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
   // the live run's processes off each other); it only makes them when there are none yet.
   if (role == "monitor" && Complete(dir)) {
     if (ProtectionOf(dir) != protection) {
-      log::Get("dds")->info("the run's credentials in {} are for transport.security = {}; the "
-                            "monitor uses them as they are", dir, ProtectionOf(dir));
+      log::Get("dds")->info(
+          "the run's credentials in {} are for transport.security = {}; the "
+          "monitor uses them as they are",
+          dir, ProtectionOf(dir));
     }
     return dds::Credentials{dir, role};
   }
@@ -188,8 +204,10 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
                           protection, dir);
     fs::remove_all(dir);
   } else if (Complete(dir) && ScriptOf(dir) != ThisScript()) {
-    log::Get("dds")->info("the credentials in {} were made by another skysep (its topics' grants "
-                          "may differ): making new ones", dir);
+    log::Get("dds")->info(
+        "the credentials in {} were made by another skysep (its topics' grants "
+        "may differ): making new ones",
+        dir);
     fs::remove_all(dir);
   }
   if (!Complete(dir)) {

@@ -42,8 +42,9 @@ void AddSimFlags(CLI::App* cmd, SimFlags* f) {
 uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
 
 void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
-  CLI::App* cmd = app->add_subcommand("render", "Draw a scenario (PNG or SVG), or save its "
-                                                "trajectories for the dashboard (JSON)");
+  CLI::App* cmd = app->add_subcommand("render",
+                                      "Draw a scenario (PNG or SVG), or save its "
+                                      "trajectories for the dashboard (JSON)");
   auto common = AddCommonOptions(cmd);
   struct Flags : SimFlags {
     int steps = 0;
@@ -91,13 +92,12 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
         trajectory.push_back(env.scene());
       }
       sim::RenderOptions options;
-      options.title = fmt::format("seed {}, profile {}, {} aircraft, {:.0f} km^2{}", seed,
-                                  sim::ProfileName(params.profile), params.num_aircraft,
-                                  sim::Area(initial.airspace) / 1e6,
-                                  trajectory.empty() ? std::string()
-                                                     : fmt::format(", {} steps of {}",
-                                                                   trajectory.size(),
-                                                                   PolicyLabel(spec, f->deterministic)));
+      options.title = fmt::format(
+          "seed {}, profile {}, {} aircraft, {:.0f} km^2{}", seed, sim::ProfileName(params.profile),
+          params.num_aircraft, sim::Area(initial.airspace) / 1e6,
+          trajectory.empty() ? std::string()
+                             : fmt::format(", {} steps of {}", trajectory.size(),
+                                           PolicyLabel(spec, f->deterministic)));
       if (json) {
         std::vector<sim::Scene> states{initial};
         states.insert(states.end(), trajectory.begin(), trajectory.end());
@@ -130,7 +130,8 @@ void AddNormstatsCommand(CLI::App* app, CommandContext* ctx) {
   cmd->add_option("--out", f->out, "Output file (NormStats text format)")->required();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
-      const pb::Config config = Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
+      const pb::Config config =
+          Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
       sim::RandomPolicy policy(PolicySeed(seed));

@@ -108,12 +108,12 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   const pid_t learner_pid = Spawn(learner_args(0));
   bool learner_running = true;
   for (int r = 1; r < learners; ++r) {
-    others.push_back({"learner rank " + std::to_string(r), ProcessKind::kLearnerRank,
-                      Spawn(learner_args(r))});
+    others.push_back(
+        {"learner rank " + std::to_string(r), ProcessKind::kLearnerRank, Spawn(learner_args(r))});
   }
   for (int i = 0; i < actors; ++i) {
-    others.push_back({runtime::SenderName(runtime::Role::kActor, i), ProcessKind::kActor,
-                      Spawn(actor_args(i))});
+    others.push_back(
+        {runtime::SenderName(runtime::Role::kActor, i), ProcessKind::kActor, Spawn(actor_args(i))});
   }
   logger->info("started replay, {} and {} actor(s) on DDS domain {} (run '{}')",
                learners > 1 ? fmt::format("{} learner ranks", learners) : "learner", actors,
@@ -131,8 +131,8 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   const auto forward_signals = [&] {
     for (; forwarded < stop::Signals(); ++forwarded) {
       const bool first = forwarded == 0;
-      logger->warn("stop requested: passing it on to the {}", first ? "learner and the actors"
-                                                                    : "processes (they exit now)");
+      logger->warn("stop requested: passing it on to the {}",
+                   first ? "learner and the actors" : "processes (they exit now)");
       if (learner_running) kill(learner_pid, SIGTERM);
       for (const Child& c : others) {
         if (c.running && (!first || c.kind != ProcessKind::kReplay)) kill(c.pid, SIGTERM);
@@ -150,9 +150,10 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
       const SupervisionPolicy::Action act = policy.OnEnded(c.kind, c.name, st, stop::Requested());
       if (act == SupervisionPolicy::Action::kReplaceActor) {
         const std::string name = runtime::SenderName(runtime::Role::kActor, next_actor_id);
-        logger->warn("{} exited before the run ended ({}); starting {} in its place (restart {} "
-                     "of {})", c.name, DescribeExit(st), name, policy.restarts(),
-                     policy.max_restarts());
+        logger->warn(
+            "{} exited before the run ended ({}); starting {} in its place (restart {} "
+            "of {})",
+            c.name, DescribeExit(st), name, policy.restarts(), policy.max_restarts());
         others.push_back({name, ProcessKind::kActor, Spawn(actor_args(next_actor_id++))});
       } else if (act == SupervisionPolicy::Action::kStopLearner) {
         // A learner rank: rank 0 notices at its next collective, checkpoints and exits.
@@ -224,8 +225,8 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
     logger->error("run '{}' failed: {}; outputs in {}", config.run().run_id(), result.error,
                   run_dir);
   } else {
-    logger->info("run '{}' finished (learner exit status {}); outputs in {}",
-                 config.run().run_id(), result.exit_code, run_dir);
+    logger->info("run '{}' finished (learner exit status {}); outputs in {}", config.run().run_id(),
+                 result.exit_code, run_dir);
   }
   return result.exit_code;
 }

@@ -50,7 +50,9 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
   std::vector<Cell> cells;
   for (int n : plan.aircraft) cells.push_back({"aircraft", n, 1.0});
   for (double d : plan.density) cells.push_back({"density", base.num_aircraft, d});
-  if (cells.empty()) throw Error(ErrorCode::kInvalidArgument, "--aircraft and --density are both empty: nothing to sweep");
+  if (cells.empty())
+    throw Error(ErrorCode::kInvalidArgument,
+                "--aircraft and --density are both empty: nothing to sweep");
   fs::create_directories(out_dir);
   std::vector<SweepRow> rows;
   for (size_t c = 0; c < cells.size(); ++c) {
@@ -128,8 +130,9 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
     bool any = false;
     for (const auto& r : rows) any |= r.kind == kind;
     if (!any) continue;
-    s += fmt::format("\n## {}\n\n| {} | area km^2 | policy |", std::string(kind) == "aircraft"
-                         ? "Aircraft count at the base density" : "Density at the base count",
+    s += fmt::format("\n## {}\n\n| {} | area km^2 | policy |",
+                     std::string(kind) == "aircraft" ? "Aircraft count at the base density"
+                                                     : "Density at the base count",
                      std::string(kind) == "aircraft" ? "N" : "density (x base)");
     for (const auto& [key, label] : shown) s += fmt::format(" {} |", label);
     s += "\n|---|---|---|";
@@ -137,9 +140,10 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
     s += "\n";
     for (const auto& r : rows) {
       if (r.kind != kind) continue;
-      s += fmt::format("| {} | {:.0f} | {} |",
-                       std::string(kind) == "aircraft" ? std::to_string(r.aircraft) : Num(r.density_rel),
-                       r.area_km2, r.policy);
+      s += fmt::format(
+          "| {} | {:.0f} | {} |",
+          std::string(kind) == "aircraft" ? std::to_string(r.aircraft) : Num(r.density_rel),
+          r.area_km2, r.policy);
       for (const auto& [key, label] : shown) {
         MeanInterval v;
         if (std::string_view(key) == "los_per_pair_hour") {

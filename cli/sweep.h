@@ -10,9 +10,9 @@
 namespace skysep::cli {
 
 struct SweepPlan {
-  pb::Config base;               // validated; its env sets the base count N0 and area A0
-  std::vector<int> aircraft;     // N at the base density: area A0 N / N0
-  std::vector<double> density;   // relative densities d at N0: area A0 / d
+  pb::Config base;              // validated; its env sets the base count N0 and area A0
+  std::vector<int> aircraft;    // N at the base density: area A0 N / N0
+  std::vector<double> density;  // relative densities d at N0: area A0 / d
   int episodes = 100;
   bool deterministic = false;
 };

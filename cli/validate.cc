@@ -38,12 +38,14 @@ void ValidateConfig(const pb::Config& c, ConfigScope scope) {
   // With a rate limit, the allowed drift must hold a whole batch and one actor step of every
   // env, or neither side could ever proceed.
   if (replay::EffectiveSamplesPerInsert(c) > 0) {
-    const double step = replay::EffectiveSamplesPerInsert(c) * c.actor().num_envs() * c.env().num_aircraft();
+    const double step =
+        replay::EffectiveSamplesPerInsert(c) * c.actor().num_envs() * c.env().num_aircraft();
     const double need = std::max(static_cast<double>(batch_transitions), step);
     errors.Require(c.replay().error_buffer() >= need, "replay.error_buffer",
                    c.replay().error_buffer(),
                    fmt::format("must be >= {} (one batch, and samples_per_insert x one actor step "
-                               "of actor.num_envs envs)", need));
+                               "of actor.num_envs envs)",
+                               need));
   }
   errors.ThrowIfAny();
 }

@@ -19,9 +19,9 @@ std::string BlasCoreName() {
 
 namespace {
 bool IsWeakerThanAvx2(const std::string& core) {
-  static const char* kOld[] = {"Prescott", "Core2", "Penryn", "Dunnington", "Nehalem",
-                               "Atom",     "Katmai", "Coppermine", "Northwood", "Banias",
-                               "Sandybridge"};
+  static const char* kOld[] = {"Prescott",  "Core2",  "Penryn",     "Dunnington",
+                               "Nehalem",   "Atom",   "Katmai",     "Coppermine",
+                               "Northwood", "Banias", "Sandybridge"};
   for (const char* k : kOld) {
     if (strcasecmp(core.c_str(), k) == 0) return true;
   }
@@ -49,10 +49,9 @@ void EnsureFastBlasEnvironment(char** argv) {
   if (const char* no = std::getenv("SKYSEP_NO_REEXEC"); no && std::strcmp(no, "1") == 0) return;
   if (std::getenv("SKYSEP_BLAS_REEXECED") != nullptr) return;
   __builtin_cpu_init();
-  const BlasEnvPlan plan =
-      PlanBlasEnvironment(BlasCoreName(), std::getenv("OPENBLAS_CORETYPE"),
-                          std::getenv("OMP_WAIT_POLICY"), __builtin_cpu_supports("avx512f"),
-                          __builtin_cpu_supports("avx2"));
+  const BlasEnvPlan plan = PlanBlasEnvironment(
+      BlasCoreName(), std::getenv("OPENBLAS_CORETYPE"), std::getenv("OMP_WAIT_POLICY"),
+      __builtin_cpu_supports("avx512f"), __builtin_cpu_supports("avx2"));
   if (plan.empty()) return;
   if (!plan.coretype.empty()) setenv("OPENBLAS_CORETYPE", plan.coretype.c_str(), 1);
   if (!plan.wait_policy.empty()) setenv("OMP_WAIT_POLICY", plan.wait_policy.c_str(), 1);

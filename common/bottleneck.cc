@@ -6,15 +6,14 @@ namespace skysep {
 
 Verdict JudgeBottleneck(const BottleneckInputs& in) {
   if (!in.has_learner || !in.has_replay || in.actors == 0) {
-    return {"unknown", fmt::format("waiting for {}",
-                                   !in.has_learner ? "the learner's status"
-                                   : !in.has_replay ? "the replay's status"
-                                                    : "the actors' statuses")};
+    return {"unknown", fmt::format("waiting for {}", !in.has_learner  ? "the learner's status"
+                                                     : !in.has_replay ? "the replay's status"
+                                                                      : "the actors' statuses")};
   }
-  const std::string figures =
-      fmt::format("learner waiting for batches {:.0f}% of its time, actors held back by the "
-                  "replay {:.0f}% of theirs",
-                  100 * in.learner_wait_fraction, 100 * in.actors_held_fraction);
+  const std::string figures = fmt::format(
+      "learner waiting for batches {:.0f}% of its time, actors held back by the "
+      "replay {:.0f}% of theirs",
+      100 * in.learner_wait_fraction, 100 * in.actors_held_fraction);
   if (in.replay_min_transitions > 0 && in.replay_transitions < in.replay_min_transitions &&
       in.learner_wait_fraction > 0.2) {
     return {"filling", fmt::format("the replay holds {} of the {} transitions the learner starts "

@@ -146,7 +146,8 @@ void WriteAtomic(const std::string& path,
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
-    throw Error(ErrorCode::kIo, "cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(err));
+    throw Error(ErrorCode::kIo,
+                "cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(err));
   }
 }
 

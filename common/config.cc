@@ -38,15 +38,33 @@ void MaterializeDefaults(gp::Message* msg) {
       case gp::FieldDescriptor::CPPTYPE_MESSAGE:
         MaterializeDefaults(r->MutableMessage(msg, f));
         break;
-      case gp::FieldDescriptor::CPPTYPE_INT32: r->SetInt32(msg, f, r->GetInt32(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_INT64: r->SetInt64(msg, f, r->GetInt64(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_UINT32: r->SetUInt32(msg, f, r->GetUInt32(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_UINT64: r->SetUInt64(msg, f, r->GetUInt64(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_DOUBLE: r->SetDouble(msg, f, r->GetDouble(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_FLOAT: r->SetFloat(msg, f, r->GetFloat(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_BOOL: r->SetBool(msg, f, r->GetBool(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_ENUM: r->SetEnum(msg, f, r->GetEnum(*msg, f)); break;
-      case gp::FieldDescriptor::CPPTYPE_STRING: r->SetString(msg, f, r->GetString(*msg, f)); break;
+      case gp::FieldDescriptor::CPPTYPE_INT32:
+        r->SetInt32(msg, f, r->GetInt32(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_INT64:
+        r->SetInt64(msg, f, r->GetInt64(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_UINT32:
+        r->SetUInt32(msg, f, r->GetUInt32(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_UINT64:
+        r->SetUInt64(msg, f, r->GetUInt64(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_DOUBLE:
+        r->SetDouble(msg, f, r->GetDouble(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_FLOAT:
+        r->SetFloat(msg, f, r->GetFloat(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_BOOL:
+        r->SetBool(msg, f, r->GetBool(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_ENUM:
+        r->SetEnum(msg, f, r->GetEnum(*msg, f));
+        break;
+      case gp::FieldDescriptor::CPPTYPE_STRING:
+        r->SetString(msg, f, r->GetString(*msg, f));
+        break;
     }
   }
 }
@@ -119,8 +137,8 @@ pb::Config ParseConfigText(const std::string& text, const std::string& source_na
   gp::TextFormat::Parser parser;
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFromString(text, &config)) {
-    throw Error(ErrorCode::kParse, errors.text().empty() ? source_name + ": cannot parse"
-                                                         : errors.text());
+    throw Error(ErrorCode::kParse,
+                errors.text().empty() ? source_name + ": cannot parse" : errors.text());
   }
   if (with_defaults) MaterializeDefaults(&config);
   return config;
@@ -271,11 +289,13 @@ void RequireFiniteIn(const gp::Message& msg, const std::string& prefix, ConfigEr
       const std::string at = f->is_repeated() ? fmt::format("{}[{}]", name, i) : name;
       switch (f->cpp_type()) {
         case gp::FieldDescriptor::CPPTYPE_MESSAGE:
-          RequireFiniteIn(f->is_repeated() ? r->GetRepeatedMessage(msg, f, i) : r->GetMessage(msg, f),
-                          at + ".", errors);
+          RequireFiniteIn(
+              f->is_repeated() ? r->GetRepeatedMessage(msg, f, i) : r->GetMessage(msg, f), at + ".",
+              errors);
           break;
         case gp::FieldDescriptor::CPPTYPE_DOUBLE: {
-          const double v = f->is_repeated() ? r->GetRepeatedDouble(msg, f, i) : r->GetDouble(msg, f);
+          const double v =
+              f->is_repeated() ? r->GetRepeatedDouble(msg, f, i) : r->GetDouble(msg, f);
           errors->Require(std::isfinite(v), at, v, "must be a finite number");
           break;
         }
@@ -320,8 +340,8 @@ void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors) {
 
 void ValidateTransportConfig(const pb::TransportConfig& c, ConfigErrors* errors) {
   // Cyclone's default port mapping (7400 + 250 * domain) leaves room for domains 0..230.
-  errors->Require(c.domain_id() >= 0 && c.domain_id() <= 230, "transport.domain_id",
-                  c.domain_id(), "must be in [0, 230]");
+  errors->Require(c.domain_id() >= 0 && c.domain_id() <= 230, "transport.domain_id", c.domain_id(),
+                  "must be in [0, 230]");
 }
 
 }  // namespace skysep

@@ -66,9 +66,10 @@ std::string DomainPortsTaken(int domain_id, int max_participant_index) {
     ++taken;
   }
   if (taken == 0) return "";
-  return fmt::format("UDP ports {}-{} (participant indices 0-{} of domain {}, Cyclone's default "
-                     "port mapping) are already bound by other processes (`ss -ulnp` names them)",
-                     first, first + 2 * taken - 1, taken - 1, domain_id);
+  return fmt::format(
+      "UDP ports {}-{} (participant indices 0-{} of domain {}, Cyclone's default "
+      "port mapping) are already bound by other processes (`ss -ulnp` names them)",
+      first, first + 2 * taken - 1, taken - 1, domain_id);
 }
 
 namespace {
@@ -80,7 +81,8 @@ namespace {
   if (taken.empty()) Fail(what, rc);
   throw Error(ErrorCode::kUnavailable,
               fmt::format("DDS: {}: {}: {}; choose another transport.domain_id, or stop what holds "
-                          "them", what, dds_strretcode(rc), taken));
+                          "them",
+                          what, dds_strretcode(rc), taken));
 }
 
 // The QoS of each topic kind; the one place QoS is chosen.
@@ -127,8 +129,8 @@ bool RefusedBySecurity(int32_t entity_or_rc) {
 // writer is made (security is not in force); throws when the probe itself cannot be made.
 bool ProbeAccessControl(int32_t participant) {
   dds_qos_t* qos = MakeQos(TopicKind::kStatus);
-  const int32_t topic = dds_create_topic(participant, &skysep_wire_Envelope_desc,
-                                         kSecurityProbeTopic, qos, nullptr);
+  const int32_t topic =
+      dds_create_topic(participant, &skysep_wire_Envelope_desc, kSecurityProbeTopic, qos, nullptr);
   int32_t writer = topic;
   if (topic > 0) {
     writer = dds_create_writer(participant, topic, qos, nullptr);
@@ -177,9 +179,11 @@ std::string ReadConfigFile(const std::string& path) {
   const std::string field = "transport.dds_config_file = '" + path + "'";
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) throw Error(ErrorCode::kNotFound, field + ": no such file");
+  if (ec || !std::filesystem::exists(status))
+    throw Error(ErrorCode::kNotFound, field + ": no such file");
   if (!std::filesystem::is_regular_file(status)) {
-    throw Error(ErrorCode::kInvalidArgument, field + ": not a regular file (a Cyclone DDS XML file is)");
+    throw Error(ErrorCode::kInvalidArgument,
+                field + ": not a regular file (a Cyclone DDS XML file is)");
   }
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec || size > kMaxConfigBytes) {
@@ -226,15 +230,16 @@ constexpr const char* kSecurityPluginDir = "/usr/lib/x86_64-linux-gnu/libddsc0de
 // `xml` with a Security section for `cred` in every domain (dds_xml.h says what is refused).
 std::string WithSecurity(std::string xml, const Credentials& cred, const std::string& source) {
   const std::string dir = std::filesystem::absolute(cred.dir).string();
-  for (const std::string& f : std::vector<std::string>{"ca.pem", "governance.p7s", "permissions.p7s",
-                                                      cred.role + ".pem", cred.role + ".key"}) {
+  for (const std::string& f : std::vector<std::string>{
+           "ca.pem", "governance.p7s", "permissions.p7s", cred.role + ".pem", cred.role + ".key"}) {
     if (!std::filesystem::exists(dir + "/" + f)) {
       throw Error(ErrorCode::kNotFound, "DDS Security: '" + dir + "/" + f + "' does not exist");
     }
   }
   const auto lib = [](const char* name, const char* fn) {
-    return fmt::format(R"(<Library path="{}/libdds_security_{}.so" initFunction="init_{}" finalizeFunction="finalize_{}"/>)",
-                       kSecurityPluginDir, name, fn, fn);
+    return fmt::format(
+        R"(<Library path="{}/libdds_security_{}.so" initFunction="init_{}" finalizeFunction="finalize_{}"/>)",
+        kSecurityPluginDir, name, fn, fn);
   };
   const std::string section = fmt::format(
       "<Security><Authentication>{}<IdentityCA>file:{}/ca.pem</IdentityCA>"
@@ -251,8 +256,8 @@ std::string WithSecurity(std::string xml, const Credentials& cred, const std::st
 
 // Cyclone's own log lines (warnings and errors; tracing stays off; `message` is the text without
 // Cyclone's header) go through skysep's log: a kind of line (its words holding digits blanked)
-// once, then a count of the repeats at most once a minute: 50 participants of another CA printed 2.1 MB a minute of
-// "Remote secure participant ... not allowed" straight to stderr.
+// once, then a count of the repeats at most once a minute: 50 participants of another CA
+// printed 2.1 MB a minute of "Remote secure participant ... not allowed" straight to stderr.
 struct CycloneLogState {
   std::mutex mu;
   struct Kind {
@@ -266,7 +271,8 @@ std::string KindOf(std::string_view line) {
   // Words that hold a digit (GUIDs, addresses, counts) become '*'.
   std::string k, word;
   const auto flush = [&] {
-    k += std::any_of(word.begin(), word.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })
+    k += std::any_of(word.begin(), word.end(),
+                     [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })
              ? std::string("*")
              : word;
     word.clear();
@@ -309,8 +315,9 @@ void CycloneLogSink(void* data, const dds_log_data_t* m) {
   }
   auto logger = log::Get("dds");
   const std::string line =
-      repeats > 0 ? fmt::format("cyclone: {} (and {} more like it in the last minute)", text, repeats - 1)
-                  : fmt::format("cyclone: {}", text);
+      repeats > 0
+          ? fmt::format("cyclone: {} (and {} more like it in the last minute)", text, repeats - 1)
+          : fmt::format("cyclone: {}", text);
   if (m->priority & (DDS_LC_FATAL | DDS_LC_ERROR)) {
     logger->error("{}", line);
   } else if (m->priority & DDS_LC_WARNING) {
@@ -342,10 +349,10 @@ void AcquireDomain(int domain_id, const std::string& config_file, size_t max_sam
         max_sample_bytes);
     if (security) {
       try {
-        xml = WithSecurity(std::move(xml), *security,
-                           config_file.empty()
-                               ? std::string("the built-in loopback configuration")
-                               : "transport.dds_config_file = '" + config_file + "'");
+        xml =
+            WithSecurity(std::move(xml), *security,
+                         config_file.empty() ? std::string("the built-in loopback configuration")
+                                             : "transport.dds_config_file = '" + config_file + "'");
       } catch (...) {
         Domains().erase(domain_id);
         throw;
@@ -391,9 +398,12 @@ const std::string& LoopbackConfigXml() {
 
 const char* TopicQosDescription(TopicKind kind) {
   switch (kind) {
-    case TopicKind::kData: return "reliable, keep-all, volatile";
-    case TopicKind::kLatest: return "reliable, transient-local, keep-last 1";
-    case TopicKind::kStatus: return "best-effort, keep-last 16, volatile";
+    case TopicKind::kData:
+      return "reliable, keep-all, volatile";
+    case TopicKind::kLatest:
+      return "reliable, transient-local, keep-last 1";
+    case TopicKind::kStatus:
+      return "best-effort, keep-last 16, volatile";
   }
   return "";
 }
@@ -403,9 +413,10 @@ Participant::Participant(int domain_id, const std::string& config_file, size_t m
     : domain_id_(domain_id), max_sample_bytes_(max_sample_bytes) {
   auto logger = log::Get("dds");
   if (std::getenv("CYCLONEDDS_URI") != nullptr) {
-    logger->warn("CYCLONEDDS_URI is set but not used: skysep applies {} (set "
-                 "transport.dds_config_file to choose a configuration)",
-                 config_file.empty() ? "its loopback configuration" : config_file);
+    logger->warn(
+        "CYCLONEDDS_URI is set but not used: skysep applies {} (set "
+        "transport.dds_config_file to choose a configuration)",
+        config_file.empty() ? "its loopback configuration" : config_file);
   }
   AcquireDomain(domain_id, config_file, max_sample_bytes, security);
   participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr);
@@ -436,12 +447,13 @@ Participant::~Participant() {
 }
 
 EnvelopeWriter::EnvelopeWriter(const Participant& participant, const std::string& topic,
-                               TopicKind kind, const std::string& run_id,
-                               const std::string& sender, const std::string& envelope_run_id)
+                               TopicKind kind, const std::string& run_id, const std::string& sender,
+                               const std::string& envelope_run_id)
     : topic_(topic),
       // The envelope's strings and CDR framing around the payload.
-      max_payload_bytes_(participant.max_sample_bytes() - std::min<size_t>(
-                             participant.max_sample_bytes(), 1024 + run_id.size() + sender.size())),
+      max_payload_bytes_(
+          participant.max_sample_bytes() -
+          std::min<size_t>(participant.max_sample_bytes(), 1024 + run_id.size() + sender.size())),
       run_id_(envelope_run_id.empty() ? run_id : envelope_run_id),
       sender_(sender) {
   const int32_t t = MakeTopic(participant, topic, kind);
@@ -459,8 +471,7 @@ EnvelopeWriter::~EnvelopeWriter() {
   if (publisher_ > 0) dds_delete(publisher_);
 }
 
-void EnvelopeWriter::Write(const google::protobuf::MessageLite& message,
-                           uint32_t schema_version) {
+void EnvelopeWriter::Write(const google::protobuf::MessageLite& message, uint32_t schema_version) {
   std::string bytes;
   if (!message.SerializeToString(&bytes)) {
     throw Error(ErrorCode::kInternal, "cannot serialise " + message.GetTypeName());
@@ -470,10 +481,11 @@ void EnvelopeWriter::Write(const google::protobuf::MessageLite& message,
 
 void EnvelopeWriter::WriteBytes(const std::string& payload, uint32_t schema_version) {
   if (payload.size() > max_payload_bytes_) {
-    throw Error(ErrorCode::kInvalidArgument,
-                "DDS: a " + std::to_string(payload.size()) + "-byte message on '" + topic_ +
-                    "' is above the transport's sample size limit (" +
-                    std::to_string(max_payload_bytes_) + " bytes of payload); readers would drop it");
+    throw Error(ErrorCode::kInvalidArgument, "DDS: a " + std::to_string(payload.size()) +
+                                                 "-byte message on '" + topic_ +
+                                                 "' is above the transport's sample size limit (" +
+                                                 std::to_string(max_payload_bytes_) +
+                                                 " bytes of payload); readers would drop it");
   }
   skysep_wire_Envelope sample{};
   sample.run_id = const_cast<char*>(run_id_.c_str());
@@ -482,8 +494,7 @@ void EnvelopeWriter::WriteBytes(const std::string& payload, uint32_t schema_vers
   sample.schema_version = schema_version;
   sample.payload._length = static_cast<uint32_t>(payload.size());
   sample.payload._maximum = sample.payload._length;
-  sample.payload._buffer =
-      reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
+  sample.payload._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
   sample.payload._release = false;
   const dds_return_t rc = dds_write(writer_, &sample);
   if (rc != DDS_RETCODE_OK) Fail("write", rc);
@@ -521,10 +532,13 @@ EnvelopeReader::~EnvelopeReader() {
 
 std::vector<Envelope> EnvelopeReader::Take(std::chrono::milliseconds timeout, int max) {
   std::vector<Envelope> out;
-  TakeEach(timeout, [&](const EnvelopeView& v) {
-    out.push_back({std::string(v.run_id), std::string(v.sender), v.writer, v.seq,
-                   v.schema_version, std::string(v.payload)});
-  }, max);
+  TakeEach(
+      timeout,
+      [&](const EnvelopeView& v) {
+        out.push_back({std::string(v.run_id), std::string(v.sender), v.writer, v.seq,
+                       v.schema_version, std::string(v.payload)});
+      },
+      max);
   return out;
 }
 
@@ -537,8 +551,8 @@ int EnvelopeReader::TakeEach(std::chrono::milliseconds timeout,
     samples_.push_back(dds_alloc(sizeof(skysep_wire_Envelope)));
   }
   infos_.resize(samples_.size());
-  const dds_return_t n = dds_take(reader_, samples_.data(), infos_.data(),
-                                  static_cast<size_t>(max), static_cast<uint32_t>(max));
+  const dds_return_t n = dds_take(reader_, samples_.data(), infos_.data(), static_cast<size_t>(max),
+                                  static_cast<uint32_t>(max));
   if (n < 0) Fail("take", n);
   int count = 0;
   for (int i = 0; i < n; ++i) {

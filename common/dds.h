@@ -135,7 +135,7 @@ class EnvelopeWriter {
   // Skips `n` sequence numbers, as if that many samples had been lost (tests of gap counting;
   // a writer that goes on from another's numbers).
   void AdvanceSequence(uint64_t n) { seq_ += n; }
-  uint64_t seq() const { return seq_; }  // of the last sample written (0: none)
+  uint64_t seq() const { return seq_; }         // of the last sample written (0: none)
   void set_seq(uint64_t last) { seq_ = last; }  // the next sample is numbered last + 1
   // Goes back `n` sequence numbers, as if samples were sent again (tests of duplicates).
   void RewindSequence(uint64_t n) { seq_ -= n; }
@@ -162,8 +162,8 @@ class EnvelopeReader {
   // Waits up to `timeout` for data, then takes at most `max` samples (possibly none).
   std::vector<Envelope> Take(std::chrono::milliseconds timeout, int max = 256);
   // The same without copying: `fn` sees each sample in DDS's loaned memory. Returns the count.
-  int TakeEach(std::chrono::milliseconds timeout, const std::function<void(const EnvelopeView&)>& fn,
-               int max = 256);
+  int TakeEach(std::chrono::milliseconds timeout,
+               const std::function<void(const EnvelopeView&)>& fn, int max = 256);
   // Waits until at least `n` writers match; false on timeout.
   bool WaitForWriters(int n, std::chrono::milliseconds timeout) const;
 
@@ -178,9 +178,9 @@ class EnvelopeReader {
   int32_t waitset_ = 0;
   int32_t readcond_ = 0;
   std::vector<void*> samples_;
-  std::vector<dds_sample_info> infos_;  // complete in dds.cc
-  std::map<uint64_t, uint64_t> writer_ids_;                   // handle -> id
-  std::map<std::array<uint8_t, 16>, uint64_t> guid_ids_;     // GUID -> id
+  std::vector<dds_sample_info> infos_;                    // complete in dds.cc
+  std::map<uint64_t, uint64_t> writer_ids_;               // handle -> id
+  std::map<std::array<uint8_t, 16>, uint64_t> guid_ids_;  // GUID -> id
 };
 
 }  // namespace skysep::dds

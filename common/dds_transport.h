@@ -20,7 +20,7 @@ template <class M>
 using Validator = std::function<std::string(const M&, std::string_view sender)>;
 
 struct TopicLimits {
-  uint32_t schema_version = 1;   // the only version accepted
+  uint32_t schema_version = 1;  // the only version accepted
   size_t max_payload_bytes = kDefaultMaxSampleBytes;
 };
 // Topics of small messages (requests, reports, control, permits, status): anything above 64 KB
@@ -37,7 +37,9 @@ class DdsPublisher : public Publisher<M> {
   bool WaitForReaders(int count, std::chrono::milliseconds timeout) override {
     return writer_.WaitForReaders(count, timeout);
   }
-  bool WaitForAcks(std::chrono::milliseconds timeout) override { return writer_.WaitForAcks(timeout); }
+  bool WaitForAcks(std::chrono::milliseconds timeout) override {
+    return writer_.WaitForAcks(timeout);
+  }
   uint64_t last_sequence() const override { return writer_.seq(); }
   EnvelopeWriter& writer() { return writer_; }
 
@@ -128,9 +130,10 @@ class DdsSubscriber : public Subscriber<M> {
   // Logs the first drop of a kind (`count`: how many came before).
   void LogDrop(int64_t count, const std::string& why, const EnvelopeView& e) {
     if (count == 0) {
-      log::Get("dds")->warn("{}: dropped a message from '{}' (seq {}): {}; further drops of this "
-                            "kind are only counted",
-                            topic_, e.sender, e.seq, why);
+      log::Get("dds")->warn(
+          "{}: dropped a message from '{}' (seq {}): {}; further drops of this "
+          "kind are only counted",
+          topic_, e.sender, e.seq, why);
     }
   }
   EnvelopeReader reader_;

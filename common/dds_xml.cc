@@ -21,7 +21,7 @@ struct Scan {
   bool root_ok = true;
   std::vector<long> domain_ends;  // byte offsets of each CycloneDDS/Domain's end tag
   bool in_domain = false;
-  long security_line = 0;         // the first <Security> element's line, 0 none
+  long security_line = 0;  // the first <Security> element's line, 0 none
 };
 
 // Element names without a namespace prefix ("CycloneDDS" or "x:CycloneDDS").
@@ -69,37 +69,38 @@ std::string BlankComments(std::string xml) {
 std::string SecureDomainXml(const std::string& xml, const std::string& section,
                             const std::string& source) {
   std::unique_ptr<XML_ParserStruct, decltype(&XML_ParserFree)> parser(XML_ParserCreate(nullptr),
-                                                                     &XML_ParserFree);
+                                                                      &XML_ParserFree);
   if (!parser) throw Error(ErrorCode::kInternal, "cannot create an XML parser");
   Scan scan;
   scan.parser = parser.get();
   XML_SetUserData(parser.get(), &scan);
   XML_SetElementHandler(parser.get(), &Start, &End);
   const auto bad = [&](const std::string& why) {
-    return Error(ErrorCode::kInvalidArgument,
-                 fmt::format("DDS Security: {}: {}", source, why));
+    return Error(ErrorCode::kInvalidArgument, fmt::format("DDS Security: {}: {}", source, why));
   };
   const std::string blanked = BlankComments(xml);
   if (XML_Parse(parser.get(), blanked.data(), static_cast<int>(blanked.size()), /*isFinal=*/1) ==
       XML_STATUS_ERROR) {
-    throw bad(fmt::format("not well-formed XML at line {}, column {}: {}",
-                          XML_GetCurrentLineNumber(parser.get()),
-                          XML_GetCurrentColumnNumber(parser.get()),
-                          XML_ErrorString(XML_GetErrorCode(parser.get()))));
+    throw bad(fmt::format(
+        "not well-formed XML at line {}, column {}: {}", XML_GetCurrentLineNumber(parser.get()),
+        XML_GetCurrentColumnNumber(parser.get()), XML_ErrorString(XML_GetErrorCode(parser.get()))));
   }
   if (!scan.root_ok) throw bad("its root element is not <CycloneDDS>");
   if (scan.security_line > 0) {
-    throw bad(fmt::format("it has its own <Security> element (line {}); skysep applies the run's "
-                          "credentials itself: remove that element, or set transport.security = "
-                          "off to run with the file as it is",
-                          scan.security_line));
+    throw bad(
+        fmt::format("it has its own <Security> element (line {}); skysep applies the run's "
+                    "credentials itself: remove that element, or set transport.security = "
+                    "off to run with the file as it is",
+                    scan.security_line));
   }
-  if (scan.domain_ends.empty()) throw bad("it has no <Domain> element under <CycloneDDS> to secure");
+  if (scan.domain_ends.empty())
+    throw bad("it has no <Domain> element under <CycloneDDS> to secure");
   std::string out = xml;
   // From the last, so the earlier offsets hold.
   std::sort(scan.domain_ends.rbegin(), scan.domain_ends.rend());
   for (long at : scan.domain_ends) {
-    if (at < 0 || static_cast<size_t>(at) > out.size()) throw bad("a <Domain> end tag lies outside the file");
+    if (at < 0 || static_cast<size_t>(at) > out.size())
+      throw bad("a <Domain> end tag lies outside the file");
     out.insert(static_cast<size_t>(at), section);
   }
   return out;

@@ -7,15 +7,24 @@ namespace skysep {
 
 const char* ErrorCodeName(ErrorCode code) {
   switch (code) {
-    case ErrorCode::kInvalidArgument: return "invalid argument";
-    case ErrorCode::kParse: return "parse error";
-    case ErrorCode::kNotFound: return "not found";
-    case ErrorCode::kIo: return "I/O error";
-    case ErrorCode::kCorrupt: return "corrupt data";
-    case ErrorCode::kUnavailable: return "unavailable";
-    case ErrorCode::kDiverged: return "diverged";
-    case ErrorCode::kNotImplemented: return "not built yet";
-    case ErrorCode::kInternal: return "internal error";
+    case ErrorCode::kInvalidArgument:
+      return "invalid argument";
+    case ErrorCode::kParse:
+      return "parse error";
+    case ErrorCode::kNotFound:
+      return "not found";
+    case ErrorCode::kIo:
+      return "I/O error";
+    case ErrorCode::kCorrupt:
+      return "corrupt data";
+    case ErrorCode::kUnavailable:
+      return "unavailable";
+    case ErrorCode::kDiverged:
+      return "diverged";
+    case ErrorCode::kNotImplemented:
+      return "not built yet";
+    case ErrorCode::kInternal:
+      return "internal error";
   }
   return "unknown error";
 }

@@ -44,7 +44,7 @@ class Error : public std::runtime_error {
 }  // namespace skysep
 
 // Aborts with file, line and message when an invariant does not hold.
-#define SKYSEP_CHECK(cond, msg)                                    \
-  do {                                                             \
+#define SKYSEP_CHECK(cond, msg)                                           \
+  do {                                                                    \
     if (!(cond)) ::skysep::CheckFailed(#cond, __FILE__, __LINE__, (msg)); \
   } while (0)

@@ -21,8 +21,8 @@ RunLock::RunLock(const std::string& run_dir) {
   const std::string path = run_dir + "/" + kRunLockFile;
   fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0600);
   if (fd_ < 0) {
-    throw Error(ErrorCode::kIo, fmt::format("cannot open the run's lock '{}': {}", path,
-                                            std::strerror(errno)));
+    throw Error(ErrorCode::kIo,
+                fmt::format("cannot open the run's lock '{}': {}", path, std::strerror(errno)));
   }
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     char holder[256] = {};
@@ -34,7 +34,8 @@ RunLock::RunLock(const std::string& run_dir) {
       if (c == '\n') {
         shown += ", ";
       } else {
-        shown += static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126 ? '?' : c;
+        shown +=
+            static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126 ? '?' : c;
       }
     }
     who = shown;

@@ -90,8 +90,7 @@ MeanInterval TInterval(std::span<const double> v, double level) {
   return r;
 }
 
-MeanInterval PairedTInterval(std::span<const double> a, std::span<const double> b,
-                             double level) {
+MeanInterval PairedTInterval(std::span<const double> a, std::span<const double> b, double level) {
   SKYSEP_CHECK(a.size() == b.size(), "PairedTInterval needs equally long series");
   std::vector<double> d(a.size());
   for (size_t i = 0; i < a.size(); ++i) d[i] = a[i] - b[i];

@@ -14,13 +14,13 @@ namespace skysep::wire {
 
 // Columns of one aircraft in StepRecord.state.
 enum StateColumn : int {
-  kColX = 0,      // position east, m
-  kColY,          // position north, m
-  kColTrack,      // rad, compass, [0, 2 pi)
-  kColSpeed,      // m/s
-  kColTargetX,    // m
-  kColTargetY,    // m
-  kStateFloats,   // columns per aircraft
+  kColX = 0,     // position east, m
+  kColY,         // position north, m
+  kColTrack,     // rad, compass, [0, 2 pi)
+  kColSpeed,     // m/s
+  kColTargetX,   // m
+  kColTargetY,   // m
+  kStateFloats,  // columns per aircraft
 };
 
 // Writes `scene` as num_aircraft * kStateFloats floats, and reads it back (n = size / columns).

@@ -72,7 +72,8 @@ std::string EventFileName(double wall_time) {
 EventWriter::EventWriter(const std::string& path, double wall_time) : path_(path) {
   if (std::filesystem::exists(path)) {
     throw Error(ErrorCode::kIo, fmt::format("event file '{}' exists already: an event file is "
-                                            "written once", path));
+                                            "written once",
+                                            path));
   }
   out_.open(path, std::ios::binary | std::ios::trunc);
   if (!out_) throw Error(ErrorCode::kIo, fmt::format("cannot write event file '{}'", path));
@@ -162,7 +163,8 @@ std::vector<std::string> ListEventFiles(const std::string& dir) {
   if (!std::filesystem::is_directory(dir, ec)) return out;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (entry.is_regular_file() && name.rfind(kPrefix, 0) == 0) out.push_back(entry.path().string());
+    if (entry.is_regular_file() && name.rfind(kPrefix, 0) == 0)
+      out.push_back(entry.path().string());
   }
   std::sort(out.begin(), out.end());
   return out;

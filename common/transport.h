@@ -25,13 +25,13 @@ struct Received {
 // Counts of what a subscriber dropped, by reason, and of sequence gaps.
 struct ReceiveStats {
   int64_t accepted = 0;
-  int64_t foreign_run = 0;      // envelope run id differs from this run's
-  int64_t bad_version = 0;      // schema version not known to this build
-  int64_t oversized = 0;        // payload above the topic's size limit
-  int64_t malformed = 0;        // payload does not parse
-  int64_t invalid = 0;          // parses, but fails the topic's content check
-  int64_t gaps = 0;             // sequence numbers skipped (messages lost) across writers
-  int64_t duplicates = 0;       // sequence number seen before from the same writer (dropped)
+  int64_t foreign_run = 0;  // envelope run id differs from this run's
+  int64_t bad_version = 0;  // schema version not known to this build
+  int64_t oversized = 0;    // payload above the topic's size limit
+  int64_t malformed = 0;    // payload does not parse
+  int64_t invalid = 0;      // parses, but fails the topic's content check
+  int64_t gaps = 0;         // sequence numbers skipped (messages lost) across writers
+  int64_t duplicates = 0;   // sequence number seen before from the same writer (dropped)
   int64_t dropped() const {
     return foreign_run + bad_version + oversized + malformed + invalid + duplicates;
   }
@@ -40,7 +40,7 @@ struct ReceiveStats {
 // What one subscriber saw of one sender name (summed over its writers: a restarted process is
 // a new writer whose sequence starts again at 1).
 struct SenderStats {
-  int64_t messages = 0;  // accepted: parsed, valid, not duplicates
+  int64_t messages = 0;   // accepted: parsed, valid, not duplicates
   uint64_t last_seq = 0;  // of the sender's latest writer
   int64_t gaps = 0;
   int64_t duplicates = 0;

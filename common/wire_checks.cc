@@ -22,9 +22,9 @@ std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& l) {
   if (r.step_index() < 0 || r.step_index() > l.episode_steps) {
     return fmt::format("step_index = {}: must be in [0, {}]", r.step_index(), l.episode_steps);
   }
-  if (std::string why = CheckShape(r.num_aircraft(), static_cast<size_t>(r.state_size()),
-                                   static_cast<size_t>(r.action_size()),
-                                   static_cast<size_t>(r.reward_size()));
+  if (std::string why =
+          CheckShape(r.num_aircraft(), static_cast<size_t>(r.state_size()),
+                     static_cast<size_t>(r.action_size()), static_cast<size_t>(r.reward_size()));
       !why.empty()) {
     return why;
   }
@@ -53,8 +53,10 @@ std::string CheckStepRecord(const pb::StepRecord& r, const RecordLimits& l) {
       return fmt::format("reward[{}] = {}: must be finite, |r| <= {:.6g}", k, v, l.max_abs_reward);
     }
     if (v > l.max_reward) {
-      return fmt::format("reward[{}] = {}: no step of this run scores above {:.6g} (rewards are "
-                         "penalties)", k, v, l.max_reward);
+      return fmt::format(
+          "reward[{}] = {}: no step of this run scores above {:.6g} (rewards are "
+          "penalties)",
+          k, v, l.max_reward);
     }
   }
   return "";
@@ -76,7 +78,8 @@ std::string RequireFinite(std::initializer_list<std::pair<const char*, double>> 
 // Each value in [0, its limit]; a status cannot report a negative or absurd rate.
 std::string RequireInRange(std::initializer_list<std::tuple<const char*, double, double>> fields) {
   for (const auto& [name, v, limit] : fields) {
-    if (!(v >= 0 && v <= limit)) return fmt::format("{} = {}: must be in [0, {:g}]", name, v, limit);
+    if (!(v >= 0 && v <= limit))
+      return fmt::format("{} = {}: must be in [0, {:g}]", name, v, limit);
   }
   return "";
 }
@@ -142,7 +145,8 @@ std::string CheckBatchRequest(const pb::BatchRequest& m, std::string_view sender
                               const RunLimits& l) {
   if (sender != "learner") return NotFrom(sender, "learner");
   if (m.batch_mode() != pb::JOINT_STEPS && m.batch_mode() != pb::AGENT_ROWS) {
-    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)", m.batch_mode());
+    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)",
+                       m.batch_mode());
   }
   if (m.batch_size() < 1 || m.batch_size() > l.max_batch_size) {
     return fmt::format("batch_size = {}: must be in [1, {}] (learner.batch_size)", m.batch_size(),
@@ -160,7 +164,8 @@ std::string CheckSampledBatch(const pb::SampledBatch& m, std::string_view sender
   if (sender != "replay") return NotFrom(sender, "replay service");
   const bool rows = m.batch_mode() == pb::AGENT_ROWS;
   if (!rows && m.batch_mode() != pb::JOINT_STEPS) {
-    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)", m.batch_mode());
+    return fmt::format("batch_mode = {}: must be 0 (joint steps) or 1 (agent rows)",
+                       m.batch_mode());
   }
   const int count = m.states_size();
   if (count < 1 || count > l.max_batch_size) {
@@ -195,12 +200,13 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
                                const RunLimits& l) {
   const int64_t id = ActorIdOf(sender);
   if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
-  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  if (m.actor_id() != id)
+    return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
   if (m.env_id() >= static_cast<uint32_t>(l.num_envs)) {
     return fmt::format("env_id = {}: must be < {} (actor.num_envs)", m.env_id(), l.num_envs);
   }
-  if (std::string why = RequireFinite({{"reward", m.reward()}, {"intrusions", m.intrusions()},
-                                       {"drift_deg", m.drift_deg()}});
+  if (std::string why = RequireFinite(
+          {{"reward", m.reward()}, {"intrusions", m.intrusions()}, {"drift_deg", m.drift_deg()}});
       !why.empty()) {
     return why;
   }
@@ -210,8 +216,10 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
                        max_reward);
   }
   if (m.reward() > l.record.episode_steps * l.record.max_reward) {
-    return fmt::format("reward = {}: no episode of this run scores above {:.6g} (rewards are "
-                       "penalties)", m.reward(), l.record.episode_steps * l.record.max_reward);
+    return fmt::format(
+        "reward = {}: no episode of this run scores above {:.6g} (rewards are "
+        "penalties)",
+        m.reward(), l.record.episode_steps * l.record.max_reward);
   }
   if (m.intrusions() < 0 || m.intrusions() > l.record.episode_steps) {
     return fmt::format("intrusions = {}: must be in [0, {}] (env.episode_steps)", m.intrusions(),
@@ -238,7 +246,8 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
   const double max_hours = n * l.record.episode_steps * l.dt_s / 3600.0;
   // The actor sums dt/3600 per aircraft and step: allow its rounding.
   if (m.aircraft_hours() < 0 || m.aircraft_hours() > max_hours * (1 + 1e-9)) {
-    return fmt::format("aircraft_hours = {}: must be in [0, {:.6g}]", m.aircraft_hours(), max_hours);
+    return fmt::format("aircraft_hours = {}: must be in [0, {:.6g}]", m.aircraft_hours(),
+                       max_hours);
   }
   if (m.min_separation_frac() < 0 || m.min_separation_frac() > kMaxSeparationFrac) {
     return fmt::format("min_separation_frac = {}: must be in [0, {:.6g}]", m.min_separation_frac(),
@@ -273,19 +282,21 @@ std::string CheckInsertPermit(const pb::InsertPermit& m, std::string_view sender
 
 std::string CheckReplayStatus(const pb::ReplayStatus& m, std::string_view sender) {
   if (sender != "replay") return NotFrom(sender, "replay service");
-  if (std::string why = RequireFinite({{"inserts_per_s", m.inserts_per_s()},
-                                       {"samples_per_s", m.samples_per_s()},
-                                       {"insert_wait_s", m.insert_wait_s()},
-                                       {"sample_wait_s", m.sample_wait_s()},
-                                       {"samples_per_insert_target", m.samples_per_insert_target()}});
+  if (std::string why =
+          RequireFinite({{"inserts_per_s", m.inserts_per_s()},
+                         {"samples_per_s", m.samples_per_s()},
+                         {"insert_wait_s", m.insert_wait_s()},
+                         {"sample_wait_s", m.sample_wait_s()},
+                         {"samples_per_insert_target", m.samples_per_insert_target()}});
       !why.empty()) {
     return why;
   }
-  if (std::string why = RequireInRange({{"inserts_per_s", m.inserts_per_s(), kMaxRate},
-                                        {"samples_per_s", m.samples_per_s(), kMaxRate},
-                                        {"insert_wait_s", m.insert_wait_s(), 1e12},
-                                        {"sample_wait_s", m.sample_wait_s(), 1e12},
-                                        {"samples_per_insert_target", m.samples_per_insert_target(), 1e6}});
+  if (std::string why =
+          RequireInRange({{"inserts_per_s", m.inserts_per_s(), kMaxRate},
+                          {"samples_per_s", m.samples_per_s(), kMaxRate},
+                          {"insert_wait_s", m.insert_wait_s(), 1e12},
+                          {"sample_wait_s", m.sample_wait_s(), 1e12},
+                          {"samples_per_insert_target", m.samples_per_insert_target(), 1e6}});
       !why.empty()) {
     return why;
   }
@@ -300,23 +311,25 @@ std::string CheckReplayStatus(const pb::ReplayStatus& m, std::string_view sender
 std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view sender) {
   if (sender != "learner") return NotFrom(sender, "learner");
   // Losses may legitimately be anything finite; a diverged learner stops instead of reporting.
-  if (std::string why = RequireFinite({{"updates_per_s", m.updates_per_s()},
-                                       {"critic_loss", m.critic_loss()},
-                                       {"actor_loss", m.actor_loss()},
-                                       {"alpha", m.alpha()},
-                                       {"entropy", m.entropy()},
-                                       {"policy_lag", m.policy_lag()},
-                                       {"wait_fraction", m.wait_fraction()},
-                                       {"collective_fraction", m.collective_fraction()},
-                                       {"collective_bytes_per_update", m.collective_bytes_per_update()}});
+  if (std::string why =
+          RequireFinite({{"updates_per_s", m.updates_per_s()},
+                         {"critic_loss", m.critic_loss()},
+                         {"actor_loss", m.actor_loss()},
+                         {"alpha", m.alpha()},
+                         {"entropy", m.entropy()},
+                         {"policy_lag", m.policy_lag()},
+                         {"wait_fraction", m.wait_fraction()},
+                         {"collective_fraction", m.collective_fraction()},
+                         {"collective_bytes_per_update", m.collective_bytes_per_update()}});
       !why.empty()) {
     return why;
   }
-  if (std::string why = RequireInRange({{"updates_per_s", m.updates_per_s(), kMaxRate},
-                                        {"policy_lag", m.policy_lag(), 1e12},
-                                        {"wait_fraction", m.wait_fraction(), 1},
-                                        {"collective_fraction", m.collective_fraction(), 1},
-                                        {"collective_bytes_per_update", m.collective_bytes_per_update(), 1e15}});
+  if (std::string why =
+          RequireInRange({{"updates_per_s", m.updates_per_s(), kMaxRate},
+                          {"policy_lag", m.policy_lag(), 1e12},
+                          {"wait_fraction", m.wait_fraction(), 1},
+                          {"collective_fraction", m.collective_fraction(), 1},
+                          {"collective_bytes_per_update", m.collective_bytes_per_update(), 1e15}});
       !why.empty()) {
     return why;
   }
@@ -328,16 +341,20 @@ std::string CheckLearnerStatus(const pb::LearnerStatus& m, std::string_view send
     return fmt::format("rank = {}, num_learners = {}: need 0 <= rank < num_learners <= 64",
                        m.rank(), m.num_learners());
   }
-  return RequireNonNegative({{"updates", m.updates()}, {"episodes", m.episodes()},
+  return RequireNonNegative({{"updates", m.updates()},
+                             {"episodes", m.episodes()},
                              {"episodes_target", m.episodes_target()}});
 }
 
-std::string CheckActorStatus(const pb::ActorStatus& m, std::string_view sender, const RunLimits& l) {
+std::string CheckActorStatus(const pb::ActorStatus& m, std::string_view sender,
+                             const RunLimits& l) {
   const int64_t id = ActorIdOf(sender);
   if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
-  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  if (m.actor_id() != id)
+    return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
   if (m.num_envs() < 1 || m.num_envs() > l.num_envs) {
-    return fmt::format("num_envs = {}: must be in [1, {}] (actor.num_envs)", m.num_envs(), l.num_envs);
+    return fmt::format("num_envs = {}: must be in [1, {}] (actor.num_envs)", m.num_envs(),
+                       l.num_envs);
   }
   if (std::string why = RequireInRange({{"env_steps_per_s", m.env_steps_per_s(), kMaxRate},
                                         {"transitions_per_s", m.transitions_per_s(), kMaxRate},
@@ -355,7 +372,8 @@ std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_v
                                    const RunLimits& l) {
   const int64_t id = ActorIdOf(sender);
   if (id < 0) return NotFrom(sender, "actors (actor-<id>)");
-  if (m.actor_id() != id) return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
+  if (m.actor_id() != id)
+    return fmt::format("actor_id = {}: the sender is {}", m.actor_id(), sender);
   const int64_t n = m.num_aircraft();
   if (n < 1 || n > l.record.num_aircraft) {
     return fmt::format("num_aircraft = {}: must be in [1, {}]", n, l.record.num_aircraft);
@@ -371,7 +389,8 @@ std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_v
                        m.airspace_xy_size(), kMaxAirspaceVertices);
   }
   if (m.target_xy_size() != 2 * n) {
-    return fmt::format("target_xy has {} values: must be 2 x num_aircraft = {}", m.target_xy_size(), 2 * n);
+    return fmt::format("target_xy has {} values: must be 2 x num_aircraft = {}", m.target_xy_size(),
+                       2 * n);
   }
   if (m.xy_size() != 2 * n * frames) {
     return fmt::format("xy has {} values: must be 2 x num_aircraft x frames = {}", m.xy_size(),
@@ -382,22 +401,27 @@ std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_v
                        m.conflict().size(), n * frames);
   }
   for (char c : m.conflict()) {
-    if (c != 0 && c != 1) return fmt::format("conflict holds {}: must be 0 or 1", static_cast<int>(c));
+    if (c != 0 && c != 1)
+      return fmt::format("conflict holds {}: must be 0 or 1", static_cast<int>(c));
   }
   const double lim = l.record.max_abs_position_m;
   for (const auto* xs : {&m.airspace_xy(), &m.target_xy(), &m.xy()}) {
     for (float v : *xs) {
-      if (!(std::abs(v) <= lim)) return fmt::format("a position is {}: must be within +-{:g} m", v, lim);
+      if (!(std::abs(v) <= lim))
+        return fmt::format("a position is {}: must be within +-{:g} m", v, lim);
     }
   }
-  if (std::string why = RequireFinite({{"dt_s", m.dt_s()}, {"separation_m", m.separation_m()},
-                                       {"reward", m.reward()}, {"intrusions", m.intrusions()},
+  if (std::string why = RequireFinite({{"dt_s", m.dt_s()},
+                                       {"separation_m", m.separation_m()},
+                                       {"reward", m.reward()},
+                                       {"intrusions", m.intrusions()},
                                        {"drift_deg", m.drift_deg()}});
       !why.empty()) {
     return why;
   }
   if (!(m.dt_s() > 0 && m.dt_s() <= l.dt_s * (l.record.episode_steps + 1))) {
-    return fmt::format("dt_s = {}: must be in (0, {:g}]", m.dt_s(), l.dt_s * (l.record.episode_steps + 1));
+    return fmt::format("dt_s = {}: must be in (0, {:g}]", m.dt_s(),
+                       l.dt_s * (l.record.episode_steps + 1));
   }
   if (!(m.separation_m() > 0 && m.separation_m() <= lim)) {
     return fmt::format("separation_m = {}: must be in (0, {:g}]", m.separation_m(), lim);
@@ -415,10 +439,12 @@ std::string CheckStoreRequest(const pb::StoreRequest& m, std::string_view sender
     return fmt::format("rank = {}: must be in [1, {}) (learner.num_learners; rank 0 answers)",
                        m.rank(), l.num_learners);
   }
-  if (!pb::StoreRequest::Op_IsValid(m.op())) return fmt::format("op = {}: unknown", static_cast<int>(m.op()));
+  if (!pb::StoreRequest::Op_IsValid(m.op()))
+    return fmt::format("op = {}: unknown", static_cast<int>(m.op()));
   const int want_min = m.op() == pb::StoreRequest::NUM_KEYS ? 0 : 1;
-  const int want_max = m.op() == pb::StoreRequest::CHECK ? kMaxStoreKeys
-                       : m.op() == pb::StoreRequest::NUM_KEYS ? 0 : 1;
+  const int want_max = m.op() == pb::StoreRequest::CHECK      ? kMaxStoreKeys
+                       : m.op() == pb::StoreRequest::NUM_KEYS ? 0
+                                                              : 1;
   if (m.keys_size() < want_min || m.keys_size() > want_max) {
     return fmt::format("keys: {} for op {}: must be {}{}", m.keys_size(),
                        pb::StoreRequest::Op_Name(m.op()), want_min,

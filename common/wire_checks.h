@@ -32,8 +32,8 @@ inline constexpr double kMaxSeparationFrac = 1e6;
 inline constexpr int kMaxRecordsPerBatch = 2 * 1024;
 
 struct RecordLimits {
-  int32_t num_aircraft = 20;   // every record of a run has this many aircraft (at most, with
-  int32_t min_aircraft = 0;    // mixed traffic: > 0, and records have min_aircraft or more)
+  int32_t num_aircraft = 20;  // every record of a run has this many aircraft (at most, with
+  int32_t min_aircraft = 0;   // mixed traffic: > 0, and records have min_aircraft or more)
   int32_t episode_steps = 150;
   double max_abs_position_m = 1e8;
   double max_speed_mps = 1e4;
@@ -87,7 +87,8 @@ std::string CheckEpisodeTrajectory(const pb::EpisodeTrajectory& m, std::string_v
 inline constexpr int kMaxStoreKeys = 64;
 inline constexpr size_t kMaxStoreKeyBytes = 1024;
 inline constexpr size_t kMaxStoreValueBytes = size_t{32} << 10;  // within kSmallMessages
-std::string CheckStoreRequest(const pb::StoreRequest& m, std::string_view sender, const RunLimits& l);
+std::string CheckStoreRequest(const pb::StoreRequest& m, std::string_view sender,
+                              const RunLimits& l);
 std::string CheckStoreReply(const pb::StoreReply& m, std::string_view sender, const RunLimits& l);
 
 }  // namespace skysep::wire

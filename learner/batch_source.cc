@@ -71,9 +71,10 @@ std::optional<pb::SampledBatch> RequestingBatchSource::Next(std::chrono::millise
           outstanding_.erase(m.request_id()) == 1 || resent_.erase(m.request_id()) == 1;
       if (!asked || m.batch_mode() != config_.batch_mode() || m.states_size() != batch_size_) {
         if (unsolicited_++ == 0) {
-          logger->warn("dropped a batch from '{}' that answers no request of this learner "
-                       "(request {}, {} transitions, mode {}); further ones are only counted",
-                       b.sender, m.request_id(), m.states_size(), m.batch_mode());
+          logger->warn(
+              "dropped a batch from '{}' that answers no request of this learner "
+              "(request {}, {} transitions, mode {}); further ones are only counted",
+              b.sender, m.request_id(), m.states_size(), m.batch_mode());
         }
         continue;
       }

@@ -17,14 +17,22 @@ constexpr auto kPollEvery = 20ms;
 
 const char* OpName(pb::StoreRequest::Op op) {
   switch (op) {
-    case pb::StoreRequest::SET: return "set";
-    case pb::StoreRequest::GET: return "get";
-    case pb::StoreRequest::ADD: return "add";
-    case pb::StoreRequest::CHECK: return "check";
-    case pb::StoreRequest::DELETE_KEY: return "delete";
-    case pb::StoreRequest::NUM_KEYS: return "num_keys";
-    case pb::StoreRequest::COMPARE_SET: return "compare_set";
-    default: return "unknown";
+    case pb::StoreRequest::SET:
+      return "set";
+    case pb::StoreRequest::GET:
+      return "get";
+    case pb::StoreRequest::ADD:
+      return "add";
+    case pb::StoreRequest::CHECK:
+      return "check";
+    case pb::StoreRequest::DELETE_KEY:
+      return "delete";
+    case pb::StoreRequest::NUM_KEYS:
+      return "num_keys";
+    case pb::StoreRequest::COMPARE_SET:
+      return "compare_set";
+    default:
+      return "unknown";
   }
 }
 
@@ -252,7 +260,8 @@ int64_t BusStore::getNumKeys() {
 
 void BusStore::wait(const std::vector<std::string>& keys) { wait(keys, timeout_); }
 
-void BusStore::wait(const std::vector<std::string>& keys, const std::chrono::milliseconds& timeout) {
+void BusStore::wait(const std::vector<std::string>& keys,
+                    const std::chrono::milliseconds& timeout) {
   const auto deadline = DeadlineAfter(timeout);
   const auto all_there = [&] {
     return std::all_of(keys.begin(), keys.end(),
@@ -263,11 +272,12 @@ void BusStore::wait(const std::vector<std::string>& keys, const std::chrono::mil
     if (changed_.wait_until(lock, deadline, all_there)) return;
   } else {
     while (Clock::now() < deadline) {
-      const auto left = deadline == Clock::time_point::max()
-                            ? c10d::Store::kNoTimeout
-                            : std::max(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                           deadline - Clock::now()),
-                                       std::chrono::milliseconds(1));
+      const auto left =
+          deadline == Clock::time_point::max()
+              ? c10d::Store::kNoTimeout
+              : std::max(
+                    std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()),
+                    std::chrono::milliseconds(1));
       if (Call(Request(pb::StoreRequest::CHECK, keys), left).ok) {
         return;
       }

@@ -48,7 +48,8 @@ class BusStore : public c10d::Store {
   bool check(const std::vector<std::string>& keys) override;
   int64_t getNumKeys() override;
   void wait(const std::vector<std::string>& keys) override;
-  void wait(const std::vector<std::string>& keys, const std::chrono::milliseconds& timeout) override;
+  void wait(const std::vector<std::string>& keys,
+            const std::chrono::milliseconds& timeout) override;
 
   // Requests rank 0 answered so far (a resent one counts once). The topics' subscribers drop
   // and count malformed ones (wire::CheckStoreRequest, CheckStoreReply).
@@ -61,9 +62,9 @@ class BusStore : public c10d::Store {
     std::vector<uint8_t> value;
     int64_t number = 0;
   };
-  Answer Apply(const pb::StoreRequest& r);   // on rank 0's keys, under mu_
+  Answer Apply(const pb::StoreRequest& r);  // on rank 0's keys, under mu_
   Answer Call(pb::StoreRequest r, std::chrono::milliseconds timeout);  // local or remote
-  void Serve();                              // rank 0's thread
+  void Serve();                                                        // rank 0's thread
 
   const int rank_;
   const int size_;

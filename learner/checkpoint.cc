@@ -26,7 +26,6 @@ namespace {
 constexpr const char* kMagic = "SKYSEPCK";
 constexpr uint32_t kFormat = 1;
 
-
 template <class T>
 std::string Bytes(const T& v) {
   return std::string(reinterpret_cast<const char*>(&v), sizeof(T));
@@ -34,8 +33,8 @@ std::string Bytes(const T& v) {
 
 Sections ReadSections(const std::string& path) {
   Sections s = UnpackSections(ReadFile(path), kMagic, kFormat, path);
-  for (const char* key : {"config", "normstats", "counters", "spec", "model", "env_rng",
-                          "sample_rng", "torch_rng"}) {
+  for (const char* key :
+       {"config", "normstats", "counters", "spec", "model", "env_rng", "sample_rng", "torch_rng"}) {
     if (!s.count(key)) {
       throw Error(ErrorCode::kCorrupt, "'" + path + "': no '" + key + "' section");
     }
@@ -59,7 +58,8 @@ std::string Lower(std::string v) {
 }  // namespace
 
 std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
-                                   const std::string& checkpoint_name, const std::string& config_text) {
+                                   const std::string& checkpoint_name,
+                                   const std::string& config_text) {
   uint64_t hash = 1469598103934665603ULL;  // FNV-1a, 64 bits
   for (const unsigned char c : config_text) hash = (hash ^ c) * 1099511628211ULL;
   const std::time_t now = std::time(nullptr);
@@ -82,12 +82,14 @@ std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
   field("networks", JsonString(Lower(pb::LearnerConfig::Networks_Name(c.learner().networks()))));
   field("net_spec", JsonString(nets::DescribeSpec(sac.spec())));
   field("profile", JsonString(sim::ProfileName(c.env().profile())));
-  field("observation", JsonString(fmt::format(
-      "{} ({} values)", sim::ObsViewName(nets::ViewOf(c.learner().architecture())),
-      sim::ObsWidth(nets::ViewOf(c.learner().architecture()), params))));
-  field("aircraft", params.mixed_traffic()
-                        ? JsonString(fmt::format("{} to {}", params.num_aircraft_min, params.num_aircraft))
-                        : std::to_string(params.num_aircraft));
+  field("observation",
+        JsonString(fmt::format("{} ({} values)",
+                               sim::ObsViewName(nets::ViewOf(c.learner().architecture())),
+                               sim::ObsWidth(nets::ViewOf(c.learner().architecture()), params))));
+  field("aircraft",
+        params.mixed_traffic()
+            ? JsonString(fmt::format("{} to {}", params.num_aircraft_min, params.num_aircraft))
+            : std::to_string(params.num_aircraft));
   field("batch", JsonString(fmt::format("{} {}", c.learner().batch_size(),
                                         Lower(pb::BatchMode_Name(c.learner().batch_mode())))));
   field("precision", JsonString(sac.precision().name()));
@@ -97,7 +99,8 @@ std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
   field("seed", std::to_string(c.run().seed()));
   field("episodes", std::to_string(meta.counters.episodes));
   // Counted by the in-process trainer; over DDS the learner does not see env steps.
-  field("env_steps", meta.counters.env_steps > 0 ? std::to_string(meta.counters.env_steps) : "null");
+  field("env_steps",
+        meta.counters.env_steps > 0 ? std::to_string(meta.counters.env_steps) : "null");
   field("updates", std::to_string(meta.counters.updates));
   field("config_fnv1a64", JsonString(fmt::format("{:016x}", hash)), /*last=*/true);
   return j + "}\n";
@@ -138,7 +141,9 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
   }
   WriteFileAtomic(path, PackSections(kMagic, kFormat, s));
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  const auto beside = [&](const char* name) { return (dir.empty() ? std::filesystem::path(".") : dir) / name; };
+  const auto beside = [&](const char* name) {
+    return (dir.empty() ? std::filesystem::path(".") : dir) / name;
+  };
   // The actor alone, for evaluation and the Python package: a tenth of the size.
   Sections a = MetaSections(meta, sac.spec());
   {
@@ -162,7 +167,8 @@ namespace {
 std::map<std::string, std::string> StringFields(const std::string& json) {
   static const std::regex field(R"re("([a-z_0-9]+)":\s*"((?:[^"\\]|\\.)*)")re");
   std::map<std::string, std::string> out;
-  for (auto it = std::sregex_iterator(json.begin(), json.end(), field); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(json.begin(), json.end(), field);
+       it != std::sregex_iterator(); ++it) {
     out[(*it)[1].str()] = (*it)[2].str();
   }
   return out;
@@ -235,8 +241,10 @@ void LoadCheckpointModel(const std::string& path, Sac* sac) {
   const Sections s = ReadSections(path);
   if (s.count("actor_only")) {
     throw Error(ErrorCode::kInvalidArgument,
-                "'" + path + "' holds the actor alone (for eval and the Python package): a run "
-                "resumes from its full " + std::string(kCheckpointFile));
+                "'" + path +
+                    "' holds the actor alone (for eval and the Python package): a run "
+                    "resumes from its full " +
+                    std::string(kCheckpointFile));
   }
   CheckSpec(s, sac->spec(), path);
   std::istringstream is(s.at("model"));
@@ -245,7 +253,8 @@ void LoadCheckpointModel(const std::string& path, Sac* sac) {
     archive.load_from(is);
     sac->Load(&archive);
   } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kCorrupt, "'" + path + "': model does not load: " + e.what_without_backtrace());
+    throw Error(ErrorCode::kCorrupt,
+                "'" + path + "': model does not load: " + e.what_without_backtrace());
   }
 }
 
@@ -259,7 +268,8 @@ void LoadCheckpointActor(const std::string& path, nets::Actor* actor) {
     archive.read("actor", sub);
     (*actor)->load(sub);
   } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kCorrupt, "'" + path + "': actor does not load: " + e.what_without_backtrace());
+    throw Error(ErrorCode::kCorrupt,
+                "'" + path + "': actor does not load: " + e.what_without_backtrace());
   }
 }
 
@@ -267,7 +277,8 @@ LoadedActor LoadActorFor(const std::string& path, const sim::EnvParams& params,
                          int64_t attention_k) {
   LoadedActor a;
   a.meta = ReadCheckpointMeta(path);
-  if (attention_k >= 0) a.meta.config.mutable_learner()->set_attention_k(static_cast<int32_t>(attention_k));
+  if (attention_k >= 0)
+    a.meta.config.mutable_learner()->set_attention_k(static_cast<int32_t>(attention_k));
   a.normalizer = std::make_unique<sim::Normalizer>(a.meta.normstats, params, path);
   const pb::LearnerConfig& l = a.meta.config.learner();
   a.featurizer = std::make_unique<nets::Featurizer>(l.architecture(), params, *a.normalizer);

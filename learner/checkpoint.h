@@ -46,7 +46,8 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
 // set and spec, profile, observation, aircraft, batch, precision as resolved and why, CPU model
 // and its bf16 flags, seed, episodes, env steps, updates, and an FNV-1a hash of the config text.
 std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
-                                   const std::string& checkpoint_name, const std::string& config_text);
+                                   const std::string& checkpoint_name,
+                                   const std::string& config_text);
 
 // Reads and verifies the file (checksum, format); throws Error(kNotFound / kCorrupt).
 CheckpointMeta ReadCheckpointMeta(const std::string& path);

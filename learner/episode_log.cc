@@ -28,9 +28,8 @@ std::vector<std::string> Cells(const std::string& line) {
 std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int64_t episodes,
                                                     int episode_steps, const std::string& want) {
   std::vector<sim::EpisodeMetrics> history;
-  const std::string how_to_go_on =
-      "restore it (its header and first " + std::to_string(episodes) +
-      " rows) from a copy, or train a new run with another --run-id";
+  const std::string how_to_go_on = "restore it (its header and first " + std::to_string(episodes) +
+                                   " rows) from a copy, or train a new run with another --run-id";
   if (!std::filesystem::exists(path)) {
     if (episodes == 0) return history;
     throw Error(ErrorCode::kNotFound,
@@ -47,7 +46,8 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("'{}' has the columns '{}', this skysep writes '{}' (the run was "
                             "started by an older skysep): resume it with that version, or train "
-                            "a new run with another --run-id", path, header, want));
+                            "a new run with another --run-id",
+                            path, header, want));
   }
   const std::vector<std::string> names = Cells(header);
   const auto column = [&](const char* name) {
@@ -77,17 +77,22 @@ std::vector<sim::EpisodeMetrics> TruncateEpisodeLog(const std::string& path, int
     if (std::atoll(v[episode].c_str()) != want) {
       throw Error(ErrorCode::kCorrupt,
                   fmt::format("'{}' line {}: episode {} where episode {} belongs: the log has a "
-                              "gap; {}", path, line_no, v[episode], want, how_to_go_on));
+                              "gap; {}",
+                              path, line_no, v[episode], want, how_to_go_on));
     }
     kept += line + "\n";
-    history.push_back({std::atof(v[reward].c_str()), std::atof(v[intrusions].c_str()),
-                       std::atof(v[drift].c_str()), episode_steps, {}});
+    history.push_back({std::atof(v[reward].c_str()),
+                       std::atof(v[intrusions].c_str()),
+                       std::atof(v[drift].c_str()),
+                       episode_steps,
+                       {}});
   }
   in.close();
   if (static_cast<int64_t>(history.size()) < episodes) {
     throw Error(ErrorCode::kCorrupt,
                 fmt::format("'{}' has {} complete episode rows, but the checkpoint was written "
-                            "after {} episodes: {}", path, history.size(), episodes, how_to_go_on));
+                            "after {} episodes: {}",
+                            path, history.size(), episodes, how_to_go_on));
   }
   WriteFileAtomic(path, kept);
   return history;
@@ -117,11 +122,14 @@ std::vector<RunEvent> ReadRunEvents(const std::string& run_dir) {
   while (std::getline(in, line)) {
     std::stringstream ss(line);
     std::string episode, event, utc, detail;
-    if (!std::getline(ss, episode, ',') || !std::getline(ss, event, ',') || !std::getline(ss, utc, ',')) continue;
+    if (!std::getline(ss, episode, ',') || !std::getline(ss, event, ',') ||
+        !std::getline(ss, utc, ','))
+      continue;
     std::getline(ss, detail);
     char* end = nullptr;
     const long long v = std::strtoll(episode.c_str(), &end, 10);
-    if (episode.empty() || *end != '\0' || v < 0 || event.empty()) continue;  // the header, a torn row
+    if (episode.empty() || *end != '\0' || v < 0 || event.empty())
+      continue;  // the header, a torn row
     events.push_back({v, event, detail});
   }
   return events;

@@ -35,7 +35,8 @@ std::string ThisProcess() {
 Error ClaimedTwice(const GlooOptions& o, int rank, int64_t claims) {
   return Error(ErrorCode::kInvalidArgument,
                fmt::format("learner rank {}/{}: rank {} was claimed {} times; refusing to train "
-                           "with this group", o.rank, o.size, rank, claims));
+                           "with this group",
+                           o.rank, o.size, rank, claims));
 }
 
 }  // namespace
@@ -48,12 +49,12 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
     throw Error(ErrorCode::kInvalidArgument,
                 fmt::format("learner rank {} is outside [0, {})", options.rank, options.size));
   }
-  const std::string bind =
-      options.bind_address.empty() ? "interface " + options.bind_interface
-                                   : "address " + options.bind_address;
-  logger->info("learner rank {}/{}: meeting the others over the run's bus (Gloo bound to {}), "
-               "waiting up to {} s", options.rank, options.size, bind,
-               options.timeout.count() / 1000);
+  const std::string bind = options.bind_address.empty() ? "interface " + options.bind_interface
+                                                        : "address " + options.bind_address;
+  logger->info(
+      "learner rank {}/{}: meeting the others over the run's bus (Gloo bound to {}), "
+      "waiting up to {} s",
+      options.rank, options.size, bind, options.timeout.count() / 1000);
   const std::string me = ThisProcess();
   int64_t claims = 0;
   std::string first;
@@ -77,12 +78,13 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
   }
   try {
     auto go = c10d::ProcessGroupGloo::Options::create(options.timeout);
-    go->devices.push_back(options.bind_address.empty()
-                              ? c10d::ProcessGroupGloo::createDeviceForInterface(options.bind_interface)
-                              : c10d::ProcessGroupGloo::createDeviceForHostname(options.bind_address));
+    go->devices.push_back(
+        options.bind_address.empty()
+            ? c10d::ProcessGroupGloo::createDeviceForInterface(options.bind_interface)
+            : c10d::ProcessGroupGloo::createDeviceForHostname(options.bind_address));
     go->threads = 1;
-    impl_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, options.rank,
-                                                              options.size, go);
+    impl_->group =
+        c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, options.rank, options.size, go);
   } catch (const std::exception& e) {
     // A rank claimed twice makes the group fail one way or another (its second claimant leaves
     // mid-connection, or the first does once it sees the claims): name that cause when it is.
@@ -124,7 +126,8 @@ GlooGroup::GlooGroup(const GlooOptions& options, c10::intrusive_ptr<c10d::Store>
 GlooGroup::~GlooGroup() = default;
 
 void GlooGroup::AllReduceSum(torch::Tensor& t) {
-  Run("an all-reduce", t, [&](std::vector<torch::Tensor>& v) { return impl_->group->allreduce(v); });
+  Run("an all-reduce", t,
+      [&](std::vector<torch::Tensor>& v) { return impl_->group->allreduce(v); });
 }
 
 void GlooGroup::Broadcast(torch::Tensor& t) {

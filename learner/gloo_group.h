@@ -50,8 +50,7 @@ class GlooGroup : public Collective {
 
  private:
   struct Impl;
-  using Operation =
-      std::function<c10::intrusive_ptr<c10d::Work>(std::vector<torch::Tensor>&)>;
+  using Operation = std::function<c10::intrusive_ptr<c10d::Work>(std::vector<torch::Tensor>&)>;
   // Runs one collective with the timeout; counts its time and bytes.
   void Run(const char* what, torch::Tensor& t, const Operation& op);
   GlooOptions options_;

@@ -13,8 +13,7 @@ void ValidateLearnerConfig(const pb::LearnerConfig& c, ConfigErrors* errors) {
                   c.critic_v_lr(), "must be in (0, 1)");
   errors->Require(c.alpha_lr() > 0 && c.alpha_lr() < 1, "learner.alpha_lr", c.alpha_lr(),
                   "must be in (0, 1)");
-  errors->Require(c.gamma() > 0 && c.gamma() <= 1, "learner.gamma", c.gamma(),
-                  "must be in (0, 1]");
+  errors->Require(c.gamma() > 0 && c.gamma() <= 1, "learner.gamma", c.gamma(), "must be in (0, 1]");
   errors->Require(c.tau() > 0 && c.tau() <= 1, "learner.tau", c.tau(), "must be in (0, 1]");
   errors->Require(c.update_every_env_steps() >= 1, "learner.update_every_env_steps",
                   c.update_every_env_steps(), "must be >= 1");
@@ -56,13 +55,14 @@ void ValidateLearnerConfig(const pb::LearnerConfig& c, ConfigErrors* errors) {
   errors->Require(c.attention_lr_final_scale() >= 0 && c.attention_lr_final_scale() <= 1,
                   "learner.attention_lr_final_scale", c.attention_lr_final_scale(),
                   "must be in [0, 1] (0 freezes the encoder)");
-  errors->Require(c.attention_lr_decay_start_episode() >= 0, "learner.attention_lr_decay_start_episode",
-                  c.attention_lr_decay_start_episode(), "must be >= 0");
+  errors->Require(c.attention_lr_decay_start_episode() >= 0,
+                  "learner.attention_lr_decay_start_episode", c.attention_lr_decay_start_episode(),
+                  "must be >= 0");
   errors->Require(c.attention_lr_decay_end_episode() >= c.attention_lr_decay_start_episode(),
                   "learner.attention_lr_decay_end_episode", c.attention_lr_decay_end_episode(),
                   "must be >= learner.attention_lr_decay_start_episode");
-  errors->Require(c.attention_lr_final_scale() == 1 || tokens,
-                  "learner.attention_lr_final_scale", c.attention_lr_final_scale(),
+  errors->Require(c.attention_lr_final_scale() == 1 || tokens, "learner.attention_lr_final_scale",
+                  c.attention_lr_final_scale(),
                   "needs an encoder with weights (a transformer or rel-gru): FNNs have none");
 }
 

@@ -29,16 +29,18 @@ void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::stri
   const auto& la = a.learner();
   const auto& lb = b.learner();
   if (la.algorithm() != lb.algorithm()) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("checkpoint '{}' was trained with learner.algorithm = {}; the config "
-                            "asks for {} (their networks differ)",
-                            path, pb::Algorithm_Name(lb.algorithm()), pb::Algorithm_Name(la.algorithm())));
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("checkpoint '{}' was trained with learner.algorithm = {}; the config "
+                    "asks for {} (their networks differ)",
+                    path, pb::Algorithm_Name(lb.algorithm()), pb::Algorithm_Name(la.algorithm())));
   }
   if (la.networks() != lb.networks()) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("checkpoint '{}' was trained with learner.networks = {}; the config "
-                            "asks for {} (their networks compute differently)",
-                            path, nets::NetworksName(lb.networks()), nets::NetworksName(la.networks())));
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("checkpoint '{}' was trained with learner.networks = {}; the config "
+                    "asks for {} (their networks compute differently)",
+                    path, nets::NetworksName(lb.networks()), nets::NetworksName(la.networks())));
   }
   if (la.attention() != lb.attention()) {
     throw Error(ErrorCode::kInvalidArgument,
@@ -48,13 +50,13 @@ void CheckSameNetworks(const pb::Config& a, const pb::Config& b, const std::stri
   }
   if (la.architecture() != lb.architecture() || la.hidden() != lb.hidden() ||
       a.env().profile() != b.env().profile()) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("checkpoint '{}' was trained with {} (hidden {}, profile {}); the "
-                            "config asks for {} (hidden {}, profile {})",
-                            path, nets::ArchitectureName(lb.architecture()), lb.hidden(),
-                            sim::ProfileName(b.env().profile()),
-                            nets::ArchitectureName(la.architecture()), la.hidden(),
-                            sim::ProfileName(a.env().profile())));
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("checkpoint '{}' was trained with {} (hidden {}, profile {}); the "
+                    "config asks for {} (hidden {}, profile {})",
+                    path, nets::ArchitectureName(lb.architecture()), lb.hidden(),
+                    sim::ProfileName(b.env().profile()), nets::ArchitectureName(la.architecture()),
+                    la.hidden(), sim::ProfileName(a.env().profile())));
   }
 }
 
@@ -99,8 +101,8 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   } else {
     normalizer_ = std::make_unique<sim::Normalizer>(sim::LoadNormalizer(config.env(), params_));
   }
-  featurizer_ = std::make_unique<nets::Featurizer>(config.learner().architecture(), params_,
-                                                   *normalizer_);
+  featurizer_ =
+      std::make_unique<nets::Featurizer>(config.learner().architecture(), params_, *normalizer_);
   featurizer_->set_nearest_keys(config.learner().attention_k());
   torch::manual_seed(config.run().seed());
   sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner()));
@@ -109,7 +111,8 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
     sac_->LoadFromString(ShareBytes(collective_, ""));
     last_checkpoint_ = sac_->updates();
     // Its own policy noise: the ranks' shards are different rows, their draws must differ too.
-    torch::manual_seed(config.run().seed() ^ (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(rank())));
+    torch::manual_seed(config.run().seed() ^
+                       (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(rank())));
     return;
   }
   const pb::LearnerConfig& l = config.learner();
@@ -117,13 +120,14 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
       l.attention_lr_final_scale() != 1) {
     log::Get("learner")->info(
         "encoder: {}, {} keys{}",
-        l.architecture() == pb::REL_GRU ? "GRU"
+        l.architecture() == pb::REL_GRU                ? "GRU"
         : l.attention() == pb::LearnerConfig::ADDITIVE ? "additive attention"
-                                                        : "dot-product attention",
+                                                       : "dot-product attention",
         l.attention_k() > 0 ? fmt::format("the {} nearest", l.attention_k()) : std::string("all"),
         l.attention_lr_final_scale() != 1
-            ? fmt::format(", learning rates x1 to x{:g} from episode {} to {}", l.attention_lr_final_scale(),
-                          l.attention_lr_decay_start_episode(), l.attention_lr_decay_end_episode())
+            ? fmt::format(", learning rates x1 to x{:g} from episode {} to {}",
+                          l.attention_lr_final_scale(), l.attention_lr_decay_start_episode(),
+                          l.attention_lr_decay_end_episode())
             : std::string());
   }
   std::filesystem::create_directories(run_dir);
@@ -146,7 +150,8 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   last_checkpoint_ = sac_->updates();
   if (config.run().tensorboard()) {
     tensorboard_ = std::make_unique<RunTensorboard>(run_dir, resume, episodes_, sac_->updates());
-    for (const sim::EpisodeMetrics& m : history_) tensorboard_->Prime(m.reward, m.intrusions, m.drift_deg);
+    for (const sim::EpisodeMetrics& m : history_)
+      tensorboard_->Prime(m.reward, m.intrusions, m.drift_deg);
     tb_updates_ = sac_->updates();
   }
   if (collective_ != nullptr) {
@@ -191,13 +196,14 @@ void LearnerLoop::CompareChecksums() {
   for (int64_t k = 0; k < n; ++k) {
     for (int r = 1; r < collective_->size(); ++r) {
       if (t[r][k].item<int64_t>() != t[0][k].item<int64_t>()) {
-        throw Error(ErrorCode::kInternal,
-                    fmt::format("learner ranks disagree after update {}: rank {}'s {} differs from "
-                                "rank 0's (the ranks must run the same skysep build and config){}",
-                                sac_->updates(), r, names[static_cast<size_t>(k)],
-                                rank() == 0 ? fmt::format("; the last checkpoint in {} holds update {}",
-                                                          run_dir_, last_checkpoint_)
-                                            : ""));
+        throw Error(
+            ErrorCode::kInternal,
+            fmt::format("learner ranks disagree after update {}: rank {}'s {} differs from "
+                        "rank 0's (the ranks must run the same skysep build and config){}",
+                        sac_->updates(), r, names[static_cast<size_t>(k)],
+                        rank() == 0 ? fmt::format("; the last checkpoint in {} holds update {}",
+                                                  run_dir_, last_checkpoint_)
+                                    : ""));
       }
     }
   }
@@ -208,7 +214,8 @@ LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, Sto
   if (vote == StopVote::kNone) {
     const auto t0 = std::chrono::steady_clock::now();
     wire = source_->Next(timeout);
-    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double waited =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     wait_s_ += waited;
     tb_wait_s_ += waited;
     if (!wire) return StepResult::kWaiting;
@@ -224,13 +231,12 @@ LearnerLoop::StepResult LearnerLoop::Step(std::chrono::milliseconds timeout, Sto
   const double scale = EncoderLrScale(config_.learner(), schedule_episodes);
   if (scale != sac_->encoder_lr_scale() && rank() == 0 &&
       (sac_->encoder_lr_scale() == 1 || scale == config_.learner().attention_lr_final_scale())) {
-    log::Get("learner")->info("episode {}: the encoder's learning rates {} (x{:g})",
-                              schedule_episodes,
-                              scale == 0 ? "are frozen"
-                              : scale == config_.learner().attention_lr_final_scale()
-                                  ? "reach their final scale"
-                                  : "start to decay",
-                              scale);
+    log::Get("learner")->info(
+        "episode {}: the encoder's learning rates {} (x{:g})", schedule_episodes,
+        scale == 0                                              ? "are frozen"
+        : scale == config_.learner().attention_lr_final_scale() ? "reach their final scale"
+                                                                : "start to decay",
+        scale);
   }
   sac_->set_encoder_lr_scale(scale);
   try {
@@ -265,7 +271,8 @@ void LearnerLoop::OnEpisode(const pb::EpisodeReport& r) {
   if (done()) return;  // reports of episodes that ended after the run's last one
   ++episodes_;
   history_.push_back({r.reward(), r.intrusions(), r.drift_deg(), params_.episode_steps, {}});
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   csv_ << fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.2f}\n", episodes_,
                       r.actor_id(), r.env_id(), r.policy_version(), sac_->updates(), r.reward(),
                       r.intrusions(), r.drift_deg(), last_.alpha, last_.critic_loss, wall);
@@ -305,11 +312,11 @@ void LearnerLoop::Checkpoint() {
   if (!history_.empty()) {
     std::vector<sim::CurveMark> marks;
     for (const RunEvent& e : ReadRunEvents(run_dir_)) marks.push_back({e.episode, e.event});
-    sim::RenderLearningCurves(history_,
-                              fmt::format("{} ({}), {} episodes", config_.run().run_id(),
-                                          nets::ArchitectureName(config_.learner().architecture()),
-                                          episodes_),
-                              100, run_dir_ + "/learning_curves.png", marks);
+    sim::RenderLearningCurves(
+        history_,
+        fmt::format("{} ({}), {} episodes", config_.run().run_id(),
+                    nets::ArchitectureName(config_.learner().architecture()), episodes_),
+        100, run_dir_ + "/learning_curves.png", marks);
   }
   heap::ReturnFreedPages();  // the checkpoint's and the figure's transients (common/heap.h)
 }
@@ -336,7 +343,8 @@ pb::LearnerStatus LearnerLoop::Status() {
     s.set_num_learners(collective_->size());
     s.set_collective_fraction(std::min(1.0, (c.seconds - status_collective_.seconds) / dt));
     s.set_collective_bytes_per_update(
-        du > 0 ? static_cast<double>(c.bytes - status_collective_.bytes) / static_cast<double>(du) : 0);
+        du > 0 ? static_cast<double>(c.bytes - status_collective_.bytes) / static_cast<double>(du)
+               : 0);
     status_collective_ = c;
   } else {
     s.set_num_learners(1);

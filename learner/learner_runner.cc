@@ -78,9 +78,10 @@ void LearnerRunner::WarnSilentActors(Clock::time_point now) {
       continue;
     }
     if (!silent_said_.insert(name).second) continue;
-    log::Get("learner")->warn("no status from {} for {:.0f} s: it has stopped, or its DDS match "
-                              "with this learner is lost (its episode reports with it)",
-                              name, silent);
+    log::Get("learner")->warn(
+        "no status from {} for {:.0f} s: it has stopped, or its DDS match "
+        "with this learner is lost (its episode reports with it)",
+        name, silent);
   }
 }
 
@@ -91,7 +92,8 @@ std::string LearnerRunner::Verdict() {
     replay_ = m.message;
     replay_at_ = now;
   }
-  for (auto& m : topics_.actor_status->Take(0ms)) actors_held_[m.sender] = {m.message.held_fraction(), now};
+  for (auto& m : topics_.actor_status->Take(0ms))
+    actors_held_[m.sender] = {m.message.held_fraction(), now};
   WarnSilentActors(now);
   // What has not been heard of for 3 s is not counted (as the monitor's silent processes).
   const auto fresh = [&](Clock::time_point t) { return now - t <= 3s; };
@@ -185,15 +187,16 @@ LearnerRunner::Outcome LearnerRunner::Run() {
     Collective* group = loop_->collective();
     if (e.code() != ErrorCode::kUnavailable || group == nullptr) throw;
     const std::vector<int> lost = group->LostRanks(3s);
-    std::string what = fmt::format("the learner group lost {} ({})",
-                                   lost.empty() ? std::string("a rank")
-                                                : fmt::format("rank {}", fmt::join(lost, ", rank ")),
-                                   e.what());
+    std::string what = fmt::format(
+        "the learner group lost {} ({})",
+        lost.empty() ? std::string("a rank") : fmt::format("rank {}", fmt::join(lost, ", rank ")),
+        e.what());
     if (loop_->rank() == 0) {
       loop_->Checkpoint();
-      what += fmt::format("; checkpoint written at update {} in {} (--resume continues, with any "
-                          "learner.num_learners)",
-                          loop_->updates(), config_.run().out_dir() + "/" + config_.run().run_id());
+      what += fmt::format(
+          "; checkpoint written at update {} in {} (--resume continues, with any "
+          "learner.num_learners)",
+          loop_->updates(), config_.run().out_dir() + "/" + config_.run().run_id());
     }
     throw Error(ErrorCode::kUnavailable, what);
   }
@@ -202,10 +205,11 @@ LearnerRunner::Outcome LearnerRunner::Run() {
   std::vector<std::string> why;
   for (size_t r = 0; r < votes.size(); ++r) {
     if (votes[r] == StopVote::kDone) outcome = Outcome::kDone;
-    if (votes[r] == StopVote::kToldToStop && outcome != Outcome::kDone) outcome = Outcome::kToldToStop;
+    if (votes[r] == StopVote::kToldToStop && outcome != Outcome::kDone)
+      outcome = Outcome::kToldToStop;
     if (votes.size() > 1 && votes[r] != StopVote::kNone) {
       why.push_back(fmt::format("rank {} {}", r,
-                                votes[r] == StopVote::kDone          ? "logged the run's episodes"
+                                votes[r] == StopVote::kDone         ? "logged the run's episodes"
                                 : votes[r] == StopVote::kToldToStop ? "was told to stop"
                                                                     : "was asked to stop"));
     }

@@ -32,7 +32,8 @@ void RequireFinite(double v, const char* what, int64_t update) {
   }
 }
 
-std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a, const std::vector<torch::Tensor>& b) {
+std::vector<torch::Tensor> Concat(std::vector<torch::Tensor> a,
+                                  const std::vector<torch::Tensor>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
 }
@@ -141,19 +142,25 @@ Sac::Sac(const pb::LearnerConfig& config, const nets::NetSpec& spec,
   log_alpha_ = torch::zeros({1}, torch::requires_grad());
   actor_opt_ = std::make_unique<torch::optim::Adam>(actor_->parameters(),
                                                     torch::optim::AdamOptions(config.actor_lr()));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(
-      Concat(q1_->parameters(), q2_->parameters()), torch::optim::AdamOptions(config.critic_lr()));
+  critic_opt_ = std::make_unique<torch::optim::Adam>(Concat(q1_->parameters(), q2_->parameters()),
+                                                     torch::optim::AdamOptions(config.critic_lr()));
   alpha_opt_ = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_alpha_},
                                                     torch::optim::AdamOptions(config.alpha_lr()));
 }
 
 std::vector<std::pair<std::string, torch::nn::Module*>> Sac::Networks() const {
   if (v_) {
-    return {{"actor", actor_.ptr().get()}, {"q1", q1_.ptr().get()}, {"q2", q2_.ptr().get()},
-            {"v", v_.ptr().get()}, {"v_target", v_target_.ptr().get()}};
+    return {{"actor", actor_.ptr().get()},
+            {"q1", q1_.ptr().get()},
+            {"q2", q2_.ptr().get()},
+            {"v", v_.ptr().get()},
+            {"v_target", v_target_.ptr().get()}};
   }
-  return {{"actor", actor_.ptr().get()}, {"q1", q1_.ptr().get()}, {"q2", q2_.ptr().get()},
-          {"q1_target", q1_target_.ptr().get()}, {"q2_target", q2_target_.ptr().get()}};
+  return {{"actor", actor_.ptr().get()},
+          {"q1", q1_.ptr().get()},
+          {"q2", q2_.ptr().get()},
+          {"q1_target", q1_target_.ptr().get()},
+          {"q2_target", q2_target_.ptr().get()}};
 }
 
 double Sac::alpha() const { return log_alpha_.exp().item<double>(); }
@@ -199,7 +206,8 @@ UpdateMetrics Sac::UpdateTwinQ(const Batch& b, double rows) {
   critic_loss.backward();
   std::vector<double> critic_losses{critic_loss.item<double>()};
   if (collective_ != nullptr) {
-    AverageOverRanks(collective_, Concat(q1_->parameters(), q2_->parameters()), &critic_losses, rows);
+    AverageOverRanks(collective_, Concat(q1_->parameters(), q2_->parameters()), &critic_losses,
+                     rows);
   }
   m.critic_grad_norm = GradNorm(Concat(q1_->parameters(), q2_->parameters()));
   const int64_t n = updates_ + 1;

@@ -31,13 +31,13 @@ struct Batch {
 };
 
 struct UpdateMetrics {
-  double critic_loss = 0;   // mean of the two Q losses
-  double value_loss = 0;    // sac_value: V's loss
+  double critic_loss = 0;  // mean of the two Q losses
+  double value_loss = 0;   // sac_value: V's loss
   double actor_loss = 0;
   double alpha_loss = 0;
-  double alpha = 0;         // after the update
-  double entropy = 0;       // -mean log pi of the batch's fresh actions
-  double q_mean = 0;        // mean Q1(s, a) of the batch
+  double alpha = 0;    // after the update
+  double entropy = 0;  // -mean log pi of the batch's fresh actions
+  double q_mean = 0;   // mean Q1(s, a) of the batch
   double actor_grad_norm = 0;
   double critic_grad_norm = 0;
 };

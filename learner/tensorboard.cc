@@ -71,9 +71,10 @@ RunTensorboard::RunTensorboard(const std::string& run_dir, bool resume, int64_t 
   if (resume) {
     const int64_t dropped = TrimEventFiles(dir, episodes, updates);
     if (dropped > 0) {
-      log::Get("learner")->info("tensorboard: dropped {} scalar(s) past the checkpoint (episode "
-                                "{}, update {}) from the older event files",
-                                dropped, episodes, updates);
+      log::Get("learner")->info(
+          "tensorboard: dropped {} scalar(s) past the checkpoint (episode "
+          "{}, update {}) from the older event files",
+          dropped, episodes, updates);
     }
   }
   double wall = WallNow();

@@ -49,7 +49,9 @@ class RunTensorboard {
 
  private:
   std::unique_ptr<tfevents::EventWriter> writer_;
-  struct Three { double reward, intrusions, drift_deg; };
+  struct Three {
+    double reward, intrusions, drift_deg;
+  };
   std::deque<Three> recent_;  // the last 100 episodes
   void Put(const char* tag, int64_t step, double value, double wall);
 };

@@ -36,7 +36,10 @@ void JsonError(httplib::Response& res, int status, const std::string& why) {
 }  // namespace
 
 Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions options)
-    : state_(state), mu_(mu), options_(std::move(options)), server_(std::make_unique<httplib::Server>()) {
+    : state_(state),
+      mu_(mu),
+      options_(std::move(options)),
+      server_(std::make_unique<httplib::Server>()) {
   httplib::Server& s = *server_;
   // SO_REUSEADDR only: httplib's default adds SO_REUSEPORT, with which a second monitor on the
   // same port would silently share its requests.
@@ -55,8 +58,10 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
     if (SameToken(given, options_.token)) return httplib::Server::HandlerResponse::Unhandled;
     res.status = 401;
     res.set_header("WWW-Authenticate", "Bearer");
-    res.set_content("401: this dashboard needs its token (Authorization: Bearer TOKEN, or "
-                    "?token=TOKEN)\n", "text/plain");
+    res.set_content(
+        "401: this dashboard needs its token (Authorization: Bearer TOKEN, or "
+        "?token=TOKEN)\n",
+        "text/plain");
     return httplib::Server::HandlerResponse::Handled;
   });
   s.Get("/", [](const httplib::Request&, httplib::Response& res) {
@@ -69,7 +74,8 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
   });
   s.Get("/api/run", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.get_param_value("id");
-    if (!ValidRunId(id)) return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
+    if (!ValidRunId(id))
+      return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
     int64_t since = 0;
     if (req.has_param("since")) {
       const std::string v = req.get_param_value("since");
@@ -79,14 +85,14 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
       }
     }
     std::lock_guard<std::mutex> lock(*mu_);
-    const std::string body =
-        state_->RunJson(id, state_->SecondsAt(Clock::now()), since);
+    const std::string body = state_->RunJson(id, state_->SecondsAt(Clock::now()), since);
     if (body.empty()) return JsonError(res, 404, "no run '" + id + "' on this monitor's domain");
     res.set_content(body, "application/json");
   });
   s.Get("/api/airspace", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.get_param_value("id");
-    if (!ValidRunId(id)) return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
+    if (!ValidRunId(id))
+      return JsonError(res, 400, std::string("id: must be a run id (") + kRunIdRule + ")");
     std::lock_guard<std::mutex> lock(*mu_);
     const std::string body = state_->AirspaceJson(id);
     if (body.empty()) return JsonError(res, 404, "no airspace published for run '" + id + "' yet");
@@ -99,8 +105,10 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
   });
   s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (res.status == 404 && res.body.empty()) {
-      res.set_content("404: nothing at this path (the dashboard serves /, /api/runs, /api/run, "
-                      "/api/airspace and /metrics)\n", "text/plain");
+      res.set_content(
+          "404: nothing at this path (the dashboard serves /, /api/runs, /api/run, "
+          "/api/airspace and /metrics)\n",
+          "text/plain");
     }
     (void)req;
   });
@@ -121,7 +129,8 @@ void Dashboard::Start() {
   if (port_ <= 0) {
     throw Error(ErrorCode::kUnavailable,
                 fmt::format("--http {}:{}: cannot listen there (in use, or not this machine's "
-                            "address)", options_.host, options_.port));
+                            "address)",
+                            options_.host, options_.port));
   }
   thread_ = std::thread([this] { server_->listen_after_bind(); });
   // A stop before the loop runs would be missed (and the join would wait forever).

@@ -18,7 +18,8 @@ class Server;
 
 namespace skysep::monitor {
 
-// The page polls twice a second. Routes: "/" the page; "/api/runs"; "/api/run?id=RUN&since=N" (the episodes after N);
+// The page polls twice a second. Routes: "/" the page; "/api/runs"; "/api/run?id=RUN&since=N" (the
+// episodes after N);
 // "/api/airspace?id=RUN"; "/metrics". Anything else is 404; a run id that is not one of the
 // watched runs 404 with a JSON error; a malformed parameter 400; a missing or wrong token 401.
 class Dashboard {

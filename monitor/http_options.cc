@@ -25,7 +25,8 @@ DashboardOptions ParseHttpAddress(const std::string& flag, const std::string& va
   if (o.host != "localhost") {
     for (size_t at = 0; at < o.host.size();) {
       const size_t dot = std::min(o.host.find('.', at), o.host.size());
-      if (std::stoi(o.host.substr(at, dot - at)) > 255) throw bad("an IPv4 address has parts 0-255");
+      if (std::stoi(o.host.substr(at, dot - at)) > 255)
+        throw bad("an IPv4 address has parts 0-255");
       at = dot + 1;
     }
   }

@@ -103,7 +103,8 @@ RunLine SummaryOf(const RunState& r) {
   return l;
 }
 
-std::string TerminalLine(const std::string& run, const RunState& r, const Verdict& v, double now_s) {
+std::string TerminalLine(const std::string& run, const RunState& r, const Verdict& v,
+                         double now_s) {
   const RunLine l = SummaryOf(r);
   int silent = 0;
   for (const auto& [name, a] : r.actors) silent += a.seen.silent(now_s) ? 1 : 0;
@@ -112,9 +113,10 @@ std::string TerminalLine(const std::string& run, const RunState& r, const Verdic
       "replay {} transitions, {:.0f} in/s, {:.0f} out/s | learner {} updates, {:.1f}/s, alpha "
       "{:.3g}, lag {:.0f}, waiting {:.0f}% | {}",
       run, r.actors.size(), silent > 0 ? fmt::format(" ({} silent)", silent) : "", r.episodes_total,
-      l.last_n, l.reward, l.intrusions, l.drift_deg, l.replay.transitions(), l.replay.inserts_per_s(),
-      l.replay.samples_per_s(), l.learner.updates(), l.learner.updates_per_s(), l.learner.alpha(),
-      l.learner.policy_lag(), 100 * l.learner.wait_fraction(), v.kind);
+      l.last_n, l.reward, l.intrusions, l.drift_deg, l.replay.transitions(),
+      l.replay.inserts_per_s(), l.replay.samples_per_s(), l.learner.updates(),
+      l.learner.updates_per_s(), l.learner.alpha(), l.learner.policy_lag(),
+      100 * l.learner.wait_fraction(), v.kind);
   for (const auto& [rank, st] : r.learners) {
     if (rank == 0) {
       // The rest of rank 0's figures are on the run's line.
@@ -264,8 +266,8 @@ std::string MonitorState::RunJson(const std::string& run, double now_s, int64_t 
         "\"min_size\":{},\"inserts_per_s\":{},\"samples_per_s\":{},\"samples_per_insert\":{},"
         "\"samples_per_insert_target\":{},\"dropped_records\":{}}},",
         r->replay_seen.silent(now_s) ? "true" : "false", Num(r->replay_seen.last_s),
-        s.transitions(), s.capacity_transitions(), s.min_size_transitions(),
-        Num(s.inserts_per_s()), Num(s.samples_per_s()),
+        s.transitions(), s.capacity_transitions(), s.min_size_transitions(), Num(s.inserts_per_s()),
+        Num(s.samples_per_s()),
         s.inserts_per_s() > 0 ? Num(s.samples_per_s() / s.inserts_per_s()) : "null",
         s.samples_per_insert_target() > 0 ? Num(s.samples_per_insert_target()) : "null",
         s.dropped_records());
@@ -281,9 +283,9 @@ std::string MonitorState::RunJson(const std::string& run, double now_s, int64_t 
         "\"updates_per_s\":{},\"critic_loss\":{},\"alpha\":{},\"entropy\":{},\"policy_lag\":{},"
         "\"wait_fraction\":{},\"collective_fraction\":{},\"precision\":{}}}",
         first ? "" : ",", rank, s.num_learners(), seen.silent(now_s) ? "true" : "false",
-        Num(seen.last_s), s.updates(), Num(s.updates_per_s()), Num(s.critic_loss()),
-        Num(s.alpha()), Num(s.entropy()), Num(s.policy_lag()), Num(s.wait_fraction()),
-        Num(s.collective_fraction()), JsonString(s.precision().empty() ? "?" : s.precision()));
+        Num(seen.last_s), s.updates(), Num(s.updates_per_s()), Num(s.critic_loss()), Num(s.alpha()),
+        Num(s.entropy()), Num(s.policy_lag()), Num(s.wait_fraction()), Num(s.collective_fraction()),
+        JsonString(s.precision().empty() ? "?" : s.precision()));
     first = false;
   }
   out += "],\"actors\":[";
@@ -339,8 +341,9 @@ std::string MonitorState::PrometheusText(double now_s) const {
   };
   constexpr const char* kUp = "1 while the process has published within the last 3 s";
   for (const auto& [id, r] : runs_) {
-    sample("skysep_episodes_total", "counter", "Episodes reported by the actors since the monitor started",
-           labels(id, "actor"), static_cast<double>(r.episodes_total));
+    sample("skysep_episodes_total", "counter",
+           "Episodes reported by the actors since the monitor started", labels(id, "actor"),
+           static_cast<double>(r.episodes_total));
     if (!r.episodes.empty()) {
       const Means m = LastMeans(r.episodes, 100);
       sample("skysep_last100_reward", "gauge", "Mean reward of the last 100 episodes",

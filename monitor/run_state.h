@@ -53,8 +53,8 @@ struct ActorView {
 
 struct RunState {
   std::deque<EpisodePoint> episodes;
-  int64_t episodes_total = 0;      // the run's episodes seen (up to run.episodes)
-  int64_t episodes_after_end = 0;  // reports of episodes that ended after the run's last
+  int64_t episodes_total = 0;               // the run's episodes seen (up to run.episodes)
+  int64_t episodes_after_end = 0;           // reports of episodes that ended after the run's last
   std::map<std::string, ActorView> actors;  // by sender name
   std::optional<pb::ReplayStatus> replay;
   Seen replay_seen;

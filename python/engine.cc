@@ -28,11 +28,16 @@ Observation ParseObservation(const std::string& name) {
 
 const char* ObservationName(Observation o) {
   switch (o) {
-    case Observation::kAbsFnn: return "abs-fnn";
-    case Observation::kRelFnn: return "rel-fnn";
-    case Observation::kAbsTransformer: return "abs-transformer";
-    case Observation::kRelTransformer: return "rel-transformer";
-    case Observation::kRelGru: return "rel-gru";
+    case Observation::kAbsFnn:
+      return "abs-fnn";
+    case Observation::kRelFnn:
+      return "rel-fnn";
+    case Observation::kAbsTransformer:
+      return "abs-transformer";
+    case Observation::kRelTransformer:
+      return "rel-transformer";
+    case Observation::kRelGru:
+      return "rel-gru";
   }
   return "?";
 }
@@ -44,11 +49,15 @@ bool IsTokens(Observation o) {
 
 sim::ObsView ViewOf(Observation o) {
   switch (o) {
-    case Observation::kAbsFnn: return sim::ObsView::kAbsFnn;
-    case Observation::kRelFnn: return sim::ObsView::kRelFnn;
-    case Observation::kAbsTransformer: return sim::ObsView::kAbsTokens;
+    case Observation::kAbsFnn:
+      return sim::ObsView::kAbsFnn;
+    case Observation::kRelFnn:
+      return sim::ObsView::kRelFnn;
+    case Observation::kAbsTransformer:
+      return sim::ObsView::kAbsTokens;
     case Observation::kRelTransformer:
-    case Observation::kRelGru: return sim::ObsView::kRelTokens;
+    case Observation::kRelGru:
+      return sim::ObsView::kRelTokens;
   }
   return sim::ObsView::kRelFnn;
 }
@@ -60,8 +69,8 @@ struct WorkerPool::Shared {
   std::condition_variable start, finished;
   const std::function<void(int)>* fn = nullptr;
   int n = 0;
-  int next = 0;          // next index to claim
-  int running = 0;       // workers inside the current job
+  int next = 0;     // next index to claim
+  int running = 0;  // workers inside the current job
   uint64_t generation = 0;
   bool stop = false;
   std::exception_ptr error;
@@ -207,7 +216,8 @@ void VectorEngine::ResetEnvs(const uint8_t* reset, float* obs) {
 
 void VectorEngine::Check(int e) const {
   if (episode_index_[e] == 0) {
-    throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
+    throw Error(ErrorCode::kInvalidArgument,
+                "the environment has no scenario yet: call reset() first");
   }
 }
 
@@ -255,7 +265,8 @@ void VectorEngine::WriteAgentTokens(int e, float* tokens, uint8_t* mask) const {
     int row = 1;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
-      std::copy_n(scene.data() + static_cast<size_t>(j) * w, w, out + static_cast<size_t>(row++) * w);
+      std::copy_n(scene.data() + static_cast<size_t>(j) * w, w,
+                  out + static_cast<size_t>(row++) * w);
     }
     std::fill_n(mask + static_cast<size_t>(i) * m, n, 1);
   }
@@ -268,8 +279,8 @@ void VectorEngine::Step(const double* actions, const StepArrays& out) {
     const sim::Env& env = *envs_[e];
     if (env.done()) {
       throw Error(ErrorCode::kInvalidArgument,
-                  fmt::format("env {}: the episode is over ({} of {} steps); call reset() first",
-                              e, env.step_index(), params_.episode_steps));
+                  fmt::format("env {}: the episode is over ({} of {} steps); call reset() first", e,
+                              env.step_index(), params_.episode_steps));
     }
     const double* a = actions + static_cast<size_t>(e) * m * 2;
     for (int i = 0; i < env.num_aircraft(); ++i) {
@@ -284,7 +295,8 @@ void VectorEngine::Step(const double* actions, const StepArrays& out) {
   pool_.For(num_envs(), [&](int e) {
     sim::Env& env = *envs_[e];
     const int n = env.num_aircraft();
-    env.Step(std::span<const double>(actions + static_cast<size_t>(e) * m * 2, static_cast<size_t>(2 * n)));
+    env.Step(std::span<const double>(actions + static_cast<size_t>(e) * m * 2,
+                                     static_cast<size_t>(2 * n)));
     const size_t row = static_cast<size_t>(e) * m;
     const sim::Kinematics& kin = env.kinematics();
     const std::span<const float> r = env.rewards();

@@ -98,9 +98,10 @@ class VectorEngine {
   void WriteAgentTokens(int e, float* tokens, uint8_t* mask) const;
 
   // actions: E x M x 2 (heading, speed change in [-1, 1]; values outside are clipped by the
-  // dynamics). Each env is stepped and its outputs written in one pass (on the pool's threads). Checks every active slot first and throws Error(kInvalidArgument) naming the
-  // aircraft, the env and the value for a non-finite action, and for an env whose episode is
-  // over; nothing is stepped then.
+  // dynamics). Each env is stepped and its outputs written in one pass (on the pool's threads).
+  // Checks every active slot first and throws Error(kInvalidArgument) naming the aircraft, the env
+  // and the value for a non-finite action, and for an env whose episode is over; nothing is stepped
+  // then.
   void Step(const double* actions, const StepArrays& out);
 
   int num_aircraft(int e) const { return envs_[e]->num_aircraft(); }

@@ -51,9 +51,9 @@ py::dict MetricsDict(const sim::EpisodeMetrics& e) {
 
 void CheckEnv(const VectorEngine& engine, int e) {
   if (e < 0 || e >= engine.num_envs()) {
-    throw Error(ErrorCode::kInvalidArgument,
-                "env index " + std::to_string(e) + ": must be in [0, " +
-                    std::to_string(engine.num_envs()) + ")");
+    throw Error(ErrorCode::kInvalidArgument, "env index " + std::to_string(e) +
+                                                 ": must be in [0, " +
+                                                 std::to_string(engine.num_envs()) + ")");
   }
 }
 
@@ -71,7 +71,8 @@ py::tuple Step(VectorEngine& engine, const py::array& given) {
   const int E = engine.num_envs(), M = engine.max_aircraft();
   if (given.ndim() != 3 || given.shape(0) != E || given.shape(1) != M || given.shape(2) != 2) {
     std::string shape = "(";
-    for (py::ssize_t k = 0; k < given.ndim(); ++k) shape += (k ? ", " : "") + std::to_string(given.shape(k));
+    for (py::ssize_t k = 0; k < given.ndim(); ++k)
+      shape += (k ? ", " : "") + std::to_string(given.shape(k));
     shape += given.ndim() == 1 ? ",)" : ")";
     throw Error(ErrorCode::kInvalidArgument,
                 "actions of shape " + shape + ": must be (num_envs, max_aircraft, 2) = (" +
@@ -82,7 +83,8 @@ py::tuple Step(VectorEngine& engine, const py::array& given) {
                 "actions of dtype " + std::string(py::str(given.dtype())) + ": must be numbers");
   }
   const Array<double> actions = Array<double>::ensure(given);  // no copy for float64 C order
-  py::array_t<float> obs({E, M, engine.obs_width()}), rewards({E, M}), nearest({E, M}), drift({E, M});
+  py::array_t<float> obs({E, M, engine.obs_width()}), rewards({E, M}), nearest({E, M}),
+      drift({E, M});
   py::array_t<bool> intrusion({E, M}), done({E});
   StepArrays out;
   out.rewards = rewards.mutable_data();
@@ -124,125 +126,184 @@ PYBIND11_MODULE(_core, m) {
       if (p) std::rethrow_exception(p);
     } catch (const Error& e) {
       switch (e.code()) {
-        case ErrorCode::kNotFound: PyErr_SetString(PyExc_FileNotFoundError, e.what()); return;
-        case ErrorCode::kIo: PyErr_SetString(PyExc_OSError, e.what()); return;
+        case ErrorCode::kNotFound:
+          PyErr_SetString(PyExc_FileNotFoundError, e.what());
+          return;
+        case ErrorCode::kIo:
+          PyErr_SetString(PyExc_OSError, e.what());
+          return;
         case ErrorCode::kCorrupt:
-        case ErrorCode::kParse: PyErr_SetString(corrupt.ptr(), e.what()); return;
-        default: PyErr_SetString(error.ptr(), e.what()); return;
+        case ErrorCode::kParse:
+          PyErr_SetString(corrupt.ptr(), e.what());
+          return;
+        default:
+          PyErr_SetString(error.ptr(), e.what());
+          return;
       }
     }
   });
 
-  m.def("measure_keys", [] {
-    std::vector<std::string> keys;
-    for (const sim::EpisodeMeasure& k : sim::EpisodeMeasures()) keys.emplace_back(k.key);
-    return keys;
-  }, "The per-episode measures of `skysep eval`, in its order");
+  m.def(
+      "measure_keys",
+      [] {
+        std::vector<std::string> keys;
+        for (const sim::EpisodeMeasure& k : sim::EpisodeMeasures()) keys.emplace_back(k.key);
+        return keys;
+      },
+      "The per-episode measures of `skysep eval`, in its order");
 
   py::class_<VectorEngine>(m, "Engine")
       .def(py::init([](const std::vector<std::string>& overrides, const std::string& observation,
                        int num_envs, int num_threads) {
-             return std::make_unique<VectorEngine>(EnvConfigFrom(overrides),
-                                                   ParseObservation(observation), num_envs, num_threads);
+             return std::make_unique<VectorEngine>(
+                 EnvConfigFrom(overrides), ParseObservation(observation), num_envs, num_threads);
            }),
            py::arg("overrides"), py::arg("observation"), py::arg("num_envs") = 1,
            py::arg("num_threads") = 1)
       .def_property_readonly("num_envs", &VectorEngine::num_envs)
       .def_property_readonly("max_aircraft", &VectorEngine::max_aircraft)
-      .def_property_readonly("min_aircraft", [](const VectorEngine& e) { return e.params().min_aircraft(); })
+      .def_property_readonly("min_aircraft",
+                             [](const VectorEngine& e) { return e.params().min_aircraft(); })
       .def_property_readonly("obs_width", &VectorEngine::obs_width)
-      .def_property_readonly("observation", [](const VectorEngine& e) { return ObservationName(e.observation()); })
-      .def_property_readonly("tokens", [](const VectorEngine& e) { return IsTokens(e.observation()); })
-      .def_property_readonly("profile", [](const VectorEngine& e) { return sim::ProfileName(e.params().profile); })
-      .def_property_readonly("episode_steps", [](const VectorEngine& e) { return e.params().episode_steps; })
+      .def_property_readonly("observation",
+                             [](const VectorEngine& e) { return ObservationName(e.observation()); })
+      .def_property_readonly("tokens",
+                             [](const VectorEngine& e) { return IsTokens(e.observation()); })
+      .def_property_readonly(
+          "profile", [](const VectorEngine& e) { return sim::ProfileName(e.params().profile); })
+      .def_property_readonly("episode_steps",
+                             [](const VectorEngine& e) { return e.params().episode_steps; })
       .def_property_readonly("dt_s", [](const VectorEngine& e) { return e.params().dt_s; })
-      .def_property_readonly("separation_m", [](const VectorEngine& e) { return e.params().separation_m; })
+      .def_property_readonly("separation_m",
+                             [](const VectorEngine& e) { return e.params().separation_m; })
       .def_property_readonly("num_threads", [](VectorEngine& e) { return e.pool().threads(); })
       .def_property_readonly("feature_names", &VectorEngine::feature_names)
-      .def_property_readonly("config_text", [](const VectorEngine& e) { return ConfigToText(e.config()); })
+      .def_property_readonly("config_text",
+                             [](const VectorEngine& e) { return ConfigToText(e.config()); })
       .def("set_record_trajectories", &VectorEngine::set_record_trajectories, py::arg("on"),
            "Keep each episode's scenes so that render_rgb draws the trajectories so far")
-      .def("normalization", [](const VectorEngine& e) {
-        std::vector<float> mean, std;
-        e.Normalization(&mean, &std);
-        return py::make_tuple(py::array_t<float>(mean.size(), mean.data()),
-                              py::array_t<float>(std.size(), std.data()));
-      }, "(mean, std) per observation column: published = (raw - mean) / std")
+      .def(
+          "normalization",
+          [](const VectorEngine& e) {
+            std::vector<float> mean, std;
+            e.Normalization(&mean, &std);
+            return py::make_tuple(py::array_t<float>(mean.size(), mean.data()),
+                                  py::array_t<float>(std.size(), std.data()));
+          },
+          "(mean, std) per observation column: published = (raw - mean) / std")
       .def("seed", &VectorEngine::Seed, py::arg("seed"))
       .def("reset_all", &VectorEngine::ResetAll, py::call_guard<py::gil_scoped_release>())
-      .def("reset_env", [](VectorEngine& e, int k) { CheckEnv(e, k); e.ResetEnv(k); })
-      .def("reset_envs", [](VectorEngine& e, const py::array_t<bool>& which, py::array_t<float>& obs) {
-        const int E = e.num_envs(), M = e.max_aircraft(), W = e.obs_width();
-        if (which.ndim() != 1 || which.shape(0) != E) {
-          throw Error(ErrorCode::kInvalidArgument, "reset_envs: the mask must be (num_envs,) bool");
-        }
-        if (obs.ndim() != 3 || obs.shape(0) != E || obs.shape(1) != M || obs.shape(2) != W ||
-            !(obs.flags() & py::array::c_style) || !obs.writeable()) {
-          throw Error(ErrorCode::kInvalidArgument,
-                      "reset_envs: obs must be a writable C-ordered float32 (num_envs, max_aircraft, obs_width) array");
-        }
-        const auto* mask = reinterpret_cast<const uint8_t*>(which.data());
-        float* p = obs.mutable_data();
-        py::gil_scoped_release release;
-        e.ResetEnvs(mask, p);
-      }, py::arg("mask"), py::arg("obs"), "Resets the masked envs, writing their observations into obs in place")
+      .def("reset_env",
+           [](VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             e.ResetEnv(k);
+           })
+      .def(
+          "reset_envs",
+          [](VectorEngine& e, const py::array_t<bool>& which, py::array_t<float>& obs) {
+            const int E = e.num_envs(), M = e.max_aircraft(), W = e.obs_width();
+            if (which.ndim() != 1 || which.shape(0) != E) {
+              throw Error(ErrorCode::kInvalidArgument,
+                          "reset_envs: the mask must be (num_envs,) bool");
+            }
+            if (obs.ndim() != 3 || obs.shape(0) != E || obs.shape(1) != M || obs.shape(2) != W ||
+                !(obs.flags() & py::array::c_style) || !obs.writeable()) {
+              throw Error(ErrorCode::kInvalidArgument,
+                          "reset_envs: obs must be a writable C-ordered float32 (num_envs, "
+                          "max_aircraft, obs_width) array");
+            }
+            const auto* mask = reinterpret_cast<const uint8_t*>(which.data());
+            float* p = obs.mutable_data();
+            py::gil_scoped_release release;
+            e.ResetEnvs(mask, p);
+          },
+          py::arg("mask"), py::arg("obs"),
+          "Resets the masked envs, writing their observations into obs in place")
       .def("observations", &Observations)
-      .def("active", [](const VectorEngine& e) {
-        py::array_t<bool> a({e.num_envs(), e.max_aircraft()});
-        e.WriteActive(reinterpret_cast<uint8_t*>(a.mutable_data()));
-        return a;
-      })
-      .def("agent_tokens", [](const VectorEngine& e, int k) {
-        CheckEnv(e, k);
-        if (!IsTokens(e.observation())) {
-          throw Error(ErrorCode::kInvalidArgument, "agent_tokens: needs a transformer observation");
-        }
-        const int m = e.max_aircraft();
-        py::array_t<float> tokens({m, m, e.obs_width()});
-        py::array_t<bool> mask({m, m});
-        e.WriteAgentTokens(k, tokens.mutable_data(), reinterpret_cast<uint8_t*>(mask.mutable_data()));
-        return py::make_tuple(tokens, mask);
-      })
+      .def("active",
+           [](const VectorEngine& e) {
+             py::array_t<bool> a({e.num_envs(), e.max_aircraft()});
+             e.WriteActive(reinterpret_cast<uint8_t*>(a.mutable_data()));
+             return a;
+           })
+      .def("agent_tokens",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             if (!IsTokens(e.observation())) {
+               throw Error(ErrorCode::kInvalidArgument,
+                           "agent_tokens: needs a transformer observation");
+             }
+             const int m = e.max_aircraft();
+             py::array_t<float> tokens({m, m, e.obs_width()});
+             py::array_t<bool> mask({m, m});
+             e.WriteAgentTokens(k, tokens.mutable_data(),
+                                reinterpret_cast<uint8_t*>(mask.mutable_data()));
+             return py::make_tuple(tokens, mask);
+           })
       .def("step", &Step, py::arg("actions"))
-      .def("num_aircraft", [](const VectorEngine& e, int k) { CheckEnv(e, k); return e.num_aircraft(k); })
-      .def("done", [](const VectorEngine& e, int k) { CheckEnv(e, k); return e.done(k); })
-      .def("step_index", [](const VectorEngine& e, int k) { CheckEnv(e, k); return e.step_index(k); })
-      .def("episode_index", [](const VectorEngine& e, int k) { CheckEnv(e, k); return e.episode_index(k); })
-      .def("episode_metrics", [](const VectorEngine& e, int k) {
-        CheckEnv(e, k);
-        return MetricsDict(e.episode_metrics(k));
-      })
-      .def("scene", [](const VectorEngine& e, int k) {
-        CheckEnv(e, k);
-        if (e.episode_index(k) == 0) {
-          throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
-        }
-        const sim::Scene& s = e.env(k).scene();
-        const auto col = [](const Eigen::ArrayXd& v) {
-          return py::array_t<double>(v.size(), v.data());
-        };
-        py::dict d;
-        d["x_m"] = col(s.x);
-        d["y_m"] = col(s.y);
-        d["track_rad"] = col(s.track);
-        d["speed_mps"] = col(s.speed);
-        d["target_x_m"] = col(s.target_x);
-        d["target_y_m"] = col(s.target_y);
-        return d;
-      })
-      .def("render_rgb", [](const VectorEngine& e, int k, int size, const std::string& title) {
-        CheckEnv(e, k);
-        if (e.episode_index(k) == 0) {
-          throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
-        }
-        sim::RenderOptions o;
-        o.size_px = size;
-        o.title = title;
-        const std::vector<uint8_t> rgb = sim::RenderSceneRgb(e.params(), e.env(k).scene(), e.trajectory(k), o);
-        py::array_t<uint8_t> img({size, size, 3});
-        std::copy(rgb.begin(), rgb.end(), img.mutable_data());
-        return img;
-      }, py::arg("env"), py::arg("size") = 600, py::arg("title") = "");
+      .def("num_aircraft",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             return e.num_aircraft(k);
+           })
+      .def("done",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             return e.done(k);
+           })
+      .def("step_index",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             return e.step_index(k);
+           })
+      .def("episode_index",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             return e.episode_index(k);
+           })
+      .def("episode_metrics",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             return MetricsDict(e.episode_metrics(k));
+           })
+      .def("scene",
+           [](const VectorEngine& e, int k) {
+             CheckEnv(e, k);
+             if (e.episode_index(k) == 0) {
+               throw Error(ErrorCode::kInvalidArgument,
+                           "the environment has no scenario yet: call reset() first");
+             }
+             const sim::Scene& s = e.env(k).scene();
+             const auto col = [](const Eigen::ArrayXd& v) {
+               return py::array_t<double>(v.size(), v.data());
+             };
+             py::dict d;
+             d["x_m"] = col(s.x);
+             d["y_m"] = col(s.y);
+             d["track_rad"] = col(s.track);
+             d["speed_mps"] = col(s.speed);
+             d["target_x_m"] = col(s.target_x);
+             d["target_y_m"] = col(s.target_y);
+             return d;
+           })
+      .def(
+          "render_rgb",
+          [](const VectorEngine& e, int k, int size, const std::string& title) {
+            CheckEnv(e, k);
+            if (e.episode_index(k) == 0) {
+              throw Error(ErrorCode::kInvalidArgument,
+                          "the environment has no scenario yet: call reset() first");
+            }
+            sim::RenderOptions o;
+            o.size_px = size;
+            o.title = title;
+            const std::vector<uint8_t> rgb =
+                sim::RenderSceneRgb(e.params(), e.env(k).scene(), e.trajectory(k), o);
+            py::array_t<uint8_t> img({size, size, 3});
+            std::copy(rgb.begin(), rgb.end(), img.mutable_data());
+            return img;
+          },
+          py::arg("env"), py::arg("size") = 600, py::arg("title") = "");
 
   py::class_<BatchPolicy>(m, "BatchPolicy")
       .def("act", &Act, py::arg("engine"),
@@ -250,9 +311,12 @@ PYBIND11_MODULE(_core, m) {
   py::class_<ReferenceBatchPolicy, BatchPolicy>(m, "ReferencePolicy")
       .def(py::init<const std::string&, uint64_t>(), py::arg("name"), py::arg("seed") = 0)
       .def_property_readonly("name", &ReferenceBatchPolicy::name);
-  m.def("load_trained", [](const std::string& path, bool deterministic, uint64_t seed) {
-    return LoadTrainedPolicy(path, deterministic, seed);
-  }, py::arg("path"), py::arg("deterministic") = true, py::arg("seed") = 0);
+  m.def(
+      "load_trained",
+      [](const std::string& path, bool deterministic, uint64_t seed) {
+        return LoadTrainedPolicy(path, deterministic, seed);
+      },
+      py::arg("path"), py::arg("deterministic") = true, py::arg("seed") = 0);
   m.def("trained_info", [](const BatchPolicy& p) -> py::object {
     const TrainedPolicyInfo* t = AsTrained(p);
     if (!t) return py::none();

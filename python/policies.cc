@@ -19,7 +19,8 @@ void PerEnvBatchPolicy::Act(VectorEngine& engine, double* actions) {
   engine.pool().For(engine.num_envs(), [&](int e) {
     const sim::Env& env = engine.env(e);
     if (engine.episode_index(e) == 0) {
-      throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
+      throw Error(ErrorCode::kInvalidArgument,
+                  "the environment has no scenario yet: call reset() first");
     }
     if (seen_[e] != engine.episode_index(e)) {
       per_env_[e]->BeginEpisode(env.scene());
@@ -27,7 +28,8 @@ void PerEnvBatchPolicy::Act(VectorEngine& engine, double* actions) {
     }
     const int n = env.num_aircraft();
     double* a = actions + static_cast<size_t>(e) * m * 2;
-    per_env_[e]->Act(env.scene(), env.kinematics(), std::span<double>(a, static_cast<size_t>(2 * n)));
+    per_env_[e]->Act(env.scene(), env.kinematics(),
+                     std::span<double>(a, static_cast<size_t>(2 * n)));
     // The dynamics clip to [-1, 1]; the policy's output says so too (MVP's raw values are
     // scaled by the env's maxima and may exceed them).
     for (int k = 0; k < 2 * n; ++k) a[k] = std::clamp(a[k], -1.0, 1.0);
@@ -38,9 +40,9 @@ void PerEnvBatchPolicy::Act(VectorEngine& engine, double* actions) {
 ReferenceBatchPolicy::ReferenceBatchPolicy(const std::string& name, uint64_t seed)
     : name_(name), seed_(seed) {
   if (name != "no-drift" && name != "random" && !sim::ParseMvpName(name)) {
-    throw Error(ErrorCode::kInvalidArgument,
-                "policy = '" + name + "': must be no-drift, random or an MVP (mvp, "
-                "mvp:SECONDS, mvp:SECONDS:MARGIN, mvp:bluesky)");
+    throw Error(ErrorCode::kInvalidArgument, "policy = '" + name +
+                                                 "': must be no-drift, random or an MVP (mvp, "
+                                                 "mvp:SECONDS, mvp:SECONDS:MARGIN, mvp:bluesky)");
   }
 }
 

@@ -54,7 +54,8 @@ class TrainedBatchPolicy : public BatchPolicy, public TrainedPolicyInfo {
     size_t rows = 0;
     for (int e = 0; e < e_count; ++e) {
       if (engine.episode_index(e) == 0) {
-        throw Error(ErrorCode::kInvalidArgument, "the environment has no scenario yet: call reset() first");
+        throw Error(ErrorCode::kInvalidArgument,
+                    "the environment has no scenario yet: call reset() first");
       }
       scenes_[e] = engine.env(e).scene();
       rows += static_cast<size_t>(scenes_[e].num_aircraft());

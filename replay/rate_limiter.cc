@@ -12,7 +12,8 @@ bool RateLimiter::InsertOk(int64_t n) const {
   if (spi_ <= 0 || cancelled_) return true;
   // Below min_size nothing can be sampled yet, so inserts must go on.
   if (stats_.inserted < min_size_) return true;
-  const double diff = static_cast<double>(stats_.inserted) * spi_ - static_cast<double>(stats_.sampled);
+  const double diff =
+      static_cast<double>(stats_.inserted) * spi_ - static_cast<double>(stats_.sampled);
   return diff + static_cast<double>(n) * spi_ <= max_diff_;
 }
 
@@ -20,7 +21,8 @@ bool RateLimiter::SampleOk(int64_t n) const {
   if (cancelled_) return true;
   if (stats_.inserted < min_size_) return false;
   if (spi_ <= 0) return true;
-  const double diff = static_cast<double>(stats_.inserted) * spi_ - static_cast<double>(stats_.sampled);
+  const double diff =
+      static_cast<double>(stats_.inserted) * spi_ - static_cast<double>(stats_.sampled);
   return diff - static_cast<double>(n) >= min_diff_;
 }
 
@@ -58,8 +60,9 @@ bool RateLimiter::AwaitInsert(int64_t n, std::chrono::milliseconds timeout) {
   bool ok;
   {
     std::unique_lock<std::mutex> lock(mu_);
-    ok = Await(lock, cv_, cancelled_, timeout, [&] { return InsertOk(n); },
-               [&] { stats_.inserted += n; }, &stats_.insert_wait_s, &stats_.insert_waits);
+    ok = Await(
+        lock, cv_, cancelled_, timeout, [&] { return InsertOk(n); }, [&] { stats_.inserted += n; },
+        &stats_.insert_wait_s, &stats_.insert_waits);
   }
   cv_.notify_all();
   return ok;
@@ -69,8 +72,9 @@ bool RateLimiter::AwaitSample(int64_t n, std::chrono::milliseconds timeout) {
   bool ok;
   {
     std::unique_lock<std::mutex> lock(mu_);
-    ok = Await(lock, cv_, cancelled_, timeout, [&] { return SampleOk(n); },
-               [&] { stats_.sampled += n; }, &stats_.sample_wait_s, &stats_.sample_waits);
+    ok = Await(
+        lock, cv_, cancelled_, timeout, [&] { return SampleOk(n); }, [&] { stats_.sampled += n; },
+        &stats_.sample_wait_s, &stats_.sample_waits);
   }
   cv_.notify_all();
   return ok;

@@ -40,10 +40,12 @@ int64_t PrepareTable(ReplayService* service, const std::string& table_path,
                               "before the learner's last checkpoint: the replay was killed or its "
                               "save failed), so it lacks the latest transitions; pass "
                               "--accept-older-table to go on with it, or delete it to refill the "
-                              "table from scratch", table_path, checkpoint_path));
+                              "table from scratch",
+                              table_path, checkpoint_path));
     }
-    logger->warn("restoring a replay table older than the checkpoint (--accept-older-table): it "
-                 "lacks the transitions between its save and the checkpoint");
+    logger->warn(
+        "restoring a replay table older than the checkpoint (--accept-older-table): it "
+        "lacks the transitions between its save and the checkpoint");
   }
   const auto t0 = Clock::now();
   const int64_t restored = service->Restore(table_path);
@@ -101,8 +103,8 @@ void ReplayServer::Poll(std::chrono::milliseconds timeout) {
     pb::ReplayStatus s = service_->Status();
     s.set_dropped_records(s.dropped_records() + topics_.steps->stats().dropped());
     topics_.status->Publish(s);
-    log::Get("replay")->debug("{} transitions, {:.0f} inserts/s, {:.0f} samples/s",
-                              s.transitions(), s.inserts_per_s(), s.samples_per_s());
+    log::Get("replay")->debug("{} transitions, {:.0f} inserts/s, {:.0f} samples/s", s.transitions(),
+                              s.inserts_per_s(), s.samples_per_s());
   }
 }
 
@@ -120,9 +122,9 @@ int ReplayServer::Serve(std::chrono::milliseconds timeout, const std::atomic<boo
     if (!b) break;
     b->set_request_id(req.message.request_id());
     const uint32_t stream = req.message.stream();
-    Publisher<pb::SampledBatch>* out =
-        stream == 0 || stream > topics_.rank_batches.size() ? topics_.batches
-                                                            : topics_.rank_batches[stream - 1];
+    Publisher<pb::SampledBatch>* out = stream == 0 || stream > topics_.rank_batches.size()
+                                           ? topics_.batches
+                                           : topics_.rank_batches[stream - 1];
     out->WaitForReaders(1, 2s);  // discovery of the requester may lag
     out->Publish(*b);
     ++sent;
@@ -136,8 +138,9 @@ void ReplayServer::Drain() {
   const auto drain_end = Clock::now() + 10s;
   for (auto quiet_since = Clock::now(); Clock::now() - quiet_since < 1s;) {
     if (Clock::now() > drain_end) {
-      log::Get("replay")->warn("step records still arriving 10 s after the stop; saving without "
-                               "the rest");
+      log::Get("replay")->warn(
+          "step records still arriving 10 s after the stop; saving without "
+          "the rest");
       break;
     }
     const auto got = topics_.steps->Take(100ms);

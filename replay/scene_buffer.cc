@@ -30,9 +30,11 @@ bool SceneBuffer::Insert(const StepRecordView& r) {
   const int64_t id = inserted_++;
   const int64_t slot = id % capacity_;
   if (slot / kChunk >= static_cast<int64_t>(chunks_.size())) {
-    const int64_t records = std::min(kChunk, capacity_ - static_cast<int64_t>(chunks_.size()) * kChunk);
+    const int64_t records =
+        std::min(kChunk, capacity_ - static_cast<int64_t>(chunks_.size()) * kChunk);
     chunks_.emplace_back(new float[static_cast<size_t>(records * floats_per_record_)]());
-    meta_.resize(static_cast<size_t>(std::min(capacity_, static_cast<int64_t>(chunks_.size()) * kChunk)));
+    meta_.resize(
+        static_cast<size_t>(std::min(capacity_, static_cast<int64_t>(chunks_.size()) * kChunk)));
   }
   Meta& m = meta_[static_cast<size_t>(slot)];
   if (m.id >= 0 && m.next_id >= 0) {
@@ -142,7 +144,9 @@ std::span<const float> SceneBuffer::NextState(int64_t slot) const {
   return State(m.next_id % capacity_);
 }
 
-void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const { wire::UnpackScene(State(slot), s); }
+void SceneBuffer::ReadScene(int64_t slot, sim::Scene* s) const {
+  wire::UnpackScene(State(slot), s);
+}
 
 void SceneBuffer::ReadNextScene(int64_t slot, sim::Scene* s) const {
   wire::UnpackScene(NextState(slot), s);
@@ -186,7 +190,8 @@ class Reader {
   T Get() {
     T v;
     if (pos_ + sizeof(T) > data_.size()) {
-      throw Error(ErrorCode::kCorrupt, fmt::format("replay table: section '{}' is truncated", name_));
+      throw Error(ErrorCode::kCorrupt,
+                  fmt::format("replay table: section '{}' is truncated", name_));
     }
     std::memcpy(&v, data_.data() + pos_, sizeof(T));
     pos_ += sizeof(T);
@@ -248,8 +253,8 @@ void SceneBuffer::Save(Sections* out, SectionPieces* records) const {
   records->name = "table.records";
   records->pieces.clear();
   for (size_t c = 0; c < chunks_.size(); ++c) {
-    const int64_t n =
-        std::min<int64_t>(kChunk, static_cast<int64_t>(meta_.size()) - static_cast<int64_t>(c) * kChunk);
+    const int64_t n = std::min<int64_t>(
+        kChunk, static_cast<int64_t>(meta_.size()) - static_cast<int64_t>(c) * kChunk);
     records->pieces.emplace_back(reinterpret_cast<const char*>(chunks_[c].get()),
                                  static_cast<size_t>(n * floats_per_record_) * sizeof(float));
   }
@@ -316,7 +321,8 @@ void SceneBuffer::Restore(const SectionViews& sections) {
   int64_t linked_agents = 0;
   if (const auto it = sections.find("table.counts"); it != sections.end()) {
     if (it->second.size() != static_cast<size_t>(slots) * sizeof(int32_t)) {
-      throw Error(ErrorCode::kCorrupt, "replay table: section 'table.counts' does not match its shape");
+      throw Error(ErrorCode::kCorrupt,
+                  "replay table: section 'table.counts' does not match its shape");
     }
     Reader cr(it->second, "table.counts");
     for (Meta& m : meta) {
@@ -324,7 +330,8 @@ void SceneBuffer::Restore(const SectionViews& sections) {
       if (m.id >= 0 && (m.n < min_n_ || m.n > n_)) {
         throw Error(ErrorCode::kInvalidArgument,
                     fmt::format("replay table: a record of {} aircraft; this run has {} to {} "
-                                "(env.num_aircraft_min / _max)", m.n, min_n_, n_));
+                                "(env.num_aircraft_min / _max)",
+                                m.n, min_n_, n_));
       }
     }
   }

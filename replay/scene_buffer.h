@@ -91,7 +91,7 @@ class SceneBuffer {
   int64_t capacity_;
   int64_t floats_per_record_;
   int64_t inserted_ = 0;
-  int64_t linked_ = 0;  // records with a linked next state (some may be overwritten)
+  int64_t linked_ = 0;         // records with a linked next state (some may be overwritten)
   int64_t linked_agents_ = 0;  // their aircraft
   static constexpr int64_t kChunk = 4096;
   std::vector<std::unique_ptr<float[]>> chunks_;

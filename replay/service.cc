@@ -8,7 +8,8 @@
 
 namespace skysep::replay {
 
-ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits& limits, uint64_t seed)
+ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits& limits,
+                             uint64_t seed)
     : limits_(limits),
       min_size_transitions_(c.min_size_transitions()),
       samples_per_insert_(c.samples_per_insert()),
@@ -48,8 +49,10 @@ int ReplayService::Store(const pb::StepBatch& batch) {
     const std::string why = wire::CheckStepRecord(r, limits_);
     if (!why.empty()) {
       if (dropped_++ == 0) {
-        log::Get("replay")->warn("dropped a step record (actor {}, env {}): {}; further bad "
-                                 "records are only counted", r.actor_id(), r.env_id(), why);
+        log::Get("replay")->warn(
+            "dropped a step record (actor {}, env {}): {}; further bad "
+            "records are only counted",
+            r.actor_id(), r.env_id(), why);
       }
       continue;
     }
@@ -149,7 +152,8 @@ int64_t ReplayService::Restore(const std::string& path) {
   const auto fixed = [&](const char* name, size_t size) -> const std::string& {
     const auto it = extra.find(name);
     if (it == extra.end() || it->second.size() != size) {
-      throw Error(ErrorCode::kCorrupt, "'" + path + "': section '" + name + "' is missing or damaged");
+      throw Error(ErrorCode::kCorrupt,
+                  "'" + path + "': section '" + name + "' is missing or damaged");
     }
     return it->second;
   };

@@ -8,8 +8,9 @@ void RequireEdge(Role role, const TopicInfo& topic, bool publish) {
 }
 
 dds::TopicLimits LimitsOf(const dds::Participant& p, const TopicInfo& topic) {
-  return dds::TopicLimits{1, topic.max_payload_bytes == kDomainPayloadBytes ? p.max_sample_bytes()
-                                                                            : topic.max_payload_bytes};
+  return dds::TopicLimits{1, topic.max_payload_bytes == kDomainPayloadBytes
+                                 ? p.max_sample_bytes()
+                                 : topic.max_payload_bytes};
 }
 
 }  // namespace skysep::runtime

@@ -33,8 +33,7 @@ std::unique_ptr<dds::DdsPublisher<M>> OpenWriter(const dds::Participant& p, Role
 // `run_id` "*": every run on the domain (monitors). `check`: the content check (wire_checks.h).
 template <class M>
 std::unique_ptr<dds::DdsSubscriber<M>> OpenReader(const dds::Participant& p, Role role,
-                                                  const Topic<M>& topic,
-                                                  const std::string& run_id,
+                                                  const Topic<M>& topic, const std::string& run_id,
                                                   std::type_identity_t<dds::Validator<M>> check,
                                                   int rank = 0) {
   RequireEdge(role, topic.info, /*publish=*/false);

@@ -15,9 +15,9 @@ dds::Validator<M> Bind(std::string (*check)(const M&, std::string_view), const w
 
 }  // namespace
 
-#define SKYSEP_CHECK_OF(Message, check)                                                    \
+#define SKYSEP_CHECK_OF(Message, check)                                                      \
   dds::Validator<pb::Message> CheckOf(const Topic<pb::Message>&, const wire::RunLimits& l) { \
-    return Bind(&wire::check, l);                                                          \
+    return Bind(&wire::check, l);                                                            \
   }
 SKYSEP_CHECK_OF(StepBatch, CheckStepBatch)
 SKYSEP_CHECK_OF(EpisodeReport, CheckEpisodeReport)

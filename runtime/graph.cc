@@ -15,10 +15,14 @@ static_assert(kSmallPayloadBytes == dds::kSmallMessages.max_payload_bytes);
 
 std::string_view RoleName(Role role) {
   switch (role) {
-    case Role::kLearner: return "learner";
-    case Role::kReplay: return "replay";
-    case Role::kActor: return "actor";
-    case Role::kMonitor: return "monitor";
+    case Role::kLearner:
+      return "learner";
+    case Role::kReplay:
+      return "replay";
+    case Role::kActor:
+      return "actor";
+    case Role::kMonitor:
+      return "monitor";
   }
   return "?";
 }
@@ -69,8 +73,8 @@ std::vector<std::string> TopicsOf(Role role, bool publish, bool grant_names) {
 std::string GrantLines() {
   std::string out;
   for (Role r : kRoles) {
-    out += fmt::format("  grant {} \"{}\" \"{}\"\n", RoleName(r), Join(TopicsOf(r, true, true), " "),
-                       Join(TopicsOf(r, false, true), " "));
+    out += fmt::format("  grant {} \"{}\" \"{}\"\n", RoleName(r),
+                       Join(TopicsOf(r, true, true), " "), Join(TopicsOf(r, false, true), " "));
   }
   return out;
 }
@@ -78,8 +82,9 @@ std::string GrantLines() {
 std::string TopicTableMarkdown() {
   std::string out = "| topic | message | QoS | from -> to |\n|---|---|---|---|\n";
   for (const TopicInfo& t : kTopics) {
-    out += fmt::format("| {}{} | {} | {} | {} |\n", t.name, t.per_rank ? ", " + std::string(t.name) + "/R" : "",
-                       t.message, dds::TopicQosDescription(t.kind), t.flow);
+    out += fmt::format("| {}{} | {} | {} | {} |\n", t.name,
+                       t.per_rank ? ", " + std::string(t.name) + "/R" : "", t.message,
+                       dds::TopicQosDescription(t.kind), t.flow);
   }
   return out;
 }
@@ -89,8 +94,9 @@ std::string RoleTableMarkdown() {
   for (Role r : kRoles) {
     const auto pub = TopicsOf(r, true, false);
     const auto read = TopicsOf(r, false, false);
-    out += fmt::format("| `{}` | {} | {} |\n", RoleName(r), pub.empty() ? "nothing" : Join(pub, ", "),
-                       read.empty() ? "nothing" : Join(read, ", "));
+    out +=
+        fmt::format("| `{}` | {} | {} |\n", RoleName(r), pub.empty() ? "nothing" : Join(pub, ", "),
+                    read.empty() ? "nothing" : Join(read, ", "));
   }
   return out;
 }

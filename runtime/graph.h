@@ -60,7 +60,8 @@ class Roles {
 // Payload limits: anything above is refused before it is parsed.
 inline constexpr size_t kSmallPayloadBytes = size_t{64} << 10;  // requests, reports, status
 inline constexpr size_t kTrajectoryPayloadBytes = size_t{1} << 20;
-inline constexpr size_t kDomainPayloadBytes = 0;  // the domain's sample limit (dds.max_sample_bytes)
+// The domain's sample limit (the participant's max_sample_bytes).
+inline constexpr size_t kDomainPayloadBytes = 0;
 
 struct TopicInfo {
   std::string_view name;
@@ -73,6 +74,8 @@ struct TopicInfo {
   std::string_view flow;  // who sends to whom, for the tables
 };
 
+// A table, one topic a row: kept as laid out.
+// clang-format off
 inline constexpr std::array<TopicInfo, 13> kTopics{{
     {"skysep/steps", "StepBatch", dds::TopicKind::kData, kDomainPayloadBytes, {Role::kActor},
      {Role::kReplay}, false, "actors -> replay"},
@@ -103,6 +106,7 @@ inline constexpr std::array<TopicInfo, 13> kTopics{{
     {"skysep/learner_store/reply", "StoreReply", dds::TopicKind::kData, kSmallPayloadBytes,
      {Role::kLearner}, {Role::kLearner}, false, "learner rank 0 -> ranks 1.."},
 }};
+// clang-format on
 
 // The topic named `name`; naming none is a compile error where it is evaluated at compile time.
 consteval const TopicInfo& TopicNamed(std::string_view name) {
@@ -136,8 +140,7 @@ inline constexpr Topic<pb::LearnerStatus> kLearnerStatus{TopicNamed("skysep/stat
 inline constexpr Topic<pb::ActorStatus> kActorStatus{TopicNamed("skysep/status/actor")};
 inline constexpr Topic<pb::EpisodeTrajectory> kTrajectories{TopicNamed("skysep/trajectories")};
 inline constexpr Topic<pb::StoreRequest> kLearnerStore{TopicNamed("skysep/learner_store")};
-inline constexpr Topic<pb::StoreReply> kLearnerStoreReply{
-    TopicNamed("skysep/learner_store/reply")};
+inline constexpr Topic<pb::StoreReply> kLearnerStoreReply{TopicNamed("skysep/learner_store/reply")};
 
 // Empty when `role` may publish (`publish`) or read `topic`; else why not, naming both.
 std::string CheckEdge(Role role, const TopicInfo& topic, bool publish);

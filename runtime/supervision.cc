@@ -25,16 +25,15 @@ SupervisionPolicy::Action SupervisionPolicy::OnEnded(ProcessKind kind, const std
     ++restarts_;
     return Action::kReplaceActor;
   }
-  failure_ = fmt::format("{} exited before the run ended ({}){}", name, DescribeExit(wait_status),
-                         kind == ProcessKind::kActor
-                             ? fmt::format(" after {} actor restarts", restarts_)
-                             : "");
+  failure_ = fmt::format(
+      "{} exited before the run ended ({}){}", name, DescribeExit(wait_status),
+      kind == ProcessKind::kActor ? fmt::format(" after {} actor restarts", restarts_) : "");
   return Action::kStopLearner;
 }
 
 bool SupervisionPolicy::LearnerSentStop(int wait_status) {
-  return WIFEXITED(wait_status) && (WEXITSTATUS(wait_status) == kExitOk ||
-                                    WEXITSTATUS(wait_status) == kExitInterrupted);
+  return WIFEXITED(wait_status) &&
+         (WEXITSTATUS(wait_status) == kExitOk || WEXITSTATUS(wait_status) == kExitInterrupted);
 }
 
 SupervisionPolicy::Result SupervisionPolicy::Finish(int learner_status, bool learner_hung,
@@ -52,18 +51,19 @@ SupervisionPolicy::Result SupervisionPolicy::Finish(int learner_status, bool lea
   // resume would restore an older table), whatever the learner did.
   if (failure.empty() && replay_status &&
       !(WIFEXITED(*replay_status) && WEXITSTATUS(*replay_status) == kExitOk)) {
-    failure = fmt::format("the replay service ended with {} after the run, so its table in {} is "
-                          "not this run's latest (see its log above)",
-                          DescribeExit(*replay_status), run_dir);
+    failure = fmt::format(
+        "the replay service ended with {} after the run, so its table in {} is "
+        "not this run's latest (see its log above)",
+        DescribeExit(*replay_status), run_dir);
   }
   if (learner_hung) return {kExitFailed, "the learner hung after the run"};
   if (!failure.empty()) return {kExitFailed, failure};
   if (WIFSIGNALED(learner_status)) {
     const int sig = WTERMSIG(learner_status);
     return {kExitFailed,
-            fmt::format("the learner was killed by {}{}", DescribeExit(learner_status),
-                        sig == SIGKILL ? ", e.g. by the kernel's out-of-memory killer (see dmesg)"
-                                       : "")};
+            fmt::format(
+                "the learner was killed by {}{}", DescribeExit(learner_status),
+                sig == SIGKILL ? ", e.g. by the kernel's out-of-memory killer (see dmesg)" : "")};
   }
   return {WIFEXITED(learner_status) ? WEXITSTATUS(learner_status) : kExitFailed, ""};
 }

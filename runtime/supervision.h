@@ -10,8 +10,8 @@
 namespace skysep::runtime {
 
 // The exit codes of a run's processes.
-inline constexpr int kExitOk = 0;            // the run ended (done, or the learner's stop)
-inline constexpr int kExitFailed = 1;        // an error, logged by the process
+inline constexpr int kExitOk = 0;             // the run ended (done, or the learner's stop)
+inline constexpr int kExitFailed = 1;         // an error, logged by the process
 inline constexpr int kExitInterrupted = 130;  // stopped early on a signal, cleanly (the
                                               // learner: with a checkpoint and the run's stop)
 

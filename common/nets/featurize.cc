@@ -9,9 +9,12 @@ namespace skysep::nets {
 
 sim::ObsView ViewOf(pb::Architecture a) {
   switch (a) {
-    case pb::ABS_FNN: return sim::ObsView::kAbsFnn;
-    case pb::REL_FNN: return sim::ObsView::kRelFnn;
-    default: return sim::ObsView::kRelTokens;
+    case pb::ABS_FNN:
+      return sim::ObsView::kAbsFnn;
+    case pb::REL_FNN:
+      return sim::ObsView::kRelFnn;
+    default:
+      return sim::ObsView::kRelTokens;
   }
 }
 

@@ -71,7 +71,8 @@ struct KeySet {
   torch::Tensor valid;
 };
 
-KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k, bool self_first = false) {
+KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k,
+                  bool self_first = false) {
   KeySet out;
   if (k <= 0) {
     out.valid = valid;
@@ -82,7 +83,8 @@ KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k, boo
   if (in.nearest.defined() && in.nearest.size(1) >= std::min<int64_t>(others, n - 1)) {
     auto idx = in.nearest.slice(1, 0, std::min<int64_t>(others, in.nearest.size(1)));
     if (idx.size(1) < others) {
-      idx = torch::cat({idx, torch::full({idx.size(0), others - idx.size(1)}, -1, idx.options())}, 1);
+      idx =
+          torch::cat({idx, torch::full({idx.size(0), others - idx.size(1)}, -1, idx.options())}, 1);
     }
     if (self_first) idx = torch::cat({in.query.select(1, 1).unsqueeze(1), idx}, 1);
     out.index = idx.clamp_min(0);
@@ -91,8 +93,9 @@ KeySet SelectKeys(const NetInput& in, const torch::Tensor& valid, int64_t k, boo
   }
   const auto own = in.x.index({in.query.select(1, 0), in.query.select(1, 1)}).slice(1, 0, 2);
   const auto d = RowsOf(in, in.x.slice(2, 0, 2)) - own.unsqueeze(1);  // (R, N, 2)
-  const auto d2 = (d * d).sum(-1);                                     // (R, N)
-  const auto order = torch::where(valid, d2, torch::full_like(d2, std::numeric_limits<float>::infinity()));
+  const auto d2 = (d * d).sum(-1);                                    // (R, N)
+  const auto order =
+      torch::where(valid, d2, torch::full_like(d2, std::numeric_limits<float>::infinity()));
   out.index = std::get<1>(order.topk(kk, /*dim=*/1, /*largest=*/false, /*sorted=*/true));
   out.valid = valid.gather(1, out.index);
   return out;
@@ -113,11 +116,11 @@ void RelPairTokens(const NetInput& in, const KeySet& keys, const torch::Tensor& 
                    const torch::Tensor& inv_std, AttentionInputs* out) {
   const auto own = in.x.index({in.query.select(1, 0), in.query.select(1, 1)});  // (R, 8)
   const auto scene = KeyRows(in, keys, in.x.slice(2, 0, 4));                    // (R, K, 4)
-  out->query = (own.slice(1, 4, 7) - mean) * inv_std;                            // (R, 3)
+  out->query = (own.slice(1, 4, 7) - mean) * inv_std;                           // (R, 3)
   // Forward = (sin psi, cos psi), left = (-cos psi, sin psi).
-  const auto st = own.select(1, 7).sin().unsqueeze(1);                           // (R, 1)
+  const auto st = own.select(1, 7).sin().unsqueeze(1);  // (R, 1)
   const auto ct = own.select(1, 7).cos().unsqueeze(1);
-  const auto dx = scene.select(2, 0) - own.select(1, 0).unsqueeze(1);            // (R, K)
+  const auto dx = scene.select(2, 0) - own.select(1, 0).unsqueeze(1);  // (R, K)
   const auto dy = scene.select(2, 1) - own.select(1, 1).unsqueeze(1);
   const auto dvx = scene.select(2, 2) - own.select(1, 2).unsqueeze(1);
   const auto dvy = scene.select(2, 3) - own.select(1, 3).unsqueeze(1);
@@ -128,7 +131,7 @@ void RelPairTokens(const NetInput& in, const KeySet& keys, const torch::Tensor& 
   const auto vleft = (dvy * st - dvx * ct) * vu;
   const auto r = torch::sqrt(fwd * fwd + left * left);
   const auto f = torch::sigmoid(2.0 - 5.0 * r);
-  out->keys = torch::stack({fwd, left, vfwd, vleft, f}, -1);                     // (R, K, 5)
+  out->keys = torch::stack({fwd, left, vfwd, vleft, f}, -1);  // (R, K, 5)
   out->valid = keys.valid;
 }
 
@@ -140,12 +143,17 @@ class AttentionEncoder : public EncoderImpl {
  public:
   AttentionEncoder(const NetSpec& s, int64_t query_dim, int64_t actor_query_dim, int64_t key_dim,
                    bool with_action)
-      : attention_k_(s.attention_k), query_dim_(query_dim), key_dim_(key_dim),
+      : attention_k_(s.attention_k),
+        query_dim_(query_dim),
+        key_dim_(key_dim),
         with_action_(with_action) {
     const int64_t qin = with_action ? query_dim + kActionDim : actor_query_dim;
-    wq_ = register_module("w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * key_dim).bias(false)));
-    wk_ = register_module("w_k", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
-    wv_ = register_module("w_v", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
+    wq_ = register_module(
+        "w_q", torch::nn::Linear(torch::nn::LinearOptions(qin, kHeads * key_dim).bias(false)));
+    wk_ = register_module(
+        "w_k", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
+    wv_ = register_module(
+        "w_v", torch::nn::Linear(torch::nn::LinearOptions(key_dim, kHeads * key_dim).bias(false)));
     if (s.attention == pb::LearnerConfig::ADDITIVE) {
       // As a Linear's weight: U(+-1/sqrt(d)).
       const double bound = 1.0 / std::sqrt(static_cast<double>(key_dim));
@@ -204,18 +212,18 @@ class AbsAttentionEncoder : public AttentionEncoder {
     SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
     torch::NoGradGuard g;
     auto out = std::make_shared<AttentionInputs>();
-    const auto norm = NormalisedTokens(in);                                  // (B, N, 7)
+    const auto norm = NormalisedTokens(in);                                   // (B, N, 7)
     out->query = norm.index({in.query.select(1, 0), in.query.select(1, 1)});  // (R, 7)
     if (atcenv_) {
       // The aircraft itself is a key (at distance 0: first), then its k nearest others.
       const KeySet keys = SelectKeys(in, in.mask.index_select(0, in.query.select(1, 0)),
                                      attention_k_ > 0 ? attention_k_ + 1 : 0, /*self_first=*/true);
-      out->keys = KeyRows(in, keys, norm.slice(2, 0, 4));                   // (R, K, 4)
+      out->keys = KeyRows(in, keys, norm.slice(2, 0, 4));  // (R, K, 4)
       out->actor_query = out->query.slice(1, 0, 4);
       out->valid = keys.valid;
     } else {
       const KeySet keys = SelectKeys(in, ValidKeys(in), attention_k_);
-      out->keys = KeyRows(in, keys, norm.slice(2, 0, 4));                   // (R, K, 4)
+      out->keys = KeyRows(in, keys, norm.slice(2, 0, 4));  // (R, K, 4)
       out->valid = keys.valid;
     }
     return out;
@@ -228,11 +236,12 @@ class AbsAttentionEncoder : public AttentionEncoder {
 // Query: normalised (v, sin d, cos d). Keys: pair tokens (RelPairTokens).
 class RelAttentionEncoder : public AttentionEncoder {
  public:
-  RelAttentionEncoder(const NetSpec& s, bool with_action) : AttentionEncoder(s, 3, 3, 5, with_action) {
+  RelAttentionEncoder(const NetSpec& s, bool with_action)
+      : AttentionEncoder(s, 3, 3, 5, with_action) {
     // Normalised with the abs_tokens statistics of those columns.
     mean_ = register_buffer("query_mean", torch::tensor(s.token_mean).slice(0, 4, 7).clone());
-    inv_std_ = register_buffer("query_inv_std",
-                               (1.0 / torch::tensor(s.token_std)).slice(0, 4, 7).clone());
+    inv_std_ =
+        register_buffer("query_inv_std", (1.0 / torch::tensor(s.token_std)).slice(0, 4, 7).clone());
   }
   std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
     SKYSEP_CHECK(in.query.defined() && in.mask.defined(), "transformer input needs query and mask");
@@ -254,8 +263,8 @@ class GruEncoder : public EncoderImpl {
   GruEncoder(const NetSpec& s, bool with_action)
       : attention_k_(s.attention_k), with_action_(with_action) {
     mean_ = register_buffer("query_mean", torch::tensor(s.token_mean).slice(0, 4, 7).clone());
-    inv_std_ = register_buffer("query_inv_std",
-                               (1.0 / torch::tensor(s.token_std)).slice(0, 4, 7).clone());
+    inv_std_ =
+        register_buffer("query_inv_std", (1.0 / torch::tensor(s.token_std)).slice(0, 4, 7).clone());
     cell_ = register_module("gru", torch::nn::GRUCell(torch::nn::GRUCellOptions(5, kGruHidden)));
   }
   std::shared_ptr<const AttentionInputs> Prepare(const NetInput& in) const override {
@@ -271,8 +280,8 @@ class GruEncoder : public EncoderImpl {
   torch::Tensor forward(const NetInput& in, const torch::Tensor& action) override {
     const auto prepared = in.prepared ? in.prepared : Prepare(in);
     AutocastOff off;
-    const auto& x = prepared->keys;                        // (R, K, 5)
-    const auto valid = prepared->valid.unsqueeze(2);       // (R, K, 1)
+    const auto& x = prepared->keys;                   // (R, K, 5)
+    const auto valid = prepared->valid.unsqueeze(2);  // (R, K, 1)
     auto h = torch::zeros({x.size(0), kGruHidden}, x.options());
     for (int64_t t = 0; t < x.size(1); ++t) {
       h = torch::where(valid.select(1, t), cell_->forward(x.select(1, t), h), h);
@@ -304,11 +313,11 @@ class AtcenvRelAttentionEncoder : public AttentionEncoder {
     auto out = std::make_shared<AttentionInputs>();
     const auto b = in.query.select(1, 0), i = in.query.select(1, 1);
     const auto token = torch::cat({NormalisedTokens(in), in.x.slice(2, 7, 8)}, -1);  // (B, N, 8)
-    out->query = token.index({b, i});                                              // (R, 8)
+    out->query = token.index({b, i});                                                // (R, 8)
     const KeySet keys = SelectKeys(in, ValidKeys(in), attention_k_);
-    const auto scene = KeyRows(in, keys, token);                                   // (R, K, 8)
+    const auto scene = KeyRows(in, keys, token);  // (R, K, 8)
     const auto delta = scene.slice(2, 0, 4) - out->query.slice(1, 0, 4).unsqueeze(1);
-    const auto theta = M_PI / 2 - scene.select(2, 7);                              // (R, N)
+    const auto theta = M_PI / 2 - scene.select(2, 7);  // (R, N)
     const auto c = theta.cos(), sn = theta.sin();
     const auto rotate = [&](int64_t k, torch::Tensor* u, torch::Tensor* v) {
       const auto p = delta.select(2, k), q = delta.select(2, k + 1);
@@ -354,8 +363,9 @@ void UniformInit(torch::nn::Linear& l, double bound) {
 }  // namespace
 
 // q_h . (Wk_h x_m) = (Wk_h^T q_h) . x_m and sum_m w_hm Wv_h x_m = Wv_h (sum_m w_hm x_m).
-torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, const torch::Tensor& w_k,
-                        const torch::Tensor& w_v, const AttentionInputs& in) {
+torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q,
+                        const torch::Tensor& w_k, const torch::Tensor& w_v,
+                        const AttentionInputs& in) {
   AutocastOff off;
   const int64_t e = in.keys.size(2), d = w_k.size(0) / kHeads;
   // W_qk[h e, q_in] = Wk_h^T Wq_h: the queries projected straight into key-token space.
@@ -367,9 +377,9 @@ torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, cons
   if (in.keys.size(1) <= kTokenAttentionMaxKeys) {
     xbar = TokenAttention(qk, in.keys, in.valid, scale);
   } else {
-    const auto score = torch::bmm(in.keys, qk.transpose(1, 2)) * scale;    // (R, M, H)
+    const auto score = torch::bmm(in.keys, qk.transpose(1, 2)) * scale;  // (R, M, H)
     const auto w = MaskedSoftmax(score, in.valid.unsqueeze(2), 1);
-    xbar = torch::bmm(w.transpose(1, 2), in.keys);                          // (R, H, e)
+    xbar = torch::bmm(w.transpose(1, 2), in.keys);  // (R, H, e)
   }
   return ValueProjection(xbar, w_v);
 }
@@ -389,7 +399,8 @@ torch::Tensor AdditiveAttention(const torch::Tensor& qin, const torch::Tensor& w
 std::string DescribeSpec(const NetSpec& s) {
   std::string d = "architecture=" + std::string(ArchitectureName(s.architecture)) +
                   " obs_dim=" + std::to_string(s.obs_dim) + " hidden=" + std::to_string(s.hidden);
-  if (s.networks != pb::LearnerConfig::CLEAN) d += std::string(" networks=") + NetworksName(s.networks);
+  if (s.networks != pb::LearnerConfig::CLEAN)
+    d += std::string(" networks=") + NetworksName(s.networks);
   if (s.attention == pb::LearnerConfig::ADDITIVE) d += " attention=additive";
   return d;
 }
@@ -406,25 +417,33 @@ bool ReadsTokens(pb::Architecture a) { return IsTransformer(a) || a == pb::REL_G
 
 const char* ArchitectureName(pb::Architecture a) {
   switch (a) {
-    case pb::ABS_FNN: return "abs-fnn";
-    case pb::REL_FNN: return "rel-fnn";
-    case pb::ABS_TRANSFORMER: return "abs-transformer";
-    case pb::REL_TRANSFORMER: return "rel-transformer";
-    case pb::REL_GRU: return "rel-gru";
+    case pb::ABS_FNN:
+      return "abs-fnn";
+    case pb::REL_FNN:
+      return "rel-fnn";
+    case pb::ABS_TRANSFORMER:
+      return "abs-transformer";
+    case pb::REL_TRANSFORMER:
+      return "rel-transformer";
+    case pb::REL_GRU:
+      return "rel-gru";
   }
   return "unknown";
 }
 
 std::shared_ptr<EncoderImpl> MakeEncoder(const NetSpec& spec, bool with_action) {
   switch (spec.architecture) {
-    case pb::ABS_TRANSFORMER: return std::make_shared<AbsAttentionEncoder>(spec, with_action);
+    case pb::ABS_TRANSFORMER:
+      return std::make_shared<AbsAttentionEncoder>(spec, with_action);
     case pb::REL_TRANSFORMER:
       if (spec.networks == pb::LearnerConfig::ATCENV) {
         return std::make_shared<AtcenvRelAttentionEncoder>(spec, with_action);
       }
       return std::make_shared<RelAttentionEncoder>(spec, with_action);
-    case pb::REL_GRU: return std::make_shared<GruEncoder>(spec, with_action);
-    default: return std::make_shared<FnnEncoder>(spec.obs_dim, with_action);
+    case pb::REL_GRU:
+      return std::make_shared<GruEncoder>(spec, with_action);
+    default:
+      return std::make_shared<FnnEncoder>(spec.obs_dim, with_action);
   }
 }
 

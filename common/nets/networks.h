@@ -190,8 +190,9 @@ TORCH_MODULE(Value);
 // !in.valid; a row with no valid key gives 0. Runs in fp32 inside a LowPrecisionScope too.
 // Returns (R, h d).
 // Over kTokenAttentionMaxKeys keys the same function runs unfused (an (R, h, M) tensor).
-torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q, const torch::Tensor& w_k,
-                        const torch::Tensor& w_v, const AttentionInputs& in);
+torch::Tensor Attention(const torch::Tensor& qin, const torch::Tensor& w_q,
+                        const torch::Tensor& w_k, const torch::Tensor& w_v,
+                        const AttentionInputs& in);
 
 // Additive attention with the same projections and v (h, d): per head, weights = softmax over
 // the valid m of v_h . tanh(Wq_h qin + Wk_h x_m), out_h = Wv_h sum_m w_hm x_m. A row with no

@@ -18,7 +18,8 @@ Bf16Support DetectBf16Support() {
     std::istringstream words(line.substr(line.find(':') + 1));
     std::string w;
     while (words >> w) {
-      if (w == "avx512_bf16" || w == "amx_bf16") s.cpu_flags += (s.cpu_flags.empty() ? "" : " ") + w;
+      if (w == "avx512_bf16" || w == "amx_bf16")
+        s.cpu_flags += (s.cpu_flags.empty() ? "" : " ") + w;
     }
     break;  // every core reports the same flags
   }
@@ -27,8 +28,9 @@ Bf16Support DetectBf16Support() {
 
 PrecisionChoice ResolvePrecision(pb::Precision requested, const Bf16Support& s) {
   const bool native = !s.cpu_flags.empty() && s.onednn;
-  const std::string has = !s.cpu_flags.empty() ? "the CPU has " + s.cpu_flags
-                                               : "the CPU has no native bf16 (avx512_bf16, amx_bf16)";
+  const std::string has = !s.cpu_flags.empty()
+                              ? "the CPU has " + s.cpu_flags
+                              : "the CPU has no native bf16 (avx512_bf16, amx_bf16)";
   const std::string lib = s.onednn ? "LibTorch has oneDNN" : "LibTorch has no oneDNN";
   PrecisionChoice c;
   switch (requested) {

@@ -98,8 +98,8 @@ void ForwardRows(const float* q, const float* k, const bool* v, float* x, float*
 }
 
 template <int MP>
-void BackwardRows(const float* k, const float* wp, const float* gp, float* dq, int64_t r,
-                  int64_t h, int64_t m, int64_t e, float s) {
+void BackwardRows(const float* k, const float* wp, const float* gp, float* dq, int64_t r, int64_t h,
+                  int64_t m, int64_t e, float s) {
   const int64_t mp = MP > 0 ? MP : m;
   at::parallel_for(0, r, kGrain, [&](int64_t begin, int64_t end) {
     alignas(64) float kt[kMaxE][kMaxKeys] = {};
@@ -163,7 +163,8 @@ class TokenAttentionFn : public torch::autograd::Function<TokenAttentionFn> {
     return xbar;
   }
 
-  // dL/dw_m = g . k_m; dL/ds_m = w_m (dL/dw_m - sum_j w_j dL/dw_j); dL/dqk = scale sum_m dL/ds_m k_m.
+  // dL/dw_m = g . k_m; dL/ds_m = w_m (dL/dw_m - sum_j w_j dL/dw_j); dL/dqk = scale sum_m dL/ds_m
+  // k_m.
   static variable_list backward(AutogradContext* ctx, variable_list grads) {
     const auto saved = ctx->get_saved_variables();
     const auto& keys = saved[0];
@@ -293,7 +294,8 @@ class Fp32HeadFn : public torch::autograd::Function<Fp32HeadFn> {
 
 }  // namespace
 
-torch::Tensor Fp32HeadOfBf16(const torch::Tensor& h, const torch::Tensor& w, const torch::Tensor& b) {
+torch::Tensor Fp32HeadOfBf16(const torch::Tensor& h, const torch::Tensor& w,
+                             const torch::Tensor& b) {
   SKYSEP_CHECK(h.dim() == 2 && w.dim() == 2 && b.dim() == 1 && h.size(1) == w.size(1) &&
                    b.size(0) == w.size(0) && w.size(0) <= kMaxOut && h.size(1) <= kMaxHidden,
                "Fp32HeadOfBf16: h (R, H), w (O, H), b (O), O <= 8, H <= 4096");

@@ -20,6 +20,7 @@ torch::Tensor TokenAttention(const torch::Tensor& qk, const torch::Tensor& keys,
 // out (R, O) = h (R, H) w^T (O, H) + b (O) in fp32, for bf16 h: the networks' output layers
 // (Q; mu and log sigma) inside a LowPrecisionScope, without an fp32 copy of h. Gradients: h's in
 // bf16 (as autocast's layers give), w's and b's in fp32 (accumulated in fp32). O <= 8.
-torch::Tensor Fp32HeadOfBf16(const torch::Tensor& h, const torch::Tensor& w, const torch::Tensor& b);
+torch::Tensor Fp32HeadOfBf16(const torch::Tensor& h, const torch::Tensor& w,
+                             const torch::Tensor& b);
 
 }  // namespace skysep::nets

@@ -38,7 +38,8 @@ std::string ExportActorWeights(const Actor& actor) {
 void ImportActorWeights(const std::string& blob, Actor* actor) {
   const Sections s = UnpackSections(blob, kWeightsMagic, kWeightsFormat, "weights");
   for (const char* key : {"spec", "actor"}) {
-    if (!s.count(key)) throw Error(ErrorCode::kCorrupt, std::string("weights: no '") + key + "' section");
+    if (!s.count(key))
+      throw Error(ErrorCode::kCorrupt, std::string("weights: no '") + key + "' section");
   }
   const std::string want = DescribeSpec((*actor)->spec());
   if (s.at("spec") != want) {
@@ -63,7 +64,8 @@ void ImportActorWeights(const std::string& blob, Actor* actor) {
     (*actor)->load(archive);
   } catch (const c10::Error& e) {
     restore();
-    throw Error(ErrorCode::kCorrupt, std::string("weights: cannot load the actor: ") + e.what_without_backtrace());
+    throw Error(ErrorCode::kCorrupt,
+                std::string("weights: cannot load the actor: ") + e.what_without_backtrace());
   }
   if (const std::string bad = NonFiniteParameter(*actor); !bad.empty()) {
     restore();

@@ -8,8 +8,7 @@
 
 namespace skysep::sim {
 
-void StepDynamics(const EnvParams& p, std::span<const double> actions, Scene* s,
-                  Kinematics* kin) {
+void StepDynamics(const EnvParams& p, std::span<const double> actions, Scene* s, Kinematics* kin) {
   const int n = s->num_aircraft();
   SKYSEP_CHECK(actions.size() == static_cast<size_t>(2 * n), "actions must hold 2 per aircraft");
   constexpr double kTwoPi = 2.0 * M_PI;

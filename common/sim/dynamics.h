@@ -27,7 +27,7 @@ struct StepOutcome {
 // r_i = drift_weight * |drift_i| + intrusion_weight * (1 if any intruder | number of
 // intruders), by profile; an intruder is another aircraft strictly closer than separation_m.
 // Writes r_i into `rewards` (size N) and, when not empty, the intruder count into `intruders`.
-StepOutcome ComputeRewards(const EnvParams& params, const Kinematics& kin,
-                           std::span<float> rewards, std::span<int> intruders = {});
+StepOutcome ComputeRewards(const EnvParams& params, const Kinematics& kin, std::span<float> rewards,
+                           std::span<int> intruders = {});
 
 }  // namespace skysep::sim

@@ -17,8 +17,8 @@ void Env::Reset() {
   if (params_.mixed_traffic()) {  // one extra draw only with a range: fixed-N streams unchanged
     EnvParams p = params_;
     const int span = params_.num_aircraft - params_.num_aircraft_min + 1;
-    p.num_aircraft = params_.num_aircraft_min +
-                     std::min(span - 1, static_cast<int>(rng_.Uniform() * span));
+    p.num_aircraft =
+        params_.num_aircraft_min + std::min(span - 1, static_cast<int>(rng_.Uniform() * span));
     scene_ = GenerateScenario(p, &rng_);
   } else {
     scene_ = GenerateScenario(params_, &rng_);

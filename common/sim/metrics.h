@@ -17,22 +17,32 @@ struct SafetyMetrics {
                               // a post-step state and not in the state before (the initial
                               // state for the first step), counted once per entry
   double aircraft_hours = 0;  // N x steps x dt / 3600
-  double min_separation_m = std::numeric_limits<double>::infinity();  // smallest pairwise
-                              // distance over the post-step states (infinite with N < 2)
-  double separation_m = 0;    // the separation minimum the episode ran with
-  double flown_m = 0;         // path length flown, summed over aircraft
-  double progress_m = 0;      // decrease of the distance to the target, summed over aircraft
+  // The smallest pairwise distance over the post-step states (infinite with N < 2).
+  double min_separation_m = std::numeric_limits<double>::infinity();
+  double separation_m = 0;  // the separation minimum the episode ran with
+  double flown_m = 0;       // path length flown, summed over aircraft
+  double progress_m = 0;    // decrease of the distance to the target, summed over aircraft
   double heading_change_sum_deg = 0;  // sum over aircraft and steps of |track change|
   double speed_change_sum_mps = 0;    // sum over aircraft and steps of |speed change|
   int64_t agent_steps = 0;            // aircraft x steps
 
-  double los_per_aircraft_hour() const { return aircraft_hours > 0 ? los_events / aircraft_hours : 0; }
-  double min_separation_frac() const { return separation_m > 0 ? min_separation_m / separation_m : 0; }
+  double los_per_aircraft_hour() const {
+    return aircraft_hours > 0 ? los_events / aircraft_hours : 0;
+  }
+  double min_separation_frac() const {
+    return separation_m > 0 ? min_separation_m / separation_m : 0;
+  }
   // Extra path against each aircraft's straight line to its target, percent of the progress
   // made: 0 for aircraft that fly straight at their targets, whatever their speed.
-  double extra_path_pct() const { return progress_m > 0 ? 100.0 * (flown_m - progress_m) / progress_m : 0; }
-  double heading_change_deg() const { return agent_steps > 0 ? heading_change_sum_deg / agent_steps : 0; }
-  double speed_change_mps() const { return agent_steps > 0 ? speed_change_sum_mps / agent_steps : 0; }
+  double extra_path_pct() const {
+    return progress_m > 0 ? 100.0 * (flown_m - progress_m) / progress_m : 0;
+  }
+  double heading_change_deg() const {
+    return agent_steps > 0 ? heading_change_sum_deg / agent_steps : 0;
+  }
+  double speed_change_mps() const {
+    return agent_steps > 0 ? speed_change_sum_mps / agent_steps : 0;
+  }
 };
 
 // Accumulates SafetyMetrics: Begin with the initial state, Add after every step.
@@ -57,7 +67,7 @@ struct EpisodeMetrics {
   double drift_deg = 0;   // mean over steps and aircraft of |drift|, degrees (Table VIII)
   int steps = 0;
   bool intrusion_free() const { return intrusions == 0; }
-  SafetyMetrics safety;   // filled by Env; not logged to episodes.csv
+  SafetyMetrics safety;  // filled by Env; not logged to episodes.csv
 };
 
 // Accumulates post-step outcomes into EpisodeMetrics.
@@ -93,7 +103,7 @@ struct RollingBest {
   bool valid = false;
   int window = 0;
   double value = 0;
-  int64_t episode = 0;   // 0-based index of the best window's first episode
+  int64_t episode = 0;  // 0-based index of the best window's first episode
   // Every window's mean is the same (to 1e-9, relative): no episode is best (e.g. the
   // no-drift policy's drift, where float noise alone would pick one).
   bool constant = false;

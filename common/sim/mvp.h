@@ -12,17 +12,17 @@ namespace skysep::sim {
 // The defaults are the authors' code's MVP; mvp:SECONDS:MARGIN and mvp:bluesky
 // (reference_policies.h) set the others.
 struct MvpOptions {
-  double lookahead_s = 300.0;       // t_lookahead (the code's constructor default)
-  double margin = 1.05;             // detection: a conflict is predicted closer than S x margin
-  double resolution_margin = 1.0;   // resolution: resolve to S x resolution_margin (the code: S,
-                                    // iH = S - dcpa; BlueSky: its resolution factor)
+  double lookahead_s = 300.0;      // t_lookahead (the code's constructor default)
+  double margin = 1.05;            // detection: a conflict is predicted closer than S x margin
+  double resolution_margin = 1.0;  // resolution: resolve to S x resolution_margin (the code: S,
+                                   // iH = S - dcpa; BlueSky: its resolution factor)
 };
 
 // Per aircraft i: every j with (0 < tcpa < lookahead and dcpa < S margin) or dist < S margin
-// is a conflict; the resolution velocities of all conflicts (to S x resolution_margin) are summed; the action is the
-// heading and speed change from the resolved velocity back to the current one (the code's
-// sign inversion, and no wrap at north). An aircraft whose remembered conflicts have all
-// passed (tcpa < 0) steers back: heading change = drift, speed change = optimal - current
+// is a conflict; the resolution velocities of all conflicts (to S x resolution_margin) are summed;
+// the action is the heading and speed change from the resolved velocity back to the current one
+// (the code's sign inversion, and no wrap at north). An aircraft whose remembered conflicts have
+// all passed (tcpa < 0) steers back: heading change = drift, speed change = optimal - current
 // speed, the optimal speed being the speed at the episode's start. Outputs are raw radians and
 // m/s divided by the env's maxima, so the dynamics' clip to [-1, 1] is the code's clip.
 // One departure: a conflict whose resolution is not finite (|tcpa| = 0, i.e. equal velocities

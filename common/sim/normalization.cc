@@ -78,7 +78,8 @@ pb::NormStats BuiltinNormStats(pb::Profile profile) {
 
 pb::NormStats ReadNormStatsFile(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw Error(ErrorCode::kNotFound, "normalisation statistics '" + path + "': cannot open");
+  if (!in)
+    throw Error(ErrorCode::kNotFound, "normalisation statistics '" + path + "': cannot open");
   std::stringstream ss;
   ss << in.rdbuf();
   pb::NormStats stats;

@@ -11,20 +11,28 @@ namespace skysep::sim {
 
 const char* ObsViewName(ObsView view) {
   switch (view) {
-    case ObsView::kAbsFnn: return "abs_fnn";
-    case ObsView::kRelFnn: return "rel_fnn";
-    case ObsView::kAbsTokens: return "abs_tokens";
-    case ObsView::kRelTokens: return "rel_tokens";
+    case ObsView::kAbsFnn:
+      return "abs_fnn";
+    case ObsView::kRelFnn:
+      return "rel_fnn";
+    case ObsView::kAbsTokens:
+      return "abs_tokens";
+    case ObsView::kRelTokens:
+      return "rel_tokens";
   }
   return "";
 }
 
 int ObsWidth(ObsView view, const EnvParams& p) {
   switch (view) {
-    case ObsView::kAbsFnn: return p.obs_layout == ObsLayout::kPaper ? 19 : 18;
-    case ObsView::kRelFnn: return 3 + 5 * kNeighbours;
-    case ObsView::kAbsTokens: return 7;
-    case ObsView::kRelTokens: return 8;
+    case ObsView::kAbsFnn:
+      return p.obs_layout == ObsLayout::kPaper ? 19 : 18;
+    case ObsView::kRelFnn:
+      return 3 + 5 * kNeighbours;
+    case ObsView::kAbsTokens:
+      return 7;
+    case ObsView::kRelTokens:
+      return 8;
   }
   return 0;
 }
@@ -192,9 +200,15 @@ void BuildObservation(ObsView view, const EnvParams& p, const Scene& s, const Ki
         AbsFnnAtcenv(s, k, out.data());
       }
       break;
-    case ObsView::kRelFnn: RelFnn(p, s, k, out.data()); break;
-    case ObsView::kAbsTokens: Tokens(s, k, false, out.data()); break;
-    case ObsView::kRelTokens: Tokens(s, k, true, out.data()); break;
+    case ObsView::kRelFnn:
+      RelFnn(p, s, k, out.data());
+      break;
+    case ObsView::kAbsTokens:
+      Tokens(s, k, false, out.data());
+      break;
+    case ObsView::kRelTokens:
+      Tokens(s, k, true, out.data());
+      break;
   }
 }
 

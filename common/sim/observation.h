@@ -26,8 +26,8 @@
 namespace skysep::sim {
 
 enum class ObsView { kAbsFnn, kRelFnn, kAbsTokens, kRelTokens };
-inline constexpr ObsView kAllObsViews[] = {ObsView::kAbsFnn, ObsView::kRelFnn,
-                                           ObsView::kAbsTokens, ObsView::kRelTokens};
+inline constexpr ObsView kAllObsViews[] = {ObsView::kAbsFnn, ObsView::kRelFnn, ObsView::kAbsTokens,
+                                           ObsView::kRelTokens};
 inline constexpr int kNeighbours = 3;
 
 const char* ObsViewName(ObsView view);

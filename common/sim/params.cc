@@ -14,35 +14,37 @@ ProfileDefaults ProfileDefaultsFor(pb::Profile profile) {
   }
 }
 
-const char* ProfileName(pb::Profile profile) {
-  return profile == pb::ATCENV ? "atcenv" : "paper";
-}
+const char* ProfileName(pb::Profile profile) { return profile == pb::ATCENV ? "atcenv" : "paper"; }
 
 void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
   errors->Require(c.num_aircraft() >= 1 && c.num_aircraft() <= 1000, "env.num_aircraft",
                   c.num_aircraft(), "must be in [1, 1000]");
   if (c.has_num_aircraft_min() || c.has_num_aircraft_max()) {
-    errors->Require(c.has_num_aircraft_min() && c.has_num_aircraft_max(),
-                    c.has_num_aircraft_min() ? "env.num_aircraft_min" : "env.num_aircraft_max",
-                    c.has_num_aircraft_min() ? c.num_aircraft_min() : c.num_aircraft_max(),
-                    "needs its partner: set env.num_aircraft_min and env.num_aircraft_max together");
+    errors->Require(
+        c.has_num_aircraft_min() && c.has_num_aircraft_max(),
+        c.has_num_aircraft_min() ? "env.num_aircraft_min" : "env.num_aircraft_max",
+        c.has_num_aircraft_min() ? c.num_aircraft_min() : c.num_aircraft_max(),
+        "needs its partner: set env.num_aircraft_min and env.num_aircraft_max together");
     if (c.has_num_aircraft_min() && c.has_num_aircraft_max()) {
       errors->Require(c.num_aircraft_min() >= 1 && c.num_aircraft_min() <= 1000,
                       "env.num_aircraft_min", c.num_aircraft_min(), "must be in [1, 1000]");
-      errors->Require(c.num_aircraft_max() >= c.num_aircraft_min() && c.num_aircraft_max() <= 1000,
-                      "env.num_aircraft_max", c.num_aircraft_max(),
-                      fmt::format("must be in [env.num_aircraft_min ({}), 1000]", c.num_aircraft_min()));
-      errors->Require(c.num_aircraft() == c.num_aircraft_max(), "env.num_aircraft", c.num_aircraft(),
+      errors->Require(
+          c.num_aircraft_max() >= c.num_aircraft_min() && c.num_aircraft_max() <= 1000,
+          "env.num_aircraft_max", c.num_aircraft_max(),
+          fmt::format("must be in [env.num_aircraft_min ({}), 1000]", c.num_aircraft_min()));
+      errors->Require(c.num_aircraft() == c.num_aircraft_max(), "env.num_aircraft",
+                      c.num_aircraft(),
                       fmt::format("must equal env.num_aircraft_max ({}) with a range (it is set "
-                                  "from it when the config is built)", c.num_aircraft_max()));
+                                  "from it when the config is built)",
+                                  c.num_aircraft_max()));
     }
   }
   errors->Require(c.episode_steps() >= 1 && c.episode_steps() <= 1000000, "env.episode_steps",
                   c.episode_steps(), "must be in [1, 1000000]");
   errors->Require(c.dt_s() > 0 && c.dt_s() <= 3600, "env.dt_s", c.dt_s(),
                   "must be in (0, 3600] seconds");
-  errors->Require(c.airspace_area_m2() > 0 && c.airspace_area_m2() <= 1e14,
-                  "env.airspace_area_m2", c.airspace_area_m2(), "must be in (0, 1e14] m^2");
+  errors->Require(c.airspace_area_m2() > 0 && c.airspace_area_m2() <= 1e14, "env.airspace_area_m2",
+                  c.airspace_area_m2(), "must be in (0, 1e14] m^2");
   if (c.has_area_margin()) {
     errors->Require(c.area_margin() >= 0 && c.area_margin() < 10, "env.area_margin",
                     c.area_margin(), "must be in [0, 10)");
@@ -52,13 +54,11 @@ void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
                     c.separation_m(), "must be in (0, 1e6] m");
   }
   errors->Require(c.max_heading_change_deg() > 0 && c.max_heading_change_deg() <= 180,
-                  "env.max_heading_change_deg", c.max_heading_change_deg(),
-                  "must be in (0, 180]");
+                  "env.max_heading_change_deg", c.max_heading_change_deg(), "must be in (0, 180]");
   errors->Require(c.max_speed_change_mps() >= 0, "env.max_speed_change_mps",
                   c.max_speed_change_mps(), "must be >= 0");
   errors->Require(c.min_speed_mps() > 0, "env.min_speed_mps", c.min_speed_mps(), "must be > 0");
-  errors->Require(c.max_speed_mps() >= c.min_speed_mps(), "env.max_speed_mps",
-                  c.max_speed_mps(),
+  errors->Require(c.max_speed_mps() >= c.min_speed_mps(), "env.max_speed_mps", c.max_speed_mps(),
                   fmt::format("must be >= env.min_speed_mps ({})", c.min_speed_mps()));
   errors->Require(c.drift_weight() <= 0, "env.drift_weight", c.drift_weight(),
                   "must be <= 0 (the reward is a cost)");

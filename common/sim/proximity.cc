@@ -145,7 +145,8 @@ void Proximity::Within(int i, double radius, std::vector<int>* out) const {
 
 int Proximity::CountWithinGrid(int i, double radius) const {
   int count = 0;
-  ForCandidates(x_[i], y_[i], radius, [&](int j) { count += (j != i) & (Distance(i, j) < radius); });
+  ForCandidates(x_[i], y_[i], radius,
+                [&](int j) { count += (j != i) & (Distance(i, j) < radius); });
   return count;
 }
 
@@ -170,7 +171,8 @@ void Proximity::CountsWithin(double radius, int* counts) const {
     const int cell = cell_of_[static_cast<size_t>(order_[static_cast<size_t>(p)])];
     const int c = cell % cols_, r = cell / cols_;
     // The rest of p's cell and the cells right of it in its row: one range.
-    const int row_end = cell_start_[static_cast<size_t>(std::min(c + reach, cols_ - 1) + 1 + r * cols_)];
+    const int row_end =
+        cell_start_[static_cast<size_t>(std::min(c + reach, cols_ - 1) + 1 + r * cols_)];
     for (int q = p + 1; q < row_end; ++q) pair(p, q);
     const int c0 = std::max(c - reach, 0), c1 = std::min(c + reach, cols_ - 1);
     for (int row = r + 1, r1 = std::min(r + reach, rows_ - 1); row <= r1; ++row) {
@@ -260,9 +262,11 @@ void Proximity::NearestGridFewK(int i, int* out, double* dist) const {
       // Odd-even transposition: K rounds of compare-exchanges of neighbours, branch-free.
       for (int round = 0; round < K; ++round) {
         for (int a = round % 2; a + 1 < K; a += 2) {
-          const int swap = -static_cast<int>((sd[a + 1] < sd[a]) | ((sd[a + 1] == sd[a]) & (sj[a + 1] < sj[a])));
+          const int swap =
+              -static_cast<int>((sd[a + 1] < sd[a]) | ((sd[a + 1] == sd[a]) & (sj[a + 1] < sj[a])));
           const double lo = std::min(sd[a], sd[a + 1]), hi = std::max(sd[a], sd[a + 1]);
-          const int ja = (sj[a] & ~swap) | (sj[a + 1] & swap), jb = (sj[a + 1] & ~swap) | (sj[a] & swap);
+          const int ja = (sj[a] & ~swap) | (sj[a + 1] & swap),
+                    jb = (sj[a + 1] & ~swap) | (sj[a] & swap);
           sd[a] = lo;
           sd[a + 1] = hi;
           sj[a] = ja;
@@ -297,10 +301,14 @@ void Proximity::NearestGridFewK(int i, int* out, double* dist) const {
 
 void Proximity::NearestGridFew(int i, int k, int* out, double* dist) const {
   switch (k) {
-    case 1: return NearestGridFewK<1>(i, out, dist);
-    case 2: return NearestGridFewK<2>(i, out, dist);
-    case 3: return NearestGridFewK<3>(i, out, dist);
-    default: return NearestGridFewK<4>(i, out, dist);
+    case 1:
+      return NearestGridFewK<1>(i, out, dist);
+    case 2:
+      return NearestGridFewK<2>(i, out, dist);
+    case 3:
+      return NearestGridFewK<3>(i, out, dist);
+    default:
+      return NearestGridFewK<4>(i, out, dist);
   }
 }
 

@@ -40,9 +40,9 @@ std::optional<MvpOptions> ParseMvpName(const std::string& name) {
   if (name.rfind("mvp:", 0) != 0) return std::nullopt;
   if (name == "mvp:bluesky") {
     MvpOptions o;
-    o.lookahead_s = 300.0;        // asas_dtlookahead
-    o.margin = 1.0;               // detection at the protected zone itself
-    o.resolution_margin = 1.01;   // asas_marh
+    o.lookahead_s = 300.0;       // asas_dtlookahead
+    o.margin = 1.0;              // detection at the protected zone itself
+    o.resolution_margin = 1.01;  // asas_marh
     return o;
   }
   const std::string rest = name.substr(4);
@@ -51,15 +51,17 @@ std::optional<MvpOptions> ParseMvpName(const std::string& name) {
   o.lookahead_s = Number(rest.substr(0, colon));
   if (std::isnan(o.lookahead_s) || o.lookahead_s > 1e6) {
     throw Error(ErrorCode::kInvalidArgument,
-                "--policy = '" + name + "': the MVP look-ahead must be a number of seconds in "
-                "(0, 1e6], as in mvp:300 (or mvp:SECONDS:MARGIN, mvp:bluesky)");
+                "--policy = '" + name +
+                    "': the MVP look-ahead must be a number of seconds in "
+                    "(0, 1e6], as in mvp:300 (or mvp:SECONDS:MARGIN, mvp:bluesky)");
   }
   if (colon != std::string::npos) {
     const double m = Number(rest.substr(colon + 1));
     if (std::isnan(m) || m < 1.0 || m > 3.0) {
       throw Error(ErrorCode::kInvalidArgument,
-                  "--policy = '" + name + "': the MVP margin must be a number in [1, 3], as in "
-                  "mvp:300:1.1 (the separation it detects and resolves to, x S)");
+                  "--policy = '" + name +
+                      "': the MVP margin must be a number in [1, 3], as in "
+                      "mvp:300:1.1 (the separation it detects and resolves to, x S)");
     }
     o.margin = m;
     o.resolution_margin = m;
@@ -78,9 +80,9 @@ std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t se
   if (const std::optional<MvpOptions> o = ParseMvpName(name)) {
     return std::make_unique<MvpPolicy>(params, *o);
   }
-  throw Error(ErrorCode::kInvalidArgument,
-              "--policy = '" + name + "': must be no-drift, random, mvp, mvp:SECONDS, "
-              "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR");
+  throw Error(ErrorCode::kInvalidArgument, "--policy = '" + name +
+                                               "': must be no-drift, random, mvp, mvp:SECONDS, "
+                                               "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR");
 }
 
 }  // namespace skysep::sim

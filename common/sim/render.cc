@@ -14,7 +14,8 @@ namespace skysep::sim {
 namespace {
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // Earth metres to picture units, north up.
@@ -28,8 +29,25 @@ void HsvColour(cairo_t* cr, int i, int n, double alpha) {
   const double h = std::fmod(i * 0.61803398875, 1.0) * 6.0;
   const double c = 0.75, x = c * (1 - std::abs(std::fmod(h, 2.0) - 1));
   double r = 0, g = 0, b = 0;
-  if (h < 1) { r = c; g = x; } else if (h < 2) { r = x; g = c; } else if (h < 3) { g = c; b = x; }
-  else if (h < 4) { g = x; b = c; } else if (h < 5) { r = x; b = c; } else { r = c; b = x; }
+  if (h < 1) {
+    r = c;
+    g = x;
+  } else if (h < 2) {
+    r = x;
+    g = c;
+  } else if (h < 3) {
+    g = c;
+    b = x;
+  } else if (h < 4) {
+    g = x;
+    b = c;
+  } else if (h < 5) {
+    r = x;
+    b = c;
+  } else {
+    r = c;
+    b = x;
+  }
   (void)n;
   cairo_set_source_rgba(cr, r + 0.1, g + 0.1, b + 0.1, alpha);
 }
@@ -44,8 +62,10 @@ void Draw(cairo_t* cr, const EnvParams& p, const Scene& s, const std::vector<Sce
   // Extent: airspace, aircraft, trajectories, and the drawn lines.
   double min_x = INFINITY, max_x = -INFINITY, min_y = INFINITY, max_y = -INFINITY;
   const auto extend = [&](double x, double y) {
-    min_x = std::min(min_x, x); max_x = std::max(max_x, x);
-    min_y = std::min(min_y, y); max_y = std::max(max_y, y);
+    min_x = std::min(min_x, x);
+    max_x = std::max(max_x, x);
+    min_y = std::min(min_y, y);
+    max_y = std::max(max_y, y);
   };
   for (const Vec2& v : s.airspace.vertices) extend(v.x(), v.y());
   const double pad = std::max(p.separation_m / 2, target_len_m);
@@ -175,8 +195,8 @@ void RenderScene(const EnvParams& params, const Scene& scene, const std::vector<
   std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> guard(surface,
                                                                            cairo_surface_destroy);
   if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
-    throw Error(ErrorCode::kIo, "cannot create '" + path + "': " +
-                                    cairo_status_to_string(cairo_surface_status(surface)));
+    throw Error(ErrorCode::kIo, "cannot create '" + path +
+                                    "': " + cairo_status_to_string(cairo_surface_status(surface)));
   }
   cairo_t* cr = cairo_create(surface);
   Draw(cr, params, scene, trajectory, options);
@@ -309,8 +329,10 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
   cairo_set_source_rgba(cr, 0.2, 0.4, 0.8, 0.35);
   cairo_set_line_width(cr, 0.8);
   for (size_t i = 0; i < n; ++i) {
-    if (i == 0) cairo_move_to(cr, X(0), Y(v[0]));
-    else cairo_line_to(cr, X(static_cast<double>(i)), Y(v[i]));
+    if (i == 0)
+      cairo_move_to(cr, X(0), Y(v[0]));
+    else
+      cairo_line_to(cr, X(static_cast<double>(i)), Y(v[i]));
   }
   cairo_stroke(cr);
   const std::vector<double> avg = RollingMean(v, std::min<int>(window, static_cast<int>(n)));
@@ -318,8 +340,10 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
   cairo_set_line_width(cr, 2.2);
   for (size_t i = 0; i < avg.size(); ++i) {
     const double xi = X(static_cast<double>(i));
-    if (i == 0) cairo_move_to(cr, xi, Y(avg[i]));
-    else cairo_line_to(cr, xi, Y(avg[i]));
+    if (i == 0)
+      cairo_move_to(cr, xi, Y(avg[i]));
+    else
+      cairo_line_to(cr, xi, Y(avg[i]));
   }
   cairo_stroke(cr);
   cairo_set_source_rgb(cr, 0, 0, 0);
@@ -331,7 +355,8 @@ void Panel(cairo_t* cr, double x0, double y0, double w, double h, const std::vec
 }  // namespace
 
 void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std::string& title,
-                          int window, const std::string& path, const std::vector<CurveMark>& marks) {
+                          int window, const std::string& path,
+                          const std::vector<CurveMark>& marks) {
   const int w = 1000, h = 900;
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
   cairo_t* cr = cairo_create(surface);
@@ -378,7 +403,9 @@ void RenderLearningCurves(const std::vector<EpisodeMetrics>& episodes, const std
   cairo_move_to(cr, 80, h - 12);
   cairo_show_text(cr, fmt::format("x: episode, 0-based. Thin: each episode. Thick: the mean of "
                                   "the {} episodes starting at x (as skysep report's tables and "
-                                  "figures).", shown).c_str());
+                                  "figures).",
+                                  shown)
+                          .c_str());
   cairo_destroy(cr);
   const cairo_status_t st = cairo_surface_write_to_png(surface, path.c_str());
   cairo_surface_destroy(surface);

@@ -11,8 +11,8 @@
 namespace skysep::sim {
 
 struct RenderOptions {
-  std::string title;        // drawn at the top
-  int size_px = 1000;       // width and height of a PNG; SVG uses the same units
+  std::string title;   // drawn at the top
+  int size_px = 1000;  // width and height of a PNG; SVG uses the same units
 };
 
 // Draws the airspace, each aircraft of `scene` with its protected zone (radius separation/2,

@@ -87,8 +87,8 @@ Scene GenerateScenario(const EnvParams& p, Rng* rng) {
     int rejections = 0;
     while (accepted < n && rejections < budget) {
       const Vec2 pos = RandomPointInPolygon(s.airspace, rng);
-      const Vec2 target = PointAlongBoundary(s.airspace, rng->Uniform(0.0, perimeter)) *
-                          p.target_scale;
+      const Vec2 target =
+          PointAlongBoundary(s.airspace, rng->Uniform(0.0, perimeter)) * p.target_scale;
       const double speed = rng->Uniform(p.min_speed_mps, p.max_speed_mps);
       bool clear = true;
       for (int j = 0; j < accepted && clear; ++j) {
@@ -110,13 +110,13 @@ Scene GenerateScenario(const EnvParams& p, Rng* rng) {
     }
     if (accepted == n) return s;
   }
-  throw Error(ErrorCode::kInvalidArgument,
-              fmt::format("cannot generate a scenario: {} aircraft at least {:.0f} m apart do not "
-                          "fit in an airspace of about {:.0f} km^2 ({} airspaces x {} rejections "
-                          "tried); lower env.num_aircraft or env.separation_m, or raise "
-                          "env.airspace_area_m2",
-                          n, p.spawn_distance_m, p.area_m2 / 1e6, p.spawn_airspace_attempts,
-                          budget));
+  throw Error(
+      ErrorCode::kInvalidArgument,
+      fmt::format("cannot generate a scenario: {} aircraft at least {:.0f} m apart do not "
+                  "fit in an airspace of about {:.0f} km^2 ({} airspaces x {} rejections "
+                  "tried); lower env.num_aircraft or env.separation_m, or raise "
+                  "env.airspace_area_m2",
+                  n, p.spawn_distance_m, p.area_m2 / 1e6, p.spawn_airspace_attempts, budget));
 }
 
 }  // namespace skysep::sim

@@ -11,11 +11,11 @@ namespace skysep::sim {
 
 // One scenario at one instant. Each array has one entry per aircraft.
 struct Scene {
-  Polygon airspace;     // where aircraft were spawned; plays no role after that
-  Eigen::ArrayXd x;     // position east, m
-  Eigen::ArrayXd y;     // position north, m
-  Eigen::ArrayXd track; // psi, rad, compass, [0, 2 pi)
-  Eigen::ArrayXd speed; // m/s
+  Polygon airspace;         // where aircraft were spawned; plays no role after that
+  Eigen::ArrayXd x;         // position east, m
+  Eigen::ArrayXd y;         // position north, m
+  Eigen::ArrayXd track;     // psi, rad, compass, [0, 2 pi)
+  Eigen::ArrayXd speed;     // m/s
   Eigen::ArrayXd target_x;  // m
   Eigen::ArrayXd target_y;  // m
 
@@ -32,11 +32,11 @@ struct Scene {
 
 // Quantities derived from a Scene that reward and observations share; a pure function of it.
 struct Kinematics {
-  Eigen::ArrayXd vx, vy;        // velocity east / north, m/s
+  Eigen::ArrayXd vx, vy;  // velocity east / north, m/s
   Eigen::ArrayXd sin_track, cos_track;
-  Eigen::ArrayXd drift;         // bearing to target minus track, in (-pi, pi], rad
+  Eigen::ArrayXd drift;  // bearing to target minus track, in (-pi, pi], rad
   Eigen::ArrayXd sin_drift, cos_drift;
-  Proximity near;               // who is near whom (pairwise distances, nearest others)
+  Proximity near;  // who is near whom (pairwise distances, nearest others)
   Proximity::Mode proximity = Proximity::Mode::kAuto;  // how `near` indexes (tests force one)
 };
 

@@ -19,9 +19,8 @@ void BM_Gemm2048x256x256(benchmark::State& state) {
     benchmark::DoNotOptimize(c.data_ptr<float>());
   }
   const double flops = 2.0 * 2048 * 256 * 256;
-  state.counters["GFLOP/s"] =
-      benchmark::Counter(flops * static_cast<double>(state.iterations()) / 1e9,
-                         benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] = benchmark::Counter(
+      flops * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
 BENCHMARK(BM_Gemm2048x256x256)->Arg(1)->Arg(2)->UseRealTime()->MinTime(1.0);

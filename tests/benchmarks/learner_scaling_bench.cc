@@ -51,15 +51,24 @@ int main(int argc, char** argv) {
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     const auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
-    if (a == "--arch") arch = next();
-    else if (a == "--precision") precision = next();
-    else if (a == "--threads") threads = std::stoi(next());
-    else if (a == "--updates") updates = std::stoi(next());
-    else if (a == "--ranks") ranks = std::stoi(next());
-    else if (a == "--rank") rank = std::stoi(next());
-    else if (a == "--port") port = std::stoi(next());
-    else if (a == "--batch") batch = std::stoi(next());
-    else if (a == "--sweep") sweep = true;
+    if (a == "--arch")
+      arch = next();
+    else if (a == "--precision")
+      precision = next();
+    else if (a == "--threads")
+      threads = std::stoi(next());
+    else if (a == "--updates")
+      updates = std::stoi(next());
+    else if (a == "--ranks")
+      ranks = std::stoi(next());
+    else if (a == "--rank")
+      rank = std::stoi(next());
+    else if (a == "--port")
+      port = std::stoi(next());
+    else if (a == "--batch")
+      batch = std::stoi(next());
+    else if (a == "--sweep")
+      sweep = true;
     else {
       std::fprintf(stderr, "unknown argument '%s' (see the file's header)\n", a.c_str());
       return 2;
@@ -93,7 +102,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < reps + 3; ++k) {
           const auto t0 = Clock::now();
           group->AllReduceSum(t);
-          if (k >= 3) ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          if (k >= 3)
+            ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
         }
         if (rank == 0) {
           std::printf("allreduce ranks=2 bytes=%lld median_ms=%.4f\n",
@@ -114,13 +124,14 @@ int main(int argc, char** argv) {
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     }
     const auto after = group ? group->stats() : learner::Collective::Stats{};
-    std::printf("update arch=%s precision=%s ranks=%d rank=%d threads=%d joint_steps=%d "
-                "median_ms=%.1f updates_per_s=%.3f collective_ms=%.2f collective_bytes=%lld "
-                "collective_calls=%.0f\n",
-                arch.c_str(), precision.c_str(), ranks, rank, threads, share, Median(ms),
-                1000.0 / Median(ms), (after.seconds - before.seconds) * 1000 / updates,
-                static_cast<long long>((after.bytes - before.bytes) / updates),
-                static_cast<double>(after.calls - before.calls) / updates);
+    std::printf(
+        "update arch=%s precision=%s ranks=%d rank=%d threads=%d joint_steps=%d "
+        "median_ms=%.1f updates_per_s=%.3f collective_ms=%.2f collective_bytes=%lld "
+        "collective_calls=%.0f\n",
+        arch.c_str(), precision.c_str(), ranks, rank, threads, share, Median(ms),
+        1000.0 / Median(ms), (after.seconds - before.seconds) * 1000 / updates,
+        static_cast<long long>((after.bytes - before.bytes) / updates),
+        static_cast<double>(after.calls - before.calls) / updates);
   } catch (const Error& e) {
     std::fprintf(stderr, "learner_scaling_bench: %s\n", e.what());
     return 1;

@@ -80,25 +80,30 @@ int main(int argc, char** argv) {
       ++episode;
     }
   }
-  const double fill_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double fill_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto joint = service.Sample(pb::JOINT_STEPS, 2048, std::chrono::milliseconds(100));
   const auto rows = service.Sample(pb::AGENT_ROWS, 2048, std::chrono::milliseconds(100));
   const pb::ReplayStatus s = service.Status();
-  std::printf("inserted %lld records (%lld joint steps per env stream x %d envs) in %.1f s "
-              "(%.0f records/s)\n",
-              static_cast<long long>(stored), static_cast<long long>(stored / envs), envs, fill_s,
-              stored / fill_s);
-  std::printf("table: %lld sampleable agent transitions of capacity %lld; table memory %.3f GB "
-              "(%.0f B per joint step)\n",
-              static_cast<long long>(s.transitions()), static_cast<long long>(s.capacity_transitions()),
-              s.resident_bytes() / 1e9,
-              s.resident_bytes() / (static_cast<double>(s.capacity_transitions()) / n));
-  std::printf("process resident: VmRSS %.3f GB (%.3f GB before the table), peak VmHWM %.3f GB; "
-              "target <= 2 GB: %s\n",
-              StatusBytes("VmRSS") / 1e9, rss0 / 1e9, StatusBytes("VmHWM") / 1e9,
-              StatusBytes("VmHWM") <= 2e9 ? "met" : "MISSED");
+  std::printf(
+      "inserted %lld records (%lld joint steps per env stream x %d envs) in %.1f s "
+      "(%.0f records/s)\n",
+      static_cast<long long>(stored), static_cast<long long>(stored / envs), envs, fill_s,
+      stored / fill_s);
+  std::printf(
+      "table: %lld sampleable agent transitions of capacity %lld; table memory %.3f GB "
+      "(%.0f B per joint step)\n",
+      static_cast<long long>(s.transitions()), static_cast<long long>(s.capacity_transitions()),
+      s.resident_bytes() / 1e9,
+      s.resident_bytes() / (static_cast<double>(s.capacity_transitions()) / n));
+  std::printf(
+      "process resident: VmRSS %.3f GB (%.3f GB before the table), peak VmHWM %.3f GB; "
+      "target <= 2 GB: %s\n",
+      StatusBytes("VmRSS") / 1e9, rss0 / 1e9, StatusBytes("VmHWM") / 1e9,
+      StatusBytes("VmHWM") <= 2e9 ? "met" : "MISSED");
   std::printf("samples: joint %s (%d states), rows %s (%d states)\n", joint ? "ok" : "none",
-              joint ? joint->states_size() : 0, rows ? "ok" : "none", rows ? rows->states_size() : 0);
+              joint ? joint->states_size() : 0, rows ? "ok" : "none",
+              rows ? rows->states_size() : 0);
   if (argc > 2) {
     const std::string path = argv[2];
     const auto t1 = std::chrono::steady_clock::now();
@@ -110,10 +115,11 @@ int main(int argc, char** argv) {
     const double gb = static_cast<double>(std::filesystem::file_size(path)) / 1e9;
     const double save_s = std::chrono::duration<double>(t2 - t1).count();
     const double restore_s = std::chrono::duration<double>(t3 - t2).count();
-    std::printf("table file: %.3f GB; saved in %.2f s (%.2f GB/s), restored in %.2f s (%.2f GB/s), "
-                "%lld transitions back; peak VmHWM with both tables %.3f GB\n",
-                gb, save_s, gb / save_s, restore_s, gb / restore_s, static_cast<long long>(got),
-                StatusBytes("VmHWM") / 1e9);
+    std::printf(
+        "table file: %.3f GB; saved in %.2f s (%.2f GB/s), restored in %.2f s (%.2f GB/s), "
+        "%lld transitions back; peak VmHWM with both tables %.3f GB\n",
+        gb, save_s, gb / save_s, restore_s, gb / restore_s, static_cast<long long>(got),
+        StatusBytes("VmHWM") / 1e9);
     std::filesystem::remove(path);
   }
   return 0;

@@ -88,31 +88,52 @@ void BM_TokenAttention(benchmark::State& state) {
 void Register() {
   for (int arch : {pb::REL_FNN, pb::REL_TRANSFORMER}) {
     benchmark::RegisterBenchmark("BM_SacUpdateAfterPurge", BM_SacUpdateAfterPurge)
-        ->Args({arch, 0, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+        ->Args({arch, 0, 1, 0})
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(2);
   }
   benchmark::RegisterBenchmark("BM_SacUpdateAfterPurge", BM_SacUpdateAfterPurge)
-      ->Args({pb::REL_FNN, 1, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+      ->Args({pb::REL_FNN, 1, 1, 0})
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(3);
   for (int threads : {1, 2}) {
     for (int backward : {0, 1}) {
       benchmark::RegisterBenchmark("BM_TokenAttention", BM_TokenAttention)
-          ->Args({threads, backward})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1);
+          ->Args({threads, backward})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->MinTime(1);
     }
   }
   for (int bf16 : {0, 1}) {
     for (int threads : {1, 2}) {
       benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
-          ->Args({2048, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+          ->Args({2048, threads, bf16})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->MinTime(2);
       for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
         benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
-            ->Args({arch, 0, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2);
+            ->Args({arch, 0, threads, bf16})
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime()
+            ->MinTime(2);
       }
     }
     for (int threads : {1, 2}) {
       benchmark::RegisterBenchmark("BM_GemmBoundOfFnnUpdate", BM_GemmBoundOfFnnUpdate)
-          ->Args({40960, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+          ->Args({40960, threads, bf16})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->Iterations(3);
       for (int arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
         benchmark::RegisterBenchmark("BM_SacUpdate", BM_SacUpdate)
-            ->Args({arch, 1, threads, bf16})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+            ->Args({arch, 1, threads, bf16})
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime()
+            ->Iterations(3);
       }
     }
   }
@@ -141,15 +162,16 @@ int Profile(const std::string& spec) {
     if (f[0] == skysep::nets::ArchitectureName(a)) arch = a;
   }
   torch::set_num_threads(2);
-  skysep::learner::UpdateBench bench(arch, f[1] == "joint" ? skysep::pb::JOINT_STEPS : skysep::pb::AGENT_ROWS,
-                                     f[2] == "bf16");
+  skysep::learner::UpdateBench bench(
+      arch, f[1] == "joint" ? skysep::pb::JOINT_STEPS : skysep::pb::AGENT_ROWS, f[2] == "bf16");
   bench.Update();
   bench.Update();
   {
     torch::autograd::profiler::RecordProfile guard(f[3]);
     bench.Update();
   }
-  std::printf("trace of one %s %s %s update in %s\n", f[0].c_str(), f[1].c_str(), f[2].c_str(), f[3].c_str());
+  std::printf("trace of one %s %s %s update in %s\n", f[0].c_str(), f[1].c_str(), f[2].c_str(),
+              f[3].c_str());
   return 0;
 }
 

@@ -60,8 +60,8 @@ struct Fixture {
 };
 
 void SetRate(benchmark::State& state, int n) {
-  state.counters["agent_steps/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * n, benchmark::Counter::kIsRate);
+  state.counters["agent_steps/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * n, benchmark::Counter::kIsRate);
 }
 
 void BM_StepWithReward(benchmark::State& state) {
@@ -188,11 +188,25 @@ void BM_EnvLoopRelObs(benchmark::State& state) {
 #define SKYSEP_SIZES ->Arg(10)->Arg(20)->Arg(40)
 // Proximity: auto at every N, and both indexes where the switch (kGridMinAircraft) is decided
 // and at N = 1,000 (all pairs there is what the simulator cost before the grid).
-#define SKYSEP_STEP_SIZES                                                                   \
-  ->Args({10, 0})->Args({20, 0})->Args({40, 0})->Args({100, 0})->Args({1000, 0})           \
-      ->Args({20, 1})->Args({20, 2})->Args({32, 1})->Args({32, 2})->Args({48, 1})           \
-      ->Args({48, 2})->Args({64, 1})->Args({64, 2})->Args({100, 1})->Args({100, 2})         \
-      ->Args({200, 1})->Args({200, 2})->Args({1000, 1})
+#define SKYSEP_STEP_SIZES \
+  ->Args({10, 0})         \
+      ->Args({20, 0})     \
+      ->Args({40, 0})     \
+      ->Args({100, 0})    \
+      ->Args({1000, 0})   \
+      ->Args({20, 1})     \
+      ->Args({20, 2})     \
+      ->Args({32, 1})     \
+      ->Args({32, 2})     \
+      ->Args({48, 1})     \
+      ->Args({48, 2})     \
+      ->Args({64, 1})     \
+      ->Args({64, 2})     \
+      ->Args({100, 1})    \
+      ->Args({100, 2})    \
+      ->Args({200, 1})    \
+      ->Args({200, 2})    \
+      ->Args({1000, 1})
 BENCHMARK(BM_StepWithReward) SKYSEP_STEP_SIZES;
 BENCHMARK(BM_StepRewardSafety) SKYSEP_STEP_SIZES;
 BENCHMARK(BM_StepRewardRelObs) SKYSEP_STEP_SIZES;

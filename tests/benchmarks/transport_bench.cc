@@ -83,17 +83,18 @@ int Sub(int domain, const std::string& topic, dds::TopicKind kind, double second
     if (n > 0 && std::chrono::duration<double>(Clock::now() - first).count() >= seconds) break;
   }
   const double s = std::chrono::duration<double>(Clock::now() - first).count();
-  std::printf("skysep %s: %lld messages in %.2f s: %.0f msg/s, %.1f MB/s, %.1f per take, "
-              "dropped %lld, gaps %lld\n",
-              topic, static_cast<long long>(n), s, n / s, bytes / s / 1e6,
-              static_cast<double>(n) / static_cast<double>(takes),
-              static_cast<long long>(sub.stats().dropped()), static_cast<long long>(sub.stats().gaps));
+  std::printf(
+      "skysep %s: %lld messages in %.2f s: %.0f msg/s, %.1f MB/s, %.1f per take, "
+      "dropped %lld, gaps %lld\n",
+      topic, static_cast<long long>(n), s, n / s, bytes / s / 1e6,
+      static_cast<double>(n) / static_cast<double>(takes),
+      static_cast<long long>(sub.stats().dropped()), static_cast<long long>(sub.stats().gaps));
   return 0;
 }
 
 template <class M>
-int Pub(int domain, const std::string& topic, dds::TopicKind kind, double seconds, double rate, const M& m,
-        const std::string& security_dir, const std::string& role) {
+int Pub(int domain, const std::string& topic, dds::TopicKind kind, double seconds, double rate,
+        const M& m, const std::string& security_dir, const std::string& role) {
   dds::Participant p = Join(domain, security_dir, role);
   dds::DdsPublisher<M> pub(p, topic, kind, "bench", "bench-pub");
   if (!pub.writer().WaitForReaders(1, std::chrono::seconds(10))) {
@@ -124,23 +125,34 @@ int main(int argc, char** argv) {
   int domain = 110;
   double seconds = 5, rate = 0;
   for (int i = 2; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--kind")) kind = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--domain")) domain = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--rate")) rate = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--security")) security = argv[i + 1];
+    if (!std::strcmp(argv[i], "--kind"))
+      kind = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--domain"))
+      domain = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seconds"))
+      seconds = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--rate"))
+      rate = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--security"))
+      security = argv[i + 1];
   }
   if ((mode != "pub" && mode != "sub") || (kind != "steps" && kind != "weights")) {
-    std::fprintf(stderr, "usage: transport_bench pub|sub --kind steps|weights [--domain D] [--seconds S] [--rate MSG_PER_S] [--security DIR]\n");
+    std::fprintf(stderr,
+                 "usage: transport_bench pub|sub --kind steps|weights [--domain D] [--seconds S] "
+                 "[--rate MSG_PER_S] [--security DIR]\n");
     return 2;
   }
   // Weights use keep-all here too, so every message counts, as ddsperf -k all does.
   const auto k = skysep::dds::TopicKind::kData;
   // The run's topic names, so that the run's permissions apply.
   if (kind == "steps") {
-    return mode == "sub" ? Sub<pb::StepBatch>(domain, runtime::kSteps.Name(), k, seconds, security, "replay")
-                         : Pub(domain, runtime::kSteps.Name(), k, seconds, rate, MakeSteps(), security, "actor");
+    return mode == "sub"
+               ? Sub<pb::StepBatch>(domain, runtime::kSteps.Name(), k, seconds, security, "replay")
+               : Pub(domain, runtime::kSteps.Name(), k, seconds, rate, MakeSteps(), security,
+                     "actor");
   }
-  return mode == "sub" ? Sub<pb::Weights>(domain, runtime::kWeights.Name(), k, seconds, security, "actor")
-                       : Pub(domain, runtime::kWeights.Name(), k, seconds, rate, MakeWeights(), security, "learner");
+  return mode == "sub"
+             ? Sub<pb::Weights>(domain, runtime::kWeights.Name(), k, seconds, security, "actor")
+             : Pub(domain, runtime::kWeights.Name(), k, seconds, rate, MakeWeights(), security,
+                   "learner");
 }

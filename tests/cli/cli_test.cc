@@ -50,8 +50,7 @@ TEST(CliTest, VersionNamesTheStack) {
   const size_t at = r.output.find("skysep 0.1.0 (commit ");
   ASSERT_NE(at, std::string::npos) << r.output;
   const std::string commit = r.output.substr(at + 21, r.output.find(';', at) - at - 21);
-  const bool hex = commit.size() >= 40 &&
-                   commit.find_first_not_of("0123456789abcdef") >= 40 &&
+  const bool hex = commit.size() >= 40 && commit.find_first_not_of("0123456789abcdef") >= 40 &&
                    (commit.size() == 40 || commit.substr(40) == "-dirty");
   EXPECT_TRUE(hex || commit == "unknown") << commit;
   EXPECT_NE(r.output.find("LibTorch 1.13"), std::string::npos) << r.output;
@@ -64,18 +63,21 @@ TEST(CliTest, PrecisionIsAConfigField) {
   EXPECT_NE(r.output.find("precision: BF16"), std::string::npos) << r.output;
   const CommandResult bad = RunSkysep("config --set learner.precision=fp16");
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
-  EXPECT_NE(bad.output.find("'fp16' is not one of AUTO, FP32, BF16"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("'fp16' is not one of AUTO, FP32, BF16"), std::string::npos)
+      << bad.output;
 }
 
 TEST(CliTest, BenchJsonHasUpdatesGemmAndProtocolHours) {
   const CommandResult r = RunSkysep(
-      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32 --iterations 1 --min-seconds 0 "
+      "bench --architectures rel-fnn --batch-mode agent_rows --precision fp32 --iterations 1 "
+      "--min-seconds 0 "
       "--threads 1 --json --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* key : {"\"updates\": [{\"architecture\": \"rel-fnn\", \"batch_mode\": \"agent_rows\", "
-                          "\"precision\": \"fp32\", \"threads\": 1",
-                          "\"gemm_gflops\": {\"fp32\": ", "\"protocol_hours\": {\"reduced\": {\"rel-fnn\": ",
-                          "\"sim_agent_steps_per_s\": ", "\"actor_step_ms\": {\"rel-fnn\": "}) {
+  for (const char* key :
+       {"\"updates\": [{\"architecture\": \"rel-fnn\", \"batch_mode\": \"agent_rows\", "
+        "\"precision\": \"fp32\", \"threads\": 1",
+        "\"gemm_gflops\": {\"fp32\": ", "\"protocol_hours\": {\"reduced\": {\"rel-fnn\": ",
+        "\"sim_agent_steps_per_s\": ", "\"actor_step_ms\": {\"rel-fnn\": "}) {
     EXPECT_NE(r.output.find(key), std::string::npos) << key << "\n" << r.output;
   }
   // The paper protocol batches joint steps, which this run did not measure: no estimate.
@@ -103,7 +105,8 @@ TEST(CliTest, ReportOfADirectoryWithoutRunsIsAUsageError) {
 }
 
 TEST(CliTest, ExperimentRefusesAnUnknownMethod) {
-  const CommandResult r = RunSkysep("experiment --methods rel-fnn,big-cnn --out /tmp/skysep_cli_exp_unused");
+  const CommandResult r =
+      RunSkysep("experiment --methods rel-fnn,big-cnn --out /tmp/skysep_cli_exp_unused");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("'big-cnn' is not one of"), std::string::npos) << r.output;
 }
@@ -112,11 +115,13 @@ TEST(CliTest, ExperimentRefusesAnUnknownMethod) {
 // default, runs/, is one).
 TEST(CliTest, RunCredentialsAreMadeUnderARelativeOutDir) {
   namespace fs = std::filesystem;
-  const fs::path cwd = fs::path(::testing::TempDir()) / ("skysep_cli_rel_" + std::to_string(::getpid()));
+  const fs::path cwd =
+      fs::path(::testing::TempDir()) / ("skysep_cli_rel_" + std::to_string(::getpid()));
   fs::remove_all(cwd);
   fs::create_directories(cwd);
   const CommandResult r = skysep::testing::RunCommand(
-      "cd " + cwd.string() + " && " + SKYSEP_BINARY + " monitor --run r1 --duration 1 --set run.out_dir=rel" +
+      "cd " + cwd.string() + " && " + SKYSEP_BINARY +
+      " monitor --run r1 --duration 1 --set run.out_dir=rel" +
       " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainCliCredentials));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(cwd / "rel" / "r1" / "security" / "complete")) << r.output;
@@ -129,11 +134,13 @@ TEST(CliTest, RunCredentialsAreMadeUnderARelativeOutDir) {
 // transport.security differs (remaking them would cut a live run's processes off each other).
 TEST(CliTest, PlantableCredentialsAreRefusedAndAMonitorNeverRemakesThem) {
   namespace fs = std::filesystem;
-  const fs::path out = fs::path(::testing::TempDir()) / ("skysep_cli_plant_" + std::to_string(::getpid()));
+  const fs::path out =
+      fs::path(::testing::TempDir()) / ("skysep_cli_plant_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const std::string base = std::string(SKYSEP_BINARY) + " monitor --run r2 --duration 1 --set run.out_dir=" +
-                           out.string() + " --set transport.domain_id=" +
-                           std::to_string(skysep::testing::kDomainCliCredentials);
+  const std::string base =
+      std::string(SKYSEP_BINARY) +
+      " monitor --run r2 --duration 1 --set run.out_dir=" + out.string() +
+      " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainCliCredentials);
   CommandResult r = skysep::testing::RunCommand(base + " --set transport.security=encrypt");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fs::path ca = out / "r2" / "security" / "ca.pem";
@@ -144,8 +151,9 @@ TEST(CliTest, PlantableCredentialsAreRefusedAndAMonitorNeverRemakesThem) {
   fs::permissions(out / "r2" / "security", fs::perms::all);  // drwxrwxrwx
   r = skysep::testing::RunCommand(base);
   EXPECT_NE(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("can be written by other users: credentials there could have been planted"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find("can be written by other users: credentials there could have been planted"),
+      std::string::npos)
       << r.output;
   fs::remove_all(out);
 }
@@ -174,12 +182,15 @@ TEST(CliTest, ADdsConfigThatIsNotARegularFileIsRefused) {
 // first checkpoint (then there is nothing to resume from).
 TEST(CliTest, ResumeWithoutACheckpointSaysWhy) {
   namespace fs = std::filesystem;
-  const fs::path out = fs::path(::testing::TempDir()) / ("skysep_cli_noresume_" + std::to_string(::getpid()));
+  const fs::path out =
+      fs::path(::testing::TempDir()) / ("skysep_cli_noresume_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const std::string cmd = "train --transport inproc --resume --run-id r4 --set run.out_dir=" + out.string();
+  const std::string cmd =
+      "train --transport inproc --resume --run-id r4 --set run.out_dir=" + out.string();
   CommandResult r = RunSkysep(cmd);
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("--resume: no run at '" + out.string() + "/r4'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--resume: no run at '" + out.string() + "/r4'"), std::string::npos)
+      << r.output;
   fs::create_directories(out / "r4");
   std::ofstream(out / "r4" / "episodes.csv") << "episode\n";
   r = RunSkysep(cmd);
@@ -190,14 +201,16 @@ TEST(CliTest, ResumeWithoutACheckpointSaysWhy) {
 
 // A flag that would have no effect is refused, not ignored.
 TEST(CliTest, ActorsWithTheInProcessTransportAreAUsageError) {
-  const CommandResult r = RunSkysep("train --transport inproc --actors 2 --episodes 1 --run-id x "
-                                    "--set run.out_dir=/tmp/skysep_cli_actors_unused");
+  const CommandResult r = RunSkysep(
+      "train --transport inproc --actors 2 --episodes 1 --run-id x "
+      "--set run.out_dir=/tmp/skysep_cli_actors_unused");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--actors = 2: only --transport dds starts actor processes"),
             std::string::npos)
       << r.output;
-  const CommandResult e = RunSkysep("experiment --transport inproc --actors 2 --seeds 1,2 "
-                                    "--out /tmp/skysep_cli_exp_unused");
+  const CommandResult e = RunSkysep(
+      "experiment --transport inproc --actors 2 --seeds 1,2 "
+      "--out /tmp/skysep_cli_exp_unused");
   EXPECT_EQ(e.exit_code, 2) << e.output;
   EXPECT_NE(e.output.find("--actors = 2"), std::string::npos) << e.output;
   EXPECT_EQ(e.output.find("Could not convert"), std::string::npos) << "--seeds 1,2: " << e.output;
@@ -235,34 +248,41 @@ TEST(CliTest, EvalPairsPoliciesOnOneScenarioSet) {
   const CommandResult r = RunSkysep(
       "eval --policy mvp,no-drift --policy mvp --episodes 12 --aircraft 6 --json --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* key : {"{\"scenarios\": {\"seed\": 1, \"episodes\": 12, \"profile\": \"paper\", "
-                          "\"aircraft\": 6,",
-                          "\"policies\": [{\"policy\": \"mvp\"", "{\"policy\": \"no-drift\"",
-                          "\"los_per_aircraft_hour\": ", "\"min_separation_p5_frac\": ",
-                          "\"intrusion_free_share\": ", "\"extra_path_pct\": ",
-                          "\"heading_change_deg\": ", "\"speed_change_mps\": ",
-                          "{\"policy\": \"no-drift\", \"against\": \"mvp\", \"measure\": \"intrusions\", "
-                          "\"mean_diff\": "}) {
+  for (const char* key :
+       {"{\"scenarios\": {\"seed\": 1, \"episodes\": 12, \"profile\": \"paper\", "
+        "\"aircraft\": 6,",
+        "\"policies\": [{\"policy\": \"mvp\"", "{\"policy\": \"no-drift\"",
+        "\"los_per_aircraft_hour\": ", "\"min_separation_p5_frac\": ", "\"intrusion_free_share\": ",
+        "\"extra_path_pct\": ", "\"heading_change_deg\": ", "\"speed_change_mps\": ",
+        "{\"policy\": \"no-drift\", \"against\": \"mvp\", \"measure\": \"intrusions\", "
+        "\"mean_diff\": "}) {
     EXPECT_NE(r.output.find(key), std::string::npos) << key << "\n" << r.output;
   }
   // MVP against itself on the same scenarios: every difference is exactly 0, interval [0, 0].
   for (const char* m : {"reward", "intrusions", "los_per_aircraft_hour", "extra_path_pct"}) {
-    const std::string self = std::string("{\"policy\": \"mvp\", \"against\": \"mvp\", \"measure\": \"") +
-                             m + "\", \"mean_diff\": 0, \"ci95\": [0, 0]}";
+    const std::string self =
+        std::string("{\"policy\": \"mvp\", \"against\": \"mvp\", \"measure\": \"") + m +
+        "\", \"mean_diff\": 0, \"ci95\": [0, 0]}";
     EXPECT_NE(r.output.find(self), std::string::npos) << self << "\n" << r.output;
   }
   // No-drift never turns or changes speed.
   EXPECT_NE(r.output.find("\"heading_change_deg\": 0, \"heading_change_deg_sem\": 0, "
-                          "\"speed_change_mps\": 0,"), std::string::npos) << r.output;
+                          "\"speed_change_mps\": 0,"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST(CliTest, EvalListsEveryScenarioOfEveryPolicy) {
-  const std::string csv = ::testing::TempDir() + "skysep_scenarios_" + std::to_string(::getpid()) + ".csv";
-  const CommandResult r = RunSkysep("eval --policy mvp,no-drift --episodes 4 --aircraft 5 --json --per-episode "
-                                    "--scenarios-csv " + csv + " --log-level warn");
+  const std::string csv =
+      ::testing::TempDir() + "skysep_scenarios_" + std::to_string(::getpid()) + ".csv";
+  const CommandResult r = RunSkysep(
+      "eval --policy mvp,no-drift --episodes 4 --aircraft 5 --json --per-episode "
+      "--scenarios-csv " +
+      csv + " --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   size_t episodes = 0;
-  for (size_t at = r.output.find("{\"aircraft\": 5, \"steps\": 150, \"reward\": "); at != std::string::npos;
+  for (size_t at = r.output.find("{\"aircraft\": 5, \"steps\": 150, \"reward\": ");
+       at != std::string::npos;
        at = r.output.find("{\"aircraft\": 5, \"steps\": 150, \"reward\": ", at + 1)) {
     ++episodes;
   }
@@ -270,22 +290,30 @@ TEST(CliTest, EvalListsEveryScenarioOfEveryPolicy) {
   EXPECT_NE(r.output.find("\"per_episode\": [{"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\"los_events\": "), std::string::npos) << r.output;
   const std::string rows = skysep::testing::ReadFile(csv);
-  EXPECT_EQ(rows.rfind("scenario,policy,reward,intrusions,drift_deg,los_per_aircraft_hour,min_separation_frac,"
-                       "intrusion_free_share,extra_path_pct,heading_change_deg,speed_change_mps,aircraft,"
-                       "los_events,min_separation_m\n", 0), 0u) << rows;
+  EXPECT_EQ(
+      rows.rfind(
+          "scenario,policy,reward,intrusions,drift_deg,los_per_aircraft_hour,min_separation_frac,"
+          "intrusion_free_share,extra_path_pct,heading_change_deg,speed_change_mps,aircraft,"
+          "los_events,min_separation_m\n",
+          0),
+      0u)
+      << rows;
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 9) << rows;
   EXPECT_NE(rows.find("\n0,mvp,"), std::string::npos) << rows;
   EXPECT_NE(rows.find("\n3,no-drift,"), std::string::npos) << rows;
   std::filesystem::remove(csv);
-  const CommandResult plain = RunSkysep("eval --policy mvp --episodes 1 --per-episode --log-level warn");
+  const CommandResult plain =
+      RunSkysep("eval --policy mvp --episodes 1 --per-episode --log-level warn");
   EXPECT_EQ(plain.exit_code, 2) << plain.output;
   EXPECT_NE(plain.output.find("--per-episode: needs --json"), std::string::npos) << plain.output;
 }
 
 TEST(CliTest, TuneMvpRanksEveryCandidateOnTheValidationSet) {
   const std::string out = ::testing::TempDir() + "skysep_tune_" + std::to_string(::getpid());
-  const CommandResult r = RunSkysep("tune-mvp --lookahead 120,300 --margin 1,1.1 --episodes 3 --aircraft 8 "
-                                    "--out " + out + " --log-level warn");
+  const CommandResult r = RunSkysep(
+      "tune-mvp --lookahead 120,300 --margin 1,1.1 --episodes 3 --aircraft 8 "
+      "--out " +
+      out + " --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("validation set: seed 2000, 3 scenarios"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\nbest: mvp"), std::string::npos) << r.output;
@@ -306,17 +334,22 @@ TEST(CliTest, TuneMvpRanksEveryCandidateOnTheValidationSet) {
 }
 
 TEST(CliTest, EvalTableNamesTheScenarioSetAndTheInterval) {
-  const CommandResult r = RunSkysep("eval --policy no-drift,mvp:120 --episodes 5 --aircraft 4 --seed 7 --log-level warn");
+  const CommandResult r = RunSkysep(
+      "eval --policy no-drift,mvp:120 --episodes 5 --aircraft 4 --seed 7 --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("scenario set: seed 7, 5 scenarios, paper profile, 4 aircraft"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("scenario set: seed 7, 5 scenarios, paper profile, 4 aircraft"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("P2 = mvp:120"), std::string::npos) << r.output;
-  const CommandResult named = RunSkysep("eval --policy still=no-drift --episodes 2 --aircraft 4 --log-level warn");
+  const CommandResult named =
+      RunSkysep("eval --policy still=no-drift --episodes 2 --aircraft 4 --log-level warn");
   ASSERT_EQ(named.exit_code, 0) << named.output;
   EXPECT_NE(named.output.find("policy still\n"), std::string::npos) << named.output;
   EXPECT_NE(r.output.find("95 % paired t interval"), std::string::npos) << r.output;
   const CommandResult bad = RunSkysep("eval --policy mvp:soon --episodes 1 --log-level warn");
   EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("'mvp:soon': the MVP look-ahead must be a number of seconds"), std::string::npos)
+  EXPECT_NE(bad.output.find("'mvp:soon': the MVP look-ahead must be a number of seconds"),
+            std::string::npos)
       << bad.output;
 }
 
@@ -332,30 +365,38 @@ TEST(CliTest, EvalValidatesOnlyTheSectionsItUses) {
   // An override of a section it does not read would have no effect: refused.
   const CommandResult unused = RunSkysep("eval --policy mvp --episodes 1 --set learner.hidden=64");
   EXPECT_EQ(unused.exit_code, 2) << unused.output;
-  EXPECT_NE(unused.output.find("--set learner.hidden=64: `eval` reads only the run, runtime and env "
-                               "sections"),
-            std::string::npos)
+  EXPECT_NE(
+      unused.output.find("--set learner.hidden=64: `eval` reads only the run, runtime and env "
+                         "sections"),
+      std::string::npos)
       << unused.output;
-  const CommandResult train = RunSkysep(
-      "config --set env.num_aircraft=40 --set learner.batch_mode=joint_steps");
+  const CommandResult train =
+      RunSkysep("config --set env.num_aircraft=40 --set learner.batch_mode=joint_steps");
   EXPECT_NE(train.exit_code, 0);
   EXPECT_NE(train.output.find("replay.min_size_transitions"), std::string::npos) << train.output;
   // An env rule still holds.
-  const CommandResult env = RunSkysep("eval --policy mvp --episodes 1 --set env.episode_steps=0 --log-level warn");
+  const CommandResult env =
+      RunSkysep("eval --policy mvp --episodes 1 --set env.episode_steps=0 --log-level warn");
   EXPECT_NE(env.exit_code, 0);
   EXPECT_NE(env.output.find("env.episode_steps"), std::string::npos) << env.output;
 }
 
 TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
   const std::string out = ::testing::TempDir() + "skysep_sweep_" + std::to_string(::getpid());
-  const CommandResult r = RunSkysep("sweep --policy no-drift,mvp --aircraft 3,6 --density 0.5,2 --episodes 3 --out " +
-                                    out + " --log-level warn");
+  const CommandResult r =
+      RunSkysep("sweep --policy no-drift,mvp --aircraft 3,6 --density 0.5,2 --episodes 3 --out " +
+                out + " --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string csv = skysep::testing::ReadFile(out + "/sweep.csv");
-  EXPECT_EQ(csv.rfind("kind,aircraft,density_rel,aircraft_per_10k_km2,area_km2,policy,episodes,reward,", 0), 0u) << csv;
+  EXPECT_EQ(
+      csv.rfind("kind,aircraft,density_rel,aircraft_per_10k_km2,area_km2,policy,episodes,reward,",
+                0),
+      0u)
+      << csv;
   // 2 aircraft counts + 2 densities, 2 policies each: 8 rows after the header.
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9) << csv;
-  EXPECT_NE(csv.find("\naircraft,3,1,20,1500,mvp,3,"), std::string::npos) << csv;  // 3 / 20 x 10,000 km^2
+  EXPECT_NE(csv.find("\naircraft,3,1,20,1500,mvp,3,"), std::string::npos)
+      << csv;  // 3 / 20 x 10,000 km^2
   EXPECT_NE(csv.find("\ndensity,20,2,40,5000,no-drift,3,"), std::string::npos) << csv;
   // Per pair-hour = per aircraft-hour x 2 / (N - 1), row by row.
   const auto lines = Split(csv, '\n');
@@ -369,7 +410,8 @@ TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
     if (lines[l].empty()) continue;
     const auto f = Split(lines[l], ',');
     const double n = std::stod(f[col("aircraft")]), ac = std::stod(f[col("los_per_aircraft_hour")]);
-    EXPECT_NEAR(std::stod(f[col("los_per_pair_hour")]), ac * 2 / (n - 1), 1e-5 * ac + 1e-12) << lines[l];
+    EXPECT_NEAR(std::stod(f[col("los_per_pair_hour")]), ac * 2 / (n - 1), 1e-5 * ac + 1e-12)
+        << lines[l];
     rows_with_los += ac > 0;
   }
   EXPECT_GT(rows_with_los, 0);
@@ -396,19 +438,23 @@ TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
         " --episodes 3 --set run.out_dir=" + out +
         " --set env.num_aircraft=4 --set env.episode_steps=10 --set actor.num_envs=2"
         " --set learner.batch_mode=agent_rows --set learner.batch_size=32 --set learner.hidden=16"
-        " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level warn");
+        " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level "
+        "warn");
     ASSERT_EQ(t.exit_code, 0) << arch << "\n" << t.output;
     for (int n : {2, 12}) {
-      const CommandResult e = RunSkysep("eval --policy checkpoint:" + out + "/" + arch + " --aircraft " +
-                                        std::to_string(n) + " --episodes 2 --json --log-level warn");
+      const CommandResult e =
+          RunSkysep("eval --policy checkpoint:" + out + "/" + arch + " --aircraft " +
+                    std::to_string(n) + " --episodes 2 --json --log-level warn");
       ASSERT_EQ(e.exit_code, 0) << arch << " at " << n << "\n" << e.output;
-      EXPECT_NE(e.output.find("\"aircraft\": " + std::to_string(n) + ","), std::string::npos) << e.output;
-      EXPECT_EQ(e.output.find("null, \"reward_sem\""), std::string::npos) << e.output;  // a finite reward
+      EXPECT_NE(e.output.find("\"aircraft\": " + std::to_string(n) + ","), std::string::npos)
+          << e.output;
+      EXPECT_EQ(e.output.find("null, \"reward_sem\""), std::string::npos)
+          << e.output;  // a finite reward
     }
   }
   // render draws a trained policy's trajectories too.
-  const CommandResult r = RunSkysep("render --policy checkpoint:" + out + "/rel-fnn --steps 5 --out " + out +
-                                    "/t.png --log-level warn");
+  const CommandResult r = RunSkysep("render --policy checkpoint:" + out +
+                                    "/rel-fnn --steps 5 --out " + out + "/t.png --log-level warn");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(skysep::testing::ReadFile(out + "/t.png").substr(1, 3), "PNG");
   std::filesystem::remove_all(out);
@@ -418,28 +464,33 @@ TEST(CliTest, TrainsAndEvaluatesOnMixedTraffic) {
   const std::string out = ::testing::TempDir() + "skysep_mixed_" + std::to_string(::getpid());
   const std::string range = " --set env.num_aircraft_min=2 --set env.num_aircraft_max=7";
   const CommandResult t = RunSkysep(
-      "train --transport inproc --architecture rel-transformer --run-id mixed --episodes 4 --set run.out_dir=" + out +
-      range + " --set env.episode_steps=10 --set actor.num_envs=2 --set learner.batch_mode=agent_rows"
+      "train --transport inproc --architecture rel-transformer --run-id mixed --episodes 4 --set "
+      "run.out_dir=" +
+      out + range +
+      " --set env.episode_steps=10 --set actor.num_envs=2 --set learner.batch_mode=agent_rows"
       " --set learner.batch_size=32 --set learner.hidden=16 --set learner.update_every_env_steps=2"
       " --set replay.min_size_transitions=40 --log-level warn");
   ASSERT_EQ(t.exit_code, 0) << t.output;
-  const CommandResult e = RunSkysep("eval --policy mvp,checkpoint:" + out + "/mixed --episodes 6 --log-level warn");
+  const CommandResult e =
+      RunSkysep("eval --policy mvp,checkpoint:" + out + "/mixed --episodes 6 --log-level warn");
   ASSERT_EQ(e.exit_code, 0) << e.output;  // the checkpoint's env: the same range
   EXPECT_NE(e.output.find("2 to 7 (uniform per scenario) aircraft"), std::string::npos) << e.output;
-  const CommandResult fixed = RunSkysep("eval --policy checkpoint:" + out + "/mixed --aircraft 5 --episodes 2 --log-level warn");
+  const CommandResult fixed = RunSkysep("eval --policy checkpoint:" + out +
+                                        "/mixed --aircraft 5 --episodes 2 --log-level warn");
   ASSERT_EQ(fixed.exit_code, 0) << fixed.output;
   EXPECT_NE(fixed.output.find(", 5 aircraft, "), std::string::npos) << fixed.output;
-  const CommandResult sweep = RunSkysep("sweep --policy checkpoint:" + out + "/mixed --aircraft 3 --episodes 1 --out " +
-                                        out + "/sweep --log-level warn");
+  const CommandResult sweep =
+      RunSkysep("sweep --policy checkpoint:" + out + "/mixed --aircraft 3 --episodes 1 --out " +
+                out + "/sweep --log-level warn");
   EXPECT_EQ(sweep.exit_code, 0) << sweep.output;
   const CommandResult half = RunSkysep("config --set env.num_aircraft_max=7");
   EXPECT_NE(half.exit_code, 0);
-  EXPECT_NE(half.output.find("env.num_aircraft_max = 7: needs its partner"), std::string::npos) << half.output;
+  EXPECT_NE(half.output.find("env.num_aircraft_max = 7: needs its partner"), std::string::npos)
+      << half.output;
   std::filesystem::remove_all(out);
 }
 
 }  // namespace
-
 
 // learner.algorithm = sac_value trains, checkpoints and evaluates like the default; a resume
 // that asks for the other algorithm is refused, naming both.
@@ -450,29 +501,43 @@ TEST(CliTest, TheValueNetworkSacTrainsAndAResumeMustKeepTheAlgorithmAndNetworks)
       " --set run.out_dir=" + out +
       " --set env.num_aircraft=4 --set env.episode_steps=10 --set actor.num_envs=2"
       " --set learner.batch_mode=agent_rows --set learner.batch_size=32 --set learner.hidden=16"
-      " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level warn"
+      " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level "
+      "warn"
       " --set env.profile=atcenv";
   const std::string published = " --set learner.algorithm=sac_value --set learner.networks=atcenv";
-  const CommandResult t = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                    "--episodes 3" + published + small);
+  const CommandResult t = RunSkysep(
+      "train --transport inproc --architecture rel-transformer --run-id v "
+      "--episodes 3" +
+      published + small);
   ASSERT_EQ(t.exit_code, 0) << t.output;
   const std::string saved = skysep::testing::ReadFile(out + "/v/config.txtpb");
   EXPECT_NE(saved.find("algorithm: SAC_VALUE"), std::string::npos);
   EXPECT_NE(saved.find("networks: ATCENV"), std::string::npos);
-  const CommandResult e = RunSkysep("eval --policy checkpoint:" + out + "/v --episodes 1 --json --log-level warn");
+  const CommandResult e =
+      RunSkysep("eval --policy checkpoint:" + out + "/v --episodes 1 --json --log-level warn");
   EXPECT_EQ(e.exit_code, 0) << e.output;
-  const CommandResult more = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                       "--resume --episodes 5" + published + small);
+  const CommandResult more = RunSkysep(
+      "train --transport inproc --architecture rel-transformer --run-id v "
+      "--resume --episodes 5" +
+      published + small);
   EXPECT_EQ(more.exit_code, 0) << more.output;
-  const CommandResult clean = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                        "--resume --episodes 6 --set learner.algorithm=sac_value" + small);
+  const CommandResult clean = RunSkysep(
+      "train --transport inproc --architecture rel-transformer --run-id v "
+      "--resume --episodes 6 --set learner.algorithm=sac_value" +
+      small);
   EXPECT_EQ(clean.exit_code, 2) << clean.output;
-  EXPECT_NE(clean.output.find("was trained with learner.networks = atcenv; the config asks for clean"),
-            std::string::npos) << clean.output;
-  const CommandResult other = RunSkysep("train --transport inproc --architecture rel-transformer --run-id v "
-                                        "--resume --episodes 6" + small);
+  EXPECT_NE(
+      clean.output.find("was trained with learner.networks = atcenv; the config asks for clean"),
+      std::string::npos)
+      << clean.output;
+  const CommandResult other = RunSkysep(
+      "train --transport inproc --architecture rel-transformer --run-id v "
+      "--resume --episodes 6" +
+      small);
   EXPECT_EQ(other.exit_code, 2) << other.output;
-  EXPECT_NE(other.output.find("was trained with learner.algorithm = SAC_VALUE; the config asks for SAC_TWIN_Q"),
-            std::string::npos) << other.output;
+  EXPECT_NE(other.output.find(
+                "was trained with learner.algorithm = SAC_VALUE; the config asks for SAC_TWIN_Q"),
+            std::string::npos)
+      << other.output;
   std::filesystem::remove_all(out);
 }

@@ -77,11 +77,13 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
   // resolved, the CPU and the commit.
   const std::string md = ReadFile((dir_ / "tiny" / "metadata.json").string());
   for (const std::string& want :
-       {std::string("\"checkpoint\": \"checkpoint.skyckpt\""), std::string("\"architecture\": \"rel-transformer\""),
+       {std::string("\"checkpoint\": \"checkpoint.skyckpt\""),
+        std::string("\"architecture\": \"rel-transformer\""),
         std::string("\"algorithm\": \"sac_twin_q\""), std::string("\"networks\": \"clean\""),
-        std::string("\"profile\": \"paper\""), std::string("\"observation\": \"rel_tokens (8 values)\""),
-        std::string("\"episodes\": 4,"), fmt::format("\"updates\": {},", t.counters().updates),
-        std::string("\"precision\": \""), std::string("\"cpu\": \""), std::string("\"skysep_commit\": \""),
+        std::string("\"profile\": \"paper\""),
+        std::string("\"observation\": \"rel_tokens (8 values)\""), std::string("\"episodes\": 4,"),
+        fmt::format("\"updates\": {},", t.counters().updates), std::string("\"precision\": \""),
+        std::string("\"cpu\": \""), std::string("\"skysep_commit\": \""),
         std::string("\"config_fnv1a64\": \"")}) {
     EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
   }
@@ -92,7 +94,8 @@ TEST_F(TrainerTest, RunWritesEpisodesConfigAndCheckpoint) {
   EXPECT_LT(std::filesystem::file_size(actor_file),
             std::filesystem::file_size(dir_ / "tiny" / kCheckpointFile) / 2);
   const sim::EnvParams params = sim::ResolveEnvParams(c.env());
-  learner::LoadedActor full = learner::LoadActorFor((dir_ / "tiny" / kCheckpointFile).string(), params);
+  learner::LoadedActor full =
+      learner::LoadActorFor((dir_ / "tiny" / kCheckpointFile).string(), params);
   learner::LoadedActor alone = learner::LoadActorFor(actor_file, params);
   EXPECT_EQ(alone.meta.counters.episodes, 4);
   const auto p = full.actor->parameters(), q = alone.actor->parameters();
@@ -144,7 +147,8 @@ TEST_F(TrainerTest, ResumeMayChangePrecision) {
     EXPECT_TRUE(resumed.sac().precision().bf16);
     resumed.Run(nullptr);
     EXPECT_EQ(resumed.counters().episodes, 4);
-    for (const auto& p : resumed.sac().actor()->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat);
+    for (const auto& p : resumed.sac().actor()->parameters())
+      EXPECT_EQ(p.scalar_type(), torch::kFloat);
   }
   // And back to fp32 from the bf16 run's checkpoint.
   c.mutable_run()->set_episodes(6);  // two envs: episodes end in pairs
@@ -219,7 +223,8 @@ TEST_F(TrainerTest, AReplayTableOlderThanTheCheckpointIsRefusedUnlessAccepted) {
   InprocTrainer(half, run, false).Run(nullptr);
   const auto table = std::filesystem::path(run) / replay::kTableFile;
   const auto ckpt = std::filesystem::path(run) / kCheckpointFile;
-  std::filesystem::last_write_time(table, std::filesystem::last_write_time(ckpt) - std::chrono::hours(1));
+  std::filesystem::last_write_time(table,
+                                   std::filesystem::last_write_time(ckpt) - std::chrono::hours(1));
   const auto events_before = learner::ReadRunEvents(run).size();
   try {
     InprocTrainer t(c, run, true);

@@ -21,16 +21,19 @@ namespace fs = std::filesystem;
 
 // A run directory: config.txtpb with `arch` and `seed`, episodes.csv of the given series (the
 // learner's columns, or the reference's when `reference` names a policy).
-void MakeRun(const fs::path& dir, const std::string& arch, int seed, const std::vector<double>& reward,
-             const std::vector<double>& intrusions, const std::vector<double>& drift,
-             const std::string& reference = "") {
+void MakeRun(const fs::path& dir, const std::string& arch, int seed,
+             const std::vector<double>& reward, const std::vector<double>& intrusions,
+             const std::vector<double>& drift, const std::string& reference = "") {
   fs::create_directories(dir);
-  std::ofstream(dir / "config.txtpb") << "run { seed: " << seed << " }\nlearner { architecture: " << arch << " }\n";
+  std::ofstream(dir / "config.txtpb")
+      << "run { seed: " << seed << " }\nlearner { architecture: " << arch << " }\n";
   std::ofstream csv(dir / "episodes.csv");
   if (reference.empty()) {
-    csv << "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha,critic_loss,wall_s\n";
+    csv << "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha,critic_loss,"
+           "wall_s\n";
     for (size_t i = 0; i < reward.size(); ++i) {
-      csv << i + 1 << ",0,0,0,0," << reward[i] << "," << intrusions[i] << "," << drift[i] << ",0.2,1,0\n";
+      csv << i + 1 << ",0,0,0,0," << reward[i] << "," << intrusions[i] << "," << drift[i]
+          << ",0.2,1,0\n";
     }
   } else {
     std::ofstream(dir / "reference_policy.txt") << reference << "\n";
@@ -122,10 +125,10 @@ TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
   EXPECT_NEAR(rel.value_low, -3.0 - 12.7062047, 1e-6);
   EXPECT_NEAR(rel.value_high, -3.0 + 12.7062047, 1e-6);
   const auto intrusions = Table(runs, Measure::kIntrusions, 100);
-  EXPECT_DOUBLE_EQ(intrusions[1].value_mean, 2.0);   // minima 1 (at 40) and 3 (at 0)
+  EXPECT_DOUBLE_EQ(intrusions[1].value_mean, 2.0);  // minima 1 (at 40) and 3 (at 0)
   EXPECT_DOUBLE_EQ(intrusions[1].episode_mean, 20.0);
   const auto drift = Table(runs, Measure::kDrift, 100);
-  EXPECT_DOUBLE_EQ(drift[1].value_mean, 4.0);        // constant 3 and 5: no best episode
+  EXPECT_DOUBLE_EQ(drift[1].value_mean, 4.0);  // constant 3 and 5: no best episode
   EXPECT_EQ(drift[1].seeds, 2);
   EXPECT_EQ(drift[1].episode_seeds, 0);
   EXPECT_NEAR(drift[2].value_mean, 0.0, 1e-17);
@@ -139,12 +142,14 @@ TEST_F(ReportTest, BestRollingAverageAndEpisodeAcrossSeeds) {
 }
 
 TEST_F(ReportTest, MalformedEpisodesNameFileLineAndColumn) {
-  std::ofstream(dir_ / "exp" / "rel-fnn-s1" / "episodes.csv", std::ios::app) << "151,0,0,0,0,oops,1,1,0,0,0\n";
+  std::ofstream(dir_ / "exp" / "rel-fnn-s1" / "episodes.csv", std::ios::app)
+      << "151,0,0,0,0,oops,1,1,0,0,0\n";
   try {
     LoadRuns({(dir_ / "exp").string()});
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("episodes.csv:152: column 'reward'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("episodes.csv:152: column 'reward'"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -156,10 +161,12 @@ TEST_F(ReportTest, AMalformedHeldoutTableNamesFileAndLine) {
     HeldoutMarkdown({(dir_ / "exp").string()});
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("heldout.csv:3: malformed row"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("heldout.csv:3: malformed row"), std::string::npos)
+        << e.what();
   }
-  std::ofstream(dir_ / "exp" / "heldout" / "heldout.csv") << "policy,measure,mean,sem,ci_low,ci_high\n"
-                                                          << "rel-fnn-s1,reward,-2,0,0,0\nrel-fnn-s2,reward,-4,0,0,0\n";
+  std::ofstream(dir_ / "exp" / "heldout" / "heldout.csv")
+      << "policy,measure,mean,sem,ci_low,ci_high\n"
+      << "rel-fnn-s1,reward,-2,0,0,0\nrel-fnn-s2,reward,-4,0,0,0\n";
   const std::string md = HeldoutMarkdown({(dir_ / "exp").string()});
   EXPECT_NE(md.find("| rel-fnn | 2 | -3.000 [-15.706, 9.706] |"), std::string::npos) << md;
   // With per-scenario rows the paired differences against the first policy are recomputed:
@@ -170,7 +177,8 @@ TEST_F(ReportTest, AMalformedHeldoutTableNamesFileAndLine) {
       << "0,rel-fnn-s1,-1,1,2.5\n1,rel-fnn-s1,-1,1,3\n2,rel-fnn-s1,-1,4,3.5\n";
   const std::string paired = HeldoutMarkdown({(dir_ / "exp").string()});
   EXPECT_NE(paired.find("Paired against `mvp`"), std::string::npos) << paired;
-  EXPECT_NE(paired.find("| rel-fnn-s1 | +1.000 [-0.242, +2.242] | +1.000 [-3.303, +5.303] |"), std::string::npos)
+  EXPECT_NE(paired.find("| rel-fnn-s1 | +1.000 [-0.242, +2.242] | +1.000 [-3.303, +5.303] |"),
+            std::string::npos)
       << paired;
   std::ofstream(dir_ / "exp" / "heldout" / "heldout_scenarios.csv")
       << "scenario,policy,reward,intrusions,los_per_aircraft_hour\n0,mvp,-1,1,x\n";
@@ -178,15 +186,17 @@ TEST_F(ReportTest, AMalformedHeldoutTableNamesFileAndLine) {
     HeldoutMarkdown({(dir_ / "exp").string()});
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("heldout_scenarios.csv:2: malformed row"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("heldout_scenarios.csv:2: malformed row"),
+              std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir_ / "exp" / "heldout");
 }
 
 TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   const fs::path out = dir_ / "report";
-  const std::string cmd = std::string(SKYSEP_BINARY) + " report " + (dir_ / "exp").string() +
-                          " --out " + out.string();
+  const std::string cmd =
+      std::string(SKYSEP_BINARY) + " report " + (dir_ / "exp").string() + " --out " + out.string();
   const skysep::testing::CommandResult r = skysep::testing::RunCommand(cmd);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string tables = skysep::testing::ReadFile(out / "tables.md");
@@ -194,7 +204,8 @@ TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
   EXPECT_NE(tables.find("### Table VIII"), std::string::npos) << tables;
   // Two seeds: t_{0.975, 1} = 12.706 x sd / sqrt(2) = 12.706 (value) and 127.06 (episode).
   EXPECT_NE(tables.find("| rel-fnn | -3.0000 [-15.7062, 9.7062] | 20 [-107, 147] | 2 | 150 |"),
-            std::string::npos) << tables;
+            std::string::npos)
+      << tables;
   EXPECT_NE(tables.find("| no-drift | -17.5000 | - | 1 | 120 |"), std::string::npos) << tables;
   EXPECT_NE(tables.find("| abs-fnn | n/a (fewer than 100 episodes)"), std::string::npos) << tables;
   for (const char* png : {"fig6_reward.png", "fig7_intrusions.png", "fig8_drift.png"}) {

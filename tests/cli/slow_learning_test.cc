@@ -18,7 +18,8 @@ namespace {
 
 TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
   SetTorchThreads(0);
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_slow_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_slow_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   pb::Config c = DefaultConfig();
   c.mutable_run()->set_out_dir(dir.string());
@@ -43,7 +44,8 @@ TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
   double a = 0, b = 0;
   for (const auto& e : base.episodes) a += e.intrusions / 50;
   for (const auto& e : trained.episodes) b += e.intrusions / 50;
-  log::Get("test")->info("intrusions per aircraft and episode: no-drift {:.2f}, rel-fnn {:.2f}", a, b);
+  log::Get("test")->info("intrusions per aircraft and episode: no-drift {:.2f}, rel-fnn {:.2f}", a,
+                         b);
   EXPECT_LT(b, a);
   std::filesystem::remove_all(dir);
 }

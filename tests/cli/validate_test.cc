@@ -45,7 +45,8 @@ TEST(ValidateConfigTest, AttentionVariantsNeedANetworkThatHasThem) {
   pb::Config c = DefaultConfig();  // rel-fnn
   c.mutable_learner()->set_attention(pb::LearnerConfig::ADDITIVE);
   EXPECT_NE(ValidationError(c).find("learner.attention = additive: needs a transformer"),
-            std::string::npos) << ValidationError(c);
+            std::string::npos)
+      << ValidationError(c);
   c.mutable_learner()->set_architecture(pb::REL_TRANSFORMER);
   EXPECT_NO_THROW(ValidateConfig(c));
   c.mutable_learner()->set_networks(pb::LearnerConfig::ATCENV);
@@ -55,7 +56,8 @@ TEST(ValidateConfigTest, AttentionVariantsNeedANetworkThatHasThem) {
   EXPECT_NO_THROW(ValidateConfig(c));
   c.mutable_learner()->set_architecture(pb::REL_FNN);
   EXPECT_NE(ValidationError(c).find("learner.attention_k = 16: needs a transformer or rel-gru"),
-            std::string::npos) << ValidationError(c);
+            std::string::npos)
+      << ValidationError(c);
   c.mutable_learner()->set_architecture(pb::REL_TRANSFORMER);
   c.mutable_learner()->set_networks(pb::LearnerConfig::CLEAN);
   EXPECT_NO_THROW(ValidateConfig(c));
@@ -65,7 +67,8 @@ TEST(ValidateConfigTest, AttentionVariantsNeedANetworkThatHasThem) {
   c.mutable_learner()->set_attention_k(0);
   c.mutable_learner()->set_architecture(pb::REL_GRU);
   c.mutable_learner()->set_networks(pb::LearnerConfig::ATCENV);
-  EXPECT_NE(ValidationError(c).find("learner.networks = atcenv: has no rel-gru"), std::string::npos);
+  EXPECT_NE(ValidationError(c).find("learner.networks = atcenv: has no rel-gru"),
+            std::string::npos);
 }
 
 TEST(ValidateConfigTest, AttentionScheduleIsOrderedAndNeedsAnEncoder) {
@@ -104,10 +107,14 @@ TEST(ValidateConfigTest, LearnerGroupFieldsNameFieldValueAndLimit) {
   refused("learner { num_learners: 65 }", "learner.num_learners = 65: must be in [1, 64]");
   refused("learner { num_learners: 4 batch_size: 3 }",
           "learner.num_learners = 4: must be <= learner.batch_size");
-  refused("learner { rendezvous_host: \"\" }", "learner.rendezvous_host = : must name rank 0's address");
-  refused("learner { rendezvous_port: 70000 }", "learner.rendezvous_port = 70000: must be in [0, 65535]");
-  refused("learner { collective_timeout_s: 0.5 }", "learner.collective_timeout_s = 0.5: must be in [1, 86400]");
-  refused("learner { checksum_every_updates: 0 }", "learner.checksum_every_updates = 0: must be >= 1");
+  refused("learner { rendezvous_host: \"\" }",
+          "learner.rendezvous_host = : must name rank 0's address");
+  refused("learner { rendezvous_port: 70000 }",
+          "learner.rendezvous_port = 70000: must be in [0, 65535]");
+  refused("learner { collective_timeout_s: 0.5 }",
+          "learner.collective_timeout_s = 0.5: must be in [1, 86400]");
+  refused("learner { checksum_every_updates: 0 }",
+          "learner.checksum_every_updates = 0: must be >= 1");
   refused("learner { critic_v_lr: 0 }", "learner.critic_v_lr = 0: must be in (0, 1)");
   EXPECT_NO_THROW(ValidateConfig(ParseConfigText(
       "learner { num_learners: 2 rendezvous_port: 29500 algorithm: SAC_VALUE }", "y.txtpb")));

@@ -69,11 +69,12 @@ TEST(WriteSectionsAtomicTest, WritesWhatPackSectionsWouldAndViewsReadItBack) {
   const fs::path p = fs::path(::testing::TempDir()) / "sections.bin";
   const std::string big(100000, 'b'), tail = "tail";
   // Given out of name order and in pieces; an empty section and an empty piece are kept.
-  WriteSectionsAtomic(p.string(), "SKYSEPTS", 3,
-                      {{"zeta", {std::string_view(big).substr(0, 40000), "",
-                                 std::string_view(big).substr(40000), tail}},
-                       {"alpha", {"one"}},
-                       {"empty", {}}});
+  WriteSectionsAtomic(
+      p.string(), "SKYSEPTS", 3,
+      {{"zeta",
+        {std::string_view(big).substr(0, 40000), "", std::string_view(big).substr(40000), tail}},
+       {"alpha", {"one"}},
+       {"empty", {}}});
   const Sections want = {{"alpha", "one"}, {"empty", ""}, {"zeta", big + tail}};
   EXPECT_EQ(testing::ReadFile(p), PackSections("SKYSEPTS", 3, want));
   const MappedFile mapped(p.string());

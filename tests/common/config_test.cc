@@ -81,10 +81,10 @@ TEST(ConfigTest, SetOverridesEachScalarType) {
 
 TEST(ConfigTest, SetRejectsBadInputWithTheReason) {
   pb::Config c = DefaultConfig();
-  auto set = [&](const char* a) { return ErrorOf([&] { ApplyOverride(&c, a); },
-                                                 ErrorCode::kInvalidArgument); };
-  EXPECT_NE(set("learner.batch_size=abc").find("'abc' is not a 32-bit integer"),
-            std::string::npos);
+  auto set = [&](const char* a) {
+    return ErrorOf([&] { ApplyOverride(&c, a); }, ErrorCode::kInvalidArgument);
+  };
+  EXPECT_NE(set("learner.batch_size=abc").find("'abc' is not a 32-bit integer"), std::string::npos);
   EXPECT_NE(set("learner.batch_size=99999999999").find("32-bit"), std::string::npos);
   EXPECT_NE(set("learner.tau=nan").find("not a finite number"), std::string::npos);
   EXPECT_NE(set("learner.batchsize=5").find("'learner' has no field 'batchsize'"),
@@ -92,8 +92,7 @@ TEST(ConfigTest, SetRejectsBadInputWithTheReason) {
   EXPECT_NE(set("nosuch.x=5").find("the config has no field 'nosuch'"), std::string::npos);
   EXPECT_NE(set("env.profile=bogus").find("is not one of PAPER, ATCENV"), std::string::npos);
   EXPECT_NE(set("learner=5").find("is a section"), std::string::npos);
-  EXPECT_NE(set("learner.batch_size.x=5").find("is a value, not a section"),
-            std::string::npos);
+  EXPECT_NE(set("learner.batch_size.x=5").find("is a value, not a section"), std::string::npos);
   EXPECT_NE(set("learner.batch_size").find("expected section.field=value"), std::string::npos);
   EXPECT_EQ(c.learner().batch_size(), 2048) << "a rejected override must change nothing";
 }
@@ -119,7 +118,8 @@ TEST(ConfigTest, ValidationNamesFieldValueAndLimit) {
   ValidateTransportConfig(c.transport(), &errors);
   ValidateRunConfig(c.run(), &errors);
   ASSERT_EQ(errors.errors().size(), 2u);
-  EXPECT_EQ(errors.errors()[0], "runtime.torch_threads = -1: must be in [0, 256] (0 = one per core)");
+  EXPECT_EQ(errors.errors()[0],
+            "runtime.torch_threads = -1: must be in [0, 256] (0 = one per core)");
   EXPECT_EQ(errors.errors()[1], "transport.domain_id = 500: must be in [0, 230]");
   const std::string msg = ErrorOf([&] { errors.ThrowIfAny(); }, ErrorCode::kInvalidArgument);
   EXPECT_NE(msg.find("transport.domain_id = 500"), std::string::npos);
@@ -148,8 +148,8 @@ TEST(ConfigTest, ProtocolReplaysKeepEveryTransitionOfTheRun) {
     SCOPED_TRACE(name);
     const pb::Config c =
         LoadConfigFile(std::string(SKYSEP_SOURCE_DIR) + "/deploy/protocols/" + name + ".txtpb");
-    const double made = static_cast<double>(c.run().episodes()) * c.env().episode_steps() *
-                        c.env().num_aircraft();
+    const double made =
+        static_cast<double>(c.run().episodes()) * c.env().episode_steps() * c.env().num_aircraft();
     EXPECT_GE(static_cast<double>(c.replay().capacity_transitions()), 1.02 * made);
   }
 }

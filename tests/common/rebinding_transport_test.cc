@@ -34,7 +34,8 @@ struct FakeBusPublisher : Publisher<std::string> {
 // word, Acknowledge, does.
 TEST(RebindingPublisherTest, KeepsWhatTheReaderHasNotAcknowledgedWhateverTheBusSays) {
   FakeBusPublisher bus;
-  RebindingPublisher<std::string> pub(true, [](const std::string&) {}, [] { return false; });
+  RebindingPublisher<std::string> pub(
+      true, [](const std::string&) {}, [] { return false; });
   pub.Bind(&bus);
   EXPECT_EQ(pub.unacknowledged_for(), std::chrono::steady_clock::duration::zero());
   bus.acked = false;
@@ -130,7 +131,8 @@ TEST(RebindingPublisherTest, AStoppedProcessGetsTheRefusal) {
   FakeBusPublisher bus;
   bus.refuse = true;
   int calls = 0;
-  RebindingPublisher<std::string> pub(false, [&](const std::string&) { ++calls; }, [] { return true; });
+  RebindingPublisher<std::string> pub(
+      false, [&](const std::string&) { ++calls; }, [] { return true; });
   pub.Bind(&bus);
   EXPECT_THROW(pub.Publish("a"), Error);
   EXPECT_EQ(calls, 0);

@@ -42,7 +42,7 @@ void WriteGoldenSequence(const fs::path& p) {
 TEST(TfEventsTest, Crc32cMatchesTheCastagnoliCheckValues) {
   EXPECT_EQ(Crc32c("123456789"), 0xE3069283U);  // the standard check value
   EXPECT_EQ(Crc32c(""), 0U);
-  EXPECT_EQ(Crc32c(std::string(32, '\0')), 0x8A9136AAU);  // RFC 3720 B.4: 32 bytes of zeros
+  EXPECT_EQ(Crc32c(std::string(32, '\0')), 0x8A9136AAU);    // RFC 3720 B.4: 32 bytes of zeros
   EXPECT_EQ(Crc32c(std::string(32, '\xff')), 0x62A8AB43U);  // ... and of ones
 }
 
@@ -111,7 +111,8 @@ TEST(TfEventsTest, DamageIsNamedWithItsOffset) {
   };
   std::string flipped = good;
   flipped[first + 14] ^= 0x01;  // inside the second record's data
-  EXPECT_NE(error_of(flipped).find("byte " + std::to_string(first)), std::string::npos) << error_of(flipped);
+  EXPECT_NE(error_of(flipped).find("byte " + std::to_string(first)), std::string::npos)
+      << error_of(flipped);
   EXPECT_NE(error_of(flipped).find("data's CRC"), std::string::npos);
   std::string bad_len = good;
   bad_len[first] ^= 0x40;

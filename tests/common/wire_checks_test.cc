@@ -56,7 +56,8 @@ TEST(ValidateTest, MixedTrafficAcceptsEveryCountInItsRange) {
   EXPECT_EQ(CheckStepRecord(Good(7), l), "num_aircraft = 7: this run has 3 to 6");
   pb::StepRecord short_state = Good(4);
   short_state.mutable_state()->RemoveLast();
-  EXPECT_NE(CheckStepRecord(short_state, l).find("state has 23 values: must have 24"), std::string::npos);
+  EXPECT_NE(CheckStepRecord(short_state, l).find("state has 23 values: must have 24"),
+            std::string::npos);
 }
 
 TEST(ValidateTest, EachKindOfBadRecordIsNamed) {
@@ -157,8 +158,9 @@ TEST(WireChecksTest, BatchRequestsAreBounded) {
   two.num_learners = 2;
   r.set_stream(1);
   EXPECT_EQ(CheckBatchRequest(r, "learner", two), "");
-  EXPECT_NE(CheckBatchRequest(r, "learner", l).find("stream = 1: must be < 1 (learner.num_learners)"),
-            std::string::npos);
+  EXPECT_NE(
+      CheckBatchRequest(r, "learner", l).find("stream = 1: must be < 1 (learner.num_learners)"),
+      std::string::npos);
   r.set_stream(UINT32_MAX);
   EXPECT_NE(CheckBatchRequest(r, "learner", two).find("must be < 2"), std::string::npos);
 }
@@ -229,14 +231,16 @@ TEST(WireChecksTest, EpisodeReportsMustBePlausibleAndFromTheActorTheyName) {
             std::string::npos);
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_reward(3e38); }).find("reward = 3e+38"),
             std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_reward(NAN); }).find("reward = nan: must be finite"),
-            std::string::npos);
+  EXPECT_NE(
+      with([](pb::EpisodeReport* r) { r->set_reward(NAN); }).find("reward = nan: must be finite"),
+      std::string::npos);
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_intrusions(-1); }).find("intrusions = -1"),
             std::string::npos);
   EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_drift_deg(181); }).find("drift_deg = 181"),
             std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_policy_version(~uint64_t{0}); })
-                .find("policy_version"),
+  EXPECT_NE(with([](pb::EpisodeReport* r) {
+              r->set_policy_version(~uint64_t{0});
+            }).find("policy_version"),
             std::string::npos);
 }
 
@@ -267,16 +271,24 @@ TEST(WireChecksTest, EpisodeSafetyMeasuresAreBounded) {
   };
   // 15 pairs x 60 steps.
   EXPECT_EQ(with([](pb::EpisodeReport* r) { r->set_los_events(900); }), "");
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_los_events(901); }).find("los_events = 901: must be in [0, 900]"),
+  EXPECT_NE(with([](pb::EpisodeReport* r) {
+              r->set_los_events(901);
+            }).find("los_events = 901: must be in [0, 900]"),
             std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_reward(19.3); }).find("no episode of this run scores above"),
+  EXPECT_NE(with([](pb::EpisodeReport* r) {
+              r->set_reward(19.3);
+            }).find("no episode of this run scores above"),
             std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_aircraft_hours(0.51); }).find("aircraft_hours = 0.51"),
+  EXPECT_NE(
+      with([](pb::EpisodeReport* r) { r->set_aircraft_hours(0.51); }).find("aircraft_hours = 0.51"),
+      std::string::npos);
+  EXPECT_NE(with([](pb::EpisodeReport* r) {
+              r->set_min_separation_frac(-0.1);
+            }).find("min_separation_frac"),
             std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_min_separation_frac(-0.1); }).find("min_separation_frac"),
-            std::string::npos);
-  EXPECT_NE(with([](pb::EpisodeReport* r) { r->set_aircraft_hours(INFINITY); }).find("must be finite"),
-            std::string::npos);
+  EXPECT_NE(
+      with([](pb::EpisodeReport* r) { r->set_aircraft_hours(INFINITY); }).find("must be finite"),
+      std::string::npos);
 }
 
 // Statuses report rates and fractions in range: a forged negative or absurd rate is refused.
@@ -355,7 +367,8 @@ TEST(WireChecksTest, ControlWeightsAndPermitsOnlyFromTheirRole) {
     ls.set_rank(rank);
     ls.set_num_learners(size);
     EXPECT_NE(CheckLearnerStatus(ls, "learner").find("need 0 <= rank < num_learners <= 64"),
-              std::string::npos) << rank << " of " << size;
+              std::string::npos)
+        << rank << " of " << size;
   }
   ls.set_rank(0);
   ls.set_num_learners(1);
@@ -391,12 +404,14 @@ TEST(WireChecksTest, LearnerStoreMessagesAreTheGroupsOwnAndBounded) {
   EXPECT_NE(CheckStoreRequest(r, "actor-0", l).find("only the run's learner"), std::string::npos);
   pb::StoreRequest bad = r;
   bad.set_rank(0);  // rank 0 answers itself
-  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("rank = 0: must be in [1, 3)"), std::string::npos);
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("rank = 0: must be in [1, 3)"),
+            std::string::npos);
   bad.set_rank(3);
   EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("rank = 3"), std::string::npos);
   bad = r;
   bad.add_keys("second");  // SET takes one key
-  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("keys: 2 for op SET: must be 1"), std::string::npos);
+  EXPECT_NE(CheckStoreRequest(bad, "learner", l).find("keys: 2 for op SET: must be 1"),
+            std::string::npos);
   bad = r;
   bad.set_op(pb::StoreRequest::CHECK);
   for (int k = 0; k < kMaxStoreKeys; ++k) bad.add_keys("k" + std::to_string(k));

@@ -63,7 +63,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         static const std::string dir = "/tmp/skysep_fuzz_events_" + std::to_string(getpid());
         static const bool made = (std::filesystem::create_directories(dir), true);
         (void)made;
-        std::ofstream(dir + "/" + learner::kEventLogFile, std::ios::trunc | std::ios::binary) << rest;
+        std::ofstream(dir + "/" + learner::kEventLogFile, std::ios::trunc | std::ios::binary)
+            << rest;
         for (const auto& e : learner::ReadRunEvents(dir)) {
           if (e.episode < 0 || e.event.empty()) __builtin_trap();  // the reader's contract
         }

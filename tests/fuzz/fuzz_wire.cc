@@ -62,7 +62,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   switch (data[1] % 13) {
     case 0: {
       pb::StepBatch m;
-      if (m.ParseFromArray(p, static_cast<int>(n)) && wire::CheckStepBatch(m, sender, limits).empty()) {
+      if (m.ParseFromArray(p, static_cast<int>(n)) &&
+          wire::CheckStepBatch(m, sender, limits).empty()) {
         service->InsertNow(m);
         using std::chrono::milliseconds;
         (void)service->Sample(pb::JOINT_STEPS, 4, milliseconds(0));
@@ -70,38 +71,74 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
       break;
     }
-    case 1: ParseAndCheck<pb::BatchRequest>(p, n, [&](const auto& m) { return wire::CheckBatchRequest(m, sender, limits); }); break;
-    case 2: ParseAndCheck<pb::SampledBatch>(p, n, [&](const auto& m) { return wire::CheckSampledBatch(m, sender, limits); }); break;
+    case 1:
+      ParseAndCheck<pb::BatchRequest>(
+          p, n, [&](const auto& m) { return wire::CheckBatchRequest(m, sender, limits); });
+      break;
+    case 2:
+      ParseAndCheck<pb::SampledBatch>(
+          p, n, [&](const auto& m) { return wire::CheckSampledBatch(m, sender, limits); });
+      break;
     case 3:
       ParseCheckUse<pb::EpisodeReport>(
           p, n, [&](const auto& m) { return wire::CheckEpisodeReport(m, sender, limits); },
-          [&](const auto& m) { Monitor().OnEpisode("fuzz", sender, m, now); Show(); });
+          [&](const auto& m) {
+            Monitor().OnEpisode("fuzz", sender, m, now);
+            Show();
+          });
       break;
-    case 4: ParseAndCheck<pb::Weights>(p, n, [&](const auto& m) { return wire::CheckWeights(m, sender); }); break;
-    case 5: ParseAndCheck<pb::RunControl>(p, n, [&](const auto& m) { return wire::CheckRunControl(m, sender); }); break;
-    case 6: ParseAndCheck<pb::InsertPermit>(p, n, [&](const auto& m) { return wire::CheckInsertPermit(m, sender); }); break;
+    case 4:
+      ParseAndCheck<pb::Weights>(p, n,
+                                 [&](const auto& m) { return wire::CheckWeights(m, sender); });
+      break;
+    case 5:
+      ParseAndCheck<pb::RunControl>(
+          p, n, [&](const auto& m) { return wire::CheckRunControl(m, sender); });
+      break;
+    case 6:
+      ParseAndCheck<pb::InsertPermit>(
+          p, n, [&](const auto& m) { return wire::CheckInsertPermit(m, sender); });
+      break;
     case 7:
       ParseCheckUse<pb::ReplayStatus>(
           p, n, [&](const auto& m) { return wire::CheckReplayStatus(m, sender); },
-          [&](const auto& m) { Monitor().OnReplayStatus("fuzz", m, now); Show(); });
+          [&](const auto& m) {
+            Monitor().OnReplayStatus("fuzz", m, now);
+            Show();
+          });
       break;
     case 8:
       ParseCheckUse<pb::LearnerStatus>(
           p, n, [&](const auto& m) { return wire::CheckLearnerStatus(m, sender); },
-          [&](const auto& m) { Monitor().OnLearnerStatus("fuzz", m, now); Show(); });
+          [&](const auto& m) {
+            Monitor().OnLearnerStatus("fuzz", m, now);
+            Show();
+          });
       break;
     case 9:
       ParseCheckUse<pb::ActorStatus>(
           p, n, [&](const auto& m) { return wire::CheckActorStatus(m, sender, limits); },
-          [&](const auto& m) { Monitor().OnActorStatus("fuzz", sender, m, now); Show(); });
+          [&](const auto& m) {
+            Monitor().OnActorStatus("fuzz", sender, m, now);
+            Show();
+          });
       break;
     case 10:
       ParseCheckUse<pb::EpisodeTrajectory>(
           p, n, [&](const auto& m) { return wire::CheckEpisodeTrajectory(m, sender, limits); },
-          [&](const auto& m) { Monitor().OnTrajectory("fuzz", m, now); Show(); });
+          [&](const auto& m) {
+            Monitor().OnTrajectory("fuzz", m, now);
+            Show();
+          });
       break;
-    case 11: ParseAndCheck<pb::StoreRequest>(p, n, [&](const auto& m) { return wire::CheckStoreRequest(m, sender, limits); }); break;
-    case 12: ParseAndCheck<pb::StoreReply>(p, n, [&](const auto& m) { return wire::CheckStoreReply(m, sender, limits); }); break;
+    case 11:
+      ParseAndCheck<pb::StoreRequest>(
+          p, n, [&](const auto& m) { return wire::CheckStoreRequest(m, sender, limits); });
+      break;
+    case 12:
+      ParseAndCheck<pb::StoreReply>(
+          p, n, [&](const auto& m) { return wire::CheckStoreReply(m, sender, limits); });
+      break;
   }
   return 0;
 }

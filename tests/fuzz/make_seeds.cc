@@ -133,8 +133,9 @@ int main(int argc, char** argv) {
   // config: overrides, "--", a config file.
   const fs::path c = out / "fuzz_config";
   Put(c, "defaults", ConfigToText(DefaultConfig()));
-  Put(c, "overrides", "learner.batch_size=64\nenv.profile=atcenv\n--\nenv { num_aircraft: 6 }\n"
-                      "learner { architecture: REL_TRANSFORMER }\n");
+  Put(c, "overrides",
+      "learner.batch_size=64\nenv.profile=atcenv\n--\nenv { num_aircraft: 6 }\n"
+      "learner { architecture: REL_TRANSFORMER }\n");
   Put(c, "mixed", "env { num_aircraft_min: 5 num_aircraft: 10 }\nrun { episodes: 10 seed: 3 }\n");
 
   // files: reader index, a byte, the file.
@@ -151,12 +152,14 @@ int main(int argc, char** argv) {
   std::string norm;
   google::protobuf::TextFormat::PrintToString(sim::BuiltinNormStats(pb::PAPER), &norm);
   Put(f, "normstats", std::string{2, 0} + norm);
-  Put(f, "episodes", std::string{3, 2} +
-                         "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n"
-                         "1,0,0,0,0,-3,1,5\n2,0,1,0,4,-2.5,0,4\n3,0,0,5,9,-2\n");
-  Put(f, "events", std::string{4, 0} +
-                       "episode,event,utc,detail\n12,resume,2026-12-20T10:00:00Z,from the "
-                       "checkpoint\n12,refill,x,waits\n");
+  Put(f, "episodes",
+      std::string{3, 2} +
+          "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n"
+          "1,0,0,0,0,-3,1,5\n2,0,1,0,4,-2.5,0,4\n3,0,0,5,9,-2\n");
+  Put(f, "events",
+      std::string{4, 0} +
+          "episode,event,utc,detail\n12,resume,2026-12-20T10:00:00Z,from the "
+          "checkpoint\n12,refill,x,waits\n");
   {
     const std::string tf = (f / "tfevents.tmp").string();
     std::filesystem::remove(tf);

@@ -24,16 +24,16 @@ using skysep::testing::FindProcess;
 using skysep::testing::RunCommand;
 using skysep::testing::WaitFor;
 
-std::string TrainCommand(const std::string& run_id, int domain, const fs::path& dir,
-                         int episodes, const std::string& extra = "") {
-  return std::string(SKYSEP_BINARY) + " train --transport dds --run-id " + run_id +
-         " --episodes " + std::to_string(episodes) + " --log-level info" +
+std::string TrainCommand(const std::string& run_id, int domain, const fs::path& dir, int episodes,
+                         const std::string& extra = "") {
+  return std::string(SKYSEP_BINARY) + " train --transport dds --run-id " + run_id + " --episodes " +
+         std::to_string(episodes) + " --log-level info" +
          " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
          " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
          " --set learner.update_every_env_steps=2 --set learner.checksum_every_updates=20"
          " --set replay.min_size_transitions=240 --set replay.error_buffer=5000"
-         " --set transport.domain_id=" + std::to_string(domain) + " --set run.out_dir=" +
-         dir.string() + " " + extra;
+         " --set transport.domain_id=" +
+         std::to_string(domain) + " --set run.out_dir=" + dir.string() + " " + extra;
 }
 
 template <class M>
@@ -65,27 +65,35 @@ TEST(DataParallelRunTest, TwoLearnersAndTwoActorsFinishLosingNothingAndResumeWit
   fs::remove_all(dir);
   const int domain = skysep::testing::kDomainRuntimeTwoLearners;
   // A monitor shows every rank (it makes the run's credentials, being first).
-  FILE* monitor = popen((std::string(SKYSEP_BINARY) + " monitor --run dp --exit-when-done --duration 200 "
-                         "--interval 0.5 --set transport.domain_id=" + std::to_string(domain) +
-                         " --set run.out_dir=" + dir.string() + " 2>&1").c_str(), "r");
+  FILE* monitor = popen((std::string(SKYSEP_BINARY) +
+                         " monitor --run dp --exit-when-done --duration 200 "
+                         "--interval 0.5 --set transport.domain_id=" +
+                         std::to_string(domain) + " --set run.out_dir=" + dir.string() + " 2>&1")
+                            .c_str(),
+                        "r");
   ASSERT_NE(monitor, nullptr);
   const auto r = RunCommand(TrainCommand("dp", domain, dir, 30, "--learners 2 --actors 2"), 240);
   std::string monitor_out;
   std::array<char, 4096> buf;
-  for (size_t n; (n = fread(buf.data(), 1, buf.size(), monitor)) > 0;) monitor_out.append(buf.data(), n);
+  for (size_t n; (n = fread(buf.data(), 1, buf.size(), monitor)) > 0;)
+    monitor_out.append(buf.data(), n);
   pclose(monitor);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(monitor_out.find("learner rank 0: in collectives"), std::string::npos) << monitor_out;
   EXPECT_NE(monitor_out.find("learner rank 1: "), std::string::npos) << monitor_out;
   const fs::path run = dir / "dp";
-  EXPECT_NE(r.output.find("started replay, 2 learner ranks and 2 actor(s)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("learner rank 1/2: the group is complete"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("started replay, 2 learner ranks and 2 actor(s)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("learner rank 1/2: the group is complete"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("the learner group stops: rank 0 logged the run's episodes"),
-            std::string::npos) << r.output;
+            std::string::npos)
+      << r.output;
   ExpectContinuous(EpisodeNumbers(run / "episodes.csv"), 30);
   const auto ledger = ReadText<skysep::pb::ReplayLedger>(run / "replay_ledger.txtpb");
   for (int a = 0; a < 2; ++a) {
-    const auto actor = ReadText<skysep::pb::ActorLedger>(run / ("actor-" + std::to_string(a) + "_ledger.txtpb"));
+    const auto actor =
+        ReadText<skysep::pb::ActorLedger>(run / ("actor-" + std::to_string(a) + "_ledger.txtpb"));
     const skysep::pb::SenderLedger* got = nullptr;
     for (const auto& s : ledger.senders()) {
       if (s.sender() == "actor-" + std::to_string(a)) got = &s;
@@ -100,7 +108,8 @@ TEST(DataParallelRunTest, TwoLearnersAndTwoActorsFinishLosingNothingAndResumeWit
   EXPECT_EQ(ledger.dropped_messages(), 0);
 
   // The same checkpoint, one learner: the log goes on from episode 31.
-  const auto again = RunCommand(TrainCommand("dp", domain, dir, 45, "--resume --learners 1 --actors 1"), 240);
+  const auto again =
+      RunCommand(TrainCommand("dp", domain, dir, 45, "--resume --learners 1 --actors 1"), 240);
   ASSERT_EQ(again.exit_code, 0) << again.output;
   ExpectContinuous(EpisodeNumbers(run / "episodes.csv"), 45);
   fs::remove_all(dir);
@@ -128,7 +137,8 @@ TEST(DataParallelRunTest, KillingLearnerRank1EndsTheRunWithACheckpointAndNamesIt
   EXPECT_TRUE(all_gone) << "processes of the run outlived it\n" << r.output;
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("learner rank 1 exited before the run ended (signal 9 (Killed))"),
-            std::string::npos) << r.output;
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("the learner group lost rank 1"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("checkpoint written at update"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(run / "checkpoint.skyckpt")) << r.output;

@@ -29,8 +29,7 @@ TEST(DdsGuardTest, TheBuiltInConfigurationHasTheIndexLimitTheDiagnosisAssumes) {
 TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
   const int domain = testing::kDomainDdsBlocked;
   const int first = kPortBase + kDomainGain * domain + 10;
-  const std::vector<int> fds =
-      testing::BindUdpPorts(first, 2 * (kLoopbackMaxParticipantIndex + 1));
+  const std::vector<int> fds = testing::BindUdpPorts(first, 2 * (kLoopbackMaxParticipantIndex + 1));
   try {
     Participant p(domain, "");
     ADD_FAILURE() << "a participant was made on a domain whose ports are all taken";
@@ -38,7 +37,8 @@ TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
     const std::string what = e.what();
     EXPECT_NE(what.find("UDP ports " + std::to_string(first) + "-" +
                         std::to_string(first + 2 * (kLoopbackMaxParticipantIndex + 1) - 1)),
-              std::string::npos) << what;
+              std::string::npos)
+        << what;
     EXPECT_NE(what.find("already bound by other processes"), std::string::npos) << what;
     EXPECT_NE(what.find("transport.domain_id"), std::string::npos) << what;
   }

@@ -22,8 +22,7 @@ TEST(DdsSmokeTest, LoopbackConfigPinsToLoWithoutMulticast) {
 TEST(DdsSmokeTest, EnvelopeWithProtobufPayloadRoundTrips) {
   Participant participant(testing::kDomainDdsSmoke, "");
   EnvelopeReader reader(participant, "skysep/test/heartbeat", TopicKind::kData, "smoke");
-  EnvelopeWriter writer(participant, "skysep/test/heartbeat", TopicKind::kData, "smoke",
-                        "test-1");
+  EnvelopeWriter writer(participant, "skysep/test/heartbeat", TopicKind::kData, "smoke", "test-1");
   ASSERT_TRUE(writer.WaitForReaders(1, 5s));
 
   pb::Heartbeat hb;

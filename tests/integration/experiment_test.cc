@@ -60,7 +60,8 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
   EXPECT_TRUE(fs::exists(dir / "rel-fnn-s3" / "replay_table.skyrt"));
   // The final policies and the reference on one held-out set, paired against the reference.
   const std::string heldout = skysep::testing::ReadFile(dir / "heldout" / "heldout.csv");
-  for (const char* row : {"\nno-drift,reward,", "\nabs-fnn-s3,intrusions,", "\nrel-fnn-s3,los_per_aircraft_hour,"}) {
+  for (const char* row :
+       {"\nno-drift,reward,", "\nabs-fnn-s3,intrusions,", "\nrel-fnn-s3,los_per_aircraft_hour,"}) {
     EXPECT_NE(heldout.find(row), std::string::npos) << row << "\n" << heldout;
   }
   // Every scenario of every policy, so the paired intervals can be recomputed: 8 x 3 rows.
@@ -101,10 +102,13 @@ TEST(ExperimentTest, RunsExtendsAndGoesOnPastAFailedRun) {
       << third.output;
   EXPECT_NE(third.output.find("held-out comparison up to date"), std::string::npos) << third.output;
   // --heldout-only trains nothing: abs-fnn (its log removed above) is left out, not retrained.
-  const CommandResult only = RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --heldout-only");
+  const CommandResult only =
+      RunSkysep(base + " --methods abs-fnn,rel-fnn --episodes 10 --heldout-only");
   EXPECT_EQ(only.exit_code, 0) << only.output;
-  EXPECT_NE(only.output.find("abs-fnn-s3: 0 of 10 episodes, not finished: left out (--heldout-only)"),
-            std::string::npos) << only.output;
+  EXPECT_NE(
+      only.output.find("abs-fnn-s3: 0 of 10 episodes, not finished: left out (--heldout-only)"),
+      std::string::npos)
+      << only.output;
   EXPECT_FALSE(fs::exists(dir / "abs-fnn-s3" / "episodes.csv"));
   EXPECT_EQ(skysep::testing::ReadFile(dir / "heldout" / "policies.txt"), "no-drift\nrel-fnn-s3\n");
   fs::remove_all(dir);

@@ -94,9 +94,12 @@ const skysep::pb::SenderLedger* Find(const skysep::pb::ReplayLedger& l, const st
 }
 
 TEST(FailoverTest, KilledActorLosesNothingAndANewActorGetsCurrentWeights) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_failover_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_failover_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  // Flag and value pairs, kept as laid out.
+  // clang-format off
   const std::vector<std::string> config = {
       "--log-level", "info",
       "--set", "run.run_id=fo", "--set", "run.out_dir=" + dir.string(),
@@ -106,6 +109,7 @@ TEST(FailoverTest, KilledActorLosesNothingAndANewActorGetsCurrentWeights) {
       "--set", "learner.batch_mode=agent_rows", "--set", "learner.batch_size=64",
       "--set", "learner.hidden=32", "--set", "learner.update_every_env_steps=1",
       "--set", "replay.min_size_transitions=240", "--set", "replay.error_buffer=2000"};
+  // clang-format on
   const auto with = [&](std::vector<std::string> head) {
     head.insert(head.end(), config.begin(), config.end());
     return head;
@@ -119,7 +123,9 @@ TEST(FailoverTest, KilledActorLosesNothingAndANewActorGetsCurrentWeights) {
   ASSERT_GT(actor0, 0);
   ASSERT_GT(actor1, 0);
   const fs::path run = dir / "fo";
-  const auto episodes_logged = [&] { return fs::exists(run / "episodes.csv") ? CountLines(run / "episodes.csv") - 1 : 0; };
+  const auto episodes_logged = [&] {
+    return fs::exists(run / "episodes.csv") ? CountLines(run / "episodes.csv") - 1 : 0;
+  };
   // Mid-run, once actor 1 has finished some episodes of its own, it dies without any chance to
   // clean up.
   auto deadline = std::chrono::steady_clock::now() + 90s;

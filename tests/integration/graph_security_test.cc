@@ -25,10 +25,9 @@ namespace fs = std::filesystem;
 TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
   const fs::path dir = fs::temp_directory_path() / ("skysep_graph_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const std::string make = std::string("bash '") + SKYSEP_SOURCE_DIR +
-                           "/deploy/security/make-credentials.sh' '" + dir.string() +
-                           "' --domain " + std::to_string(testing::kDomainGraphSecurity) +
-                           " > /dev/null";
+  const std::string make =
+      std::string("bash '") + SKYSEP_SOURCE_DIR + "/deploy/security/make-credentials.sh' '" +
+      dir.string() + "' --domain " + std::to_string(testing::kDomainGraphSecurity) + " > /dev/null";
   ASSERT_EQ(std::system(make.c_str()), 0) << make;
   int allowed = 0, refused = 0;
   for (Role role : kRoles) {
@@ -53,8 +52,8 @@ TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
                               << ": DDS Security let a role outside the graph's edges through";
             ++allowed;
           } catch (const Error& e) {
-            EXPECT_FALSE(edge) << RoleName(role) << (publish ? " publishing " : " reading ")
-                               << name << " was refused: " << e.what();
+            EXPECT_FALSE(edge) << RoleName(role) << (publish ? " publishing " : " reading ") << name
+                               << " was refused: " << e.what();
             ++refused;
           }
         }
@@ -70,10 +69,9 @@ TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
 TEST(GraphSecurityTest, EveryRoleOpenerIsWithinItsPermissions) {
   const fs::path dir = fs::temp_directory_path() / ("skysep_open_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const std::string make = std::string("bash '") + SKYSEP_SOURCE_DIR +
-                           "/deploy/security/make-credentials.sh' '" + dir.string() +
-                           "' --domain " + std::to_string(testing::kDomainGraphSecurity) +
-                           " > /dev/null";
+  const std::string make =
+      std::string("bash '") + SKYSEP_SOURCE_DIR + "/deploy/security/make-credentials.sh' '" +
+      dir.string() + "' --domain " + std::to_string(testing::kDomainGraphSecurity) + " > /dev/null";
   ASSERT_EQ(std::system(make.c_str()), 0) << make;
   const auto join = [&](Role role) {
     return std::make_unique<dds::Participant>(

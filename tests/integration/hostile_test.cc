@@ -69,7 +69,7 @@ class Attacker {
     pb::Weights w;
     w.set_blob(std::string(1000, 'w'));
     w.set_version(5);
-    weights_mallory_.Write(w, 1);    // not from the learner
+    weights_mallory_.Write(w, 1);  // not from the learner
     if (last) {
       w.set_version(~uint64_t{0});
       weights_learner_.Write(w, 1);  // a version far ahead
@@ -79,7 +79,7 @@ class Attacker {
     pb::StepRecord* r = sb.add_records();
     r->set_actor_id(0);
     r->set_num_aircraft(99);
-    steps_.Write(sb, 1);             // parses, but its record is not of this run
+    steps_.Write(sb, 1);  // parses, but its record is not of this run
     if (oversized) steps_mallory_.WriteBytes(std::string(100 << 20, 'x'), 1);
     for (int size : {INT_MIN, INT_MAX, 0}) {
       pb::BatchRequest q;
@@ -123,8 +123,8 @@ class Attacker {
   }
 
  private:
-  EnvelopeWriter weights_learner_, weights_mallory_, steps_, steps_mallory_, requests_, batches_, episodes_mallory_,
-      episodes_actor_, control_, permit_;
+  EnvelopeWriter weights_learner_, weights_mallory_, steps_, steps_mallory_, requests_, batches_,
+      episodes_mallory_, episodes_actor_, control_, permit_;
 };
 
 // The small all-in-one run both tests attack.
@@ -134,8 +134,9 @@ std::string RunCommandLine(int domain, const fs::path& dir, const std::string& s
          " --set env.num_aircraft=6 --set env.episode_steps=40 --set actor.num_envs=2"
          " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
          " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
-         " --set replay.error_buffer=5000 --set transport.domain_id=" + std::to_string(domain) +
-         " --set transport.security=" + security + " --set run.out_dir=" + dir.string();
+         " --set replay.error_buffer=5000 --set transport.domain_id=" +
+         std::to_string(domain) + " --set transport.security=" + security +
+         " --set run.out_dir=" + dir.string();
 }
 
 // The real actors' records, each stored exactly once, and the run complete.
@@ -156,12 +157,14 @@ void ExpectACompleteRun(const fs::path& r, const std::string& out) {
 }
 
 TEST(HostileParticipantTest, WithSecurityTheStrangerIsNeverMatched) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_hostile_sec_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_hostile_sec_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const int domain = skysep::testing::kDomainRuntimeHostileSecure;
   skysep::testing::CommandResult result;
-  std::thread run([&] { result = skysep::testing::RunCommand(RunCommandLine(domain, dir, "sign"), 170); });
+  std::thread run(
+      [&] { result = skysep::testing::RunCommand(RunCommandLine(domain, dir, "sign"), 170); });
   bool ever_matched = false;
   {
     skysep::dds::Participant p(domain, "");

@@ -29,7 +29,9 @@ std::vector<double> Rewards(const fs::path& csv) {
   std::string line;
   std::getline(in, line);
   int col = 0;
-  for (size_t p = 0, q; (q = line.find(',', p)) != std::string::npos && line.substr(p, q - p) != "reward"; p = q + 1) ++col;
+  for (size_t p = 0, q;
+       (q = line.find(',', p)) != std::string::npos && line.substr(p, q - p) != "reward"; p = q + 1)
+    ++col;
   std::vector<double> r;
   while (std::getline(in, line)) {
     size_t p = 0;
@@ -44,7 +46,8 @@ struct Stats {
   size_t n;
 };
 Stats Of(const std::vector<double>& v, size_t from, size_t to) {
-  const double m = std::accumulate(v.begin() + from, v.begin() + to, 0.0) / static_cast<double>(to - from);
+  const double m =
+      std::accumulate(v.begin() + from, v.begin() + to, 0.0) / static_cast<double>(to - from);
   double s = 0;
   for (size_t i = from; i < to; ++i) s += (v[i] - m) * (v[i] - m);
   return {m, s / static_cast<double>(to - from - 1), to - from};
@@ -62,11 +65,13 @@ constexpr int kEpisodes = 160;
 // compares their second halves.
 void ExpectAlike(const std::string& tag, const std::string& args_a, const std::string& id_a,
                  const std::string& args_b, const std::string& id_b) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_match_" + tag + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_match_" + tag + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string common = " --episodes " + std::to_string(kEpisodes) +
                              " --log-level warn --set learner.batch_mode=agent_rows"
-                             " --set actor.num_envs=4 --set run.out_dir=" + dir.string();
+                             " --set actor.num_envs=4 --set run.out_dir=" +
+                             dir.string();
   ASSERT_EQ(Train(args_a + " --run-id " + id_a + common), 0);
   ASSERT_EQ(Train(args_b + " --run-id " + id_b + common), 0);
   const auto a = Rewards(dir / id_a / "episodes.csv");
@@ -76,10 +81,11 @@ void ExpectAlike(const std::string& tag, const std::string& args_a, const std::s
   const Stats la = Of(a, kEpisodes / 2, kEpisodes), lb = Of(b, kEpisodes / 2, kEpisodes);
   const Stats fa = Of(a, 0, 20), fb = Of(b, 0, 20);
   const double t = (la.mean - lb.mean) / std::sqrt(la.var / la.n + lb.var / lb.n);
-  std::printf("reward, episodes %d-%d: %s %.3f (sd %.3f), %s %.3f (sd %.3f), Welch t = %.2f; "
-              "first 20: %s %.3f, %s %.3f\n",
-              kEpisodes / 2 + 1, kEpisodes, id_a.c_str(), la.mean, std::sqrt(la.var), id_b.c_str(),
-              lb.mean, std::sqrt(lb.var), t, id_a.c_str(), fa.mean, id_b.c_str(), fb.mean);
+  std::printf(
+      "reward, episodes %d-%d: %s %.3f (sd %.3f), %s %.3f (sd %.3f), Welch t = %.2f; "
+      "first 20: %s %.3f, %s %.3f\n",
+      kEpisodes / 2 + 1, kEpisodes, id_a.c_str(), la.mean, std::sqrt(la.var), id_b.c_str(), lb.mean,
+      std::sqrt(lb.var), t, id_a.c_str(), fa.mean, id_b.c_str(), fb.mean);
   EXPECT_LT(std::abs(t), 3.0);
   EXPECT_GT(la.mean, fa.mean);
   EXPECT_GT(lb.mean, fb.mean);

@@ -31,13 +31,16 @@ int EpisodesOfActor(const std::filesystem::path& csv, int id) {
   int n = 0;
   while (std::getline(in, line)) {
     const size_t a = line.find(',');
-    if (a != std::string::npos && line.substr(a + 1, line.find(',', a + 1) - a - 1) == std::to_string(id)) ++n;
+    if (a != std::string::npos &&
+        line.substr(a + 1, line.find(',', a + 1) - a - 1) == std::to_string(id))
+      ++n;
   }
   return n;
 }
 
 TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_runtime_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_runtime_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string domain = std::to_string(skysep::testing::kDomainRuntimeAllInOne);
@@ -45,10 +48,12 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
   const std::string monitor_csv = (dir / "monitor.csv").string();
   // With DDS Security (the default) a monitor takes the credentials of the run it watches; the
   // first process of the run makes them, here the monitor.
-  FILE* monitor = popen((std::string(SKYSEP_BINARY) + " monitor --run rt --exit-when-done --duration 120 --interval 0.5 --csv " +
-                         monitor_csv + " --set transport.domain_id=" + domain +
-                         " --set run.out_dir=" + dir.string() + " 2>&1").c_str(),
-                        "r");
+  FILE* monitor = popen(
+      (std::string(SKYSEP_BINARY) +
+       " monitor --run rt --exit-when-done --duration 120 --interval 0.5 --csv " + monitor_csv +
+       " --set transport.domain_id=" + domain + " --set run.out_dir=" + dir.string() + " 2>&1")
+          .c_str(),
+      "r");
   ASSERT_NE(monitor, nullptr);
   const std::string cmd =
       std::string(SKYSEP_BINARY) +
@@ -57,8 +62,8 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
       " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
       " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
       " --set replay.error_buffer=5000"
-      " --set transport.domain_id=" + domain +
-      " --set run.out_dir=" + dir.string();
+      " --set transport.domain_id=" +
+      domain + " --set run.out_dir=" + dir.string();
   const skysep::testing::CommandResult r = skysep::testing::RunCommand(cmd);
   const std::string& out = r.output;
   EXPECT_EQ(r.exit_code, 0) << out;
@@ -95,34 +100,40 @@ TEST(RuntimeTest, AllInOneTrainingOverDdsLearnsAndStopsCleanly) {
 }
 
 // A small all-in-one run, one actor, that goes on until stopped (100000 episodes).
-std::string EndlessTrainCommand(const std::string& run_id, int domain, const std::filesystem::path& dir,
+std::string EndlessTrainCommand(const std::string& run_id, int domain,
+                                const std::filesystem::path& dir,
                                 const std::string& log_level = "warn") {
   return std::string(SKYSEP_BINARY) + " train --transport dds --actors 1 --run-id " + run_id +
          " --episodes 100000 --log-level " + log_level +
          " --set env.num_aircraft=6 --set env.episode_steps=30 --set actor.num_envs=2"
          " --set learner.batch_mode=agent_rows --set learner.batch_size=64 --set learner.hidden=32"
          " --set learner.update_every_env_steps=2 --set replay.min_size_transitions=240"
-         " --set transport.domain_id=" + std::to_string(domain) + " --set run.out_dir=" + dir.string();
+         " --set transport.domain_id=" +
+         std::to_string(domain) + " --set run.out_dir=" + dir.string();
 }
 
 // `train --transport dds` watches its processes: a killed actor is replaced by a new one and
 // the run goes on; a killed replay service stops the run with an error that names it, and the
 // learner still writes its checkpoint.
 TEST(RuntimeTest, AllInOneRunReplacesADeadActorAndStopsWhenTheReplayDies) {
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_supervision_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_supervision_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const auto run = dir / "sv";
   const std::string cfg = (run / "config.txtpb").string();
-  const std::string cmd = EndlessTrainCommand("sv", skysep::testing::kDomainRuntimeSupervision, dir);
+  const std::string cmd =
+      EndlessTrainCommand("sv", skysep::testing::kDomainRuntimeSupervision, dir);
   skysep::testing::CommandResult r;
   std::thread runner([&] { r = RunCommand(cmd, /*timeout_s=*/150); });
 
   // Kill actor-0 once it has finished episodes; actor-1 takes its place and reports its own.
   const std::string actor0 = "/proc/self/exe actor --actor-id 0 --config " + cfg;
-  const bool actor0_worked = WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 0) >= 2; }, 60);
+  const bool actor0_worked =
+      WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 0) >= 2; }, 60);
   const pid_t a0 = FindProcess(actor0);
   if (actor0_worked && a0 > 0) kill(a0, SIGKILL);
-  const bool actor1_worked = WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 1) >= 2; }, 60);
+  const bool actor1_worked =
+      WaitFor([&] { return EpisodesOfActor(run / "episodes.csv", 1) >= 2; }, 60);
   // Then the replay service.
   const pid_t replay = FindProcess("/proc/self/exe replay --config " + cfg);
   if (replay > 0) kill(replay, SIGKILL);
@@ -148,7 +159,8 @@ TEST(RuntimeTest, AllInOneRunReplacesADeadActorAndStopsWhenTheReplayDies) {
 // The processes of an all-in-one run stop with it when `train` itself is killed (no orphans
 // waiting forever); the learner still writes its checkpoint and the replay its table.
 TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_orphans_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_orphans_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const auto run = dir / "or";
   const std::string cfg = (run / "config.txtpb").string();
@@ -175,7 +187,8 @@ TEST(RuntimeTest, AllInOneProcessesStopWhenTrainIsKilled) {
 // process of the run through it: the learner checkpoints, the replay saves its table, `train`
 // exits 130 and no process outlives it.
 TEST(RuntimeTest, AllInOneRunStopsCleanlyOnASignalToTrainAlone) {
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_signal_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_signal_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const auto run = dir / "sg";
   const std::string cfg = (run / "config.txtpb").string();
@@ -245,7 +258,8 @@ TEST(RuntimeTest, AResumedRunGoesOnAndADamagedOneIsRefused) {
                       fs::last_write_time(run / "checkpoint.skyckpt") - std::chrono::hours(1));
   const auto older = train(60, " --resume");
   EXPECT_NE(older.exit_code, 0) << older.output;
-  EXPECT_NE(older.output.find("was saved before the checkpoint"), std::string::npos) << older.output;
+  EXPECT_NE(older.output.find("was saved before the checkpoint"), std::string::npos)
+      << older.output;
   EXPECT_NE(older.output.find("--accept-older-table"), std::string::npos) << older.output;
 
   fs::remove(run / "episodes.csv");
@@ -263,7 +277,8 @@ TEST(RuntimeTest, AResumedRunGoesOnAndADamagedOneIsRefused) {
 // snapshot once the user accepts that it is older than the learner's checkpoint.
 TEST(RuntimeTest, AReplayKilledAfterASnapshotResumesFromIt) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("skysep_snapshot_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_snapshot_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const fs::path run = dir / "sn";
   const std::string cfg = (run / "config.txtpb").string();
@@ -274,16 +289,20 @@ TEST(RuntimeTest, AReplayKilledAfterASnapshotResumesFromIt) {
            " --set learner.batch_mode=agent_rows --set learner.batch_size=64"
            " --set learner.hidden=32 --set learner.update_every_env_steps=2"
            " --set replay.min_size_transitions=240 --set replay.snapshot_every_s=1"
-           " --set transport.domain_id=" + std::to_string(skysep::testing::kDomainRuntimeSnapshot) +
+           " --set transport.domain_id=" +
+           std::to_string(skysep::testing::kDomainRuntimeSnapshot) +
            " --set run.out_dir=" + dir.string();
   };
   skysep::testing::CommandResult first;
   std::thread runner([&] { first = RunCommand(command(100000, ""), /*timeout_s=*/120); });
-  const bool snapshotted = WaitFor([&] {
-    return fs::exists(run / "replay_table.skyrt") && CountLines(run / "episodes.csv") > 6;
-  }, 90);
+  const bool snapshotted = WaitFor(
+      [&] {
+        return fs::exists(run / "replay_table.skyrt") && CountLines(run / "episodes.csv") > 6;
+      },
+      90);
   pid_t replay = 0;
-  if (snapshotted) WaitFor([&] { return (replay = FindProcess("/proc/self/exe replay", cfg)) != 0; }, 10);
+  if (snapshotted)
+    WaitFor([&] { return (replay = FindProcess("/proc/self/exe replay", cfg)) != 0; }, 10);
   if (replay != 0) kill(replay, SIGKILL);
   runner.join();
   ASSERT_TRUE(snapshotted) << first.output;
@@ -305,12 +324,14 @@ TEST(RuntimeTest, AReplayKilledAfterASnapshotResumesFromIt) {
 
 // A process whose peers never come says so (a stalled start is visible in its log).
 TEST(RuntimeTest, ALoneActorSaysWhatItWaitsFor) {
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_alone_" + std::to_string(::getpid()));
-  const auto r = RunCommand(std::string(SKYSEP_BINARY) + " actor --set transport.domain_id=" +
-                                std::to_string(skysep::testing::kDomainRuntimeAlone) +
-                                " --set run.out_dir=" + dir.string(),
-                            /*timeout_s=*/20,  // the warning comes 10 s after start-up, later on a loaded machine
-                            /*whole_group=*/false);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_alone_" + std::to_string(::getpid()));
+  const auto r = RunCommand(
+      std::string(SKYSEP_BINARY) + " actor --set transport.domain_id=" +
+          std::to_string(skysep::testing::kDomainRuntimeAlone) +
+          " --set run.out_dir=" + dir.string(),
+      /*timeout_s=*/20,  // the warning comes 10 s after start-up, later on a loaded machine
+      /*whole_group=*/false);
   EXPECT_EQ(r.exit_code, 124) << r.output;  // stopped by the timeout's SIGINT
   EXPECT_NE(r.output.find("actor-0: no weights from the learner after 10 s; is it running for run "
                           "'run' on DDS domain " +
@@ -327,7 +348,8 @@ TEST(RuntimeTest, ABlockedDomainIsReportedAsSuch) {
   const int domain = skysep::testing::kDomainRuntimeBlocked;
   const int first = 7400 + 250 * domain + 10;
   const std::vector<int> fds = skysep::testing::BindUdpPorts(first, 130);
-  const auto dir = std::filesystem::temp_directory_path() / ("skysep_blocked_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skysep_blocked_" + std::to_string(::getpid()));
   const auto r = RunCommand(std::string(SKYSEP_BINARY) + " train --transport dds --episodes 2" +
                                 " --set transport.domain_id=" + std::to_string(domain) +
                                 " --set run.out_dir=" + dir.string(),
@@ -336,10 +358,12 @@ TEST(RuntimeTest, ABlockedDomainIsReportedAsSuch) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("UDP ports " + std::to_string(first) + "-" + std::to_string(first + 129) +
                           " (participant indices 0-64 of domain " + std::to_string(domain)),
-            std::string::npos) << r.output;
+            std::string::npos)
+      << r.output;
   // Whichever process the supervisor sees end first is named, with its status.
   EXPECT_NE(r.output.find("run 'run' failed: "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("exited before the run ended (exit status 1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("exited before the run ended (exit status 1"), std::string::npos)
+      << r.output;
   EXPECT_EQ(r.output.find("is not this run's latest"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
 }

@@ -37,7 +37,7 @@ enum TestDomain : int {
   kDomainDdsGuardPlain = 132,
   kDomainDdsGuardSecure = 133,
   kDomainRuntimeBlocked = 134,
-  kDomainSoak = 135,  // tests/integration/CMakeLists.txt passes it to soak.sh
+  kDomainSoak = 135,          // tests/integration/CMakeLists.txt passes it to soak.sh
   kDomainLeaseStarved = 136,  // the same, to lease_test.sh
   kDomainLeaseStopped = 137,
   kDomainGraphSecurity = 138,

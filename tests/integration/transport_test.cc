@@ -28,7 +28,8 @@ std::vector<Received<M>> TakeUntil(DdsSubscriber<M>& sub, size_t want, int64_t d
 TEST(TransportTest, TypedRoundTripOnLoopback) {
   Participant p(testing::kDomainTransportRoundTrip, "");
   DdsSubscriber<pb::EpisodeReport> sub(p, "skysep/test/episodes", TopicKind::kData, "run");
-  DdsPublisher<pb::EpisodeReport> pub(p, "skysep/test/episodes", TopicKind::kData, "run", "actor-3");
+  DdsPublisher<pb::EpisodeReport> pub(p, "skysep/test/episodes", TopicKind::kData, "run",
+                                      "actor-3");
   ASSERT_TRUE(pub.writer().WaitForReaders(1, 5s));
   pb::EpisodeReport m;
   m.set_actor_id(3);
@@ -48,11 +49,10 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   Participant p(testing::kDomainTransportDrops, "");
   TopicLimits limits;
   limits.max_payload_bytes = 1000;
-  DdsSubscriber<pb::EpisodeReport> sub(
-      p, "skysep/test/drops", TopicKind::kData, "run", limits,
-      [](const pb::EpisodeReport& m, std::string_view) {
-        return m.reward() > 0 ? "reward must be <= 0" : "";
-      });
+  DdsSubscriber<pb::EpisodeReport> sub(p, "skysep/test/drops", TopicKind::kData, "run", limits,
+                                       [](const pb::EpisodeReport& m, std::string_view) {
+                                         return m.reward() > 0 ? "reward must be <= 0" : "";
+                                       });
   DdsPublisher<pb::EpisodeReport> good(p, "skysep/test/drops", TopicKind::kData, "run", "good");
   // Same partition, but the envelope names another run (a misconfigured or hostile sender).
   EnvelopeWriter foreign(p, "skysep/test/drops", TopicKind::kData, "run", "foreign", "other-run");
@@ -64,19 +64,19 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
   pb::EpisodeReport m;
   m.set_reward(-1);
   foreign.Write(m, 1);
-  raw.WriteBytes("\xff\xff\xff garbage", 1);   // malformed
-  raw.Write(m, 7);                             // unknown schema version
-  raw.WriteBytes(std::string(5000, 'x'), 1);   // oversized
+  raw.WriteBytes("\xff\xff\xff garbage", 1);  // malformed
+  raw.Write(m, 7);                            // unknown schema version
+  raw.WriteBytes(std::string(5000, 'x'), 1);  // oversized
   pb::EpisodeReport bad;
   bad.set_reward(3);
-  good.Publish(bad);                           // fails the content check
-  good.Publish(m);                             // seq 2
-  good.writer().AdvanceSequence(3);            // seq 3..5 "lost"
-  good.Publish(m);                             // seq 6
+  good.Publish(bad);                 // fails the content check
+  good.Publish(m);                   // seq 2
+  good.writer().AdvanceSequence(3);  // seq 3..5 "lost"
+  good.Publish(m);                   // seq 6
   good.writer().RewindSequence(2);
-  good.Publish(m);                             // seq 5 again: a duplicate
-  good.Publish(m);                             // seq 6 again
-  good.Publish(m);                             // seq 7
+  good.Publish(m);  // seq 5 again: a duplicate
+  good.Publish(m);  // seq 6 again
+  good.Publish(m);  // seq 7
   const auto got = TakeUntil(sub, 3, 7);
   EXPECT_EQ(got.size(), 3u);
   const ReceiveStats& s = sub.stats();
@@ -98,18 +98,18 @@ TEST(TransportTest, BadMessagesAreDroppedAndCountedNeverFatal) {
 // the real writer's messages duplicates nor is itself accepted when its content is invalid.
 TEST(TransportTest, AForgedWriterCannotPoisonTheRealSendersSequence) {
   Participant p(testing::kDomainTransportForgery, "");
-  DdsSubscriber<pb::EpisodeReport> sub(
-      p, "skysep/test/forgery", TopicKind::kData, "run", {},
-      [](const pb::EpisodeReport& m, std::string_view) {
-        return m.reward() > 0 ? "reward must be <= 0" : "";
-      });
-  DdsPublisher<pb::EpisodeReport> real(p, "skysep/test/forgery", TopicKind::kData, "run", "actor-0");
+  DdsSubscriber<pb::EpisodeReport> sub(p, "skysep/test/forgery", TopicKind::kData, "run", {},
+                                       [](const pb::EpisodeReport& m, std::string_view) {
+                                         return m.reward() > 0 ? "reward must be <= 0" : "";
+                                       });
+  DdsPublisher<pb::EpisodeReport> real(p, "skysep/test/forgery", TopicKind::kData, "run",
+                                       "actor-0");
   EnvelopeWriter forged(p, "skysep/test/forgery", TopicKind::kData, "run", "actor-0");
   ASSERT_TRUE(real.writer().WaitForReaders(1, 5s));
   ASSERT_TRUE(forged.WaitForReaders(1, 5s));
   pb::EpisodeReport m;
   m.set_reward(-1);
-  real.Publish(m);                              // seq 1
+  real.Publish(m);  // seq 1
   pb::EpisodeReport garbage;
   garbage.set_reward(5);
   forged.AdvanceSequence(~uint64_t{0} - 3);

@@ -59,7 +59,9 @@ TEST(BusStoreTest, EveryOperationOfAnotherRankActsOnRankZerosKeys) {
 TEST(BusStoreTest, AResentRequestIsAppliedOnce) {
   testing::StoreBus bus;
   int replies = 0;
-  bus.replies.drop = [&](const pb::StoreReply&) { return replies++ == 0; };  // the first answer is lost
+  bus.replies.drop = [&](const pb::StoreReply&) {
+    return replies++ == 0;
+  };  // the first answer is lost
   auto zero = bus.Store(0, 2);
   auto one = bus.Store(1, 2);
   EXPECT_EQ(one->add("n", 1), 1);  // answered on the resend, from rank 0's record
@@ -77,7 +79,8 @@ TEST(BusStoreTest, WithoutRankZeroAnOperationFailsWithinTheTimeout) {
     FAIL() << "a set without rank 0 returned";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("rank 0's store did not answer a set of 'a'"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
   try {
@@ -92,7 +95,9 @@ TEST(BusStoreTest, AGlooGroupFormsOverItAndARankClaimedTwiceIsRefused) {
   {
     testing::StoreBus bus;
     auto s0 = bus.Store(0, 2), s1 = bus.Store(1, 2);
-    auto one = std::async(std::launch::async, [&] { return std::make_unique<GlooGroup>(testing::RankOfTwo(1, 20s), s1); });
+    auto one = std::async(std::launch::async, [&] {
+      return std::make_unique<GlooGroup>(testing::RankOfTwo(1, 20s), s1);
+    });
     GlooGroup zero(testing::RankOfTwo(0, 20s), s0);
     auto g1 = one.get();
     auto t = torch::ones({3});
@@ -109,7 +114,9 @@ TEST(BusStoreTest, AGlooGroupFormsOverItAndARankClaimedTwiceIsRefused) {
   // refuses the group (rank 1 claimed twice) rather than train with it.
   testing::StoreBus bus;
   auto s0 = bus.Store(0, 2), s1 = bus.Store(1, 2), impostor = bus.Store(1, 2);
-  auto first = std::async(std::launch::async, [&] { return std::make_unique<GlooGroup>(testing::RankOfTwo(1, 5s), s1); });
+  auto first = std::async(std::launch::async, [&] {
+    return std::make_unique<GlooGroup>(testing::RankOfTwo(1, 5s), s1);
+  });
   while (!s0->check({"skysep/rank/1/who"})) std::this_thread::sleep_for(10ms);
   try {
     GlooGroup again(testing::RankOfTwo(1, 5s), impostor);
@@ -117,13 +124,15 @@ TEST(BusStoreTest, AGlooGroupFormsOverItAndARankClaimedTwiceIsRefused) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
     EXPECT_NE(std::string(e.what()).find("another process already joined this run as rank 1 (pid"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
   try {
     GlooGroup zero(testing::RankOfTwo(0, 5s), s0);
     FAIL() << "rank 0 trained with a rank claimed twice";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("rank 1 was claimed 2 times"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("rank 1 was claimed 2 times"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(first.get(), Error);
 }

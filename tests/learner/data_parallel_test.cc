@@ -40,8 +40,8 @@ struct TestGroup : BusOwner, GlooGroup {
 std::pair<std::unique_ptr<TestGroup>, std::unique_ptr<TestGroup>> Pair(
     std::chrono::milliseconds timeout = 30s) {
   auto bus = std::make_shared<testing::StoreBus>();
-  auto one = std::async(std::launch::async,
-                        [&] { return std::make_unique<TestGroup>(bus, 1, timeout); });
+  auto one =
+      std::async(std::launch::async, [&] { return std::make_unique<TestGroup>(bus, 1, timeout); });
   auto zero = std::make_unique<TestGroup>(bus, 0, timeout);
   return {std::move(zero), one.get()};
 }
@@ -71,7 +71,8 @@ Batch Scenes(const NetFixture& s, int first, int n) {
   return batch;
 }
 
-double RelativeDifference(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+double RelativeDifference(const std::vector<torch::Tensor>& a,
+                          const std::vector<torch::Tensor>& b) {
   double diff = 0, norm = 0;
   for (size_t k = 0; k < a.size(); ++k) {
     diff += (a[k] - b[k]).pow(2).sum().item<double>();
@@ -91,9 +92,9 @@ TEST(DataParallelTest, BatchSharesSplitTheRemainderOverTheFirstRanks) {
 // Two ranks, each updating on its half of a batch, end with parameters equal to each other
 // bit for bit, and equal (fp32, relative 1e-5) to one learner's that updated on the union.
 TEST(DataParallelTest, TwoRanksOnHalvesMatchOneLearnerOnTheUnion) {
-  for (const auto& [arch, algorithm] : {std::pair{pb::REL_FNN, pb::SAC_TWIN_Q},
-                                        std::pair{pb::REL_TRANSFORMER, pb::SAC_TWIN_Q},
-                                        std::pair{pb::REL_TRANSFORMER, pb::SAC_VALUE}}) {
+  for (const auto& [arch, algorithm] :
+       {std::pair{pb::REL_FNN, pb::SAC_TWIN_Q}, std::pair{pb::REL_TRANSFORMER, pb::SAC_TWIN_Q},
+        std::pair{pb::REL_TRANSFORMER, pb::SAC_VALUE}}) {
     SCOPED_TRACE(std::string(nets::ArchitectureName(arch)) + " " + pb::Algorithm_Name(algorithm));
     const NetFixture s(arch);
     pb::LearnerConfig c;
@@ -262,7 +263,8 @@ TEST_F(TwoLoopsTest, RanksThatDisagreeStopNamingTheFirstDifferingNetwork) {
   LearnerLoop loop(config_, (dir_ / "dp").string(), false, &src0, &w0, o);
   const std::string e0 = step_until_error(&loop), e1 = other.get();
   EXPECT_NE(e0.find("learner ranks disagree after update 1: rank 1's q1 differs"),
-            std::string::npos) << e0;
+            std::string::npos)
+      << e0;
   EXPECT_NE(e1.find("rank 1's q1 differs"), std::string::npos) << e1;
 }
 

@@ -23,12 +23,13 @@ fs::path Write(const std::string& name, const std::string& text) {
 
 TEST(EpisodeLogTest, KeepsRowsUpToTheCheckpointAndReadsThemBack) {
   // The learner process's columns.
-  const fs::path p = Write("episode_log_dds",
-                           "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha\n"
-                           "1,0,0,0,0,-10.5,2.5,30,0.2\n"
-                           "2,0,1,0,3,-8,1.25,20,0.2\n"
-                           "3,0,0,5,9,-6,0,12.5,0.1\n"
-                           "4,0,1,5,12,-5,0,11,0.1\n");
+  const fs::path p =
+      Write("episode_log_dds",
+            "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg,alpha\n"
+            "1,0,0,0,0,-10.5,2.5,30,0.2\n"
+            "2,0,1,0,3,-8,1.25,20,0.2\n"
+            "3,0,0,5,9,-6,0,12.5,0.1\n"
+            "4,0,1,5,12,-5,0,11,0.1\n");
   const auto h = TruncateEpisodeLog(p.string(), 3, 150);
   ASSERT_EQ(h.size(), 3u);
   EXPECT_DOUBLE_EQ(h[0].reward, -10.5);
@@ -43,19 +44,21 @@ TEST(EpisodeLogTest, KeepsRowsUpToTheCheckpointAndReadsThemBack) {
 
 TEST(EpisodeLogTest, AnotherSchemaIsRefusedWhenOneIsAskedFor) {
   // The single-process trainer's columns before it wrote the one schema (kEpisodeLogHeader).
-  const std::string old = "episode,env_steps,updates,reward,intrusions,drift_deg,alpha\n"
-                          "1,150,0,-3,0.5,9,0.2\n";
+  const std::string old =
+      "episode,env_steps,updates,reward,intrusions,drift_deg,alpha\n"
+      "1,150,0,-3,0.5,9,0.2\n";
   const fs::path p = Write("episode_log_schema", old);
   try {
     TruncateEpisodeLog(p.string(), 1, 150, kEpisodeLogHeader);
     ADD_FAILURE() << "an older schema was accepted for appending";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find("started by an older skysep"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("started by an older skysep"), std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(testing::ReadFile(p), old) << "the refused file was changed";
-  const fs::path q = Write("episode_log_schema_ok", std::string(kEpisodeLogHeader) +
-                                                        "\n1,0,0,0,0,-3,0.5,9,0.2,1.5,3.25\n");
+  const fs::path q = Write("episode_log_schema_ok",
+                           std::string(kEpisodeLogHeader) + "\n1,0,0,0,0,-3,0.5,9,0.2,1.5,3.25\n");
   EXPECT_EQ(TruncateEpisodeLog(q.string(), 1, 150, kEpisodeLogHeader).size(), 1u);
   fs::remove(p);
   fs::remove(q);
@@ -88,14 +91,17 @@ std::string Refusal(const fs::path& p, int64_t episodes) {
 
 TEST(EpisodeLogTest, AResumeRefusesALogWithoutTheCheckpointsEpisodes) {
   EXPECT_TRUE(TruncateEpisodeLog("/nonexistent/episodes.csv", 0, 150).empty());
-  EXPECT_NE(Refusal("/nonexistent/episodes.csv", 10).find("is missing, but the checkpoint was "
-                                                          "written after 10 episodes: restore it"),
+  EXPECT_NE(Refusal("/nonexistent/episodes.csv", 10)
+                .find("is missing, but the checkpoint was "
+                      "written after 10 episodes: restore it"),
             std::string::npos);
-  const std::string header = "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n";
+  const std::string header =
+      "episode,actor,env,policy_version,updates,reward,intrusions,drift_deg\n";
   const fs::path few = Write("episode_log_few", header + "1,0,0,0,0,-1,0,1\n2,0,0,0,0,-1,0,1\n");
-  EXPECT_NE(Refusal(few, 5).find("has 2 complete episode rows, but the checkpoint was written after "
-                                 "5 episodes"),
-            std::string::npos);
+  EXPECT_NE(
+      Refusal(few, 5).find("has 2 complete episode rows, but the checkpoint was written after "
+                           "5 episodes"),
+      std::string::npos);
   const fs::path gap = Write("episode_log_gap", header + "1,0,0,0,0,-1,0,1\n3,0,0,0,0,-1,0,1\n");
   EXPECT_NE(Refusal(gap, 2).find("line 3: episode 3 where episode 2 belongs: the log has a gap"),
             std::string::npos)

@@ -150,7 +150,8 @@ TEST_F(LearnerLoopTest, AStrayMetadataFileIsRefusedNamingTheField) {
   }
   const size_t at = text.find("\"architecture\": \"rel-fnn\"");
   ASSERT_NE(at, std::string::npos) << text;
-  text.replace(at, std::string("\"architecture\": \"rel-fnn\"").size(), "\"architecture\": \"rel-transformer\"");
+  text.replace(at, std::string("\"architecture\": \"rel-fnn\"").size(),
+               "\"architecture\": \"rel-transformer\"");
   std::ofstream(md, std::ios::trunc) << text;
   for (const std::string& file : {ckpt, RunDir() + "/" + kActorFile}) {
     try {
@@ -158,8 +159,11 @@ TEST_F(LearnerLoopTest, AStrayMetadataFileIsRefusedNamingTheField) {
       ADD_FAILURE() << file << " was read beside a metadata.json of other networks";
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::kCorrupt);
-      EXPECT_NE(std::string(e.what()).find("says architecture = rel-transformer, but"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("holds architecture = rel-fnn"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("says architecture = rel-transformer, but"),
+                std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find("holds architecture = rel-fnn"), std::string::npos)
+          << e.what();
     }
   }
 }
@@ -307,8 +311,10 @@ TEST_F(LearnerLoopTest, RunnerCountsTheReportsAnActorsEpisodeNumbersSkip) {
   const auto events = ReadRunEvents(RunDir());
   ASSERT_EQ(events.size(), 2u) << "one row per actor that lost reports";
   EXPECT_EQ(events[0].event, "lost-reports");
-  EXPECT_NE(events[0].detail.find("actor-0 env 0 reported episode 4 after 1: 2 episode report(s) lost"),
-            std::string::npos) << events[0].detail;
+  EXPECT_NE(
+      events[0].detail.find("actor-0 env 0 reported episode 4 after 1: 2 episode report(s) lost"),
+      std::string::npos)
+      << events[0].detail;
   EXPECT_NE(events[1].detail.find("actor-1 env 0"), std::string::npos) << events[1].detail;
 }
 

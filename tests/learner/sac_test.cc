@@ -71,7 +71,8 @@ TEST(SacTest, PolyakMovesTargetTowardsSourceByTau) {
 }
 
 TEST(SacTest, CriticLossFallsOnAFixedBatch) {
-  for (pb::Architecture arch : {pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER, pb::REL_GRU}) {
+  for (pb::Architecture arch :
+       {pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER, pb::REL_GRU}) {
     for (auto attention : {pb::LearnerConfig::DOT, pb::LearnerConfig::ADDITIVE}) {
       if (attention == pb::LearnerConfig::ADDITIVE && !nets::IsTransformer(arch)) continue;
       NetFixture s(arch);
@@ -119,7 +120,8 @@ TEST(SacTest, EncoderLrScaleScalesOnlyTheEncodersStep) {
     batch.noise_fresh = torch::randn({batch.obs.rows(), 2});
     // AllParameters() order: the actor's, q1's, q2's, then the targets' and log alpha.
     std::vector<std::string> names;
-    for (const auto& p : nets::Actor(s.spec)->named_parameters()) names.push_back("actor." + p.key());
+    for (const auto& p : nets::Actor(s.spec)->named_parameters())
+      names.push_back("actor." + p.key());
     for (const char* net : {"q1.", "q2."}) {
       for (const auto& p : nets::Critic(s.spec)->named_parameters()) names.push_back(net + p.key());
     }
@@ -159,7 +161,8 @@ TEST(SacTest, EncoderLrScaleScalesOnlyTheEncodersStep) {
 
 // One update from the same weights, batch and noise in fp32 and in bf16.
 TEST(SacTest, Bf16UpdateMatchesFp32WithinTolerances) {
-  for (pb::Architecture arch : {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
+  for (pb::Architecture arch :
+       {pb::ABS_FNN, pb::REL_FNN, pb::ABS_TRANSFORMER, pb::REL_TRANSFORMER}) {
     const NetFixture s(arch);
     const Batch batch = FixedBatch(s, 8, 7);
     nets::PrecisionChoice fp32, bf16;
@@ -172,16 +175,23 @@ TEST(SacTest, Bf16UpdateMatchesFp32WithinTolerances) {
     const UpdateMetrics ma = a.Update(batch);
     torch::manual_seed(10);
     const UpdateMetrics mb = b.Update(batch);
-    const auto rel = [](double x, double y) { return std::abs(x - y) / std::max(std::abs(x), 1e-9); };
+    const auto rel = [](double x, double y) {
+      return std::abs(x - y) / std::max(std::abs(x), 1e-9);
+    };
     const char* name = nets::ArchitectureName(arch);
-    std::printf("%s fp32/bf16: q %.6g/%.6g critic %.6g/%.6g actor %.6g/%.6g grad c %.6g/%.6g a %.6g/%.6g alpha %.8g/%.8g\n",
-                name, ma.q_mean, mb.q_mean, ma.critic_loss, mb.critic_loss, ma.actor_loss, mb.actor_loss,
-                ma.critic_grad_norm, mb.critic_grad_norm, ma.actor_grad_norm, mb.actor_grad_norm, ma.alpha, mb.alpha);
+    std::printf(
+        "%s fp32/bf16: q %.6g/%.6g critic %.6g/%.6g actor %.6g/%.6g grad c %.6g/%.6g a %.6g/%.6g "
+        "alpha %.8g/%.8g\n",
+        name, ma.q_mean, mb.q_mean, ma.critic_loss, mb.critic_loss, ma.actor_loss, mb.actor_loss,
+        ma.critic_grad_norm, mb.critic_grad_norm, ma.actor_grad_norm, mb.actor_grad_norm, ma.alpha,
+        mb.alpha);
     // Q starts near 0 (output layer U(+-3e-3)): an absolute bound, 0.01 % of the reward scale.
     // Measured on this machine: relative differences of 1e-5 to 3e-4 everywhere.
     EXPECT_NEAR(ma.q_mean, mb.q_mean, 1e-4) << name;
-    EXPECT_LT(rel(ma.critic_loss, mb.critic_loss), 1e-3) << name << " " << ma.critic_loss << " " << mb.critic_loss;
-    EXPECT_LT(rel(ma.actor_loss, mb.actor_loss), 1e-3) << name << " " << ma.actor_loss << " " << mb.actor_loss;
+    EXPECT_LT(rel(ma.critic_loss, mb.critic_loss), 1e-3)
+        << name << " " << ma.critic_loss << " " << mb.critic_loss;
+    EXPECT_LT(rel(ma.actor_loss, mb.actor_loss), 1e-3)
+        << name << " " << ma.actor_loss << " " << mb.actor_loss;
     EXPECT_LT(rel(ma.critic_grad_norm, mb.critic_grad_norm), 5e-3) << name;
     EXPECT_LT(rel(ma.actor_grad_norm, mb.actor_grad_norm), 5e-3) << name;
     EXPECT_LT(rel(ma.entropy, mb.entropy), 1e-3) << name;
@@ -252,9 +262,9 @@ TEST(WeightsTest, NonFiniteWeightsAreRefusedAndTheActorKeepsItsOwn) {
   torch::serialize::OutputArchive archive;
   a->save(archive);
   archive.save_to(os);
-  const std::string blob = PackSections("SKYSEPWT", 1, {{"spec", nets::DescribeSpec(a->spec())},
-                                                        {"version", "9"},
-                                                        {"actor", os.str()}});
+  const std::string blob = PackSections(
+      "SKYSEPWT", 1,
+      {{"spec", nets::DescribeSpec(a->spec())}, {"version", "9"}, {"actor", os.str()}});
   try {
     nets::ImportActorWeights(blob, &b);
     FAIL() << "NaN weights were loaded";

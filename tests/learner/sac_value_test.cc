@@ -27,8 +27,8 @@ torch::Tensor AdamFirstStep(const torch::Tensor& p, const torch::Tensor& g, doub
 class SacValueTest : public ::testing::TestWithParam<pb::LearnerConfig::Networks> {};
 
 TEST_P(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
-  NetFixture s(pb::REL_FNN, /*n=*/2, GetParam() == pb::LearnerConfig::ATCENV ? pb::ATCENV : pb::PAPER,
-               GetParam());
+  NetFixture s(pb::REL_FNN, /*n=*/2,
+               GetParam() == pb::LearnerConfig::ATCENV ? pb::ATCENV : pb::PAPER, GetParam());
   nets::NetSpec spec = s.spec;
   spec.hidden = 8;
   pb::LearnerConfig c;
@@ -85,11 +85,12 @@ TEST_P(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
   // 3: y = r + gamma V-bar(s'), no done mask; Q losses on the buffer's actions (atcenv: in
   // environment units).
   const auto y = (b.reward + c.gamma() * v_bar->forward(b.next_obs)).detach();
-  const auto trained_on =
-      GetParam() == pb::LearnerConfig::ATCENV
-          ? b.action * torch::tensor({s.params.max_heading_change_rad, s.params.max_speed_change_mps},
-                                     torch::kFloat).view({1, 2})
-          : b.action;
+  const auto trained_on = GetParam() == pb::LearnerConfig::ATCENV
+                              ? b.action * torch::tensor({s.params.max_heading_change_rad,
+                                                          s.params.max_speed_change_mps},
+                                                         torch::kFloat)
+                                               .view({1, 2})
+                              : b.action;
   const auto q_loss = torch::mse_loss(q1->forward(b.obs, trained_on), y) +
                       torch::mse_loss(q2->forward(b.obs, trained_on), y);
   // 4: V towards min Q(s, a~pi) - alpha log pi.
@@ -106,10 +107,13 @@ TEST_P(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
 
   std::vector<torch::Tensor> expected;
   size_t k = 0;
-  for (size_t i = 0; i < g_actor.size(); ++i, ++k) expected.push_back(AdamFirstStep(before[k], g_actor[i], c.actor_lr()));
-  for (size_t i = 0; i < g_q.size(); ++i, ++k) expected.push_back(AdamFirstStep(before[k], g_q[i], c.critic_lr()));
+  for (size_t i = 0; i < g_actor.size(); ++i, ++k)
+    expected.push_back(AdamFirstStep(before[k], g_actor[i], c.actor_lr()));
+  for (size_t i = 0; i < g_q.size(); ++i, ++k)
+    expected.push_back(AdamFirstStep(before[k], g_q[i], c.critic_lr()));
   const size_t v_at = k;
-  for (size_t i = 0; i < g_v.size(); ++i, ++k) expected.push_back(AdamFirstStep(before[k], g_v[i], c.critic_v_lr()));
+  for (size_t i = 0; i < g_v.size(); ++i, ++k)
+    expected.push_back(AdamFirstStep(before[k], g_v[i], c.critic_v_lr()));
   // V-bar's Polyak step follows V before V's own step.
   for (size_t i = 0; i < g_v.size(); ++i, ++k) {
     expected.push_back(c.tau() * before[v_at + i] + (1 - c.tau()) * before[v_bar_at + i]);
@@ -133,7 +137,9 @@ TEST_P(SacValueTest, OneUpdateMatchesTheSpecsFormulasByHand) {
 
 INSTANTIATE_TEST_SUITE_P(Networks, SacValueTest,
                          ::testing::Values(pb::LearnerConfig::CLEAN, pb::LearnerConfig::ATCENV),
-                         [](const auto& info) { return std::string(nets::NetworksName(info.param)); });
+                         [](const auto& info) {
+                           return std::string(nets::NetworksName(info.param));
+                         });
 
 // The twin-Q variant with atcenv networks trains its critics on environment-unit actions too:
 // the reported Q(s, a) is Q1 of the scaled buffer action, not of the [-1, 1] one.

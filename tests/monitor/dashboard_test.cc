@@ -39,7 +39,8 @@ TEST_F(DashboardTest, ServesThePageTheApiAndMetrics) {
   ASSERT_TRUE(page);
   EXPECT_EQ(page->status, 200);
   EXPECT_NE(page->body.find("<title>skysep monitor</title>"), std::string::npos);
-  EXPECT_EQ(page->body.find("http://"), std::string::npos) << "the page must load nothing from elsewhere";
+  EXPECT_EQ(page->body.find("http://"), std::string::npos)
+      << "the page must load nothing from elsewhere";
   EXPECT_EQ(page->body.find("https://"), std::string::npos);
   auto runs = Get("/api/runs");
   ASSERT_TRUE(runs);
@@ -51,7 +52,8 @@ TEST_F(DashboardTest, ServesThePageTheApiAndMetrics) {
   auto metrics = Get("/metrics");
   ASSERT_TRUE(metrics);
   EXPECT_EQ(metrics->get_header_value("Content-Type"), "text/plain; version=0.0.4; charset=utf-8");
-  EXPECT_NE(metrics->body.find("skysep_episodes_total{run=\"run-a\",role=\"actor\"} 1"), std::string::npos);
+  EXPECT_NE(metrics->body.find("skysep_episodes_total{run=\"run-a\",role=\"actor\"} 1"),
+            std::string::npos);
 }
 
 TEST_F(DashboardTest, BadRequestsAreRefusedClearly) {
@@ -70,7 +72,8 @@ TEST_F(DashboardTest, BadRequestsAreRefusedClearly) {
   auto air = Get("/api/airspace?id=run-a");
   ASSERT_TRUE(air);
   EXPECT_EQ(air->status, 404);
-  for (const char* path : {"/../etc/passwd", "/etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/api", "/dashboard.html"}) {
+  for (const char* path :
+       {"/../etc/passwd", "/etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/api", "/dashboard.html"}) {
     auto r = Get(path);
     ASSERT_TRUE(r) << path;
     EXPECT_EQ(r->status, 404) << path;
@@ -103,13 +106,16 @@ TEST(DashboardAddressTest, HostAndPortAreChecked) {
   EXPECT_EQ(o.port, 8081);
   EXPECT_TRUE(IsLoopback(o.host));
   EXPECT_FALSE(IsLoopback("10.0.0.2"));
-  for (const char* bad : {"8080", "127.0.0.1", "127.0.0.1:99999", "300.1.1.1:80", "host:80", "127.0.0.1:80x"}) {
+  for (const char* bad :
+       {"8080", "127.0.0.1", "127.0.0.1:99999", "300.1.1.1:80", "host:80", "127.0.0.1:80x"}) {
     try {
       (void)ParseHttpAddress("--http", bad);
       ADD_FAILURE() << bad << " was accepted";
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::kInvalidArgument);
-      EXPECT_NE(std::string(e.what()).find(std::string("--http = '") + bad + "'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string("--http = '") + bad + "'"),
+                std::string::npos)
+          << e.what();
     }
   }
 }

@@ -128,7 +128,8 @@ TEST(MonitorStateTest, RunJsonSendsOnlyTheEpisodesAfterSince) {
   s.OnEpisode("r", "actor-0", Episode(-3), t0 + 2s);
   const std::string all = s.RunJson("r", 3, 0);
   EXPECT_NE(all.find("\"episodes\":[[1,-1,0.5,10,0.5,0.8,1],[2,-3,0.5,10,null,null,2]]"),
-            std::string::npos) << all;
+            std::string::npos)
+      << all;
   EXPECT_NE(all.find("\"last100\":{\"n\":2,\"reward\":-2,"), std::string::npos) << all;
   EXPECT_NE(s.RunJson("r", 3, 1).find("\"episodes\":[[2,"), std::string::npos);
   EXPECT_NE(s.RunJson("r", 3, 2).find("\"episodes\":[]"), std::string::npos);
@@ -168,12 +169,16 @@ TEST(MonitorStateTest, PrometheusTextParsesAndCarriesTheRunsCounters) {
     values[m[1].str() + "{" + m[2].str() + "}"] = std::stod(m[3].str());
   }
   EXPECT_EQ((values["skysep_replay_transitions{run=\"run-1\",role=\"replay\"}"]), 123456);
-  EXPECT_EQ((values["skysep_learner_updates_total{run=\"run-1\",role=\"learner\",rank=\"0\"}"]), 500);
-  EXPECT_EQ((values["skysep_learner_wait_fraction{run=\"run-1\",role=\"learner\",rank=\"1\"}"]), 0.5);
-  EXPECT_EQ((values["skysep_actor_held_fraction{run=\"run-1\",role=\"actor\",sender=\"actor-0\"}"]), 0.125);
+  EXPECT_EQ((values["skysep_learner_updates_total{run=\"run-1\",role=\"learner\",rank=\"0\"}"]),
+            500);
+  EXPECT_EQ((values["skysep_learner_wait_fraction{run=\"run-1\",role=\"learner\",rank=\"1\"}"]),
+            0.5);
+  EXPECT_EQ((values["skysep_actor_held_fraction{run=\"run-1\",role=\"actor\",sender=\"actor-0\"}"]),
+            0.125);
   EXPECT_EQ((values["skysep_episodes_total{run=\"run-1\",role=\"actor\"}"]), 1);
   EXPECT_EQ((values["skysep_up{run=\"run-1\",role=\"replay\"}"]), 1);
-  EXPECT_EQ(s.PrometheusText(10.0).find("skysep_up{run=\"run-1\",role=\"replay\"} 1"), std::string::npos);
+  EXPECT_EQ(s.PrometheusText(10.0).find("skysep_up{run=\"run-1\",role=\"replay\"} 1"),
+            std::string::npos);
 }
 
 // An actor's recorded episode passes the monitor's check and comes out as the view's JSON.
@@ -201,7 +206,8 @@ TEST(TrajectoryTest, ARecordedEpisodeIsCheckedAndDrawnAsJson) {
   EXPECT_EQ(wire::CheckEpisodeTrajectory(t, "actor-0", limits), "");
   EXPECT_NE(wire::CheckEpisodeTrajectory(t, "actor-1", limits), "");
   const std::string json = TrajectoryJson(t);
-  EXPECT_NE(json.find("\"num_aircraft\":5,\"frames\":21"), std::string::npos) << json.substr(0, 200);
+  EXPECT_NE(json.find("\"num_aircraft\":5,\"frames\":21"), std::string::npos)
+      << json.substr(0, 200);
   EXPECT_EQ(json.find("nan"), std::string::npos);
 
   // A small limit keeps every stride-th frame and the last.
@@ -231,15 +237,18 @@ TEST(TrajectoryTest, MalformedTrajectoriesAreRefusedWithTheField) {
     change(&m);
     return wire::CheckEpisodeTrajectory(m, "actor-0", limits);
   };
-  EXPECT_NE(with([](auto* m) { m->set_num_aircraft(3); }).find("num_aircraft = 3"), std::string::npos);
+  EXPECT_NE(with([](auto* m) { m->set_num_aircraft(3); }).find("num_aircraft = 3"),
+            std::string::npos);
   EXPECT_NE(with([](auto* m) { m->set_frames(5); }).find("frames = 5"), std::string::npos);
   EXPECT_NE(with([](auto* m) { m->add_xy(1); }).find("xy has 9 values"), std::string::npos);
   EXPECT_NE(with([](auto* m) { m->set_conflict(std::string(4, '\x02')); }).find("conflict holds 2"),
             std::string::npos);
-  EXPECT_NE(with([](auto* m) { m->set_xy(0, std::numeric_limits<float>::quiet_NaN()); }).find("position"),
-            std::string::npos);
+  EXPECT_NE(
+      with([](auto* m) { m->set_xy(0, std::numeric_limits<float>::quiet_NaN()); }).find("position"),
+      std::string::npos);
   EXPECT_NE(with([](auto* m) { m->set_dt_s(-1); }).find("dt_s = -1"), std::string::npos);
-  EXPECT_NE(with([](auto* m) { m->clear_airspace_xy(); }).find("airspace_xy has 0"), std::string::npos);
+  EXPECT_NE(with([](auto* m) { m->clear_airspace_xy(); }).find("airspace_xy has 0"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -28,7 +28,8 @@ TEST(WorkerPoolTest, RunsEveryIndexOnceOnEveryThreadCount) {
     for (int n : {0, 1, 7, 100}) {
       std::vector<std::atomic<int>> hits(static_cast<size_t>(n));
       pool.For(n, [&](int i) { ++hits[static_cast<size_t>(i)]; });
-      for (int i = 0; i < n; ++i) EXPECT_EQ(hits[static_cast<size_t>(i)].load(), 1) << threads << " " << i;
+      for (int i = 0; i < n; ++i)
+        EXPECT_EQ(hits[static_cast<size_t>(i)].load(), 1) << threads << " " << i;
     }
   }
 }
@@ -36,10 +37,12 @@ TEST(WorkerPoolTest, RunsEveryIndexOnceOnEveryThreadCount) {
 TEST(WorkerPoolTest, RethrowsAnExceptionAndStaysUsable) {
   WorkerPool pool(3);
   std::atomic<int> ran{0};
-  EXPECT_THROW(pool.For(50, [&](int i) {
-    ++ran;
-    if (i == 17) throw Error(ErrorCode::kInvalidArgument, "index 17");
-  }), Error);
+  EXPECT_THROW(pool.For(50,
+                        [&](int i) {
+                          ++ran;
+                          if (i == 17) throw Error(ErrorCode::kInvalidArgument, "index 17");
+                        }),
+               Error);
   EXPECT_EQ(ran.load(), 50);  // the other indices still ran
   int sum = 0;
   pool.For(1, [&](int i) { sum += i + 1; });
@@ -78,7 +81,8 @@ TEST(VectorEngineTest, BadSizesNameTheField) {
     VectorEngine engine(Small(2), Observation::kRelFnn, 0, 1);
     FAIL() << "num_envs 0 accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("num_envs = 0: must be in [1, 65536]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("num_envs = 0: must be in [1, 65536]"), std::string::npos)
+        << e.what();
   }
 }
 

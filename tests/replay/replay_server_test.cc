@@ -158,7 +158,8 @@ TEST(ReplayServerTest, RunStopsOnTheProcesssStopRequestAndReportsAFailedSave) {
   pb::Config c = SmallConfig();
   Fixture f(c);
   QueueSubscriber<pb::RunControl> control;
-  ReplayServer unsaveable(c, &f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
+  ReplayServer unsaveable(c, &f.service,
+                          {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
                           "/nonexistent/dir/table.skyrt");
   int ledgers = 0;
   EXPECT_FALSE(unsaveable.Run(&control, std::atomic<bool>{true},

@@ -51,8 +51,8 @@ void InsertSized(SceneBuffer* b, uint64_t stream, uint64_t episode, int n, int s
     state[static_cast<size_t>(i * kStateFloats)] = tag + static_cast<float>(i);
     reward[static_cast<size_t>(i)] = -static_cast<float>(i);
   }
-  InsertSteps(b, stream, episode, n, steps, state, std::vector<float>(static_cast<size_t>(2 * n), 0.5f),
-              reward, 0.f);
+  InsertSteps(b, stream, episode, n, steps, state,
+              std::vector<float>(static_cast<size_t>(2 * n), 0.5f), reward, 0.f);
 }
 
 TEST(SceneBufferTest, MixedTrafficStoresEachRecordsOwnCount) {
@@ -62,7 +62,8 @@ TEST(SceneBufferTest, MixedTrafficStoresEachRecordsOwnCount) {
   EXPECT_EQ(b.transitions(), 10 * 2 + 10 * 6);
   std::vector<float> big(7 * kStateFloats);
   EXPECT_FALSE(b.Insert({3, 0, 0, 7, big, {}, {}, 0}));  // above the largest count
-  EXPECT_FALSE(b.Insert({3, 0, 0, 1, {big.data(), kStateFloats}, {}, {}, 0}));  // below the smallest
+  EXPECT_FALSE(
+      b.Insert({3, 0, 0, 1, {big.data(), kStateFloats}, {}, {}, 0}));  // below the smallest
   // Agent rows are uniform over aircraft transitions: 60 of the 80 belong to 6-aircraft records.
   sim::Rng rng(3);
   const auto rows = b.SampleAgentRows(8000, &rng);
@@ -83,7 +84,8 @@ TEST(SceneBufferTest, MixedTrafficStoresEachRecordsOwnCount) {
   EXPECT_NEAR(six / 8000.0, 0.75, 0.02);
   // Joint steps are uniform over records: half of each.
   int six_joint = 0;
-  for (const auto& ref : b.SampleJointSteps(4000, &rng)) six_joint += b.RecordAircraft(ref.slot) == 6;
+  for (const auto& ref : b.SampleJointSteps(4000, &rng))
+    six_joint += b.RecordAircraft(ref.slot) == 6;
   EXPECT_NEAR(six_joint / 4000.0, 0.5, 0.03);
   // The counts survive a save and restore; a run with a narrower range refuses the table.
   Sections sections;
@@ -118,7 +120,7 @@ TEST(SceneBufferTest, ATableSavedBeforeMixedTrafficRestores) {
 TEST(SceneBufferTest, LinksNextStatesWithoutStoringThemTwice) {
   SceneBuffer b(1000, 2);
   InsertEpisode(&b, 0, 0, 3, 100.f);
-  EXPECT_EQ(b.records(), 4);        // 3 transitions + the final state
+  EXPECT_EQ(b.records(), 4);  // 3 transitions + the final state
   EXPECT_EQ(b.transitions(), 3 * 2);
   sim::Rng rng(1);
   for (const auto& ref : b.SampleJointSteps(50, &rng)) {

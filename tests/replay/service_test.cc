@@ -39,8 +39,8 @@ wire::RecordLimits Limits() {
 TEST(ReplayServiceTest, StoresValidRecordsAndCountsBadOnes) {
   ReplayService s(Config(4), Limits(), 1);
   pb::StepBatch b = Episode(0, 0);
-  b.mutable_records(3)->set_action(0, 7.f);    // out of range
-  b.mutable_records(5)->set_num_aircraft(5);   // wrong shape
+  b.mutable_records(3)->set_action(0, 7.f);   // out of range
+  b.mutable_records(5)->set_num_aircraft(5);  // wrong shape
   EXPECT_EQ(s.Insert(b, 0ms), 11 - 2);
   const pb::ReplayStatus st = s.Status();
   EXPECT_EQ(st.dropped_records(), 2);
@@ -99,8 +99,8 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
                             ("skysep_service_" + std::to_string(::getpid()) + ".skyrt"))
                                .string();
   ReplayService a(Config(40, 1.0, 50), Limits(), 3);
-  ASSERT_EQ(a.Insert(Episode(0, 0), 0ms), 11);  // diff 40
-  ASSERT_EQ(a.Insert(Episode(0, 1), 0ms), 11);  // diff 80
+  ASSERT_EQ(a.Insert(Episode(0, 0), 0ms), 11);                  // diff 40
+  ASSERT_EQ(a.Insert(Episode(0, 1), 0ms), 11);                  // diff 80
   ASSERT_TRUE(a.Sample(pb::AGENT_ROWS, 40, 10ms).has_value());  // diff 40
   a.Save(path);
 
@@ -117,11 +117,14 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
   EXPECT_EQ(b.Insert(Episode(0, 2), 0ms), 11);
   EXPECT_EQ(b.InsertedTransitions(), 40);
 
-  ReplayService other(Config(40, 1.0, 50), [] {
-    wire::RecordLimits l = Limits();
-    l.num_aircraft = 5;
-    return l;
-  }(), 1);
+  ReplayService other(
+      Config(40, 1.0, 50),
+      [] {
+        wire::RecordLimits l = Limits();
+        l.num_aircraft = 5;
+        return l;
+      }(),
+      1);
   try {
     other.Restore(path);
     FAIL();

@@ -56,7 +56,8 @@ TEST(EndpointsTest, TheRoleOpenersOpenEveryEdgeOfTheGraphAndNoOther) {
       for (bool publish : {true, false}) {
         if (!(publish ? t.publishers : t.readers).Has(role)) continue;
         graph.insert({std::string(RoleName(role)), std::string(t.name), publish});
-        if (t.per_rank) graph.insert({std::string(RoleName(role)), std::string(t.name) + "/1", publish});
+        if (t.per_rank)
+          graph.insert({std::string(RoleName(role)), std::string(t.name) + "/1", publish});
       }
     }
   }

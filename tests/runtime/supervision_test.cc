@@ -18,12 +18,15 @@ constexpr int Killed(int sig) { return W_EXITCODE(0, sig); }
 
 TEST(SupervisionTest, ADeadActorIsReplacedUpToTheLimitThenTheRunStops) {
   SupervisionPolicy p(/*max_actor_restarts=*/3);
-  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-0", Killed(SIGKILL), false), Action::kReplaceActor);
+  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-0", Killed(SIGKILL), false),
+            Action::kReplaceActor);
   EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-2", Exited(1), false), Action::kReplaceActor);
-  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-3", Killed(SIGSEGV), false), Action::kReplaceActor);
+  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-3", Killed(SIGSEGV), false),
+            Action::kReplaceActor);
   EXPECT_EQ(p.restarts(), 3);
   EXPECT_TRUE(p.failure().empty());
-  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-4", Killed(SIGKILL), false), Action::kStopLearner);
+  EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-4", Killed(SIGKILL), false),
+            Action::kStopLearner);
   EXPECT_EQ(p.failure(),
             "actor-4 exited before the run ended (signal 9 (Killed)) after 3 actor restarts");
   EXPECT_EQ(p.OnEnded(ProcessKind::kActor, "actor-1", Killed(SIGKILL), false), Action::kNone)
@@ -79,7 +82,8 @@ TEST(SupervisionTest, TheRunsResultFromTheLearnerAndTheReplay) {
   SupervisionPolicy failed;
   failed.OnEnded(ProcessKind::kReplay, "replay", Killed(SIGKILL), false);
   const auto r = failed.Finish(Exited(kExitInterrupted), false, Killed(SIGKILL), "runs/r");
-  EXPECT_EQ(r.exit_code, kExitFailed) << "a learner stopped by the supervisor does not make it a success";
+  EXPECT_EQ(r.exit_code, kExitFailed)
+      << "a learner stopped by the supervisor does not make it a success";
   EXPECT_EQ(r.error, "replay exited before the run ended (signal 9 (Killed))");
 }
 

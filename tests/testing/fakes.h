@@ -20,7 +20,9 @@ template <class M>
 class RecordingPublisher : public Publisher<M> {
  public:
   void Publish(const M& m) override { messages.push_back(m); }
-  bool WaitForReaders(int, std::chrono::milliseconds) override { return on_wait ? on_wait() : true; }
+  bool WaitForReaders(int, std::chrono::milliseconds) override {
+    return on_wait ? on_wait() : true;
+  }
 
   std::vector<M> messages;
   std::function<bool()> on_wait;  // what WaitForReaders answers (default: matched)

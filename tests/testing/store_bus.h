@@ -15,7 +15,8 @@ namespace skysep::testing {
 
 class StoreBus {
  public:
-  c10::intrusive_ptr<learner::BusStore> Store(int rank, int size, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+  c10::intrusive_ptr<learner::BusStore> Store(
+      int rank, int size, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
     learner::BusStoreTopics t;
     std::lock_guard<std::mutex> lock(mu_);  // ranks are made from several threads
     if (rank == 0) {

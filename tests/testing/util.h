@@ -52,10 +52,10 @@ struct CommandResult {
 inline CommandResult RunCommand(const std::string& command, int timeout_s = 0,
                                 bool whole_group = true) {
   CommandResult r;
-  const std::string limited =
-      timeout_s > 0 ? std::string("timeout ") + (whole_group ? "" : "--foreground ") + "-s INT -k 20 " +
-                          std::to_string(timeout_s) + " " + command
-                    : command;
+  const std::string limited = timeout_s > 0
+                                  ? std::string("timeout ") + (whole_group ? "" : "--foreground ") +
+                                        "-s INT -k 20 " + std::to_string(timeout_s) + " " + command
+                                  : command;
   FILE* pipe = popen((limited + " 2>&1").c_str(), "r");
   if (pipe == nullptr) return r;
   std::array<char, 4096> buf;

@@ -125,7 +125,8 @@ TEST(AtcenvNetworksTest, AbsoluteTransformerQueriesAndKeysAsTheSpec) {
     }
     const auto wq = Weight(*enc, "w_q"), wk = Weight(*enc, "w_k"), wv = Weight(*enc, "w_v");
     ASSERT_EQ(wq[0].size(), critic ? 9u : 4u);
-    const auto action = torch::tensor({0.5, -0.25, -0.9, 0.1, 0.3, 0.7}, torch::kFloat).view({3, 2});
+    const auto action =
+        torch::tensor({0.5, -0.25, -0.9, 0.1, 0.3, 0.7}, torch::kFloat).view({3, 2});
     torch::NoGradGuard g;
     const auto out = enc->forward(s.in, critic ? action : torch::Tensor());
     for (int i = 0; i < kN; ++i) {
@@ -188,7 +189,8 @@ TEST(AtcenvNetworksTest, RelativeTransformerPairTokensAndQueryAsTheSpec) {
       const Vec key = {x / r, y / r, vx, vy, 1.0 / (1.0 + std::exp(-1.0 + 5.0 * (r - 0.2)))};
       // The prepared pair token of (i, j) is the spec's; the aircraft itself is no key.
       for (int c = 0; c < 5; ++c) {
-        EXPECT_NEAR(prepared->keys[i][j][c].item<double>(), key[c], 1e-5) << i << "," << j << " " << c;
+        EXPECT_NEAR(prepared->keys[i][j][c].item<double>(), key[c], 1e-5)
+            << i << "," << j << " " << c;
       }
       keys.push_back(key);
     }
@@ -232,7 +234,8 @@ TEST(AtcenvNetworksTest, ParameterCountsAreThePublishedNetworks) {
   EXPECT_EQ(params(pb::ABS_TRANSFORMER, pb::LearnerConfig::CLEAN), 72120);
   EXPECT_EQ(params(pb::REL_TRANSFORMER, pb::LearnerConfig::CLEAN), 71879);
   // FNNs are the same in both sets.
-  EXPECT_EQ(params(pb::REL_FNN, pb::LearnerConfig::ATCENV), params(pb::REL_FNN, pb::LearnerConfig::CLEAN));
+  EXPECT_EQ(params(pb::REL_FNN, pb::LearnerConfig::ATCENV),
+            params(pb::REL_FNN, pb::LearnerConfig::CLEAN));
 }
 
 // The spec names the set, so weights and checkpoints of one set do not load into the other.

@@ -27,8 +27,9 @@ std::map<std::string, std::vector<int64_t>> Shapes(const torch::nn::Module& m) {
 
 TEST(NetworksTest, NamedParametersOfEachActor) {
   using S = std::map<std::string, std::vector<int64_t>>;
-  const S mlp18 = {{"fc1.weight", {256, 18}}, {"fc1.bias", {256}}, {"fc2.weight", {256, 256}},
-                   {"fc2.bias", {256}},       {"mu.weight", {2, 256}}, {"mu.bias", {2}},
+  const S mlp18 = {{"fc1.weight", {256, 18}},    {"fc1.bias", {256}},
+                   {"fc2.weight", {256, 256}},   {"fc2.bias", {256}},
+                   {"mu.weight", {2, 256}},      {"mu.bias", {2}},
                    {"log_std.weight", {2, 256}}, {"log_std.bias", {2}}};
   S abs_fnn = mlp18;
   abs_fnn["fc1.weight"] = {256, 19};
@@ -64,8 +65,10 @@ TEST(NetworksTest, ParameterBytesWithinThreePercentOfTableV) {
   const struct {
     pb::Architecture a;
     double eval_kb, train_kb;
-  } table[] = {{pb::ABS_FNN, 289, 1436}, {pb::REL_FNN, 289, 1436},
-               {pb::ABS_TRANSFORMER, 291, 1447}, {pb::REL_TRANSFORMER, 296, 1471}};
+  } table[] = {{pb::ABS_FNN, 289, 1436},
+               {pb::REL_FNN, 289, 1436},
+               {pb::ABS_TRANSFORMER, 291, 1447},
+               {pb::REL_TRANSFORMER, 296, 1471}};
   for (const auto& row : table) {
     for (const auto networks : {pb::LearnerConfig::CLEAN, pb::LearnerConfig::ATCENV}) {
       const NetSpec spec = NetFixture(row.a, 20, pb::PAPER, networks).spec;
@@ -77,10 +80,13 @@ TEST(NetworksTest, ParameterBytesWithinThreePercentOfTableV) {
       // V-bar, what Table V counts.
       const double value_train =
           actor + (2 * ParameterBytes(*Critic(spec)) + 2 * ParameterBytes(*Value(spec))) / 1000.0;
-      EXPECT_NEAR(value_train / row.train_kb, 1.0, 0.03) << ArchitectureName(row.a) << " " << value_train;
-      std::printf("%s, %s networks: actor %.1f kB, twin-Q set %.1f kB, value set %.1f kB (Table V %.0f / %.0f)\n",
-                  ArchitectureName(row.a), NetworksName(networks), actor, train, value_train,
-                  row.eval_kb, row.train_kb);
+      EXPECT_NEAR(value_train / row.train_kb, 1.0, 0.03)
+          << ArchitectureName(row.a) << " " << value_train;
+      std::printf(
+          "%s, %s networks: actor %.1f kB, twin-Q set %.1f kB, value set %.1f kB (Table V %.0f / "
+          "%.0f)\n",
+          ArchitectureName(row.a), NetworksName(networks), actor, train, value_train, row.eval_kb,
+          row.train_kb);
     }
   }
 }
@@ -116,8 +122,10 @@ TEST_P(TransformerTest, ShufflingOtherAircraftChangesNothing) {
   for (int i = 0; i < 20; ++i) perm[i] = (7 * i + 3) % 20;
   sim::Scene shuffled = scene;
   for (int i = 0; i < 20; ++i) {
-    for (auto [dst, src] : {std::pair{&shuffled.x, &scene.x}, {&shuffled.y, &scene.y},
-                            {&shuffled.track, &scene.track}, {&shuffled.speed, &scene.speed},
+    for (auto [dst, src] : {std::pair{&shuffled.x, &scene.x},
+                            {&shuffled.y, &scene.y},
+                            {&shuffled.track, &scene.track},
+                            {&shuffled.speed, &scene.speed},
                             {&shuffled.target_x, &scene.target_x},
                             {&shuffled.target_y, &scene.target_y}}) {
       (*dst)[i] = (*src)[perm[i]];
@@ -162,7 +170,8 @@ TEST_P(TransformerTest, SameNetworkRunsAtTenTwentyAndFortyAircraft) {
     const NetFixture s = Fixture(n);
     const sim::Scene scene = s.Scene(8);
     torch::NoGradGuard g;
-    const auto out = actor->forward(s.featurizer->AllAircraft(std::span<const sim::Scene>(&scene, 1)), true);
+    const auto out =
+        actor->forward(s.featurizer->AllAircraft(std::span<const sim::Scene>(&scene, 1)), true);
     EXPECT_EQ(out.action.size(0), n);
     EXPECT_TRUE(torch::isfinite(out.action).all().item<bool>());
   }
@@ -176,7 +185,8 @@ TEST_P(TransformerTest, PaddingMasksMissingAircraft) {
   const std::vector<sim::Scene> mixed = {s10.Scene(1), s20.Scene(2)};
   torch::NoGradGuard g;
   const auto together = actor->forward(s20.featurizer->AllAircraft(mixed), true).action;
-  const auto alone = actor->forward(s10.featurizer->AllAircraft(std::span(mixed).subspan(0, 1)), true).action;
+  const auto alone =
+      actor->forward(s10.featurizer->AllAircraft(std::span(mixed).subspan(0, 1)), true).action;
   ASSERT_EQ(together.size(0), 30);
   EXPECT_TRUE(torch::allclose(together.slice(0, 0, 10), alone, 0, 1e-6));
 }
@@ -238,8 +248,8 @@ TEST(AttentionTest, EqualsProjectingEveryKeyWithTheSameGradients) {
   const auto ge = torch::autograd::grad({(expected * probe).sum()}, inputs);
   const auto gg = torch::autograd::grad({(got * probe).sum()}, inputs);
   for (size_t i = 0; i < inputs.size(); ++i) {
-    EXPECT_TRUE(torch::allclose(gg[i], ge[i], 1e-3, 1e-3)) << "input " << i << ": "
-                                                           << (gg[i] - ge[i]).abs().max();
+    EXPECT_TRUE(torch::allclose(gg[i], ge[i], 1e-3, 1e-3))
+        << "input " << i << ": " << (gg[i] - ge[i]).abs().max();
   }
 }
 
@@ -277,7 +287,8 @@ TEST(FusedKernelsTest, PropagateNaN) {
   in.valid = torch::ones({2, 3}, torch::kBool);
   auto qin = torch::randn({2, 5});
   qin[1][0] = std::nanf("");
-  const auto att = Attention(qin, torch::randn({15, 5}), torch::randn({15, 5}), torch::randn({15, 5}), in);
+  const auto att =
+      Attention(qin, torch::randn({15, 5}), torch::randn({15, 5}), torch::randn({15, 5}), in);
   EXPECT_FALSE(torch::isnan(att[0]).any().item<bool>());
   EXPECT_TRUE(torch::isnan(att[1]).all().item<bool>());
 }
@@ -292,7 +303,8 @@ TEST(NetworksTest, PreparedInputsGiveTheSameOutputs) {
     const NetInput prepared = actor->Prepare(in);
     ASSERT_TRUE(prepared.prepared);
     const auto act = torch::rand({in.rows(), 2}) * 2 - 1;
-    EXPECT_TRUE(torch::equal(actor->forward(in, true).action, actor->forward(prepared, true).action));
+    EXPECT_TRUE(
+        torch::equal(actor->forward(in, true).action, actor->forward(prepared, true).action));
     EXPECT_TRUE(torch::equal(critic->forward(in, act), critic->forward(prepared, act)));
   }
 }
@@ -348,14 +360,18 @@ TEST(TanhGaussianTest, LogProbIsANormalisedDensityMatchingSamples) {
   const int64_t n = 400000;
   const auto a = -1 + (torch::arange(n, torch::kFloat64) + 0.5) * (2.0 / n);
   const auto z = torch::atanh(a).view({n, 1});
-  const auto density = torch::exp(TanhGaussianLogProb(z, torch::full({n, 1}, mu, torch::kFloat64),
-                                                      torch::full({n, 1}, log_std, torch::kFloat64)))
-                           .view({n}) * (2.0 / n);
+  const auto density =
+      torch::exp(TanhGaussianLogProb(z, torch::full({n, 1}, mu, torch::kFloat64),
+                                     torch::full({n, 1}, log_std, torch::kFloat64)))
+          .view({n}) *
+      (2.0 / n);
   const double integral = density.sum().item<double>();
-  const double bin_mass = (density * ((a > 0.2) & (a < 0.5)).to(torch::kFloat64)).sum().item<double>();
+  const double bin_mass =
+      (density * ((a > 0.2) & (a < 0.5)).to(torch::kFloat64)).sum().item<double>();
   EXPECT_NEAR(integral, 1.0, 2e-3);
   torch::manual_seed(1);
-  const auto samples = torch::tanh(mu + std::exp(log_std) * torch::randn({400000}, torch::kFloat64));
+  const auto samples =
+      torch::tanh(mu + std::exp(log_std) * torch::randn({400000}, torch::kFloat64));
   const double frac = ((samples > 0.2) & (samples < 0.5)).to(torch::kFloat64).mean().item<double>();
   EXPECT_NEAR(frac, bin_mass, 3e-3);
 }

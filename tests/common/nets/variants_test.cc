@@ -17,8 +17,8 @@ namespace {
 
 using testing::NetFixture;
 
-NetFixture Fixture(pb::Architecture a, int n, pb::LearnerConfig::Attention attention = pb::LearnerConfig::DOT,
-                   int64_t k = 0,
+NetFixture Fixture(pb::Architecture a, int n,
+                   pb::LearnerConfig::Attention attention = pb::LearnerConfig::DOT, int64_t k = 0,
                    pb::LearnerConfig::Networks networks = pb::LearnerConfig::CLEAN) {
   NetFixture f(a, n, networks == pb::LearnerConfig::ATCENV ? pb::ATCENV : pb::PAPER, networks);
   f.spec.attention = attention;
@@ -41,7 +41,8 @@ void Spread(torch::nn::Module& m, double sd, uint64_t seed) {
   torch::NoGradGuard g;
   for (auto& p : m.named_parameters()) {
     if (p.key().rfind("encoder.", 0) == 0) p.value().normal_(0, sd);
-    if (p.key().rfind("mu.", 0) == 0 || p.key().rfind("log_std.", 0) == 0) p.value().normal_(0, 0.05);
+    if (p.key().rfind("mu.", 0) == 0 || p.key().rfind("log_std.", 0) == 0)
+      p.value().normal_(0, 0.05);
   }
 }
 
@@ -94,7 +95,8 @@ TEST(AdditiveAttentionTest, ActorEqualsTheFormulaOnAThreeAircraftScene) {
       double sum = 0;
       for (double& s : score) sum += (s = std::exp(s - mx));
       auto out = torch::zeros({d}, torch::kDouble);
-      for (size_t m = 0; m < who.size(); ++m) out += score[m] / sum * torch::mv(wvh, keys[i][who[m]]);
+      for (size_t m = 0; m < who.size(); ++m)
+        out += score[m] / sum * torch::mv(wvh, keys[i][who[m]]);
       heads.push_back(out);
     }
     heads.push_back(query[i]);
@@ -108,9 +110,11 @@ TEST(AdditiveAttentionTest, ActorEqualsTheFormulaOnAThreeAircraftScene) {
   Actor dot(Fixture(pb::REL_TRANSFORMER, 3).spec);
   {
     torch::NoGradGuard ng;
-    for (const auto& p : dot->named_parameters()) p.value().copy_(actor->named_parameters()[p.key()]);
+    for (const auto& p : dot->named_parameters())
+      p.value().copy_(actor->named_parameters()[p.key()]);
   }
-  EXPECT_GT((dot->forward(in, true).action - got.to(torch::kFloat)).abs().max().item<double>(), 1e-3);
+  EXPECT_GT((dot->forward(in, true).action - got.to(torch::kFloat)).abs().max().item<double>(),
+            1e-3);
 }
 
 TEST(AdditiveAttentionTest, GradientsMatchTheUnfusedFormAndEmptyRowsGiveZero) {
@@ -131,7 +135,8 @@ TEST(AdditiveAttentionTest, GradientsMatchTheUnfusedFormAndEmptyRowsGiveZero) {
   const auto vals = torch::matmul(in.keys, w_v.t()).view({r, m, kHeads, d});
   auto score = (torch::tanh(q + k) * v).sum(-1);  // (r, m, h)
   const auto vh = in.valid.unsqueeze(2);
-  const auto w = torch::softmax(score.masked_fill(vh.logical_not(), -1e30), 1) * vh.to(torch::kFloat);
+  const auto w =
+      torch::softmax(score.masked_fill(vh.logical_not(), -1e30), 1) * vh.to(torch::kFloat);
   const auto expected = torch::einsum("rmh,rmhd->rhd", {w, vals}).reshape({r, -1});
   const auto got = AdditiveAttention(qin, w_q, w_k, w_v, v, in);
   EXPECT_TRUE(torch::allclose(got, expected, 1e-5, 1e-5)) << (got - expected).abs().max();
@@ -171,8 +176,10 @@ TEST(GruTest, ActorEqualsTheRecurrenceOverTheOthersFarthestFirst) {
   const NetInput in = Input(f, scene);
   const auto query = actor->Prepare(in).prepared->query.to(torch::kDouble);
   const auto [keys, valid] = PairTokens(scene);
-  const auto w_ih = Param(*actor, "encoder.gru.weight_ih"), w_hh = Param(*actor, "encoder.gru.weight_hh");
-  const auto b_ih = Param(*actor, "encoder.gru.bias_ih"), b_hh = Param(*actor, "encoder.gru.bias_hh");
+  const auto w_ih = Param(*actor, "encoder.gru.weight_ih"),
+             w_hh = Param(*actor, "encoder.gru.weight_hh");
+  const auto b_ih = Param(*actor, "encoder.gru.bias_ih"),
+             b_hh = Param(*actor, "encoder.gru.bias_hh");
   const int64_t hs = kGruHidden;
   std::vector<torch::Tensor> rows;
   for (int64_t i = 0; i < 3; ++i) {
@@ -203,8 +210,11 @@ sim::Scene Permuted(const sim::Scene& s, const std::vector<int>& perm) {
   sim::Scene out = s;
   out.Resize(static_cast<int>(perm.size()));
   for (int i = 0; i < out.num_aircraft(); ++i) {
-    for (auto [dst, src] : {std::pair{&out.x, &s.x}, {&out.y, &s.y}, {&out.track, &s.track},
-                            {&out.speed, &s.speed}, {&out.target_x, &s.target_x},
+    for (auto [dst, src] : {std::pair{&out.x, &s.x},
+                            {&out.y, &s.y},
+                            {&out.track, &s.track},
+                            {&out.speed, &s.speed},
+                            {&out.target_x, &s.target_x},
                             {&out.target_y, &s.target_y}}) {
       (*dst)[i] = (*src)[perm[static_cast<size_t>(i)]];
     }
@@ -222,7 +232,8 @@ struct Variant {
 class VariantTest : public ::testing::TestWithParam<Variant> {
  protected:
   NetFixture Make(int n) const {
-    return Fixture(GetParam().architecture, n, GetParam().attention, GetParam().k, GetParam().networks);
+    return Fixture(GetParam().architecture, n, GetParam().attention, GetParam().k,
+                   GetParam().networks);
   }
 };
 
@@ -239,7 +250,8 @@ TEST_P(VariantTest, ShufflingTheAircraftOnlyShufflesTheOutputs) {
   const auto a = actor->forward(in, true).action, a2 = actor->forward(in2, true).action;
   const auto idx = torch::tensor(std::vector<int64_t>(perm.begin(), perm.end()));
   EXPECT_TRUE(torch::allclose(a2, a.index_select(0, idx), 0, 1e-5));
-  EXPECT_TRUE(torch::allclose(critic->forward(in2, a2), critic->forward(in, a).index_select(0, idx), 0, 1e-5));
+  EXPECT_TRUE(torch::allclose(critic->forward(in2, a2), critic->forward(in, a).index_select(0, idx),
+                              0, 1e-5));
 }
 
 TEST_P(VariantTest, KNearestReadsOnlyTheKNearestAndAtLeastNMinusOneIsAll) {
@@ -256,7 +268,8 @@ TEST_P(VariantTest, KNearestReadsOnlyTheKNearestAndAtLeastNMinusOneIsAll) {
     NetSpec sk = spec;
     sk.attention_k = k;
     Actor ak(sk);
-    for (const auto& p : ak->named_parameters()) p.value().copy_(actor->named_parameters()[p.key()]);
+    for (const auto& p : ak->named_parameters())
+      p.value().copy_(actor->named_parameters()[p.key()]);
     return ak->forward(Input(f, scene), true).action;
   };
   for (int64_t k : {int64_t{n - 1}, int64_t{n + 5}}) {
@@ -282,7 +295,8 @@ TEST_P(VariantTest, KNearestReadsOnlyTheKNearestAndAtLeastNMinusOneIsAll) {
   }
   // ... which differs from reading all 19.
   EXPECT_GT((near3 - full).abs().max().item<double>(), 1e-3);
-  std::printf("max |action difference| k = 3 against all: %.3g\n", (near3 - full).abs().max().item<double>());
+  std::printf("max |action difference| k = 3 against all: %.3g\n",
+              (near3 - full).abs().max().item<double>());
 }
 
 // The k nearest keys from the simulator's pair index (Featurizer::set_nearest_keys: O(k) per
@@ -311,11 +325,13 @@ TEST_P(VariantTest, TheSimulatorsNearestKeysAreTheNetworksOwn) {
     const auto a = actor->forward(plain, true).action;
     const auto b = actor->forward(indexed, true).action;
     EXPECT_TRUE(torch::allclose(b, a, 1e-6, 1e-7)) << "n " << n << ": " << (b - a).abs().max();
-    EXPECT_TRUE(torch::allclose(critic->forward(indexed, a), critic->forward(plain, a), 1e-6, 1e-6)) << n;
+    EXPECT_TRUE(torch::allclose(critic->forward(indexed, a), critic->forward(plain, a), 1e-6, 1e-6))
+        << n;
     const auto ra = actor->forward(plain_rows, true).action;
     const auto rb = actor->forward(indexed_rows, true).action;
     EXPECT_TRUE(torch::allclose(rb, ra, 1e-6, 1e-7)) << "n " << n;
-    EXPECT_TRUE(torch::allclose(ra, a.index_select(0, torch::tensor({0L, int64_t{n / 2}, int64_t{n - 1}})), 1e-5, 1e-6));
+    EXPECT_TRUE(torch::allclose(
+        ra, a.index_select(0, torch::tensor({0L, int64_t{n / 2}, int64_t{n - 1}})), 1e-5, 1e-6));
     // The networks do read them: another row's neighbours change the actions.
     NetInput wrong = indexed;
     wrong.nearest = indexed.nearest.roll(1, 0);
@@ -325,15 +341,16 @@ TEST_P(VariantTest, TheSimulatorsNearestKeysAreTheNetworksOwn) {
 
 INSTANTIATE_TEST_SUITE_P(
     All, VariantTest,
-    ::testing::Values(Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 0},
-                      Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::DOT, 5},
-                      Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 5},
-                      Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::DOT, 5},
-                      Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 0},
-                      Variant{pb::REL_GRU, pb::LearnerConfig::DOT, 0},
-                      Variant{pb::REL_GRU, pb::LearnerConfig::DOT, 5},
-                      Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::DOT, 5, pb::LearnerConfig::ATCENV},
-                      Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::DOT, 5, pb::LearnerConfig::ATCENV}),
+    ::testing::Values(
+        Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 0},
+        Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::DOT, 5},
+        Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 5},
+        Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::DOT, 5},
+        Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::ADDITIVE, 0},
+        Variant{pb::REL_GRU, pb::LearnerConfig::DOT, 0},
+        Variant{pb::REL_GRU, pb::LearnerConfig::DOT, 5},
+        Variant{pb::REL_TRANSFORMER, pb::LearnerConfig::DOT, 5, pb::LearnerConfig::ATCENV},
+        Variant{pb::ABS_TRANSFORMER, pb::LearnerConfig::DOT, 5, pb::LearnerConfig::ATCENV}),
     [](const auto& info) {
       return std::string(ArchitectureName(info.param.architecture)).replace(3, 1, "_") +
              (info.param.attention == pb::LearnerConfig::ADDITIVE ? "_additive" : "") +
@@ -343,10 +360,9 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(VariantSizeTest, WithinFivePercentOfTheRelativeTransformersTableVSize) {
   // Table V's relative transformer: 296 kB (actor), 1471 kB (actor, two critics and targets).
-  for (const auto& [a, attention] :
-       {std::pair{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE},
-        std::pair{pb::ABS_TRANSFORMER, pb::LearnerConfig::ADDITIVE},
-        std::pair{pb::REL_GRU, pb::LearnerConfig::DOT}}) {
+  for (const auto& [a, attention] : {std::pair{pb::REL_TRANSFORMER, pb::LearnerConfig::ADDITIVE},
+                                     std::pair{pb::ABS_TRANSFORMER, pb::LearnerConfig::ADDITIVE},
+                                     std::pair{pb::REL_GRU, pb::LearnerConfig::DOT}}) {
     const NetSpec spec = Fixture(a, 20, attention).spec;
     const double actor = ParameterBytes(*Actor(spec)) / 1000.0;
     const double train = actor + 4 * ParameterBytes(*Critic(spec)) / 1000.0;

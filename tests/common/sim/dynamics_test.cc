@@ -48,7 +48,8 @@ TEST(DynamicsTest, ActionsAndSpeedAreClipped) {
 
 TEST(DynamicsTest, FusedKinematicsEqualComputeKinematicsBitForBit) {
   const EnvParams p = Params(pb::PAPER, 3);
-  Scene a = MakeScene({{0, 0, 350, 240, 5e5, 5e5}, {9000, 100, 10, 210, -3e5, 1e5},
+  Scene a = MakeScene({{0, 0, 350, 240, 5e5, 5e5},
+                       {9000, 100, 10, 210, -3e5, 1e5},
                        {-4000, 7000, 181, 233, 0, -6e5}});
   Scene b = a;
   const std::vector<double> act = {0.7, -0.2, -1, 1, 0.01, 0.5};
@@ -56,8 +57,10 @@ TEST(DynamicsTest, FusedKinematicsEqualComputeKinematicsBitForBit) {
   StepDynamics(p, act, &a, &fused);
   StepDynamics(p, act, &b);
   ComputeKinematics(b, &plain);
-  for (const auto& [x, y] : {std::pair{&fused.vx, &plain.vx}, {&fused.vy, &plain.vy},
-                             {&fused.drift, &plain.drift}, {&fused.sin_drift, &plain.sin_drift},
+  for (const auto& [x, y] : {std::pair{&fused.vx, &plain.vx},
+                             {&fused.vy, &plain.vy},
+                             {&fused.drift, &plain.drift},
+                             {&fused.sin_drift, &plain.sin_drift},
                              {&fused.cos_drift, &plain.cos_drift}}) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ((*x)[i], (*y)[i]);
   }

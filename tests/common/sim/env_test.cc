@@ -34,8 +34,8 @@ Trace RunTrace(pb::Profile profile, uint64_t env_seed, uint64_t policy_seed, int
     while (!env.done()) {
       policy.Act(env.scene(), env.kinematics(), actions);
       env.Step(actions);
-      for (const auto* a : {&env.scene().x, &env.scene().y, &env.scene().track,
-                            &env.scene().speed}) {
+      for (const auto* a :
+           {&env.scene().x, &env.scene().y, &env.scene().track, &env.scene().speed}) {
         Append(&t.state, *a);
       }
       t.rewards.insert(t.rewards.end(), env.rewards().begin(), env.rewards().end());
@@ -72,8 +72,7 @@ TEST(EnvTest, SameSeedGivesBitIdenticalEpisodes) {
     const Trace b = RunTrace(profile, 42, 7, 2);
     ASSERT_EQ(a.state.size(), b.state.size());
     EXPECT_EQ(std::memcmp(a.state.data(), b.state.data(), a.state.size() * sizeof(double)), 0);
-    EXPECT_EQ(std::memcmp(a.rewards.data(), b.rewards.data(), a.rewards.size() * sizeof(float)),
-              0);
+    EXPECT_EQ(std::memcmp(a.rewards.data(), b.rewards.data(), a.rewards.size() * sizeof(float)), 0);
     EXPECT_EQ(a.episodes[1].reward, b.episodes[1].reward);
   }
 }
@@ -126,7 +125,9 @@ TEST(EnvTest, MixedTrafficConfigErrorsNameTheFields) {
     errors.ThrowIfAny();
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("env.num_aircraft_min = 3: needs its partner"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("env.num_aircraft_min = 3: needs its partner"),
+              std::string::npos)
+        << e.what();
   }
   pb::EnvConfig d;
   d.set_num_aircraft_min(9);

@@ -91,7 +91,8 @@ TEST(SafetyMetricsTest, TwoAircraftCrossingAtAKnownMissDistance) {
   // distance is 8 km / sqrt(2) = 5,657 m. Below S = 9,260 m while |s - 24 km| < 5,184 m: steps
   // 19..29, one entry, so one LoS event in 2 aircraft x 40 steps x 5 s = 1/9 aircraft-hour.
   const EnvParams p = testing::Params(pb::PAPER, 2);
-  const Scene s = testing::MakeScene({{0, -20000, 0, 200, 0, 1e9}, {-20000, 8000, 90, 200, 1e9, 8000}});
+  const Scene s =
+      testing::MakeScene({{0, -20000, 0, 200, 0, 1e9}, {-20000, 8000, 90, 200, 1e9, 8000}});
   const SafetyMetrics m = Fly(p, s, 40, [](int) { return std::vector<double>(4, 0.0); });
   EXPECT_EQ(m.los_events, 1);
   EXPECT_NEAR(m.aircraft_hours, 2 * 40 * 5.0 / 3600, 1e-12);
@@ -103,7 +104,6 @@ TEST(SafetyMetricsTest, TwoAircraftCrossingAtAKnownMissDistance) {
   EXPECT_NEAR(m.extra_path_pct(), 0.0, 1e-5);
   EXPECT_DOUBLE_EQ(m.heading_change_deg(), 0.0);
   EXPECT_DOUBLE_EQ(m.speed_change_mps(), 0.0);
-
 }
 
 TEST(SafetyMetricsTest, EachEntryIntoIntrusionIsOneEvent) {
@@ -111,7 +111,8 @@ TEST(SafetyMetricsTest, EachEntryIntoIntrusionIsOneEvent) {
   // two events; the minimum is 7 km. A third aircraft far away changes nothing.
   const EnvParams p = testing::Params(pb::PAPER, 3);
   auto scene = [](double d) {
-    return testing::MakeScene({{0, 0, 0, 200, 0, 1e9}, {d, 0, 0, 200, d, 1e9}, {1e6, 0, 0, 200, 1e6, 1e9}});
+    return testing::MakeScene(
+        {{0, 0, 0, 200, 0, 1e9}, {d, 0, 0, 200, d, 1e9}, {1e6, 0, 0, 200, 1e6, 1e9}});
   };
   Kinematics k;
   Scene s = scene(20000);

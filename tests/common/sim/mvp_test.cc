@@ -51,7 +51,8 @@ TEST(MvpTest, HeadOnTurnsBothAircraftLeftAndSlowsThem) {
   // east of north: new = (95.18, 200); old track 0, new track 25.45 deg; action old - new.
   const EnvParams p = Params(pb::PAPER, 2);
   MvpPolicy mvp(p);
-  const auto r = Step(&mvp, MakeScene({{0, -20000, 0, 200, 0, 1e6}, {0, 20000, 180, 200, 0, -1e6}}));
+  const auto r =
+      Step(&mvp, MakeScene({{0, -20000, 0, 200, 0, 1e6}, {0, 20000, 180, 200, 0, -1e6}}));
   const double e = std::cos(std::asin(9260.0 / 40000) - std::asin(0.1 / 40000));
   const double east = (9260.0 / e - 0.1) / 100.0;
   EXPECT_NEAR(r[0].heading_rad, -std::atan2(east, 200.0), 1e-9);
@@ -66,7 +67,8 @@ TEST(MvpTest, HeadOnTurnsBothAircraftLeftAndSlowsThem) {
 TEST(MvpTest, CrossingAtRightAngles) {
   // A north from (0, -15 km); B east from (-15 km, 3 km): B passes 3 km ahead of A's track.
   MvpPolicy mvp(Params(pb::PAPER, 2));
-  const auto r = Step(&mvp, MakeScene({{0, -15000, 0, 200, 0, 1e6}, {-15000, 3000, 90, 200, 1e6, 3000}}));
+  const auto r =
+      Step(&mvp, MakeScene({{0, -15000, 0, 200, 0, 1e6}, {-15000, 3000, 90, 200, 1e6, 3000}}));
   EXPECT_NEAR(r[0].heading_rad, -0.2413660569, 1e-9);
   EXPECT_NEAR(r[0].speed_mps, -73.23037199, 1e-7);
   EXPECT_NEAR(r[1].heading_rad, -0.4514882953, 1e-9);
@@ -110,7 +112,8 @@ TEST(MvpTest, AMarginWidensDetectionAndResolutionAlike) {
   EXPECT_NEAR(r[0].speed_mps, 200.0 - std::hypot(41.86, 200.0), 1e-9);
   // Detection: a pair whose closest approach is 1.08 S is a conflict at margin 1.1 only
   // (B 10 km ahead-right at 9,999 m lateral offset, flying towards A).
-  const Scene s = MakeScene({{0, 0, 0, 200, 0, 1e6}, {1.08 * 9260, 30000, 180, 200, 1.08 * 9260, -1e6}});
+  const Scene s =
+      MakeScene({{0, 0, 0, 200, 0, 1e6}, {1.08 * 9260, 30000, 180, 200, 1.08 * 9260, -1e6}});
   MvpPolicy plain(p);
   EXPECT_NEAR(Step(&plain, s)[0].heading_rad, 0.0, 1e-12);
   EXPECT_LT(Step(mvp, s)[0].heading_rad, -1e-3);
@@ -142,7 +145,9 @@ TEST(MvpTest, NamesGiveTheAuthorsTheMarginAndBlueSkysSettings) {
   try {
     ParseMvpName("mvp:300:0.9");
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("the MVP margin must be a number in [1, 3]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("the MVP margin must be a number in [1, 3]"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -207,13 +212,15 @@ TEST(MvpTest, RememberedButNoCurrentConflictHoldsCourse) {
   MvpPolicy mvp(Params(pb::PAPER, 2));
   Step(&mvp, MakeScene({{0, -15000, 0, 200, 1e5, 1e6}, {-15000, 3000, 90, 200, 1e6, 3000}}));
   ASSERT_EQ(mvp.remembered(0), std::vector<int>{1});
-  const auto r = Step(&mvp, MakeScene({{0, -15000, 0, 200, 1e5, 1e6}, {-15000, 20000, 90, 200, 1e6, 20000}}),
-                      /*begin=*/false);
+  const auto r =
+      Step(&mvp, MakeScene({{0, -15000, 0, 200, 1e5, 1e6}, {-15000, 20000, 90, 200, 1e6, 20000}}),
+           /*begin=*/false);
   EXPECT_NEAR(r[0].heading_rad, 0.0, 1e-12);
   EXPECT_NEAR(r[0].speed_mps, 0.0, 1e-9);
   EXPECT_EQ(mvp.remembered(0), std::vector<int>{1});
   // A new episode forgets it.
-  mvp.BeginEpisode(MakeScene({{0, -15000, 0, 200, 1e5, 1e6}, {-15000, 20000, 90, 200, 1e6, 20000}}));
+  mvp.BeginEpisode(
+      MakeScene({{0, -15000, 0, 200, 1e5, 1e6}, {-15000, 20000, 90, 200, 1e6, 20000}}));
   EXPECT_TRUE(mvp.remembered(0).empty());
 }
 

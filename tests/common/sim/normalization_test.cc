@@ -94,8 +94,9 @@ std::string NormalizerError(const pb::NormStats& stats, pb::Profile profile) {
 
 TEST(NormalizationTest, BadStatisticsAreRefusedWithTheReason) {
   pb::NormStats s = BuiltinNormStats(pb::PAPER);
-  EXPECT_NE(NormalizerError(s, pb::ATCENV).find("made for profile paper, but the run uses "
-                                                 "profile atcenv"),
+  EXPECT_NE(NormalizerError(s, pb::ATCENV)
+                .find("made for profile paper, but the run uses "
+                      "profile atcenv"),
             std::string::npos);
   pb::NormStats v = s;
   v.set_version(9);
@@ -112,16 +113,16 @@ TEST(NormalizationTest, BadStatisticsAreRefusedWithTheReason) {
   }
   pb::NormStats big_mean = s;
   big_mean.mutable_views(1)->set_mean(0, 1e39);
-  EXPECT_NE(NormalizerError(big_mean, pb::PAPER).find("rel_fnn.mean[0] = 1e+39: must be a finite float"),
-            std::string::npos)
+  EXPECT_NE(
+      NormalizerError(big_mean, pb::PAPER).find("rel_fnn.mean[0] = 1e+39: must be a finite float"),
+      std::string::npos)
       << NormalizerError(big_mean, pb::PAPER);
   pb::NormStats w = s;
   w.mutable_views(0)->mutable_mean()->RemoveLast();
   EXPECT_NE(NormalizerError(w, pb::PAPER).find("view 'abs_fnn' has 18 means"), std::string::npos);
   pb::NormStats m = s;
   m.mutable_views()->RemoveLast();
-  EXPECT_NE(NormalizerError(m, pb::PAPER).find("view 'rel_tokens' is missing"),
-            std::string::npos);
+  EXPECT_NE(NormalizerError(m, pb::PAPER).find("view 'rel_tokens' is missing"), std::string::npos);
 }
 
 TEST(NormalizationTest, FileRoundTrips) {

@@ -39,31 +39,30 @@ TEST(ObservationTest, AbsoluteFnnPaperLayout) {
   const EnvParams p = Params(pb::PAPER, 4);
   ASSERT_EQ(ObsWidth(ObsView::kAbsFnn, p), 19);
   const auto obs = Observe(ObsView::kAbsFnn, p, FourAircraft());
-  ExpectRow(obs, 19, 0, {0, 0, 0, 200, 200, 0, 1,  3000, 4000, 250, 0,  0, -10000, 0, -220,
-                         -20000, 0, -240, 0});
+  ExpectRow(obs, 19, 0,
+            {0, 0, 0, 200, 200, 0, 1, 3000, 4000, 250, 0, 0, -10000, 0, -220, -20000, 0, -240, 0});
   // Aircraft 2: drift -90 deg; nearest: 0 (10 km), 1 (14.3 km), 3 (22.4 km).
-  ExpectRow(obs, 19, 2, {0, -10000, 0, -220, 220, -1, 0, 0, 0, 0, 200, 3000, 4000, 250, 0,
-                         -20000, 0, -240, 0});
+  ExpectRow(obs, 19, 2,
+            {0, -10000, 0, -220, 220, -1, 0, 0, 0, 0, 200, 3000, 4000, 250, 0, -20000, 0, -240, 0});
 }
 
 TEST(ObservationTest, AbsoluteFnnAtcenvLayout) {
   const EnvParams p = Params(pb::ATCENV, 4);
   ASSERT_EQ(ObsWidth(ObsView::kAbsFnn, p), 18);
   const auto obs = Observe(ObsView::kAbsFnn, p, FourAircraft());
-  ExpectRow(obs, 18, 0, {0, 1, 0, 3000, 0, -20000, 0, 4000, -10000, 0, 0, 250, 0, -240,
-                         200, 0, -220, 0});
+  ExpectRow(obs, 18, 0,
+            {0, 1, 0, 3000, 0, -20000, 0, 4000, -10000, 0, 0, 250, 0, -240, 200, 0, -220, 0});
   // Aircraft 3: drift +90 deg; nearest: 0 (20 km), 2 (22.4 km), 1 (23.3 km).
-  ExpectRow(obs, 18, 3, {1, 0, -20000, 0, 0, 3000, 0, 0, -10000, 4000, -240, 0, 0, 250,
-                         0, 200, -220, 0});
+  ExpectRow(obs, 18, 3,
+            {1, 0, -20000, 0, 0, 3000, 0, 0, -10000, 4000, -240, 0, 0, 250, 0, 200, -220, 0});
 }
 
 TEST(ObservationTest, RelativeFnnPaperIsOwnshipFrameXForwardYLeft) {
   const EnvParams p = Params(pb::PAPER, 4);
   const auto obs = Observe(ObsView::kRelFnn, p, FourAircraft());
-  ExpectRow(obs, 18, 0, {200, 0, 1,
-                         4000, -3000, -200, -250, 5000,
-                         -10000, 0, -420, 0, 10000,
-                         0, 20000, -200, 240, 20000});
+  ExpectRow(obs, 18, 0,
+            {200, 0, 1, 4000, -3000, -200, -250, 5000, -10000, 0, -420, 0, 10000, 0, 20000, -200,
+             240, 20000});
   // Aircraft 1 heads east: aircraft 0 is behind (-3000) and to the right (-4000 left).
   const std::vector<float> row1(obs.begin() + 18, obs.begin() + 23);
   EXPECT_NEAR(row1[0], 250, 1e-3);
@@ -77,8 +76,9 @@ TEST(ObservationTest, RelativeFnnPaperIsOwnshipFrameXForwardYLeft) {
 TEST(ObservationTest, RelativeFnnAtcenvIsXRightYForwardGroupedByFeature) {
   const EnvParams p = Params(pb::ATCENV, 4);
   const auto obs = Observe(ObsView::kRelFnn, p, FourAircraft());
-  ExpectRow(obs, 18, 0, {200, 0, 1, 3000, 0, -20000, 4000, -10000, 0, 250, 0, -240,
-                         -200, -420, -200, 5000, 10000, 20000});
+  ExpectRow(obs, 18, 0,
+            {200, 0, 1, 3000, 0, -20000, 4000, -10000, 0, 250, 0, -240, -200, -420, -200, 5000,
+             10000, 20000});
 }
 
 TEST(ObservationTest, TokensHoldStateAndTrack) {
@@ -129,7 +129,8 @@ TEST(ObservationTest, RelativeObservationIgnoresRotationAndTranslation) {
     const auto abs_a = Observe(ObsView::kAbsFnn, p, s);
     const auto abs_b = Observe(ObsView::kAbsFnn, p, moved);
     double diff = 0;
-    for (size_t c = 0; c < abs_a.size(); ++c) diff = std::max(diff, double(std::abs(abs_a[c] - abs_b[c])));
+    for (size_t c = 0; c < abs_a.size(); ++c)
+      diff = std::max(diff, double(std::abs(abs_a[c] - abs_b[c])));
     EXPECT_GT(diff, 1000.0) << "the absolute observation must change";
   }
 }

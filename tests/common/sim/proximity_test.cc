@@ -113,7 +113,8 @@ TEST(ProximityTest, TheGridAnswersEveryQueryAsAllPairsDo) {
           EXPECT_EQ(pg, pa) << "n " << n << " r " << r;
           EXPECT_EQ(mg, ma);
           EXPECT_EQ(ma, all.MinDistance());
-          std::vector<int> wa, wg, counts_all(static_cast<size_t>(n)), counts_grid(static_cast<size_t>(n));
+          std::vector<int> wa, wg, counts_all(static_cast<size_t>(n)),
+              counts_grid(static_cast<size_t>(n));
           all.CountsWithin(r, counts_all.data());
           grid.CountsWithin(r, counts_grid.data());
           for (int i = 0; i < n; ++i) {
@@ -122,7 +123,8 @@ TEST(ProximityTest, TheGridAnswersEveryQueryAsAllPairsDo) {
             ASSERT_EQ(wg, wa) << "n " << n << " r " << r << " aircraft " << i;
             ASSERT_EQ(grid.CountWithin(i, r), static_cast<int>(wa.size()));
             ASSERT_EQ(counts_all[static_cast<size_t>(i)], static_cast<int>(wa.size()));
-            ASSERT_EQ(counts_grid[static_cast<size_t>(i)], static_cast<int>(wa.size())) << "n " << n << " r " << r;
+            ASSERT_EQ(counts_grid[static_cast<size_t>(i)], static_cast<int>(wa.size()))
+                << "n " << n << " r " << r;
             if (r == 9260.0) close_pairs += static_cast<int>(wa.size());
           }
         }

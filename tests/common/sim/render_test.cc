@@ -29,7 +29,8 @@ TEST(RenderTest, PixelsAreTheSceneOnWhite) {
   EXPECT_EQ(rgb[1], 255);
   EXPECT_EQ(rgb[2], 255);
   size_t coloured = 0;
-  for (size_t k = 0; k + 2 < rgb.size(); k += 3) coloured += !(rgb[k] == rgb[k + 1] && rgb[k + 1] == rgb[k + 2]);
+  for (size_t k = 0; k + 2 < rgb.size(); k += 3)
+    coloured += !(rgb[k] == rgb[k + 1] && rgb[k + 1] == rgb[k + 2]);
   EXPECT_GT(coloured, 20u);  // aircraft and the airspace's fill are in colour
   EXPECT_THROW(RenderSceneRgb(p, s, {}, {"", 8}), Error);
 }
