@@ -3,7 +3,8 @@
 # BLAS LibTorch will use. Run as root or with sudo available.
 # --python also installs what the Python package (python/, docs/python.md) and its tests need;
 # --dashboard what `skysep monitor --http` (docs/monitoring.md) and its browser test need;
-# --test what only the test suite needs (nftables: the multi-host network-fault cases).
+# --test what only the test suite and CI need (nftables: the multi-host network-fault cases;
+# clang-format-14: deploy/format.sh).
 set -euo pipefail
 with_python=0
 with_dashboard=0
@@ -41,6 +42,7 @@ fi
 if [ "$with_test" -eq 1 ]; then
   # Network namespaces and the faults put into them (tests/integration/multihost_test.sh).
   PACKAGES+=(iproute2 nftables)
+  PACKAGES+=(clang-format-14)  # deploy/format.sh, CI's format check
 fi
 
 missing=()
