@@ -14,6 +14,7 @@
 #include <google/protobuf/message.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 
 namespace skysep {
@@ -270,11 +271,11 @@ std::string ConfigToText(const pb::Config& config) {
 }
 
 void SaveConfig(const pb::Config& config, const std::string& path) {
-  std::ofstream out(path, std::ios::trunc);
-  out << "# The effective configuration of this run (skysep, protobuf text format).\n"
-      << ConfigToText(config);
-  out.flush();
-  if (!out) throw Error(ErrorCode::kIo, "cannot write config to '" + path + "'");
+  // Atomically: the run's processes read this file as their --config while the learner writes
+  // it again; a truncated file would parse as the defaults (another domain, another run).
+  const std::string header =
+      "# The effective configuration of this run (skysep, protobuf text format).\n";
+  WriteFileAtomic(path, header + ConfigToText(config));
 }
 
 namespace {

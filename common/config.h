@@ -54,7 +54,8 @@ void ApplyOverride(google::protobuf::Message* config, const std::string& assignm
 // Protobuf text format of the config, every field shown.
 std::string ConfigToText(const pb::Config& config);
 
-// Writes ConfigToText to `path`; throws Error(kIo) on failure.
+// Writes ConfigToText to `path` atomically (a reader sees the old file or the new one, never
+// part of one); throws Error(kIo) on failure.
 void SaveConfig(const pb::Config& config, const std::string& path);
 
 // Every float and double field that is set, in every section and list, must be finite (a

@@ -1,8 +1,10 @@
 #include "common/config.h"
 
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
@@ -107,6 +109,34 @@ TEST(ConfigTest, SavedConfigRoundTrips) {
   const pb::Config back = LoadConfigFile(path.string());
   std::filesystem::remove(path);
   EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(c, back));
+}
+
+// The run's processes read config.txtpb as their --config while the learner writes it again:
+// a reader must see the whole file, old or new, never a truncated one (which parses as the
+// defaults: another domain and run id; RuntimeTest.AReplayKilledAfterASnapshotResumesFromIt's
+// actor once joined domain 0 so). Writes again and again while another thread reads.
+TEST(ConfigTest, AReaderNeverSeesAPartlyWrittenConfig) {
+  pb::Config c = DefaultConfig();
+  ApplyOverride(&c, "run.run_id=atomic");
+  ApplyOverride(&c, "transport.domain_id=121");
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("skysep_config_atomic_" + std::to_string(::getpid()) + ".txtpb");
+  SaveConfig(c, path.string());
+  std::atomic<bool> done{false};
+  int partial = 0, reads = 0;
+  std::thread reader([&] {
+    while (!done.load()) {
+      const pb::Config got = LoadConfigFile(path.string());
+      ++reads;
+      if (got.run().run_id() != "atomic" || got.transport().domain_id() != 121) ++partial;
+    }
+  });
+  for (int k = 0; k < 300; ++k) SaveConfig(c, path.string());
+  done = true;
+  reader.join();
+  std::filesystem::remove(path);
+  EXPECT_GT(reads, 0);
+  EXPECT_EQ(partial, 0) << partial << " of " << reads << " reads saw a partly written file";
 }
 
 TEST(ConfigTest, ValidationNamesFieldValueAndLimit) {
