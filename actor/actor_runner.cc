@@ -78,7 +78,7 @@ void ActorRunner::ReadPermit(std::chrono::milliseconds timeout) {
 bool ActorRunner::StepsAcknowledged() {
   if (!topics_.steps_unacknowledged_for) return true;
   const auto waited = topics_.steps_unacknowledged_for();
-  if (waited < 5s) {
+  if (waited < kUnacknowledgedHold) {
     if (unacknowledged_hold_) {
       log::Get("actor")->info("{}: the replay acknowledged the step messages; stepping on", name_);
       unacknowledged_hold_ = false;
@@ -134,7 +134,8 @@ void ActorRunner::CheckBus() {
   std::string why;
   if (readers_lost_since_ && now - *readers_lost_since_ >= 30s) {
     why = "a reader has been unmatched for 30 s";
-  } else if (topics_.steps_unacknowledged_for && topics_.steps_unacknowledged_for() >= 30s) {
+  } else if (topics_.steps_unacknowledged_for &&
+             topics_.steps_unacknowledged_for() >= kUnacknowledgedRejoin) {
     why = "the replay has not acknowledged step messages for 30 s";
   } else if (!topics_.steps->WaitForAcks(1s) || !topics_.episodes->WaitForAcks(1s)) {
     if (++unacked_checks_ >= 3) {

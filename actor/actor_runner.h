@@ -16,6 +16,11 @@
 
 namespace skysep::actor {
 
+// How long a step message may wait for the replay's acknowledgement (its permit, once a
+// second) before the actor holds, and before it joins the bus again.
+inline constexpr std::chrono::seconds kUnacknowledgedHold{5};
+inline constexpr std::chrono::seconds kUnacknowledgedRejoin{30};
+
 struct ActorTopics {
   Publisher<pb::StepBatch>* steps = nullptr;
   Publisher<pb::EpisodeReport>* episodes = nullptr;
@@ -34,8 +39,8 @@ struct ActorTopics {
   std::function<void()> resync = nullptr;
   // Optional, together: the last step-message number the replay's permit says it accepted from
   // this actor (the messages it covers need no resend), and how long the oldest step message it
-  // has not acknowledged has waited (zero: none). Past 5 s the actor holds; past 30 s it joins
-  // the bus again (the replay's permits no longer reach it).
+  // has not acknowledged has waited (zero: none). Past kUnacknowledgedHold the actor holds;
+  // past kUnacknowledgedRejoin it joins the bus again (the replay's permits no longer reach it).
   std::function<void(uint64_t)> steps_accepted = nullptr;
   std::function<std::chrono::steady_clock::duration()> steps_unacknowledged_for = nullptr;
 };
@@ -65,10 +70,12 @@ class ActorRunner {
   // Whether the step and episode-report topics each have a matched reader; says when one is
   // lost and when it is back.
   bool ReadersMatched();
-  // Whether the replay has acknowledged every step message older than 5 s; says when not.
+  // Whether the replay has acknowledged every step message older than kUnacknowledgedHold;
+  // says when not.
   bool StepsAcknowledged();
-  // Every 10 s: a reader unmatched for 30 s, or what was sent still not acknowledged within
-  // 1 s at three checks in a row, calls topics.rejoin.
+  // Every 10 s: a reader unmatched for 30 s, a step message the replay has not acknowledged
+  // for kUnacknowledgedRejoin, or what was sent still not acknowledged by DDS within 1 s at
+  // three checks in a row, calls topics.rejoin.
   void CheckBus();
 
   std::string name_;

@@ -47,9 +47,14 @@ std::string CheckEdge(Role role, const TopicInfo& topic, bool publish) {
 
 namespace {
 
+// "steps" for skysep/steps.
+std::string ShortName(const TopicInfo& t) {
+  return std::string(t.name.substr(t.name.find('/') + 1));
+}
+
 // "steps", "batches batches/*": a topic as the permissions name it.
 std::string GrantNames(const TopicInfo& t) {
-  std::string n(t.name.substr(t.name.find('/') + 1));
+  const std::string n = ShortName(t);
   return t.per_rank ? n + " " + n + "/*" : n;
 }
 
@@ -63,7 +68,7 @@ std::vector<std::string> TopicsOf(Role role, bool publish, bool grant_names) {
   std::vector<std::string> out;
   for (const TopicInfo& t : kTopics) {
     if (!(publish ? t.publishers : t.readers).Has(role)) continue;
-    out.push_back(grant_names ? GrantNames(t) : std::string(t.name.substr(t.name.find('/') + 1)));
+    out.push_back(grant_names ? GrantNames(t) : ShortName(t));
   }
   return out;
 }

@@ -22,13 +22,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_graph_" + std::to_string(::getpid()));
+// The run's credentials, made by the project's script in a fresh directory named by `tag`.
+fs::path MakeCredentials(const std::string& tag) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("skysep_" + tag + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string make =
       std::string("bash '") + SKYSEP_SOURCE_DIR + "/deploy/security/make-credentials.sh' '" +
       dir.string() + "' --domain " + std::to_string(testing::kDomainGraphSecurity) + " > /dev/null";
-  ASSERT_EQ(std::system(make.c_str()), 0) << make;
+  EXPECT_EQ(std::system(make.c_str()), 0) << make;
+  return dir;
+}
+
+TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
+  const fs::path dir = MakeCredentials("graph");
+  ASSERT_FALSE(HasFailure());
   int allowed = 0, refused = 0;
   for (Role role : kRoles) {
     dds::Participant p(testing::kDomainGraphSecurity, "", dds::kDefaultMaxSampleBytes,
@@ -67,12 +75,8 @@ TEST(GraphSecurityTest, DdsSecurityRefusesEveryEndpointOutsideTheGraphsEdges) {
 
 // The role openers the processes use open nothing DDS Security refuses.
 TEST(GraphSecurityTest, EveryRoleOpenerIsWithinItsPermissions) {
-  const fs::path dir = fs::temp_directory_path() / ("skysep_open_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  const std::string make =
-      std::string("bash '") + SKYSEP_SOURCE_DIR + "/deploy/security/make-credentials.sh' '" +
-      dir.string() + "' --domain " + std::to_string(testing::kDomainGraphSecurity) + " > /dev/null";
-  ASSERT_EQ(std::system(make.c_str()), 0) << make;
+  const fs::path dir = MakeCredentials("open");
+  ASSERT_FALSE(HasFailure());
   const auto join = [&](Role role) {
     return std::make_unique<dds::Participant>(
         testing::kDomainGraphSecurity, "", dds::kDefaultMaxSampleBytes,
