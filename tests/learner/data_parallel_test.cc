@@ -268,5 +268,56 @@ TEST_F(TwoLoopsTest, RanksThatDisagreeStopNamingTheFirstDifferingNetwork) {
   EXPECT_NE(e1.find("rank 1's q1 differs"), std::string::npos) << e1;
 }
 
+// The attention schedule follows rank 0's episode count on every rank: only rank 0 hears the
+// actors' episodes, yet both scale their encoder's learning rates alike at the same update (a
+// rank on its own count would keep x1 and differ at the next checksum).
+TEST_F(TwoLoopsTest, TheAttentionScheduleFollowsRankZerosEpisodesOnEveryRank) {
+  auto* l = config_.mutable_learner();
+  l->set_architecture(pb::REL_TRANSFORMER);
+  l->set_attention_lr_decay_start_episode(1);
+  l->set_attention_lr_decay_end_episode(3);
+  l->set_attention_lr_final_scale(0);
+  auto [g0, g1] = Pair();
+  auto src0 = Source(0), src1 = Source(1);
+  testing::RecordingPublisher<pb::Weights> w0, w1;
+  auto other = std::async(std::launch::async, [&, g = g1.get()] {
+    LearnerOptions o;
+    o.collective = g;
+    LearnerLoop loop(config_, (dir_ / "rank1").string(), false, &src1, &w1, o);
+    std::vector<double> scales;
+    while (loop.Step(0ms) == LearnerLoop::StepResult::kUpdated) {
+      scales.push_back(loop.sac().encoder_lr_scale());
+    }
+    return std::make_pair(scales, loop.sac().Checksums());
+  });
+  LearnerOptions o;
+  o.collective = g0.get();
+  LearnerLoop loop(config_, (dir_ / "dp").string(), false, &src0, &w0, o);
+  std::vector<double> scales;
+  const auto step = [&] {
+    ASSERT_EQ(loop.Step(0ms), LearnerLoop::StepResult::kUpdated);
+    scales.push_back(loop.sac().encoder_lr_scale());
+  };
+  pb::EpisodeReport report;
+  report.set_reward(-1);
+  step();                        // episode count 0: x1
+  for (int e = 0; e < 2; ++e) {  // 2: half way from 1 to 3
+    report.set_episode(static_cast<uint64_t>(e));
+    loop.OnEpisode(report);
+  }
+  step();
+  for (int e = 2; e < 4; ++e) {  // 4: past the end, frozen
+    report.set_episode(static_cast<uint64_t>(e));
+    loop.OnEpisode(report);
+  }
+  step();
+  step();
+  EXPECT_EQ(loop.Step(0ms, StopVote::kDone), LearnerLoop::StepResult::kStop);
+  const auto [scales1, sums1] = other.get();
+  EXPECT_EQ(scales, (std::vector<double>{1, 0.5, 0, 0}));
+  EXPECT_EQ(scales1, scales);
+  EXPECT_EQ(sums1, loop.sac().Checksums());
+}
+
 }  // namespace
 }  // namespace skysep::learner
