@@ -125,6 +125,7 @@ add_subdirectory(learner)
 add_subdirectory(actor)
 add_subdirectory(monitor)
 add_subdirectory(runtime)
+add_subdirectory(evaluation)
 add_subdirectory(cli)
 
 # The Python package (python/), for Debian's /usr/bin/python3 unless Python3_EXECUTABLE is given.

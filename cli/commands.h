@@ -50,9 +50,6 @@ struct SimFlags {
 };
 void AddSimFlags(CLI::App* cmd, SimFlags* f);
 
-// A separate RNG stream for a policy's draws, so that scenarios do not depend on the policy.
-uint64_t PolicySeed(uint64_t seed);
-
 void AddConfigCommand(CLI::App* app, CommandContext* ctx);
 void AddEvalCommand(CLI::App* app, CommandContext* ctx);
 void AddSweepCommand(CLI::App* app, CommandContext* ctx);

@@ -1,12 +1,12 @@
-// eval and sweep: frozen policies on fixed scenario sets (cli/evaluation.h).
+// eval and sweep: frozen policies on fixed scenario sets (evaluation/evaluation.h).
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <string_view>
 
 #include "cli/commands.h"
-#include "cli/evaluation.h"
-#include "cli/sweep.h"
+#include "evaluation/evaluation.h"
+#include "evaluation/sweep.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
@@ -15,6 +15,22 @@
 #include "common/stats.h"
 
 namespace skysep::cli {
+
+using evaluation::EvalJson;
+using evaluation::EvalMeasure;
+using evaluation::EvalTable;
+using evaluation::EvaluatePolicies;
+using evaluation::Measures;
+using evaluation::ParsePolicy;
+using evaluation::PolicyRun;
+using evaluation::PolicySpec;
+using evaluation::RunSweep;
+using evaluation::ScenarioRowsCsv;
+using evaluation::ScenarioSet;
+using evaluation::SetAttentionK;
+using evaluation::SweepPlan;
+using evaluation::Values;
+
 namespace {
 
 std::vector<PolicySpec> ParsePolicies(const std::vector<std::string>& names) {

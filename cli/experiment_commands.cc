@@ -11,18 +11,37 @@
 
 #include "actor/evaluate.h"
 #include "cli/commands.h"
-#include "cli/evaluation.h"
-#include "cli/report.h"
+#include "evaluation/evaluation.h"
+#include "evaluation/report.h"
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
 #include "learner/checkpoint.h"
-#include "cli/inproc_trainer.h"
+#include "runtime/inproc_trainer.h"
 #include "common/stop.h"
 
 namespace skysep::cli {
+
+using evaluation::EvalJson;
+using evaluation::EvalTable;
+using evaluation::EvaluatePolicies;
+using evaluation::HeldoutCsv;
+using evaluation::HeldoutMarkdown;
+using evaluation::LoadRuns;
+using evaluation::MarkdownTables;
+using evaluation::ParsePolicy;
+using evaluation::PlotFigures;
+using evaluation::PolicyLabel;
+using evaluation::PolicyRun;
+using evaluation::PolicySeed;
+using evaluation::PolicySpec;
+using evaluation::RunSeries;
+using evaluation::ScenarioRowsCsv;
+using evaluation::ScenarioSet;
+using evaluation::WriteCurvesCsv;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -301,7 +320,7 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
         continue;
       }
     } else {
-      InprocTrainer trainer(config, dir.string(), resume);
+      runtime::InprocTrainer trainer(config, dir.string(), resume);
       trainer.Run(stop::Flag());
     }
     if (stop::Requested()) {

@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "learner/checkpoint.h"
-#include "cli/inproc_trainer.h"
+#include "runtime/inproc_trainer.h"
 #include "common/stop.h"
 
 namespace skysep::cli {
@@ -89,7 +89,7 @@ void AddTrainCommand(CLI::App* app, CommandContext* ctx) {
                                 "run is in process: transport.kind = inproc)",
                                 f->actors));
       }
-      InprocTrainer trainer(config, run_dir, f->resume, f->accept_older_table);
+      runtime::InprocTrainer trainer(config, run_dir, f->resume, f->accept_older_table);
       stop::InstallHandlers();
       trainer.Run(stop::Flag());
       log::Get("train")->info("outputs in {}: episodes.csv, config.txtpb, {}", run_dir,

@@ -10,7 +10,7 @@
 #include <optional>
 
 #include "cli/commands.h"
-#include "cli/security.h"
+#include "runtime/credentials.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
 #include "common/error.h"
@@ -109,7 +109,7 @@ void AddMonitorCommand(CLI::App* app, CommandContext* ctx) {
       constexpr runtime::Role kMe = runtime::Role::kMonitor;
       dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
                          dds::kDefaultMaxSampleBytes,
-                         RunCredentials(c, f->run, std::string(runtime::RoleName(kMe))));
+                         runtime::RunCredentials(c, f->run, std::string(runtime::RoleName(kMe))));
       // The watched runs' configs are not known here: messages are checked for what any run
       // allows (finite, from an actor, within the largest env, aircraft and step counts).
       wire::RunLimits any_run;

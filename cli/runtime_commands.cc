@@ -17,7 +17,7 @@
 
 #include "actor/actor_runner.h"
 #include "cli/commands.h"
-#include "cli/security.h"
+#include "runtime/credentials.h"
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
@@ -91,7 +91,7 @@ size_t MaxSampleBytes(const pb::Config& c) {
 std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, runtime::Role role) {
   return std::make_unique<dds::Participant>(
       c.transport().domain_id(), c.transport().dds_config_file(), MaxSampleBytes(c),
-      RunCredentials(c, c.run().run_id(), std::string(runtime::RoleName(role))));
+      runtime::RunCredentials(c, c.run().run_id(), std::string(runtime::RoleName(role))));
 }
 
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {

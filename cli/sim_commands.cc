@@ -6,7 +6,7 @@
 
 #include "actor/trajectory.h"
 #include "cli/commands.h"
-#include "cli/evaluation.h"
+#include "evaluation/evaluation.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/env.h"
@@ -17,6 +17,12 @@
 #include "monitor/run_state.h"
 
 namespace skysep::cli {
+
+using evaluation::BuildPolicy;
+using evaluation::ParsePolicy;
+using evaluation::PolicyLabel;
+using evaluation::PolicySeed;
+using evaluation::PolicySpec;
 
 std::vector<std::string> SimFlags::Overrides() const {
   std::vector<std::string> o;
@@ -38,8 +44,6 @@ void AddSimFlags(CLI::App* cmd, SimFlags* f) {
   cmd->add_option("--seed", f->seed, "Master seed (= --set run.seed=S)")
       ->check(CLI::NonNegativeNumber);
 }
-
-uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
 
 void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand("render",

@@ -11,7 +11,7 @@ add_custom_target(skysep_git_commit
 
 skysep_library(NAME common
   SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc stop.cc build_info.cc json.cc
-       tfevents.cc bottleneck.cc run_lock.cc heap.cc
+       tfevents.cc bottleneck.cc run_lock.cc heap.cc script.cc
        ${PROJECT_BINARY_DIR}/common/git_commit.cc
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})
 add_dependencies(skysep_common skysep_git_commit)

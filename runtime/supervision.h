@@ -1,4 +1,4 @@
-// What the supervisor of an all-in-one run (`skysep train --transport dds`, cli/supervisor.cc)
+// What the supervisor of an all-in-one run (`skysep train --transport dds`, supervisor.h)
 // decides when one of its processes ends, apart from the processes themselves: the exit-code
 // protocol every skysep process follows, and the policy over the table of processes (a dead
 // actor is replaced, a dead replay or learner rank stops the run, the run's result).

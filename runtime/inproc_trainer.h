@@ -27,7 +27,7 @@ namespace skysep::learner {
 class Sac;
 }
 
-namespace skysep::cli {
+namespace skysep::runtime {
 
 class InprocTrainer {
  public:
@@ -60,4 +60,4 @@ class InprocTrainer {
   int64_t last_checkpoint_updates_ = 0;
 };
 
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

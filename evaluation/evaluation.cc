@@ -1,4 +1,4 @@
-#include "cli/evaluation.h"
+#include "evaluation/evaluation.h"
 
 #include <chrono>
 #include <cmath>
@@ -9,7 +9,6 @@
 
 #include "actor/evaluate.h"
 #include "actor/torch_policy.h"
-#include "cli/commands.h"
 #include "common/error.h"
 #include "common/json.h"
 #include "common/log.h"
@@ -19,7 +18,7 @@
 #include "common/sim/reference_policies.h"
 #include "learner/checkpoint.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -98,6 +97,8 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
 }
 
 }  // namespace
+
+uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
 
 std::string JsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 
@@ -388,4 +389,4 @@ std::string EvalJson(const ScenarioSet& set, const std::vector<PolicyRun>& runs,
   return s;
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

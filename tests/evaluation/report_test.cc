@@ -1,6 +1,6 @@
 // The report's numbers against hand-computed series, and `skysep report` on a small synthetic
 // experiment directory (two seeds of one method and a reference policy).
-#include "cli/report.h"
+#include "evaluation/report.h"
 
 #include <cmath>
 #include <cstdio>
@@ -14,7 +14,7 @@
 #include "common/error.h"
 #include "tests/testing/util.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 namespace {
 
 namespace fs = std::filesystem;
@@ -221,4 +221,4 @@ TEST_F(ReportTest, CommandWritesTablesAndThreeFigures) {
 }
 
 }  // namespace
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

@@ -1,4 +1,4 @@
-#include "cli/inproc_trainer.h"
+#include "runtime/inproc_trainer.h"
 
 #include <chrono>
 #include <filesystem>
@@ -15,7 +15,7 @@
 #include "learner/episode_log.h"
 #include "replay/table_file.h"
 
-namespace skysep::cli {
+namespace skysep::runtime {
 namespace {
 
 using learner::CheckpointMeta;
@@ -278,4 +278,4 @@ TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {
 }
 
 }  // namespace
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

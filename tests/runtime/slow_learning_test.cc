@@ -11,9 +11,9 @@
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
 #include "common/torch_runtime.h"
-#include "cli/inproc_trainer.h"
+#include "runtime/inproc_trainer.h"
 
-namespace skysep::cli {
+namespace skysep::runtime {
 namespace {
 
 TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
@@ -51,4 +51,4 @@ TEST(SlowLearningTest, RelativeFnnBeatsNoDriftOnIntrusions) {
 }
 
 }  // namespace
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

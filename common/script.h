@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace skysep::cli {
+namespace skysep {
 
 struct ScriptResult {
   int status = -1;     // waitpid's status: 0 when the script succeeded
@@ -18,4 +18,4 @@ struct ScriptResult {
 ScriptResult RunScript(const std::string& interpreter, const char* text, const std::string& path,
                        const std::vector<std::string>& args);
 
-}  // namespace skysep::cli
+}  // namespace skysep

@@ -1,4 +1,4 @@
-#include "cli/inproc_trainer.h"
+#include "runtime/inproc_trainer.h"
 
 #include <cstring>
 #include <filesystem>
@@ -21,7 +21,7 @@
 #include "replay/service.h"
 #include "replay/table_file.h"
 
-namespace skysep::cli {
+namespace skysep::runtime {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 namespace {
@@ -222,4 +222,4 @@ void InprocTrainer::Run(const std::atomic<bool>* stop) {
   if (stopped()) log::Get("train")->info("stopped on request after episode {}", p.loop->episodes());
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

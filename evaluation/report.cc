@@ -1,5 +1,5 @@
-#include "cli/report.h"
-#include "cli/script.h"
+#include "evaluation/report.h"
+#include "common/script.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,14 +12,14 @@
 
 #include <fmt/format.h>
 
-#include "cli/report_plots_py.h"
+#include "evaluation/report_plots_py.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/nets/networks.h"
 #include "common/sim/metrics.h"
 #include "common/stats.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 namespace {
 
 namespace fs = std::filesystem;
@@ -441,4 +441,4 @@ void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int 
                 out_dir);
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

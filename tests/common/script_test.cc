@@ -1,4 +1,4 @@
-#include "cli/script.h"
+#include "common/script.h"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 
 #include "common/error.h"
 
-namespace skysep::cli {
+namespace skysep {
 namespace {
 
 namespace fs = std::filesystem;
@@ -35,4 +35,4 @@ TEST(RunScriptTest, ArgumentsAreNeverInterpretedByAShell) {
 }
 
 }  // namespace
-}  // namespace skysep::cli
+}  // namespace skysep

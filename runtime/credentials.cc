@@ -1,4 +1,4 @@
-#include "cli/security.h"
+#include "runtime/credentials.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -11,13 +11,13 @@
 
 #include <fmt/format.h>
 
-#include "cli/make_credentials_sh.h"
-#include "cli/script.h"
+#include "runtime/make_credentials_sh.h"
+#include "common/script.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 
-namespace skysep::cli {
+namespace skysep::runtime {
 namespace fs = std::filesystem;
 namespace {
 
@@ -217,4 +217,4 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
   return dds::Credentials{dir, role};
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

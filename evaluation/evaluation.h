@@ -13,7 +13,7 @@
 #include "common/stats.h"
 #include "proto/config.pb.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 
 // A per-episode measure (sim::EpisodeMeasures, the table eval, sweep and the Python package share).
 using EvalMeasure = sim::EpisodeMeasure;
@@ -34,6 +34,9 @@ struct PolicySpec {
 void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs);
 // Throws Error(kInvalidArgument) for an unknown name and what reading a checkpoint throws.
 PolicySpec ParsePolicy(const std::string& name);
+
+// A separate RNG stream for a policy's draws, so that scenarios do not depend on the policy.
+uint64_t PolicySeed(uint64_t seed);
 
 // A policy built for one env: owns what it acts through.
 class EvalPolicy {
@@ -106,4 +109,4 @@ std::string HeldoutCsv(const std::vector<PolicyRun>& runs);
 // A JSON number, or null when not finite.
 std::string JsonNumber(double v);
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

@@ -1,4 +1,4 @@
-#include "cli/script.h"
+#include "common/script.h"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 
 #include "common/error.h"
 
-namespace skysep::cli {
+namespace skysep {
 
 ScriptResult RunScript(const std::string& interpreter, const char* text, const std::string& path,
                        const std::vector<std::string>& args) {
@@ -71,4 +71,4 @@ ScriptResult RunScript(const std::string& interpreter, const char* text, const s
   return r;
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep

@@ -8,7 +8,7 @@
 #include "common/dds.h"
 #include "proto/config.pb.h"
 
-namespace skysep::cli {
+namespace skysep::runtime {
 
 // The credentials of `role` (learner, replay, actor, monitor) for run `run_id` of `config`:
 // transport.security_dir when set (it must hold complete credentials), else <out_dir>/<run_id>/
@@ -18,4 +18,4 @@ namespace skysep::cli {
 std::optional<dds::Credentials> RunCredentials(const pb::Config& config, const std::string& run_id,
                                                const std::string& role);
 
-}  // namespace skysep::cli
+}  // namespace skysep::runtime

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "cli/evaluation.h"
+#include "evaluation/evaluation.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 
 struct SweepPlan {
   pb::Config base;              // validated; its env sets the base count N0 and area A0
@@ -37,4 +37,4 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
 std::string SweepCsv(const std::vector<SweepRow>& rows);
 std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& plan);
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

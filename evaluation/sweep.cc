@@ -1,15 +1,15 @@
-#include "cli/sweep.h"
+#include "evaluation/sweep.h"
 
 #include <cmath>
 #include <filesystem>
 
-#include "cli/report.h"
-#include "cli/sweep_plots_py.h"
+#include "evaluation/report.h"
+#include "evaluation/sweep_plots_py.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 namespace {
 
 namespace fs = std::filesystem;
@@ -169,4 +169,4 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
   return s;
 }
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation

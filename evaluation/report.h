@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace skysep::cli {
+namespace skysep::evaluation {
 
 // One run's per-episode series, in episode order.
 struct RunSeries {
@@ -67,4 +67,4 @@ void PlotFigures(const std::string& curves_csv, const std::string& out_dir, int 
 void RunPlotScript(const char* script_text, const std::string& name,
                    const std::vector<std::string>& args, const std::string& out_dir);
 
-}  // namespace skysep::cli
+}  // namespace skysep::evaluation
