@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "actor/trajectory.h"
+#include "common/seeds.h"
 #include "common/error.h"
 #include "common/nets/weights.h"
 #include "common/wire_checks.h"
@@ -23,7 +24,7 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
   featurizer_ =
       std::make_unique<nets::Featurizer>(config.learner().architecture(), params_, *normalizer_);
   featurizer_->set_nearest_keys(config.learner().attention_k());
-  torch::manual_seed(sim::EnvSeed(config.run().seed(), actor_id, 0) ^ 0x5eed5eed5eed5eedULL);
+  torch::manual_seed(seeds::ActorTorch(config.run().seed(), actor_id));
   actor_ = nets::Actor(featurizer_->Spec(config.learner()));
   policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);
   for (int e = 0; e < config.actor().num_envs(); ++e) {

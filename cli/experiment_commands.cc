@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "evaluation/evaluation.h"
 #include "evaluation/report.h"
+#include "common/seeds.h"
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/error.h"
@@ -35,7 +36,6 @@ using evaluation::ParsePolicy;
 using evaluation::PlotFigures;
 using evaluation::PolicyLabel;
 using evaluation::PolicyRun;
-using evaluation::PolicySeed;
 using evaluation::PolicySpec;
 using evaluation::RunSeries;
 using evaluation::ScenarioRowsCsv;
@@ -217,7 +217,7 @@ void RunReference(const pb::Config& config, const std::string& policy_name, cons
   fs::create_directories(dir);
   const sim::EnvParams params = sim::ResolveEnvParams(config.env());
   const uint64_t seed = config.run().seed();
-  auto policy = sim::MakeReferencePolicy(policy_name, PolicySeed(seed), params);
+  auto policy = sim::MakeReferencePolicy(policy_name, seeds::EvalPolicy(seed), params);
   auto logger = log::Get("experiment");
   const auto started = Clock::now();
   const actor::EvalResult r = actor::Evaluate(

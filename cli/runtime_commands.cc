@@ -18,6 +18,7 @@
 #include "actor/actor_runner.h"
 #include "cli/commands.h"
 #include "runtime/credentials.h"
+#include "common/seeds.h"
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/dds_transport.h"
@@ -105,7 +106,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   pb::ReplayConfig rc = c.replay();
   rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
   replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
-                                c.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+                                seeds::ReplaySampling(c.run().seed()));
   // The table is saved every replay.snapshot_every_s and when the service stops, and restored
   // by --resume. A save cut short (SIGKILL) leaves its temporary and the previous table.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;

@@ -7,6 +7,7 @@
 #include "actor/trajectory.h"
 #include "cli/commands.h"
 #include "evaluation/evaluation.h"
+#include "common/seeds.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/env.h"
@@ -21,7 +22,6 @@ namespace skysep::cli {
 using evaluation::BuildPolicy;
 using evaluation::ParsePolicy;
 using evaluation::PolicyLabel;
-using evaluation::PolicySeed;
 using evaluation::PolicySpec;
 
 std::vector<std::string> SimFlags::Overrides() const {
@@ -79,7 +79,7 @@ void AddRenderCommand(CLI::App* app, CommandContext* ctx) {
                                         spec.trained ? &spec.config : nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
-      auto built = BuildPolicy(spec, params, PolicySeed(seed), f->deterministic);
+      auto built = BuildPolicy(spec, params, seeds::EvalPolicy(seed), f->deterministic);
       sim::Policy* policy = built->policy();
       sim::Env env(params, sim::EnvSeed(seed, 0, 0));
       env.Reset();
@@ -138,7 +138,7 @@ void AddNormstatsCommand(CLI::App* app, CommandContext* ctx) {
           Prepare(*common, f->Overrides(), false, nullptr, /*training=*/false);
       const sim::EnvParams params = sim::ResolveEnvParams(config.env());
       const uint64_t seed = config.run().seed();
-      sim::RandomPolicy policy(PolicySeed(seed));
+      sim::RandomPolicy policy(seeds::EvalPolicy(seed));
       sim::Env env(params, sim::EnvSeed(seed, 0, 0));
       sim::NormStatsEstimator estimator(params);
       std::vector<double> actions(static_cast<size_t>(2 * params.num_aircraft));

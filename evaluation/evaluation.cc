@@ -9,6 +9,7 @@
 
 #include "actor/evaluate.h"
 #include "actor/torch_policy.h"
+#include "common/seeds.h"
 #include "common/error.h"
 #include "common/json.h"
 #include "common/log.h"
@@ -97,8 +98,6 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
 }
 
 }  // namespace
-
-uint64_t PolicySeed(uint64_t seed) { return seed ^ 0x5eed5eed5eed5eedULL; }
 
 std::string JsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 
@@ -201,7 +200,7 @@ std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
   for (size_t k = 0; k < specs.size(); ++k) {
     // Every policy draws from the same policy stream, so a policy listed twice scores twice
     // the same; scenarios come from the env stream alone.
-    auto built = BuildPolicy(specs[k], set.params, PolicySeed(set.seed), deterministic);
+    auto built = BuildPolicy(specs[k], set.params, seeds::EvalPolicy(set.seed), deterministic);
     PolicyRun run;
     run.label = PolicyLabel(specs[k], deterministic);
     const auto started = Clock::now();

@@ -35,9 +35,6 @@ void SetAttentionK(int64_t k, std::vector<PolicySpec>* specs);
 // Throws Error(kInvalidArgument) for an unknown name and what reading a checkpoint throws.
 PolicySpec ParsePolicy(const std::string& name);
 
-// A separate RNG stream for a policy's draws, so that scenarios do not depend on the policy.
-uint64_t PolicySeed(uint64_t seed);
-
 // A policy built for one env: owns what it acts through.
 class EvalPolicy {
  public:

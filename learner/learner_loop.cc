@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "common/seeds.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/heap.h"
@@ -104,15 +105,14 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   featurizer_ =
       std::make_unique<nets::Featurizer>(config.learner().architecture(), params_, *normalizer_);
   featurizer_->set_nearest_keys(config.learner().attention_k());
-  torch::manual_seed(config.run().seed());
+  torch::manual_seed(seeds::LearnerTorch(config.run().seed()));
   sac_ = std::make_unique<Sac>(config.learner(), featurizer_->Spec(config.learner()));
   sac_->set_collective(collective_);
   if (!lead) {
     sac_->LoadFromString(ShareBytes(collective_, ""));
     last_checkpoint_ = sac_->updates();
     // Its own policy noise: the ranks' shards are different rows, their draws must differ too.
-    torch::manual_seed(config.run().seed() ^
-                       (0x9E3779B97F4A7C15ULL * static_cast<uint64_t>(rank())));
+    torch::manual_seed(seeds::LearnerRankNoise(config.run().seed(), rank()));
     return;
   }
   const pb::LearnerConfig& l = config.learner();

@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include "actor/actor_runner.h"
+#include "common/seeds.h"
 #include "common/error.h"
 #include "common/inproc_transport.h"
 #include "runtime/endpoints.h"
@@ -97,7 +98,7 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
       &p.stop);
   p.service = std::make_unique<replay::ReplayService>(Unthrottled(config.replay()),
                                                       wire::RunLimitsFor(config).record,
-                                                      config.run().seed() ^ 0x7e7e7e7e7e7e7e7eULL);
+                                                      seeds::ReplaySampling(config.run().seed()));
   // The replay process's table policy: the table saved after the checkpoint's step continues
   // the run exactly; none refills; an older one (a crash after a later checkpoint) is refused
   // unless accepted. Decided before anything of the run is written.

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "common/seeds.h"
+
 namespace skysep::sim {
 
 class Rng {
@@ -77,9 +79,9 @@ class Rng {
   bool has_spare_ = false;
 };
 
-// Seed of env `env_id` of actor `actor_id` under the run's master seed.
+// Seed of env `env_id` of actor `actor_id` under the run's master seed (common/seeds.h).
 inline uint64_t EnvSeed(uint64_t seed, uint64_t actor_id, uint64_t env_id) {
-  return seed + actor_id * 1000003ULL + env_id;
+  return seeds::Env(seed, actor_id, env_id);
 }
 
 }  // namespace skysep::sim
