@@ -19,7 +19,7 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
-#include "learner/checkpoint.h"
+#include "learner/checkpoint_meta.h"
 #include "runtime/inproc_trainer.h"
 #include "common/stop.h"
 

@@ -8,7 +8,7 @@
 #include "cli/commands.h"
 #include "common/error.h"
 #include "common/log.h"
-#include "learner/checkpoint.h"
+#include "learner/checkpoint_meta.h"
 #include "runtime/inproc_trainer.h"
 #include "common/stop.h"
 

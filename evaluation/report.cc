@@ -15,7 +15,7 @@
 #include "evaluation/report_plots_py.h"
 #include "common/config.h"
 #include "common/error.h"
-#include "common/nets/networks.h"
+#include "common/nets/architecture.h"
 #include "common/sim/metrics.h"
 #include "common/stats.h"
 

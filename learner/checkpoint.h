@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/nets/featurize.h"
+#include "learner/checkpoint_meta.h"
 #include "common/sim/normalization.h"
 #include "common/sim/rng.h"
 #include "learner/sac.h"
@@ -15,29 +16,6 @@
 #include "proto/normstats.pb.h"
 
 namespace skysep::learner {
-
-inline constexpr const char* kCheckpointFile = "checkpoint.skyckpt";
-// Written beside every checkpoint: what it is, in words (JSON), for people and scripts.
-inline constexpr const char* kMetadataFile = "metadata.json";
-// Written beside every checkpoint: the same file with the actor alone (no critics, optimiser
-// states or alpha), which eval --policy checkpoint:FILE and skysep.load_policy read; a run
-// cannot resume from it.
-inline constexpr const char* kActorFile = "actor.skyckpt";
-
-struct TrainCounters {
-  int64_t episodes = 0;   // finished episodes, all envs
-  int64_t env_steps = 0;  // joint steps, all envs
-  int64_t updates = 0;
-};
-
-struct CheckpointMeta {
-  pb::Config config;
-  pb::NormStats normstats;
-  TrainCounters counters;
-  std::vector<sim::Rng::State> env_rng;
-  sim::Rng::State sample_rng{};
-  std::string torch_rng;  // serialised CPU generator state
-};
 
 // Writes the checkpoint, then actor.skyckpt and metadata.json in the same directory.
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const Sac& sac);
@@ -48,9 +26,6 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, const S
 std::string CheckpointMetadataJson(const CheckpointMeta& meta, const Sac& sac,
                                    const std::string& checkpoint_name,
                                    const std::string& config_text);
-
-// Reads and verifies the file (checksum, format); throws Error(kNotFound / kCorrupt).
-CheckpointMeta ReadCheckpointMeta(const std::string& path);
 
 // Loads the networks and optimiser states into `sac`; throws Error(kInvalidArgument) when the
 // checkpoint's networks differ from `sac`'s (architecture, sizes) or it holds the actor alone,

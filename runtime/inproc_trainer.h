@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "common/sim/metrics.h"
-#include "learner/checkpoint.h"
+#include "learner/checkpoint_meta.h"
 #include "proto/config.pb.h"
 
 namespace skysep::learner {

@@ -86,7 +86,7 @@ int Sub(int domain, const std::string& topic, dds::TopicKind kind, double second
   std::printf(
       "skysep %s: %lld messages in %.2f s: %.0f msg/s, %.1f MB/s, %.1f per take, "
       "dropped %lld, gaps %lld\n",
-      topic, static_cast<long long>(n), s, n / s, bytes / s / 1e6,
+      topic.c_str(), static_cast<long long>(n), s, n / s, bytes / s / 1e6,
       static_cast<double>(n) / static_cast<double>(takes),
       static_cast<long long>(sub.stats().dropped()), static_cast<long long>(sub.stats().gaps));
   return 0;

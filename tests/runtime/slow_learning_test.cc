@@ -11,6 +11,7 @@
 #include "common/log.h"
 #include "common/sim/reference_policies.h"
 #include "common/torch_runtime.h"
+#include "learner/sac.h"
 #include "runtime/inproc_trainer.h"
 
 namespace skysep::runtime {
