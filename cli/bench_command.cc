@@ -57,11 +57,10 @@ double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mod
   pb::ReplayConfig rc = config.replay();
   rc.set_capacity_transitions(int64_t{1000} * config.env().num_aircraft());
   rc.set_min_size_transitions(1);
-  rc.set_samples_per_insert(0);  // unthrottled
   wire::RecordLimits limits;
   limits.num_aircraft = config.env().num_aircraft();
   limits.episode_steps = config.env().episode_steps();
-  replay::ReplayService service(rc, limits, 3);
+  replay::ReplayService service(rc, limits, 3, /*samples_per_insert=*/0);  // unthrottled
   for (const auto& b : steps.kept) service.InsertNow(b);
   const sim::EnvParams params = sim::ResolveEnvParams(config.env());
   const sim::Normalizer normalizer = sim::LoadNormalizer(config.env(), params);

@@ -103,10 +103,10 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   auto e = runtime::OpenReplay(bus, c.learner().num_learners());
   std::vector<Publisher<pb::SampledBatch>*> rank_batch_writers;
   for (const auto& w : e.rank_batches) rank_batch_writers.push_back(w.get());
-  pb::ReplayConfig rc = c.replay();
-  rc.set_samples_per_insert(replay::EffectiveSamplesPerInsert(c));
+  const pb::ReplayConfig& rc = c.replay();
+  const double samples_per_insert = replay::EffectiveSamplesPerInsert(c);
   replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
-                                seeds::ReplaySampling(c.run().seed()));
+                                seeds::ReplaySampling(c.run().seed()), samples_per_insert);
   // The table is saved every replay.snapshot_every_s and when the service stops, and restored
   // by --resume. A save cut short (SIGKILL) leaves its temporary and the previous table.
   const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
@@ -120,7 +120,7 @@ int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
                                          rc.min_size_transitions())});
   }
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
-               rc.capacity_transitions(), rc.samples_per_insert(), rc.min_size_transitions());
+               rc.capacity_transitions(), samples_per_insert, rc.min_size_transitions());
   replay::ReplayServer server(
       c, &service,
       replay::ReplayTopics{e.steps.get(), e.requests.get(), e.batches.get(), e.status.get(),

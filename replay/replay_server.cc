@@ -55,12 +55,12 @@ int64_t PrepareTable(ReplayService* service, const std::string& table_path,
 }
 
 ReplayServer::ReplayServer(const pb::Config& c, ReplayService* service, ReplayTopics topics,
-                           std::string table_path)
+                           std::string table_path, bool snapshots)
     : service_(service),
       topics_(topics),
       table_path_(std::move(table_path)),
       step_transitions_(int64_t{c.actor().num_envs()} * c.env().num_aircraft()),
-      snapshot_every_(c.replay().snapshot_every_s()),
+      snapshot_every_(snapshots ? c.replay().snapshot_every_s() : 0),
       last_status_(Clock::now()),
       last_permit_(Clock::now()),
       last_snapshot_(Clock::now()) {

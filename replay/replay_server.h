@@ -39,9 +39,11 @@ int64_t PrepareTable(ReplayService* service, const std::string& table_path,
 
 class ReplayServer {
  public:
-  // `table_path`: where snapshots (every replay.snapshot_every_s) and SaveTable write.
+  // `table_path`: where snapshots (every replay.snapshot_every_s, with `snapshots`) and
+  // SaveTable write. Without `snapshots` only SaveTable does (the in-process trainer saves the
+  // table with the run's end).
   ReplayServer(const pb::Config& config, ReplayService* service, ReplayTopics topics,
-               std::string table_path);
+               std::string table_path, bool snapshots = true);
 
   // Takes the step batches that arrive within `timeout` and stores them, then updates the
   // permit (on a change, and every second), publishes the status every second and takes a

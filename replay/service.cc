@@ -9,11 +9,11 @@
 namespace skysep::replay {
 
 ReplayService::ReplayService(const pb::ReplayConfig& c, const wire::RecordLimits& limits,
-                             uint64_t seed)
+                             uint64_t seed, double samples_per_insert)
     : limits_(limits),
       min_size_transitions_(c.min_size_transitions()),
-      samples_per_insert_(c.samples_per_insert()),
-      limiter_(c.samples_per_insert(), c.min_size_transitions(), c.error_buffer()),
+      samples_per_insert_(samples_per_insert),
+      limiter_(samples_per_insert, c.min_size_transitions(), c.error_buffer()),
       buffer_(c.capacity_transitions(), limits.num_aircraft, limits.min_aircraft),
       rng_(seed),
       seed_(seed) {}

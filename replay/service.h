@@ -20,7 +20,12 @@ namespace skysep::replay {
 
 class ReplayService {
  public:
-  ReplayService(const pb::ReplayConfig& config, const wire::RecordLimits& limits, uint64_t seed);
+  // `samples_per_insert`: the rate limiter's target, samples per inserted transition; 0 leaves
+  // the actors unthrottled (the in-process trainer, whose fixed order sets the ratio). The
+  // replay process passes EffectiveSamplesPerInsert(config); replay.samples_per_insert is not
+  // read here.
+  ReplayService(const pb::ReplayConfig& config, const wire::RecordLimits& limits, uint64_t seed,
+                double samples_per_insert);
 
   // Stores every valid record of `batch` (invalid ones are dropped and counted, never fatal).
   // Waits up to `timeout` while the rate limiter holds the actors back; returns the number of

@@ -43,11 +43,6 @@ void SetTorchRngState(const std::string& s) {
 }
 
 // The replay as the trainer runs it: no rate limiter (the fixed schedule is the rate).
-pb::ReplayConfig Unthrottled(pb::ReplayConfig c) {
-  c.set_samples_per_insert(0);
-  return c;
-}
-
 }  // namespace
 
 // Topics first (the loops hold their endpoints), then the actor before the learner: each seeds
@@ -96,9 +91,11 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
                          p.actor_io.weights.get(), p.actor_io.permit.get(),
                          p.actor_io.control.get()},
       &p.stop);
-  p.service = std::make_unique<replay::ReplayService>(Unthrottled(config.replay()),
-                                                      wire::RunLimitsFor(config).record,
-                                                      seeds::ReplaySampling(config.run().seed()));
+  // Unthrottled: the fixed order of Round sets the samples per insert.
+  p.service =
+      std::make_unique<replay::ReplayService>(config.replay(), wire::RunLimitsFor(config).record,
+                                              seeds::ReplaySampling(config.run().seed()),
+                                              /*samples_per_insert=*/0);
   // The replay process's table policy: the table saved after the checkpoint's step continues
   // the run exactly; none refills; an older one (a crash after a later checkpoint) is refused
   // unless accepted. Decided before anything of the run is written.
@@ -106,16 +103,16 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     replay::PrepareTable(p.service.get(), run_dir + "/" + replay::kTableFile, ckpt, true,
                          accept_older_table);
   }
-  pb::Config server_config = config;
-  server_config.mutable_replay()->set_snapshot_every_s(0);  // the table is saved with the run's end
-  p.server = std::make_unique<replay::ReplayServer>(server_config, p.service.get(),
+  // No snapshots: the table is saved with the run's end (Run).
+  p.server = std::make_unique<replay::ReplayServer>(config, p.service.get(),
                                                     replay::ReplayTopics{p.replay_io.steps.get(),
                                                                          p.replay_io.requests.get(),
                                                                          p.replay_io.batches.get(),
                                                                          p.replay_io.status.get(),
                                                                          p.replay_io.permit.get(),
                                                                          {}},
-                                                    run_dir + "/" + replay::kTableFile);
+                                                    run_dir + "/" + replay::kTableFile,
+                                                    /*snapshots=*/false);
   p.bus.Queue(runtime::kBatchRequests).OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
   p.source = std::make_unique<learner::RequestingBatchSource>(
       config, p.learner_io.requests.get(), p.learner_io.batches.get(),

@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   rc.set_samples_per_insert(0);
   wire::RecordLimits limits;  // 20 aircraft, 150-step episodes
   const double rss0 = StatusBytes("VmRSS");
-  replay::ReplayService service(rc, limits, 1);
+  replay::ReplayService service(rc, limits, 1, rc.samples_per_insert());
   const int n = limits.num_aircraft, envs = 4;
   pb::StepBatch b;
   for (int e = 0; e < envs; ++e) {
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     const auto t1 = std::chrono::steady_clock::now();
     service.Save(path);
     const auto t2 = std::chrono::steady_clock::now();
-    replay::ReplayService restored(rc, limits, 2);
+    replay::ReplayService restored(rc, limits, 2, rc.samples_per_insert());
     const int64_t got = restored.Restore(path);
     const auto t3 = std::chrono::steady_clock::now();
     const double gb = static_cast<double>(std::filesystem::file_size(path)) / 1e9;

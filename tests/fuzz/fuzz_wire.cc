@@ -51,8 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     pb::ReplayConfig rc;
     rc.set_capacity_transitions(4000);
     rc.set_min_size_transitions(8);
-    rc.set_samples_per_insert(0);
-    return new replay::ReplayService(rc, limits.record, 1);
+    return new replay::ReplayService(rc, limits.record, 1, 0);
   }();
   static const char* const kSenders[] = {"learner", "replay", "actor-0", "actor-1", "mallory"};
   const std::string sender = kSenders[data[0] % 5];

@@ -181,7 +181,8 @@ class TwoLoopsTest : public ::testing::Test {
     pb::ReplayConfig rc;
     rc.set_capacity_transitions(10000);
     rc.set_min_size_transitions(1);
-    service_ = std::make_unique<replay::ReplayService>(rc, wire::RunLimitsFor(config_).record, 3);
+    service_ = std::make_unique<replay::ReplayService>(rc, wire::RunLimitsFor(config_).record, 3,
+                                                       rc.samples_per_insert());
     service_->InsertNow(testing::EpisodeBatch(0, 0));
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }

@@ -34,7 +34,7 @@ TEST(LearnerMemoryTest, RelativeTransformerFootprintStaysFlatOverUpdates) {
   wire::RecordLimits limits;
   limits.num_aircraft = kN;
   limits.episode_steps = kSteps;
-  replay::ReplayService service(rc, limits, 7);
+  replay::ReplayService service(rc, limits, 7, rc.samples_per_insert());
   std::vector<float> state(kN * wire::kStateFloats);
   for (uint64_t episode = 0; episode < 8; ++episode) {
     pb::StepBatch b;

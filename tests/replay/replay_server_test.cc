@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <thread>
 #include <optional>
 
 #include <gtest/gtest.h>
@@ -36,7 +37,7 @@ pb::Config SmallConfig(double spi = 0) {
 struct Fixture {
   explicit Fixture(const pb::Config& c)
       : config(c),
-        service(c.replay(), wire::RunLimitsFor(c).record, 1),
+        service(c.replay(), wire::RunLimitsFor(c).record, 1, c.replay().samples_per_insert()),
         table(std::filesystem::temp_directory_path() /
               ("skysep_server_" + std::to_string(::getpid()) + ".skyrt")),
         server(c, &service, {&steps, &requests, &batches, &status, &permit, {}}, table.string()) {}
@@ -80,6 +81,31 @@ TEST(ReplayServerTest, LedgerCountsStoredAndRejectedRecordsPerSender) {
   EXPECT_EQ(l.senders(1).rejected_records(), 1);
   EXPECT_EQ(l.senders(1).gaps(), 2);
   EXPECT_EQ(l.senders(1).duplicates(), 1);
+}
+
+// A server takes a snapshot once replay.snapshot_every_s has passed; one made without
+// snapshots (the in-process trainer's) writes the table only when told to.
+TEST(ReplayServerTest, SnapshotsAreTakenWhenDueAndNeverWhenTurnedOff) {
+  pb::Config c = SmallConfig();
+  c.mutable_replay()->set_snapshot_every_s(0.05);
+  Fixture f(c);
+  f.steps.Push(EpisodeBatch(0, 0), "actor-0");
+  f.server.Poll(0ms);
+  EXPECT_FALSE(std::filesystem::exists(f.table));
+  std::this_thread::sleep_for(100ms);
+  f.server.Poll(0ms);
+  EXPECT_TRUE(std::filesystem::exists(f.table));
+  const std::filesystem::path off = f.table.string() + ".off";
+  ReplayServer quiet(c, &f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
+                     off.string(), /*snapshots=*/false);
+  for (int k = 0; k < 3; ++k) {
+    std::this_thread::sleep_for(60ms);
+    quiet.Poll(0ms);
+  }
+  EXPECT_FALSE(std::filesystem::exists(off));
+  EXPECT_TRUE(quiet.SaveTable("the run's end"));
+  EXPECT_TRUE(std::filesystem::exists(off));
+  std::filesystem::remove(off);
 }
 
 TEST(ReplayServerTest, PermitFollowsTheRateLimiter) {
@@ -129,7 +155,7 @@ TEST(ReplayServerTest, DrainTakesWhatArrivesAfterTheStopAndSaves) {
   EXPECT_GE(f.steps.takes, 2) << "the drain ends after a quiet take";
   ASSERT_TRUE(f.server.SaveTable("test"));
   pb::Config c = SmallConfig();
-  ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1);
+  ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1, 0);
   EXPECT_EQ(PrepareTable(&restored, f.table.string(), "/nonexistent", /*resume=*/true, false),
             2 * 10 * 4);
 }
@@ -150,7 +176,7 @@ TEST(ReplayServerTest, RunStopsOnTheControlTopicThenDrainsWritesTheLedgerAndSave
   EXPECT_EQ(written->senders(0).records(), 11);
   EXPECT_TRUE(std::filesystem::exists(f.table)) << "saved for a resume";
   pb::Config c = SmallConfig();
-  ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1);
+  ReplayService restored(c.replay(), wire::RunLimitsFor(c).record, 1, 0);
   EXPECT_EQ(PrepareTable(&restored, f.table.string(), "/nonexistent", true, false), 10 * 4);
 }
 

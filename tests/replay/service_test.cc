@@ -37,7 +37,7 @@ wire::RecordLimits Limits() {
 }
 
 TEST(ReplayServiceTest, StoresValidRecordsAndCountsBadOnes) {
-  ReplayService s(Config(4), Limits(), 1);
+  ReplayService s(Config(4), Limits(), 1, 0);
   pb::StepBatch b = Episode(0, 0);
   b.mutable_records(3)->set_action(0, 7.f);   // out of range
   b.mutable_records(5)->set_num_aircraft(5);  // wrong shape
@@ -49,7 +49,7 @@ TEST(ReplayServiceTest, StoresValidRecordsAndCountsBadOnes) {
 }
 
 TEST(ReplayServiceTest, SamplesCarryStateActionRewardAndNextState) {
-  ReplayService s(Config(4), Limits(), 2);
+  ReplayService s(Config(4), Limits(), 2, 0);
   const pb::StepBatch b = Episode(1, 0);
   ASSERT_EQ(s.Insert(b, 0ms), 11);
   const auto joint = s.Sample(pb::JOINT_STEPS, 8, 100ms);
@@ -76,7 +76,7 @@ TEST(ReplayServiceTest, SamplesCarryStateActionRewardAndNextState) {
 TEST(ReplayServiceTest, ActorsWaitWhenAheadOfTheLearner) {
   // One agent transition sampled per one inserted; 40 transitions form the minimum; the
   // inserts-minus-samples difference may range over [40 - 50, 40 + 50]. An episode adds 40.
-  ReplayService s(Config(40, 1.0, 50), Limits(), 3);
+  ReplayService s(Config(40, 1.0, 50), Limits(), 3, 1.0);
   EXPECT_EQ(s.Insert(Episode(0, 0), 0ms), 11);   // diff 40
   EXPECT_EQ(s.Insert(Episode(0, 1), 0ms), 11);   // diff 80
   EXPECT_EQ(s.Insert(Episode(0, 2), 10ms), -1);  // would reach 120 > 90: waits, times out
@@ -88,7 +88,7 @@ TEST(ReplayServiceTest, ActorsWaitWhenAheadOfTheLearner) {
 }
 
 TEST(ReplayServiceTest, LearnerWaitsForMinimumSize) {
-  ReplayService s(Config(1000), Limits(), 4);
+  ReplayService s(Config(1000), Limits(), 4, 0);
   s.Insert(Episode(0, 0), 0ms);
   EXPECT_FALSE(s.Sample(pb::JOINT_STEPS, 1, 10ms).has_value());
   EXPECT_EQ(s.Status().sample_wait_count(), 1);
@@ -98,13 +98,13 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
   const std::string path = (std::filesystem::temp_directory_path() /
                             ("skysep_service_" + std::to_string(::getpid()) + ".skyrt"))
                                .string();
-  ReplayService a(Config(40, 1.0, 50), Limits(), 3);
+  ReplayService a(Config(40, 1.0, 50), Limits(), 3, 1.0);
   ASSERT_EQ(a.Insert(Episode(0, 0), 0ms), 11);                  // diff 40
   ASSERT_EQ(a.Insert(Episode(0, 1), 0ms), 11);                  // diff 80
   ASSERT_TRUE(a.Sample(pb::AGENT_ROWS, 40, 10ms).has_value());  // diff 40
   a.Save(path);
 
-  ReplayService b(Config(40, 1.0, 50), Limits(), 99);
+  ReplayService b(Config(40, 1.0, 50), Limits(), 99, 1.0);
   EXPECT_EQ(b.Restore(path), a.Transitions());
   EXPECT_EQ(b.InsertedTransitions(), 0) << "this session inserted nothing yet";
   // The ratio goes on where it was: one more sample of 40 is allowed (diff 0 >= -10), the next
@@ -124,7 +124,7 @@ TEST(ReplayServiceTest, RestoredTableKeepsTheRatioAndItsSamples) {
         l.num_aircraft = 5;
         return l;
       }(),
-      1);
+      1, 1.0);
   try {
     other.Restore(path);
     FAIL();
@@ -141,7 +141,7 @@ TEST(ReplayServiceTest, SamplingStreamsAreIndependentAndRestored) {
                             ("skysep_streams_" + std::to_string(::getpid()) + ".skyrt"))
                                .string();
   const auto filled = [] {
-    auto s = std::make_unique<ReplayService>(Config(1), Limits(), 3);
+    auto s = std::make_unique<ReplayService>(Config(1), Limits(), 3, 0);
     s->InsertNow(Episode(0, 0));
     s->InsertNow(Episode(0, 1));
     return s;
@@ -156,7 +156,7 @@ TEST(ReplayServiceTest, SamplingStreamsAreIndependentAndRestored) {
   EXPECT_EQ(a1->SerializeAsString(), b1->SerializeAsString());
   EXPECT_NE(a1->SerializeAsString(), a->Sample(pb::AGENT_ROWS, 5, 0ms, 0)->SerializeAsString());
   a->Save(path);
-  ReplayService c(Config(1), Limits(), 99);
+  ReplayService c(Config(1), Limits(), 99, 0);
   c.Restore(path);
   EXPECT_EQ(c.Sample(pb::AGENT_ROWS, 5, 0ms, 1)->SerializeAsString(),
             a->Sample(pb::AGENT_ROWS, 5, 0ms, 1)->SerializeAsString());
