@@ -16,6 +16,11 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/deploy/protocols/reduced.txtpb ${PROJECT_SOURCE_DIR}/deploy/protocols/paper.txtpb)
 target_compile_definitions(skysep_cli PRIVATE
   TORCH_VERSION_STRING="${Torch_VERSION}")
+# Two commands hold networks (bench; the processes, through actor/actor_loop.h): they compile
+# with LibTorch's header precompiled, as the components do; the others include no LibTorch.
+target_precompile_headers(skysep_cli REUSE_FROM skysep_nets)
+set_source_files_properties(validate.cc app.cc sim_commands.cc learn_commands.cc supervisor.cc
+  monitor_command.cc experiment_commands.cc eval_commands.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 add_executable(skysep main.cc)
 target_link_libraries(skysep PRIVATE skysep::cli)

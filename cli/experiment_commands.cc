@@ -21,6 +21,7 @@
 #include "common/sim/reference_policies.h"
 #include "learner/checkpoint_meta.h"
 #include "runtime/inproc_trainer.h"
+#include "runtime/supervision.h"
 #include "common/stop.h"
 
 namespace skysep::cli {
@@ -240,10 +241,9 @@ void RunReference(const pb::Config& config, const std::string& policy_name, cons
   fs::rename(dir / "episodes.csv.tmp", dir / "episodes.csv");  // complete or absent
 }
 
-int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
-  auto logger = log::Get("experiment");
-  const std::vector<std::string> methods = SplitCommas(f.methods);
-  const std::vector<std::string> references = SplitCommas(f.references);
+// --methods and --references name what there is, and not nothing.
+void CheckRunsNamed(const std::vector<std::string>& methods,
+                    const std::vector<std::string>& references) {
   for (const auto& m : methods) {
     if (FindMethod(m) == nullptr) {
       throw Error(ErrorCode::kInvalidArgument,
@@ -263,6 +263,71 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
     throw Error(ErrorCode::kInvalidArgument,
                 "--methods and --references are both empty: nothing to run");
   }
+}
+
+// One run's config: the user's, with the experiment's run, seed, transport and the method's
+// settings.
+pb::Config ItemConfig(const CommonOptions& common, const ExperimentFlags& f, const PlanItem& it) {
+  std::vector<std::string> extra = {"run.out_dir=" + f.out, "run.run_id=" + it.run_id(),
+                                    "run.seed=" + std::to_string(it.seed),
+                                    "transport.kind=" + f.transport};
+  if (f.episodes > 0) extra.push_back("run.episodes=" + std::to_string(f.episodes));
+  if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
+  pb::Config config = Prepare(common, extra, /*uses_torch=*/!it.reference);
+  if (it.reference) return config;
+  for (auto& s : FindMethod(it.name)->settings(config.run().episodes())) extra.push_back(s);
+  return Prepare(common, extra, /*uses_torch=*/true);
+}
+
+enum class ItemOutcome {
+  kAlreadyDone,  // every episode logged by an earlier session
+  kLeftOut,      // not finished, and --heldout-only
+  kFinished,     // run now to its end
+  kFailed,       // over DDS: its processes failed (the next runs go on)
+  kInterrupted,  // a stop: the experiment ends, a resume continues it
+};
+
+// Trains or evaluates one item of the plan, resuming what an earlier session began.
+ItemOutcome RunItem(const CommonOptions& common, const ExperimentFlags& f, const PlanItem& it,
+                    const std::string& head) {
+  auto logger = log::Get("experiment");
+  const fs::path dir = fs::path(f.out) / it.run_id();
+  const pb::Config config = ItemConfig(common, f, it);
+  const int64_t want = config.run().episodes();
+  const int64_t have = EpisodesLogged(dir / "episodes.csv");
+  if (have >= want) {
+    logger->info("{}: done ({} episodes), skipped", head, have);
+    return ItemOutcome::kAlreadyDone;
+  }
+  if (f.heldout_only) {
+    logger->info("{}: {} of {} episodes, not finished: left out (--heldout-only)", head, have,
+                 want);
+    return ItemOutcome::kLeftOut;
+  }
+  const bool resume = !it.reference && fs::exists(dir / learner::kCheckpointFile);
+  logger->info("{}: {} {} episodes{}", head, it.reference ? "evaluating" : "training", want,
+               resume ? fmt::format(" (resuming after {} logged)", have) : "");
+  if (it.reference) {
+    RunReference(config, it.name, dir);
+  } else if (config.transport().kind() == pb::DDS) {
+    const int code = TrainOverDds(config, common, f.actors, resume);
+    if (code == runtime::kExitInterrupted) return ItemOutcome::kInterrupted;
+    if (code != 0) {  // a crash of one run does not cost the others their night
+      logger->error("{}: failed (exit status {}); going on with the next run", head, code);
+      return ItemOutcome::kFailed;
+    }
+  } else {
+    runtime::InprocTrainer trainer(config, dir.string(), resume);
+    trainer.Run(stop::Flag());
+  }
+  return stop::Requested() ? ItemOutcome::kInterrupted : ItemOutcome::kFinished;
+}
+
+int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
+  auto logger = log::Get("experiment");
+  const std::vector<std::string> methods = SplitCommas(f.methods);
+  const std::vector<std::string> references = SplitCommas(f.references);
+  CheckRunsNamed(methods, references);
   fs::create_directories(f.out);
   std::vector<PlanItem> plan;
   for (uint64_t s : f.seeds) {
@@ -277,60 +342,26 @@ int RunExperiment(const CommonOptions& common, const ExperimentFlags& f) {
   std::vector<std::string> failed;
   std::set<std::string> finished;
   for (size_t k = 0; k < plan.size(); ++k) {
-    const PlanItem& it = plan[k];
-    const std::string run_id = it.run_id();
-    const fs::path dir = fs::path(f.out) / run_id;
-    std::vector<std::string> extra = {"run.out_dir=" + f.out, "run.run_id=" + run_id,
-                                      "run.seed=" + std::to_string(it.seed),
-                                      "transport.kind=" + f.transport};
-    if (f.episodes > 0) extra.push_back("run.episodes=" + std::to_string(f.episodes));
-    if (!f.profile.empty()) extra.push_back("env.profile=" + f.profile);
-    pb::Config config = Prepare(common, extra, /*uses_torch=*/!it.reference);
-    if (!it.reference) {
-      for (auto& s : FindMethod(it.name)->settings(config.run().episodes())) extra.push_back(s);
-      config = Prepare(common, extra, /*uses_torch=*/true);
-    }
-    const int64_t want = config.run().episodes();
-    const int64_t have = EpisodesLogged(dir / "episodes.csv");
-    const std::string head = fmt::format("[{}/{}] {}", k + 1, plan.size(), run_id);
-    if (have >= want) {
-      finished.insert(run_id);
-      logger->info("{}: done ({} episodes), skipped", head, have);
-      continue;
-    }
-    if (f.heldout_only) {
-      logger->info("{}: {} of {} episodes, not finished: left out (--heldout-only)", head, have,
-                   want);
-      continue;
-    }
-    const bool resume = !it.reference && fs::exists(dir / learner::kCheckpointFile);
-    logger->info("{}: {} {} episodes{}", head, it.reference ? "evaluating" : "training", want,
-                 resume ? fmt::format(" (resuming after {} logged)", have) : "");
-    if (it.reference) {
-      RunReference(config, it.name, dir);
-    } else if (config.transport().kind() == pb::DDS) {
-      const int code = TrainOverDds(config, common, f.actors, resume);
-      if (code == 130) {
+    const std::string head = fmt::format("[{}/{}] {}", k + 1, plan.size(), plan[k].run_id());
+    switch (RunItem(common, f, plan[k], head)) {
+      case ItemOutcome::kAlreadyDone:
+        finished.insert(plan[k].run_id());
+        break;
+      case ItemOutcome::kLeftOut:
+        break;
+      case ItemOutcome::kFailed:
+        failed.push_back(plan[k].run_id());
+        break;
+      case ItemOutcome::kInterrupted:
         logger->warn("{}: interrupted; run the same command again to resume", head);
-        return 130;
-      }
-      if (code != 0) {  // a crash of one run does not cost the others their night
-        logger->error("{}: failed (exit status {}); going on with the next run", head, code);
-        failed.push_back(run_id);
-        continue;
-      }
-    } else {
-      runtime::InprocTrainer trainer(config, dir.string(), resume);
-      trainer.Run(stop::Flag());
+        return runtime::kExitInterrupted;
+      case ItemOutcome::kFinished:
+        ++done_now;
+        finished.insert(plan[k].run_id());
+        logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now,
+                     std::chrono::duration<double>(Clock::now() - started).count());
+        break;
     }
-    if (stop::Requested()) {
-      logger->warn("{}: interrupted; run the same command again to resume", head);
-      return 130;
-    }
-    ++done_now;
-    finished.insert(run_id);
-    const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
-    logger->info("{}: finished; {} run(s) this session in {:.0f} s", head, done_now, elapsed);
   }
   if (f.heldout_episodes > 0 || f.heldout_only) RunHeldout(common, f, plan, finished);
   if (f.heldout_only) return 0;

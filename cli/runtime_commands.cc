@@ -31,16 +31,16 @@
 #include "learner/batch_source.h"
 #include "learner/bus_store.h"
 #include "learner/checkpoint.h"
-#include "learner/episode_log.h"
 #include "learner/gloo_group.h"
 #include "learner/learner_loop.h"
 #include "learner/learner_runner.h"
 #include "proto/status.pb.h"
-#include "replay/replay_config.h"
 #include "replay/replay_server.h"
 #include "replay/service.h"
 #include "replay/table_file.h"
 #include "runtime/endpoints.h"
+#include "runtime/run_plan.h"
+#include "runtime/table_start.h"
 #include "runtime/supervision.h"
 
 namespace skysep::cli {
@@ -54,14 +54,13 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string RunDir(const pb::Config& c) { return c.run().out_dir() + "/" + c.run().run_id(); }
-
 // Writes `m` as protobuf text to the run directory (the ledgers a run leaves for audits).
 // Writes run_dir/NAME; an earlier session's NAME (a resumed run) first moves into
 // run_dir/ledgers/, named by the time it was written, so every session's ledger is kept.
-void WriteLedger(const pb::Config& c, const std::string& name, const google::protobuf::Message& m) {
-  std::filesystem::create_directories(RunDir(c));
-  const std::filesystem::path path = RunDir(c) + "/" + name;
+void WriteLedger(const runtime::RunPaths& run, const std::string& name,
+                 const google::protobuf::Message& m) {
+  std::filesystem::create_directories(run.dir);
+  const std::filesystem::path path = run.File(name);
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) {
     const auto written = std::filesystem::last_write_time(path, ec);
@@ -70,64 +69,50 @@ void WriteLedger(const pb::Config& c, const std::string& name, const google::pro
     const std::time_t t = std::chrono::system_clock::to_time_t(sys);
     char utc[32];
     std::strftime(utc, sizeof utc, "%Y%m%dT%H%M%SZ", std::gmtime(&t));
-    const std::filesystem::path dir = RunDir(c) + "/ledgers";
+    const std::filesystem::path dir = run.ledgers;
     std::filesystem::create_directories(dir, ec);
     const std::string stem = path.stem().string();
     std::filesystem::rename(path, dir / fmt::format("{}.{}.txtpb", stem, utc), ec);
   }
   std::string text;
   google::protobuf::TextFormat::PrintToString(m, &text);
-  WriteFileAtomic(RunDir(c) + "/" + name, text);
-}
-
-// The largest sample of the run: a sampled batch of learner.batch_size transitions (two records
-// of every aircraft each) with room to spare, or the default limit, whichever is larger.
-size_t MaxSampleBytes(const pb::Config& c) {
-  const size_t per_record = 64 + size_t{4} * (wire::kStateFloats + 3) * c.env().num_aircraft();
-  return std::max(dds::kDefaultMaxSampleBytes,
-                  4 * per_record * static_cast<size_t>(c.learner().batch_size()));
+  WriteFileAtomic(path.string(), text);
 }
 
 // This process's participant in the run, as `role` (its DDS Security identity).
-std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, runtime::Role role) {
+std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const runtime::RunPlan& plan,
+                                          runtime::Role role) {
   return std::make_unique<dds::Participant>(
-      c.transport().domain_id(), c.transport().dds_config_file(), MaxSampleBytes(c),
+      c.transport().domain_id(), c.transport().dds_config_file(), plan.max_sample_bytes,
       runtime::RunCredentials(c, c.run().run_id(), std::string(runtime::RoleName(role))));
 }
 
 int RunReplay(const pb::Config& c, bool resume, bool accept_older_table) {
   NameProcess("replay");
   auto logger = log::Get("replay");
-  auto p = JoinRun(c, runtime::Role::kReplay);
-  runtime::DdsBus bus(*p, c.run().run_id(), wire::RunLimitsFor(c));
+  const runtime::RunPlan plan = runtime::PlanRun(c);
+  auto p = JoinRun(c, plan, runtime::Role::kReplay);
+  runtime::DdsBus bus(*p, c.run().run_id(), plan.limits);
   auto e = runtime::OpenReplay(bus, c.learner().num_learners());
   std::vector<Publisher<pb::SampledBatch>*> rank_batch_writers;
   for (const auto& w : e.rank_batches) rank_batch_writers.push_back(w.get());
   const pb::ReplayConfig& rc = c.replay();
-  const double samples_per_insert = replay::EffectiveSamplesPerInsert(c);
-  replay::ReplayService service(rc, wire::RunLimitsFor(c).record,
-                                seeds::ReplaySampling(c.run().seed()), samples_per_insert);
+  replay::ReplayService service(rc, plan.limits.record, seeds::ReplaySampling(c.run().seed()),
+                                plan.samples_per_insert);
   // The table is saved every replay.snapshot_every_s and when the service stops, and restored
   // by --resume. A save cut short (SIGKILL) leaves its temporary and the previous table.
-  const std::string table_path = RunDir(c) + "/" + replay::kTableFile;
-  const std::string ckpt = RunDir(c) + "/" + learner::kCheckpointFile;
-  if (replay::PrepareTable(&service, table_path, ckpt, resume, accept_older_table) == 0 && resume &&
-      std::filesystem::exists(ckpt)) {
-    learner::AppendRunEvent(RunDir(c),
-                            {learner::ReadCheckpointMeta(ckpt).counters.episodes, "refill",
-                             fmt::format("no replay table restored: the learner waits "
-                                         "for {} transitions",
-                                         rc.min_size_transitions())});
-  }
+  const runtime::TableStart table =
+      runtime::StartTable(&service, plan.paths, resume, accept_older_table);
+  runtime::RecordTableStart(table, plan.paths, rc.min_size_transitions());
   logger->info("replay service up: capacity {} transitions, samples per insert {:.3g}, min size {}",
-               rc.capacity_transitions(), samples_per_insert, rc.min_size_transitions());
+               rc.capacity_transitions(), plan.samples_per_insert, rc.min_size_transitions());
   replay::ReplayServer server(
-      c, &service,
+      &service,
       replay::ReplayTopics{e.steps.get(), e.requests.get(), e.batches.get(), e.status.get(),
                            e.permit.get(), rank_batch_writers},
-      table_path);
+      replay::ReplayServerOptions{plan.paths.table, plan.step_transitions, rc.snapshot_every_s()});
   const bool saved = server.Run(e.control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
-    WriteLedger(c, "replay_ledger.txtpb", l);
+    WriteLedger(plan.paths, "replay_ledger.txtpb", l);
   });
   if (!saved) return runtime::kExitFailed;
   return runtime::kExitOk;
@@ -169,8 +154,8 @@ struct LearnerGroup {
   std::unique_ptr<learner::GlooGroup> group;
 };
 
-std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::Participant& p,
-                                               int rank) {
+std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const runtime::RunPlan& plan,
+                                               const dds::Participant& p, int rank) {
   const auto& l = c.learner();
   if (l.rendezvous_port() != 0 || l.rendezvous_host() != "127.0.0.1") {
     log::Get("learner")->warn(
@@ -178,7 +163,7 @@ std::unique_ptr<LearnerGroup> JoinLearnerGroup(const pb::Config& c, const dds::P
         "used: the learner group meets over the run's DDS bus");
   }
   auto g = std::make_unique<LearnerGroup>();
-  runtime::DdsBus bus(p, c.run().run_id(), wire::RunLimitsFor(c));
+  runtime::DdsBus bus(p, c.run().run_id(), plan.limits);
   g->topics = runtime::OpenLearnerStore(bus, rank);
   learner::BusStoreTopics t;
   t.requests_in = g->topics.requests_in.get();
@@ -205,11 +190,11 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
                 fmt::format("--rank = {}: must be < learner.num_learners = {}", rank,
                             c.learner().num_learners()));
   }
-  auto p = JoinRun(c, runtime::Role::kLearner);
+  const runtime::RunPlan plan = runtime::PlanRun(c);
+  auto p = JoinRun(c, plan, runtime::Role::kLearner);
   std::unique_ptr<LearnerGroup> group;
-  if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, *p, rank);
-  const std::string run = c.run().run_id();
-  runtime::DdsBus bus(*p, run, wire::RunLimitsFor(c));
+  if (c.learner().num_learners() > 1) group = JoinLearnerGroup(c, plan, *p, rank);
+  runtime::DdsBus bus(*p, c.run().run_id(), plan.limits);
   auto e = runtime::OpenLearner(bus, rank, /*statuses=*/true);
   learner::RequestOptions ro;
   ro.rank = rank;
@@ -217,7 +202,7 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   learner::RequestingBatchSource source(c, e.requests.get(), e.batches.get(), ro);
   learner::LearnerOptions lo;
   lo.collective = group ? group->group.get() : nullptr;
-  learner::LearnerLoop loop(c, RunDir(c), resume, &source, e.weights.get(), lo);
+  learner::LearnerLoop loop(c, plan.paths.dir, resume, &source, e.weights.get(), lo);
   // Rank 0's: the episode reports, the replay's and the actors' statuses (the verdict on its
   // progress line), and the run's stop when it ends.
   learner::LearnerTopics lt{e.episodes.get(), e.stop.get(), e.status.get()};
@@ -233,16 +218,16 @@ int RunLearner(const pb::Config& c, bool resume, int rank) {
   }
   logger->info("learner {}: {} episodes, {} updates; outputs in {}",
                loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
-               loop.updates(), RunDir(c));
+               loop.updates(), plan.paths.dir);
   const bool early = outcome != learner::LearnerRunner::Outcome::kDone && !loop.done();
   return early ? runtime::kExitInterrupted : runtime::kExitOk;
 }
 
-// An actor's DDS participant and its topics: what RunActor makes again to join the run anew.
+// An actor's DDS participant and its topics: what an ActorSession makes again to rejoin.
 struct ActorBus {
-  ActorBus(const pb::Config& c, uint32_t actor_id)
-      : p(JoinRun(c, runtime::Role::kActor)),
-        bus(*p, c.run().run_id(), wire::RunLimitsFor(c)),
+  ActorBus(const pb::Config& c, const runtime::RunPlan& plan, uint32_t actor_id)
+      : p(JoinRun(c, plan, runtime::Role::kActor)),
+        bus(*p, c.run().run_id(), plan.limits),
         e(runtime::OpenActor(bus, actor_id,
                              actor_id == 0 && c.actor().trajectory_every_episodes() > 0)) {}
   std::unique_ptr<dds::Participant> p;  // declared first: destroyed last
@@ -250,87 +235,121 @@ struct ActorBus {
   runtime::ActorEndpoints<runtime::DdsBus> e;
 };
 
-int RunActor(const pb::Config& c, uint32_t actor_id) {
-  NameProcess("actor" + std::to_string(actor_id));
-  auto logger = log::Get("actor");
-  const std::string me = runtime::SenderName(runtime::Role::kActor, actor_id);
-  auto bus = std::make_unique<ActorBus>(c, actor_id);
-  const auto stopped = [] { return stop::Requested(); };
-  std::function<void(const std::string&)> rejoin;
-  const auto refused = [&](const std::string& why) {
-    logger->warn("publish refused ({}); joining the run again with a new DDS participant", why);
-    rejoin(why);
-  };
-  // Step records are kept until the replay's permit acknowledges them, and sent again after a
-  // rejoin or a lost match; episode reports are not (several processes read them): the
-  // learner counts what is lost.
-  RebindingPublisher<pb::StepBatch> steps(/*keep=*/true, refused, stopped);
-  RebindingPublisher<pb::EpisodeReport> episodes(/*keep=*/false, refused, stopped);
-  RebindingPublisher<pb::ActorStatus> status(/*keep=*/false, refused, stopped);
-  RebindingPublisher<pb::EpisodeTrajectory> trajectories(/*keep=*/false, refused, stopped);
-  RebindingSubscriber<pb::Weights> weights;
-  RebindingSubscriber<pb::RunControl> control;
-  RebindingSubscriber<pb::InsertPermit> permit;
-  const auto bind = [&] {
-    steps.Bind(bus->e.steps.get());
-    episodes.Bind(bus->e.episodes.get());
-    status.Bind(bus->e.status.get());
-    if (bus->e.trajectories) trajectories.Bind(bus->e.trajectories.get());
-    weights.Bind(bus->e.weights.get());
-    control.Bind(bus->e.control.get());
-    permit.Bind(bus->e.permit.get());
-  };
-  bind();
+// An actor process's place in the run: topics that outlive its DDS participant. A refused
+// publish makes a new participant (Rejoin); step records are kept until the replay's permit
+// acknowledges them and sent again after a rejoin or a lost match (Resync); episode reports
+// are not (several processes read them): the learner counts what is lost. Holds itself in
+// callbacks: neither copied nor moved.
+class ActorSession {
+ public:
+  ActorSession(const pb::Config& c, const runtime::RunPlan& plan, uint32_t actor_id)
+      : c_(c),
+        plan_(plan),
+        actor_id_(actor_id),
+        me_(runtime::SenderName(runtime::Role::kActor, actor_id)),
+        logger_(log::Get("actor")),
+        bus_(std::make_unique<ActorBus>(c, plan, actor_id)) {
+    Bind();
+  }
+  ActorSession(const ActorSession&) = delete;
+  ActorSession& operator=(const ActorSession&) = delete;
+
+  actor::ActorTopics Topics() {
+    actor::ActorTopics t{&steps_,
+                         &episodes_,
+                         &weights_,
+                         &permit_,
+                         &control_,
+                         &status_,
+                         bus_->e.trajectories ? &trajectories_ : nullptr};
+    t.rejoin = [this](const std::string&) { Rejoin(); };
+    t.resync = [this] { Resync(); };
+    t.steps_accepted = [this](uint64_t seq) { steps_.Acknowledge(seq); };
+    t.steps_unacknowledged_for = [this] { return steps_.unacknowledged_for(); };
+    return t;
+  }
+  const std::string& me() const { return me_; }
+
+ private:
+  void Refused(const std::string& why) {
+    logger_->warn("publish refused ({}); joining the run again with a new DDS participant", why);
+    Rejoin();
+  }
+
+  void Bind() {
+    steps_.Bind(bus_->e.steps.get());
+    episodes_.Bind(bus_->e.episodes.get());
+    status_.Bind(bus_->e.status.get());
+    if (bus_->e.trajectories) trajectories_.Bind(bus_->e.trajectories.get());
+    weights_.Bind(bus_->e.weights.get());
+    control_.Bind(bus_->e.control.get());
+    permit_.Bind(bus_->e.permit.get());
+  }
+
   // Sends again the step messages after the last one the replay accepted (its permits for 2 s:
   // the newest counts what the last messages before the loss brought), under their own
   // numbers: the replay sees neither a gap nor a duplicate.
-  const auto resync = [&] {
-    const uint64_t last = steps.last_sequence();
+  void Resync() {
+    const uint64_t last = steps_.last_sequence();
     uint64_t accepted = 0;
     const auto until = std::chrono::steady_clock::now() + 2s;
     while (std::chrono::steady_clock::now() < until) {
-      for (const auto& m : bus->e.permit->Take(200ms)) {
+      for (const auto& m : bus_->e.permit->Take(200ms)) {
         for (const auto& s : m.message.last_step_messages()) {
-          if (s.sender() == me) accepted = s.seq();
+          if (s.sender() == me_) accepted = s.seq();
         }
       }
     }
-    steps.Acknowledge(accepted);
-    const uint64_t first = steps.first_kept_sequence();
+    steps_.Acknowledge(accepted);
+    const uint64_t first = steps_.first_kept_sequence();
     const uint64_t from = first == 0 ? last : std::max(accepted, first - 1);
-    bus->e.steps->writer().set_seq(from);
-    const size_t again = steps.PublishKept(from);
-    logger->info("the replay had step messages through {} of {}: {} sent again", accepted, last,
-                 again);
-  };
-  rejoin = [&](const std::string&) {
-    const uint64_t last = steps.last_sequence();
-    bus.reset();  // the old participant goes first: its peers see it leave
-    bus = std::make_unique<ActorBus>(c, actor_id);
-    bus->e.steps->writer().AdvanceSequence(
-        last);  // numbered on, comparable with the replay's count
-    bind();
-    if (!bus->e.steps->WaitForReaders(1, 30s)) {
-      logger->warn("no replay reader matched the new participant within 30 s");
+    bus_->e.steps->writer().set_seq(from);
+    const size_t again = steps_.PublishKept(from);
+    logger_->info("the replay had step messages through {} of {}: {} sent again", accepted, last,
+                  again);
+  }
+
+  void Rejoin() {
+    const uint64_t last = steps_.last_sequence();
+    bus_.reset();  // the old participant goes first: its peers see it leave
+    bus_ = std::make_unique<ActorBus>(c_, plan_, actor_id_);
+    bus_->e.steps->writer().AdvanceSequence(last);  // numbered on: comparable with the replay's
+    Bind();
+    if (!bus_->e.steps->WaitForReaders(1, 30s)) {
+      logger_->warn("no replay reader matched the new participant within 30 s");
     }
-    logger->info("joined the run again");
-    resync();
+    logger_->info("joined the run again");
+    Resync();
+  }
+
+  static bool Stopped() { return stop::Requested(); }
+
+  const pb::Config& c_;
+  const runtime::RunPlan& plan_;
+  const uint32_t actor_id_;
+  const std::string me_;
+  std::shared_ptr<spdlog::logger> logger_;
+  std::unique_ptr<ActorBus> bus_;
+  const std::function<void(const std::string&)> refused_ = [this](const std::string& why) {
+    Refused(why);
   };
-  actor::ActorTopics topics{&steps,
-                            &episodes,
-                            &weights,
-                            &permit,
-                            &control,
-                            &status,
-                            bus->e.trajectories ? &trajectories : nullptr};
-  topics.rejoin = rejoin;
-  topics.resync = resync;
-  topics.steps_accepted = [&](uint64_t seq) { steps.Acknowledge(seq); };
-  topics.steps_unacknowledged_for = [&] { return steps.unacknowledged_for(); };
-  actor::ActorRunner runner(c, actor_id, topics, stop::Flag());
+  RebindingPublisher<pb::StepBatch> steps_{/*keep=*/true, refused_, Stopped};
+  RebindingPublisher<pb::EpisodeReport> episodes_{/*keep=*/false, refused_, Stopped};
+  RebindingPublisher<pb::ActorStatus> status_{/*keep=*/false, refused_, Stopped};
+  RebindingPublisher<pb::EpisodeTrajectory> trajectories_{/*keep=*/false, refused_, Stopped};
+  RebindingSubscriber<pb::Weights> weights_;
+  RebindingSubscriber<pb::RunControl> control_;
+  RebindingSubscriber<pb::InsertPermit> permit_;
+};
+
+int RunActor(const pb::Config& c, uint32_t actor_id) {
+  NameProcess("actor" + std::to_string(actor_id));
+  const runtime::RunPlan plan = runtime::PlanRun(c);
+  ActorSession session(c, plan, actor_id);
+  actor::ActorRunner runner(c, actor_id, session.Topics(), stop::Flag());
   pb::ActorLedger ledger = runner.Run();
   ledger.set_actor_id(actor_id);
-  WriteLedger(c, me + "_ledger.txtpb", ledger);
+  WriteLedger(plan.paths, session.me() + "_ledger.txtpb", ledger);
   return 0;
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include <google/protobuf/descriptor.h>
@@ -153,6 +154,86 @@ pb::Config LoadConfigFile(const std::string& path, bool with_defaults) {
   return ParseConfigText(ss.str(), path, with_defaults);
 }
 
+namespace {
+
+// Sets scalar field `f` of `msg` (at `walked` in the config) from its text; `fail` throws with why
+// it cannot.
+void SetFromText(gp::Message* msg, const gp::FieldDescriptor* f, const std::string& walked,
+                 const std::string& value, const std::function<void(const std::string&)>& fail) {
+  const gp::Reflection* r = msg->GetReflection();
+  switch (f->cpp_type()) {
+    case gp::FieldDescriptor::CPPTYPE_MESSAGE:
+      fail("'" + walked + "' is a section (fields: " + FieldList(f->message_type()) +
+           "); set one of its fields");
+      break;
+    case gp::FieldDescriptor::CPPTYPE_INT32: {
+      int32_t v = 0;
+      if (!ParseInt(value, &v)) fail("'" + value + "' is not a 32-bit integer");
+      r->SetInt32(msg, f, v);
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_INT64: {
+      int64_t v = 0;
+      if (!ParseInt(value, &v)) fail("'" + value + "' is not a 64-bit integer");
+      r->SetInt64(msg, f, v);
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_UINT32: {
+      uint32_t v = 0;
+      if (!ParseInt(value, &v)) fail("'" + value + "' is not an unsigned 32-bit integer");
+      r->SetUInt32(msg, f, v);
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_UINT64: {
+      uint64_t v = 0;
+      if (!ParseInt(value, &v)) fail("'" + value + "' is not an unsigned 64-bit integer");
+      r->SetUInt64(msg, f, v);
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_DOUBLE:
+    case gp::FieldDescriptor::CPPTYPE_FLOAT: {
+      double v = 0;
+      if (!ParseDouble(value, &v)) fail("'" + value + "' is not a finite number");
+      if (f->cpp_type() == gp::FieldDescriptor::CPPTYPE_FLOAT) {
+        r->SetFloat(msg, f, static_cast<float>(v));
+      } else {
+        r->SetDouble(msg, f, v);
+      }
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_BOOL: {
+      if (value == "true" || value == "1") {
+        r->SetBool(msg, f, true);
+      } else if (value == "false" || value == "0") {
+        r->SetBool(msg, f, false);
+      } else {
+        fail("'" + value + "' is not a boolean (true or false)");
+      }
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_ENUM: {
+      const gp::EnumDescriptor* e = f->enum_type();
+      const gp::EnumValueDescriptor* found = nullptr;
+      std::string names;
+      for (int i = 0; i < e->value_count(); ++i) {
+        const std::string& n = e->value(i)->name();
+        names += (i ? ", " : "") + n;
+        std::string dashed = n;
+        for (char& c : dashed) c = c == '_' ? '-' : c;
+        if (EqualsIgnoreCase(n, value) || EqualsIgnoreCase(dashed, value)) found = e->value(i);
+      }
+      if (found == nullptr) fail("'" + value + "' is not one of " + names);
+      r->SetEnum(msg, f, found);
+      break;
+    }
+    case gp::FieldDescriptor::CPPTYPE_STRING:
+      r->SetString(msg, f, value);
+      break;
+  }
+}
+
+}  // namespace
+
 void ApplyOverride(gp::Message* config, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
@@ -188,75 +269,7 @@ void ApplyOverride(gp::Message* config, const std::string& assignment) {
       start = dot + 1;
       continue;
     }
-    switch (f->cpp_type()) {
-      case gp::FieldDescriptor::CPPTYPE_MESSAGE:
-        fail("'" + walked + "' is a section (fields: " + FieldList(f->message_type()) +
-             "); set one of its fields");
-        break;
-      case gp::FieldDescriptor::CPPTYPE_INT32: {
-        int32_t v;
-        if (!ParseInt(value, &v)) fail("'" + value + "' is not a 32-bit integer");
-        r->SetInt32(msg, f, v);
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_INT64: {
-        int64_t v;
-        if (!ParseInt(value, &v)) fail("'" + value + "' is not a 64-bit integer");
-        r->SetInt64(msg, f, v);
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_UINT32: {
-        uint32_t v;
-        if (!ParseInt(value, &v)) fail("'" + value + "' is not an unsigned 32-bit integer");
-        r->SetUInt32(msg, f, v);
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_UINT64: {
-        uint64_t v;
-        if (!ParseInt(value, &v)) fail("'" + value + "' is not an unsigned 64-bit integer");
-        r->SetUInt64(msg, f, v);
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_DOUBLE:
-      case gp::FieldDescriptor::CPPTYPE_FLOAT: {
-        double v;
-        if (!ParseDouble(value, &v)) fail("'" + value + "' is not a finite number");
-        if (f->cpp_type() == gp::FieldDescriptor::CPPTYPE_FLOAT) {
-          r->SetFloat(msg, f, static_cast<float>(v));
-        } else {
-          r->SetDouble(msg, f, v);
-        }
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_BOOL: {
-        if (value == "true" || value == "1") {
-          r->SetBool(msg, f, true);
-        } else if (value == "false" || value == "0") {
-          r->SetBool(msg, f, false);
-        } else {
-          fail("'" + value + "' is not a boolean (true or false)");
-        }
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_ENUM: {
-        const gp::EnumDescriptor* e = f->enum_type();
-        const gp::EnumValueDescriptor* found = nullptr;
-        std::string names;
-        for (int i = 0; i < e->value_count(); ++i) {
-          const std::string& n = e->value(i)->name();
-          names += (i ? ", " : "") + n;
-          std::string dashed = n;
-          for (char& c : dashed) c = c == '_' ? '-' : c;
-          if (EqualsIgnoreCase(n, value) || EqualsIgnoreCase(dashed, value)) found = e->value(i);
-        }
-        if (found == nullptr) fail("'" + value + "' is not one of " + names);
-        r->SetEnum(msg, f, found);
-        break;
-      }
-      case gp::FieldDescriptor::CPPTYPE_STRING:
-        r->SetString(msg, f, value);
-        break;
-    }
+    SetFromText(msg, f, walked, value, fail);
     return;
   }
 }

@@ -54,13 +54,12 @@ int64_t PrepareTable(ReplayService* service, const std::string& table_path,
   return restored;
 }
 
-ReplayServer::ReplayServer(const pb::Config& c, ReplayService* service, ReplayTopics topics,
-                           std::string table_path, bool snapshots)
+ReplayServer::ReplayServer(ReplayService* service, ReplayTopics topics, ReplayServerOptions options)
     : service_(service),
       topics_(topics),
-      table_path_(std::move(table_path)),
-      step_transitions_(int64_t{c.actor().num_envs()} * c.env().num_aircraft()),
-      snapshot_every_(snapshots ? c.replay().snapshot_every_s() : 0),
+      table_path_(std::move(options.table_path)),
+      step_transitions_(options.step_transitions),
+      snapshot_every_(options.snapshot_every_s),
       last_status_(Clock::now()),
       last_permit_(Clock::now()),
       last_snapshot_(Clock::now()) {

@@ -37,13 +37,16 @@ struct ReplayTopics {
 int64_t PrepareTable(ReplayService* service, const std::string& table_path,
                      const std::string& checkpoint_path, bool resume, bool accept_older);
 
+struct ReplayServerOptions {
+  std::string table_path;        // where snapshots and SaveTable write
+  int64_t step_transitions = 1;  // one step message of an actor (every env): the permit's unit
+  double snapshot_every_s = 0;   // > 0: a snapshot when this long has passed since the last;
+                                 // 0: none (the in-process trainer saves at the run's end)
+};
+
 class ReplayServer {
  public:
-  // `table_path`: where snapshots (every replay.snapshot_every_s, with `snapshots`) and
-  // SaveTable write. Without `snapshots` only SaveTable does (the in-process trainer saves the
-  // table with the run's end).
-  ReplayServer(const pb::Config& config, ReplayService* service, ReplayTopics topics,
-               std::string table_path, bool snapshots = true);
+  ReplayServer(ReplayService* service, ReplayTopics topics, ReplayServerOptions options);
 
   // Takes the step batches that arrive within `timeout` and stores them, then updates the
   // permit (on a change, and every second), publishes the status every second and takes a
@@ -75,7 +78,7 @@ class ReplayServer {
   ReplayService* service_;
   ReplayTopics topics_;
   std::string table_path_;
-  int64_t step_transitions_;  // one actor step of every env: what the permit is judged by
+  int64_t step_transitions_;
   std::chrono::duration<double> snapshot_every_;
   bool accepting_ = true;
   std::map<std::string, pb::SenderLedger> ledger_;

@@ -10,17 +10,17 @@
 #include "common/seeds.h"
 #include "common/error.h"
 #include "common/inproc_transport.h"
-#include "runtime/endpoints.h"
 #include "common/log.h"
-#include "common/wire_checks.h"
 #include "learner/batch_source.h"
-#include "learner/episode_log.h"
 #include "learner/learner_loop.h"
 #include "learner/learner_runner.h"
 #include "proto/status.pb.h"
 #include "replay/replay_server.h"
 #include "replay/service.h"
 #include "replay/table_file.h"
+#include "runtime/endpoints.h"
+#include "runtime/run_plan.h"
+#include "runtime/table_start.h"
 
 namespace skysep::runtime {
 namespace fs = std::filesystem;
@@ -77,7 +77,8 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
                             "inproc)",
                             config.learner().num_learners()));
   }
-  const std::string ckpt = run_dir + "/" + learner::kCheckpointFile;
+  const RunPlan plan = PlanRun(config, run_dir);
+  const std::string& ckpt = plan.paths.checkpoint;
   learner::CheckpointMeta meta;
   if (resume) meta = learner::ReadCheckpointMeta(ckpt);  // before anything is written
   if (resume && meta.env_rng.size() != static_cast<size_t>(config.actor().num_envs())) {
@@ -92,27 +93,24 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
                          p.actor_io.control.get()},
       &p.stop);
   // Unthrottled: the fixed order of Round sets the samples per insert.
-  p.service =
-      std::make_unique<replay::ReplayService>(config.replay(), wire::RunLimitsFor(config).record,
-                                              seeds::ReplaySampling(config.run().seed()),
-                                              /*samples_per_insert=*/0);
-  // The replay process's table policy: the table saved after the checkpoint's step continues
-  // the run exactly; none refills; an older one (a crash after a later checkpoint) is refused
-  // unless accepted. Decided before anything of the run is written.
-  if (resume) {
-    replay::PrepareTable(p.service.get(), run_dir + "/" + replay::kTableFile, ckpt, true,
-                         accept_older_table);
-  }
+  p.service = std::make_unique<replay::ReplayService>(config.replay(), plan.limits.record,
+                                                      seeds::ReplaySampling(config.run().seed()),
+                                                      /*samples_per_insert=*/0);
+  // The replay process's table policy (table_start.h): the table saved after the checkpoint's
+  // step continues the run exactly; none refills; an older one (a crash after a later
+  // checkpoint) is refused unless accepted. Decided before anything of the run is written.
+  const TableStart table = StartTable(p.service.get(), plan.paths, resume, accept_older_table);
   // No snapshots: the table is saved with the run's end (Run).
-  p.server = std::make_unique<replay::ReplayServer>(config, p.service.get(),
-                                                    replay::ReplayTopics{p.replay_io.steps.get(),
-                                                                         p.replay_io.requests.get(),
-                                                                         p.replay_io.batches.get(),
-                                                                         p.replay_io.status.get(),
-                                                                         p.replay_io.permit.get(),
-                                                                         {}},
-                                                    run_dir + "/" + replay::kTableFile,
-                                                    /*snapshots=*/false);
+  p.server = std::make_unique<replay::ReplayServer>(
+      p.service.get(),
+      replay::ReplayTopics{p.replay_io.steps.get(),
+                           p.replay_io.requests.get(),
+                           p.replay_io.batches.get(),
+                           p.replay_io.status.get(),
+                           p.replay_io.permit.get(),
+                           {}},
+      replay::ReplayServerOptions{plan.paths.table, plan.step_transitions,
+                                  /*snapshot_every_s=*/0});
   p.bus.Queue(runtime::kBatchRequests).OnPublish([&p] { p.server->Serve(0ms, p.one_try); });
   p.source = std::make_unique<learner::RequestingBatchSource>(
       config, p.learner_io.requests.get(), p.learner_io.batches.get(),
@@ -139,12 +137,7 @@ InprocTrainer::InprocTrainer(const pb::Config& config, const std::string& run_di
     p.actor->loop().RestartEpisodes(meta.env_rng, per_env);
     p.service->set_rng_state(meta.sample_rng);
     SetTorchRngState(meta.torch_rng);
-    if (p.service->Transitions() == 0) {
-      learner::AppendRunEvent(run_dir, {meta.counters.episodes, "refill",
-                                        fmt::format("no replay table restored: the learner waits "
-                                                    "for {} transitions",
-                                                    config.replay().min_size_transitions())});
-    }
+    RecordTableStart(table, plan.paths, config.replay().min_size_transitions());
     log::Get("train")->info(
         "resuming {} at episode {} ({} updates){}", run_dir, meta.counters.episodes,
         meta.counters.updates,

@@ -9,9 +9,10 @@
 #   3. run 1 with 1 actor again with transport.security=off, for the cost of DDS Security
 #      (every run above uses the default, signed messages).
 #   tests/benchmarks/runtime_bench.sh [SECONDS]
+# SKYSEP_BIN names another skysep binary (an older build, for a before/after comparison).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-bin="$root/build/skysep"
+bin="${SKYSEP_BIN:-$root/build/skysep}"
 secs="${1:-40}"
 work="$(mktemp -d /tmp/skysep_runtime_bench.XXXXXX)"
 trap 'rm -rf "$work"' EXIT

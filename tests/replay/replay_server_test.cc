@@ -34,13 +34,20 @@ pb::Config SmallConfig(double spi = 0) {
   return c;
 }
 
+// The options the replay process derives from `c` (runtime::PlanRun).
+ReplayServerOptions Options(const pb::Config& c, const std::string& table, bool snapshots = true) {
+  return {table, int64_t{c.actor().num_envs()} * c.env().num_aircraft(),
+          snapshots ? c.replay().snapshot_every_s() : 0};
+}
+
 struct Fixture {
   explicit Fixture(const pb::Config& c)
       : config(c),
         service(c.replay(), wire::RunLimitsFor(c).record, 1, c.replay().samples_per_insert()),
         table(std::filesystem::temp_directory_path() /
               ("skysep_server_" + std::to_string(::getpid()) + ".skyrt")),
-        server(c, &service, {&steps, &requests, &batches, &status, &permit, {}}, table.string()) {}
+        server(&service, {&steps, &requests, &batches, &status, &permit, {}},
+               Options(c, table.string())) {}
   ~Fixture() { std::filesystem::remove(table); }
   pb::Config config;
   QueueSubscriber<pb::StepBatch> steps;
@@ -96,8 +103,8 @@ TEST(ReplayServerTest, SnapshotsAreTakenWhenDueAndNeverWhenTurnedOff) {
   f.server.Poll(0ms);
   EXPECT_TRUE(std::filesystem::exists(f.table));
   const std::filesystem::path off = f.table.string() + ".off";
-  ReplayServer quiet(c, &f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
-                     off.string(), /*snapshots=*/false);
+  ReplayServer quiet(&f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
+                     Options(c, off.string(), /*snapshots=*/false));
   for (int k = 0; k < 3; ++k) {
     std::this_thread::sleep_for(60ms);
     quiet.Poll(0ms);
@@ -184,9 +191,8 @@ TEST(ReplayServerTest, RunStopsOnTheProcesssStopRequestAndReportsAFailedSave) {
   pb::Config c = SmallConfig();
   Fixture f(c);
   QueueSubscriber<pb::RunControl> control;
-  ReplayServer unsaveable(c, &f.service,
-                          {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
-                          "/nonexistent/dir/table.skyrt");
+  ReplayServer unsaveable(&f.service, {&f.steps, &f.requests, &f.batches, &f.status, &f.permit, {}},
+                          Options(c, "/nonexistent/dir/table.skyrt"));
   int ledgers = 0;
   EXPECT_FALSE(unsaveable.Run(&control, std::atomic<bool>{true},
                               [&](const pb::ReplayLedger&) { ++ledgers; }));

@@ -1,5 +1,5 @@
 skysep_test(NAME runtime_test
-  SRCS graph_test.cc supervision_test.cc endpoints_test.cc supervisor_test.cc
+  SRCS graph_test.cc supervision_test.cc endpoints_test.cc supervisor_test.cc run_plan_test.cc
   DEPS skysep::runtime)
 target_compile_definitions(runtime_test PRIVATE SKYSEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

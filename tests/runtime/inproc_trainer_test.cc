@@ -13,7 +13,9 @@
 #include "common/torch_runtime.h"
 #include "learner/checkpoint.h"
 #include "learner/episode_log.h"
+#include "replay/service.h"
 #include "replay/table_file.h"
+#include "runtime/table_start.h"
 
 namespace skysep::runtime {
 namespace {
@@ -237,6 +239,47 @@ TEST_F(TrainerTest, AReplayTableOlderThanTheCheckpointIsRefusedUnlessAccepted) {
   InprocTrainer accepted(c, run, true, /*accept_older_table=*/true);
   accepted.Run(nullptr);
   EXPECT_EQ(accepted.counters().episodes, 4);
+}
+
+// The table-start policy the replay process and this trainer share (table_start.h), on a real
+// run's checkpoint and table.
+TEST_F(TrainerTest, TheTableStartRestoresRefillsOrDoesNothing) {
+  pb::Config half = TinyConfig(dir_.string(), pb::REL_FNN);
+  half.mutable_run()->set_episodes(2);
+  const std::string run = (dir_ / "tiny").string();
+  InprocTrainer(half, run, false).Run(nullptr);
+  const RunPaths paths = RunPathsIn(run);
+  const auto service = [&] {
+    return std::make_unique<replay::ReplayService>(half.replay(), PlanRun(half, run).limits.record,
+                                                   1, /*samples_per_insert=*/0);
+  };
+  const auto events = learner::ReadRunEvents(run).size();
+  // A fresh start takes nothing, even with a table there.
+  auto fresh = service();
+  const TableStart none = StartTable(fresh.get(), paths, /*resume=*/false, false);
+  EXPECT_EQ(none.restored, 0);
+  EXPECT_FALSE(none.refills);
+  EXPECT_EQ(fresh->Transitions(), 0);
+  // A resume restores the table the run saved.
+  auto resumed = service();
+  const TableStart restored = StartTable(resumed.get(), paths, true, false);
+  EXPECT_EQ(restored.restored, 2 * 20 * 6) << "2 episodes of 20 steps of 6 aircraft";
+  EXPECT_FALSE(restored.refills);
+  RecordTableStart(restored, paths, 60);
+  EXPECT_EQ(learner::ReadRunEvents(run).size(), events) << "a restored table is no event";
+  // Without it the resume refills: one "refill" row at the checkpoint's episode.
+  std::filesystem::remove(paths.table);
+  auto empty = service();
+  const TableStart refill = StartTable(empty.get(), paths, true, false);
+  EXPECT_TRUE(refill.refills);
+  EXPECT_EQ(refill.checkpoint_episodes, 2);
+  EXPECT_EQ(learner::ReadRunEvents(run).size(), events) << "StartTable writes nothing";
+  RecordTableStart(refill, paths, 60);
+  const auto after = learner::ReadRunEvents(run);
+  ASSERT_EQ(after.size(), events + 1);
+  EXPECT_EQ(after.back().event, "refill");
+  EXPECT_EQ(after.back().episode, 2);
+  EXPECT_NE(after.back().detail.find("waits for 60 transitions"), std::string::npos);
 }
 
 TEST_F(TrainerTest, CorruptOrMismatchedCheckpointIsRefused) {
