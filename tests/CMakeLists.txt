@@ -2,9 +2,9 @@
 # built here but never run by ctest; slow tests carry the label `slow` (ctest -L slow).
 if(SKYSEP_BUILD_TESTS)
   add_subdirectory(common)
+  add_subdirectory(learner)  # first: its precompiled LibTorch header serves the other tests
   add_subdirectory(actor)
   add_subdirectory(replay)
-  add_subdirectory(learner)
   add_subdirectory(monitor)
   add_subdirectory(runtime)
   add_subdirectory(evaluation)

@@ -4,4 +4,6 @@ skysep_test(NAME learner_test
        data_parallel_test.cc sac_value_test.cc tensorboard_test.cc bus_store_test.cc
        batch_source_test.cc
   DEPS skysep::learner skysep::replay skysep::torch_runtime)
+# LibTorch precompiled for the programs (-fPIE; the libraries' is -fPIC, which GCC refuses for
+# them): the other tests and benchmarks that include it reuse this one.
 target_precompile_headers(learner_test PRIVATE <torch/torch.h>)
