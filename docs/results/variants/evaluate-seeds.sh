@@ -11,7 +11,7 @@ runs=$root/docs/results/variants/runs
 dst=$runs/heldout-seeds
 mkdir -p "$dst"
 policies=mvp
-for m in rel-transformer-additive rel-transformer-decay rel-gru; do
+for m in rel-fnn rel-transformer-additive rel-transformer-decay rel-gru; do
   for s in 1 2 3; do
     run=$runs/$m-s$s
     [ -f "$run/actor.skyckpt" ] && policies+=",$m-s$s=checkpoint:$run/actor.skyckpt"
