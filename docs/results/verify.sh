@@ -5,7 +5,8 @@
 #   logs) must give its tables.md, report.md and curves.csv byte for byte;
 # - every eval table (heldout.txt, heldout/heldout.md) with its per-scenario rows beside it
 #   (heldout_scenarios.csv): every mean, quantile and paired interval recomputed by
-#   verify_heldout.py, independently of skysep's C++.
+#   verify_heldout.py, independently of skysep's C++;
+# - every paired table (paired_POLICY.txt) beside such rows: variants/paired.py again.
 #   docs/results/verify.sh [SKYSEP_BINARY=build/skysep]
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -36,6 +37,14 @@ while IFS= read -r rows; do
     [ -f "$table" ] || continue
     checked=$((checked + 1))
     /usr/bin/python3 docs/results/verify_heldout.py "$table" "$rows" || fail=1
+  done
+  for table in "$d"/paired_*.txt; do
+    [ -f "$table" ] || continue
+    checked=$((checked + 1))
+    base="$(basename "$table" .txt)"; base="${base#paired_}"
+    if ! /usr/bin/python3 docs/results/variants/paired.py "$rows" "$base" | cmp -s - "$table"; then
+      echo "verify: $table differs from what variants/paired.py gives from $rows"; fail=1
+    fi
   done
 done < <(find docs/results -name heldout_scenarios.csv | sort)
 echo "verify: $checked tables checked, $([ $fail -eq 0 ] && echo "all equal" || echo "DIFFERENCES above")"
