@@ -31,6 +31,15 @@ def spans_decade(values):
     return len(pos) == len(values) and len(pos) > 1 and max(pos) / min(pos) >= 10
 
 
+MARKERS = "osD^vP"
+
+
+def style(i):
+    """A distinct colour and marker per policy: matplotlib's ten colours, then a new marker."""
+    return {"color": f"C{i % 10}", "marker": MARKERS[(i // 10) % len(MARKERS)],
+            "linestyle": "-" if i < 10 else "--"}
+
+
 def plot(kind, xkey, xlabel, path):
     sel = [r for r in rows if r["kind"] == kind]
     if not sel:
@@ -39,7 +48,7 @@ def plot(kind, xkey, xlabel, path):
     fig, axes = plt.subplots(1, len(PANELS), figsize=(6.2 * len(PANELS), 4.6))
     for ax, (key, ylabel) in zip(axes, PANELS):
         all_y = []
-        for p in policies:
+        for i, p in enumerate(policies):
             pts = sorted((float(r[xkey]), float(r[key]), float(r[key + "_ci_low"] or r[key]),
                           float(r[key + "_ci_high"] or r[key])) for r in sel if r["policy"] == p)
             x = [q[0] for q in pts]
@@ -48,7 +57,7 @@ def plot(kind, xkey, xlabel, path):
             lo = [max(min(q[1] - q[2], q[1] * 2 / 3), 0) for q in pts]
             hi = [max(q[3] - q[1], 0) for q in pts]
             all_y += y
-            ax.errorbar(x, y, yerr=[lo, hi], marker="o", capsize=3, label=p)
+            ax.errorbar(x, y, yerr=[lo, hi], capsize=3, label=p, **style(i))
         xs = sorted({float(r[xkey]) for r in sel})
         if len(xs) > 1 and xs[-1] / xs[0] >= 8:
             ax.set_xscale("log")
