@@ -6,7 +6,7 @@
 # - every eval table (heldout.txt, heldout/heldout.md) with its per-scenario rows beside it
 #   (heldout_scenarios.csv): every mean, quantile and paired interval recomputed by
 #   verify_heldout.py, independently of skysep's C++;
-# - every paired table (paired_POLICY.txt) beside such rows: variants/paired.py again.
+# - every paired table (paired_*.txt) beside such rows: variants/paired.py again.
 #   docs/results/verify.sh [SKYSEP_BINARY=build/skysep]
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -41,7 +41,8 @@ while IFS= read -r rows; do
   for table in "$d"/paired_*.txt; do
     [ -f "$table" ] || continue
     checked=$((checked + 1))
-    base="$(basename "$table" .txt)"; base="${base#paired_}"
+    # The first line names the baseline: "paired against POLICY: ...".
+    base="$(head -n 1 "$table" | sed -n 's/^paired against \([^ ]*\): .*/\1/p')"
     if ! /usr/bin/python3 docs/results/variants/paired.py "$rows" "$base" | cmp -s - "$table"; then
       echo "verify: $table differs from what variants/paired.py gives from $rows"; fail=1
     fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Held-out evaluation of every committed seed of the variants (README.md, "Every seed, held
-# out"): MVP and each run's final actor, deterministic, on the held-out set of reduced-3seeds/
+# out"): the authors' MVP, the tuned one (mvp:3600:1.15, mvp-tuning/) and each run's final
+# actor, deterministic, on the held-out set of reduced-3seeds/
 # (seed 1000, 500 scenarios, paper profile), into runs/heldout-seeds/ (heldout.txt, the table;
 # heldout_scenarios.csv, the rows verify.sh recomputes it from), then the report's tables.
 # Run from the repository root; SKYSEP names the binary (default build/skysep).
@@ -10,7 +11,7 @@ bin=$(realpath "${SKYSEP:-build/skysep}")
 runs=$root/docs/results/variants/runs
 dst=$runs/heldout-seeds
 mkdir -p "$dst"
-policies=mvp
+policies=mvp,mvp:3600:1.15
 for m in rel-fnn rel-transformer-additive rel-transformer-decay rel-gru; do
   for s in 1 2 3; do
     run=$runs/$m-s$s
