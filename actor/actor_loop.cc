@@ -6,9 +6,11 @@
 
 #include <fmt/format.h>
 
+#include "actor/torch_policy.h"
 #include "actor/trajectory.h"
 #include "common/seeds.h"
 #include "common/error.h"
+#include "common/nets/featurize.h"
 #include "common/nets/weights.h"
 #include "common/wire_checks.h"
 #include "common/sim/rng.h"
@@ -25,8 +27,8 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
       std::make_unique<nets::Featurizer>(config.learner().architecture(), params_, *normalizer_);
   featurizer_->set_nearest_keys(config.learner().attention_k());
   torch::manual_seed(seeds::ActorTorch(config.run().seed(), actor_id));
-  actor_ = nets::Actor(featurizer_->Spec(config.learner()));
-  policy_ = std::make_unique<TorchPolicy>(actor_, featurizer_.get(), /*deterministic=*/false);
+  policy_ = std::make_unique<TorchPolicy>(nets::Actor(featurizer_->Spec(config.learner())),
+                                          featurizer_.get(), /*deterministic=*/false);
   for (int e = 0; e < config.actor().num_envs(); ++e) {
     envs_.emplace_back(params_,
                        sim::EnvSeed(config.run().seed(), actor_id, static_cast<uint64_t>(e)));
@@ -35,6 +37,8 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
     episode_ids_.push_back(0);
   }
 }
+
+ActorLoop::~ActorLoop() = default;
 
 void ActorLoop::RestartEpisodes(const std::vector<sim::Rng::State>& states, uint64_t episode) {
   if (states.size() != envs_.size()) {
@@ -56,7 +60,7 @@ void ActorLoop::ApplyWeights(const pb::Weights& w) {
                             w.version(), wire::kMaxWeightsVersion));
   }
   if (has_weights_ && w.version() == version_) return;
-  nets::ImportActorWeights(w.blob(), &actor_);
+  nets::ImportActorWeights(w.blob(), policy_->mutable_actor());
   version_ = w.version();
   has_weights_ = true;
 }

@@ -7,8 +7,6 @@
 #include <memory>
 #include <vector>
 
-#include "actor/torch_policy.h"
-#include "common/nets/featurize.h"
 #include "common/sim/env.h"
 #include "common/sim/normalization.h"
 #include "common/sim/rng.h"
@@ -16,13 +14,23 @@
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
 
+namespace skysep::nets {
+class Featurizer;
+}  // namespace skysep::nets
+
 namespace skysep::actor {
 
+class TorchPolicy;
+
+// Holds its network behind TorchPolicy (actor/torch_policy.h): this header includes no LibTorch.
 class ActorLoop {
  public:
   // Env e uses seed EnvSeed(run.seed, actor_id, e); the policy's sampling seed is derived too.
   ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::StepBatch>* steps,
             Publisher<pb::EpisodeReport>* episodes);
+  ~ActorLoop();
+  ActorLoop(const ActorLoop&) = delete;
+  ActorLoop& operator=(const ActorLoop&) = delete;
 
   // Loads `w` unless it is the version in use. The newest arrival wins (the transport drops a
   // writer's repeated or old samples), so forged weights with a huge version cannot lock the
@@ -59,8 +67,7 @@ class ActorLoop {
   sim::EnvParams params_;
   std::unique_ptr<sim::Normalizer> normalizer_;
   std::unique_ptr<nets::Featurizer> featurizer_;
-  nets::Actor actor_{nullptr};
-  std::unique_ptr<TorchPolicy> policy_;
+  std::unique_ptr<TorchPolicy> policy_;  // its network is the one weights load into
   std::vector<sim::Env> envs_;
   std::vector<uint64_t> episode_ids_;
   std::vector<sim::Rng::State> episode_rng_;

@@ -16,6 +16,8 @@ class TorchPolicy : public sim::Policy {
   void Act(const sim::Scene& scene, const sim::Kinematics& kin, std::span<double> actions) override;
   // Actions for every aircraft of every scene, scene by scene.
   void ActBatch(std::span<const sim::Scene> scenes, std::span<double> actions);
+  // The network it runs (weights load into it in place).
+  nets::Actor* mutable_actor() { return &actor_; }
 
  private:
   nets::Actor actor_;

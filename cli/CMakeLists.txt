@@ -4,7 +4,7 @@ skysep_library(NAME cli
   SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc supervisor.cc
        monitor_command.cc experiment_commands.cc bench_command.cc eval_commands.cc
   DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
-       skysep::torch_runtime skysep::monitor skysep::runtime skysep::runtime_inproc skysep::evaluation CLI11::CLI11)
+       skysep::torch_runtime skysep::monitor skysep::runtime skysep::runtime_processes skysep::evaluation CLI11::CLI11)
 if(SKYSEP_DASHBOARD_BUILT)
   target_link_libraries(skysep_cli PUBLIC skysep::dashboard)
   target_compile_definitions(skysep_cli PRIVATE SKYSEP_HAVE_DASHBOARD)
@@ -16,11 +16,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/deploy/protocols/reduced.txtpb ${PROJECT_SOURCE_DIR}/deploy/protocols/paper.txtpb)
 target_compile_definitions(skysep_cli PRIVATE
   TORCH_VERSION_STRING="${Torch_VERSION}")
-# Two commands hold networks (bench; the processes, through actor/actor_loop.h): they compile
-# with LibTorch's header precompiled, as the components do; the others include no LibTorch.
-target_precompile_headers(skysep_cli REUSE_FROM skysep_nets)
-set_source_files_properties(validate.cc app.cc sim_commands.cc learn_commands.cc supervisor.cc
-  monitor_command.cc experiment_commands.cc eval_commands.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# No command includes LibTorch (the components do). Nor does any precompile CLI11: GCC loads such
+# a header (164 MB) in the time it takes to parse CLI11's.
 
 add_executable(skysep main.cc)
 target_link_libraries(skysep PRIVATE skysep::cli)

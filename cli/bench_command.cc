@@ -8,81 +8,23 @@
 
 #include <google/protobuf/text_format.h>
 
-#include "actor/actor_loop.h"
 #include "cli/commands.h"
 #include "cli/protocols.h"
 #include "common/blas_env.h"
 #include "common/error.h"
+#include "common/nets/architecture.h"
 #include "common/nets/precision.h"
 #include "common/sim/env.h"
 #include "common/sim/reference_policies.h"
 #include "common/torch_runtime.h"
-#include "learner/batch.h"
 #include "learner/speed.h"
-#include "replay/service.h"
+#include "runtime/bench_paths.h"
 
 namespace skysep::cli {
 namespace {
 
 double NowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// Discards what it is given: the actor's outputs while it is timed.
-template <class M>
-class NullPublisher : public Publisher<M> {
- public:
-  void Publish(const M&) override {}
-};
-
-// Keeps what it is given: the actor's step batches, for the replay table of BatchPathMs.
-template <class M>
-class KeepingPublisher : public Publisher<M> {
- public:
-  void Publish(const M& m) override { kept.push_back(m); }
-  std::vector<M> kept;
-};
-
-// Milliseconds per update of the distributed runtime's batch path besides the update itself: the
-// replay service's uniform sample and its SampledBatch, the protobuf encoding and decoding that
-// DDS carries, and the learner's featurisation (BatchFromWire). In one process, on a table of
-// 400 joint steps from the actor's real code path.
-double BatchPathMs(const pb::Config& base, pb::Architecture a, pb::BatchMode mode, double seconds) {
-  pb::Config config = base;
-  config.mutable_learner()->set_architecture(a);
-  KeepingPublisher<pb::StepBatch> steps;
-  NullPublisher<pb::EpisodeReport> episodes;
-  actor::ActorLoop loop(config, 0, &steps, &episodes);
-  while (static_cast<int>(steps.kept.size()) * config.actor().num_envs() < 400) loop.Step();
-  pb::ReplayConfig rc = config.replay();
-  rc.set_capacity_transitions(int64_t{1000} * config.env().num_aircraft());
-  rc.set_min_size_transitions(1);
-  wire::RecordLimits limits;
-  limits.num_aircraft = config.env().num_aircraft();
-  limits.episode_steps = config.env().episode_steps();
-  replay::ReplayService service(rc, limits, 3, /*samples_per_insert=*/0);  // unthrottled
-  for (const auto& b : steps.kept) service.InsertNow(b);
-  const sim::EnvParams params = sim::ResolveEnvParams(config.env());
-  const sim::Normalizer normalizer = sim::LoadNormalizer(config.env(), params);
-  const nets::Featurizer featurizer(a, params, normalizer);
-  const auto once = [&] {
-    const auto sampled =
-        service.Sample(mode, config.learner().batch_size(), std::chrono::milliseconds(0));
-    if (!sampled) throw Error(ErrorCode::kInternal, "bench: the replay table gave no sample");
-    pb::SampledBatch decoded;
-    decoded.ParseFromString(sampled->SerializeAsString());
-    return learner::BatchFromWire(decoded, featurizer).batch.obs.rows();
-  };
-  once();
-  int64_t n = 0;
-  const double t0 = NowS();
-  double t = t0;
-  while (n < 3 || t - t0 < seconds) {
-    once();
-    ++n;
-    t = NowS();
-  }
-  return (t - t0) / static_cast<double>(n) * 1e3;
 }
 
 pb::Architecture ParseArchitecture(const std::string& name) {
@@ -119,26 +61,6 @@ double SimAgentStepsPerS(const sim::EnvParams& params, double seconds) {
     t = NowS();
   }
   return static_cast<double>(steps) * params.num_aircraft / (t - t0);
-}
-
-// Milliseconds of one actor step (actor.num_envs envs, one batched inference, step records
-// built), the actor's real code path with its outputs discarded.
-double ActorStepMs(const pb::Config& base, pb::Architecture a, double seconds) {
-  pb::Config config = base;
-  config.mutable_learner()->set_architecture(a);
-  NullPublisher<pb::StepBatch> steps;
-  NullPublisher<pb::EpisodeReport> episodes;
-  actor::ActorLoop loop(config, 0, &steps, &episodes);
-  for (int k = 0; k < 5; ++k) loop.Step();
-  int64_t n = 0;
-  const double t0 = NowS();
-  double t = t0;
-  while (t - t0 < seconds) {
-    loop.Step();
-    ++n;
-    t = NowS();
-  }
-  return (t - t0) / static_cast<double>(n) * 1e3;
 }
 
 struct UpdateRow {
@@ -243,13 +165,13 @@ void Measure(const pb::Config& config, const Flags& f, const std::vector<bool>& 
                  r->gflops[bf16]);
   }
   for (pb::Architecture a : archs) {
-    r->actor_ms[a] = ActorStepMs(config, a, 1.0);
+    r->actor_ms[a] = runtime::ActorStepMs(config, a, 1.0);
     std::fprintf(stderr, "bench: actor step %s %.2f ms (%d envs)\n", nets::ArchitectureName(a),
                  r->actor_ms[a], r->num_envs);
   }
   for (pb::BatchMode m : modes) {
     for (pb::Architecture a : archs) {
-      r->batch_ms[{a, m}] = BatchPathMs(config, a, m, 1.0);
+      r->batch_ms[{a, m}] = runtime::BatchPathMs(config, a, m, 1.0);
       std::fprintf(stderr, "bench: batch path %s %s %.1f ms (sample, encode, decode, featurise)\n",
                    nets::ArchitectureName(a), ModeName(m), r->batch_ms[{a, m}]);
     }

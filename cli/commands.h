@@ -63,9 +63,6 @@ void AddBenchCommand(CLI::App* app, CommandContext* ctx);
 void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
 // experiment and report (the paper's experiment, tables and figures).
 void AddExperimentCommands(CLI::App* app, CommandContext* ctx);
-// The process's name as ps, top, ss -p and pgrep show it: "skysep-<role>" (15 characters at
-// most), not "exe" from the supervisor's /proc/self/exe.
-void NameProcess(const std::string& role);
 
 // Starts replay, learner and `actors` actors on this machine and waits for the run to end.
 int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,

@@ -10,6 +10,7 @@
 #include "common/log.h"
 #include "learner/checkpoint_meta.h"
 #include "runtime/inproc_trainer.h"
+#include "runtime/run_plan.h"
 #include "runtime/supervision.h"
 #include "common/stop.h"
 
@@ -41,8 +42,9 @@ struct TrainFlags : SimFlags {
 };
 
 // A new run must not overwrite a checkpoint; a resume needs one.
-void CheckCheckpoint(const pb::Config& config, const std::string& run_dir, bool resume) {
-  const bool has = std::filesystem::exists(run_dir + "/" + learner::kCheckpointFile);
+void CheckCheckpoint(const pb::Config& config, const runtime::RunPaths& run, bool resume) {
+  const std::string& run_dir = run.dir;
+  const bool has = std::filesystem::exists(run.checkpoint);
   if (!resume && has) {
     throw Error(ErrorCode::kInvalidArgument,
                 "run '" + run_dir +
@@ -50,7 +52,7 @@ void CheckCheckpoint(const pb::Config& config, const std::string& run_dir, bool 
                     "it, or choose another --run-id");
   }
   if (!resume || has) return;
-  const bool started = std::filesystem::exists(run_dir + "/episodes.csv");
+  const bool started = std::filesystem::exists(run.File("episodes.csv"));
   throw Error(ErrorCode::kNotFound,
               started ? fmt::format("--resume: run '{}' has no {} yet: it stopped before "
                                     "its first checkpoint (every "
@@ -67,8 +69,8 @@ void CheckCheckpoint(const pb::Config& config, const std::string& run_dir, bool 
 
 int Train(const CommonOptions& common, const TrainFlags& f) {
   const pb::Config config = Prepare(common, f.TrainOverrides(), /*uses_torch=*/true);
-  const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
-  CheckCheckpoint(config, run_dir, f.resume);
+  const runtime::RunPaths run = runtime::RunPathsOf(config);
+  CheckCheckpoint(config, run, f.resume);
   if (config.transport().kind() == pb::DDS) {
     return TrainOverDds(config, common, f.actors, f.resume, f.accept_older_table);
   }
@@ -78,10 +80,10 @@ int Train(const CommonOptions& common, const TrainFlags& f) {
                             "run is in process: transport.kind = inproc)",
                             f.actors));
   }
-  runtime::InprocTrainer trainer(config, run_dir, f.resume, f.accept_older_table);
+  runtime::InprocTrainer trainer(config, run.dir, f.resume, f.accept_older_table);
   stop::InstallHandlers();
   trainer.Run(stop::Flag());
-  log::Get("train")->info("outputs in {}: episodes.csv, config.txtpb, {}", run_dir,
+  log::Get("train")->info("outputs in {}: episodes.csv, config.txtpb, {}", run.dir,
                           learner::kCheckpointFile);
   return stop::Requested() ? runtime::kExitInterrupted : runtime::kExitOk;
 }

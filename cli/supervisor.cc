@@ -6,23 +6,25 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "common/run_lock.h"
+#include "runtime/processes.h"
+#include "runtime/run_plan.h"
 #include "runtime/supervisor.h"
 
 namespace skysep::cli {
 
 int TrainOverDds(const pb::Config& config, const CommonOptions& common, int actors, bool resume,
                  bool accept_older_table) {
-  NameProcess("train");
-  const std::string run_dir = config.run().out_dir() + "/" + config.run().run_id();
-  std::filesystem::create_directories(run_dir);
+  runtime::NameProcess("train");
+  const runtime::RunPaths run = runtime::RunPathsOf(config);
+  std::filesystem::create_directories(run.dir);
   // Refused before anything is written when another trainer holds the run (its learner keeps
   // the lock; this one's learner takes it once started).
-  { RunLock probe(run_dir); }
-  const std::string cfg = run_dir + "/config.txtpb";
+  { RunLock probe(run.dir); }
+  const std::string cfg = run.File("config.txtpb");
   SaveConfig(config, cfg);
   runtime::LaunchPlan plan;
   plan.run_id = config.run().run_id();
-  plan.run_dir = run_dir;
+  plan.run_dir = run.dir;
   plan.domain_id = config.transport().domain_id();
   plan.learners = config.learner().num_learners();
   plan.actors = actors;

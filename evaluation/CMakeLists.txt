@@ -5,6 +5,8 @@
 skysep_library(NAME evaluation
   SRCS evaluation.cc sweep.cc report.cc
   DEPS skysep::common skysep::sim skysep::actor skysep::learner)
+target_precompile_headers(skysep_evaluation REUSE_FROM skysep_nets)
+set_source_files_properties(sweep.cc report.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 file(READ report_plots.py SKYSEP_REPORT_PLOTS_PY)
 configure_file(report_plots_py.h.in ${PROJECT_BINARY_DIR}/evaluation/report_plots_py.h @ONLY)
 file(READ sweep_plots.py SKYSEP_SWEEP_PLOTS_PY)

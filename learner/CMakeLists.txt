@@ -11,6 +11,9 @@ if(NOT SKYSEP_GLOO_INCLUDE)
   message(FATAL_ERROR "Gloo's headers not found: install the Debian package 'libgloo-dev' "
                       "(deploy/install-deps.sh installs everything).")
 endif()
-set_source_files_properties(gloo_group.cc PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO
-                            SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(gloo_group.cc PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)
+# LibTorch's header precompiled for the units that use tensors; loading it costs a unit without
+# them about 4.5 CPU-s, more than such a unit's whole compile.
 target_precompile_headers(skysep_learner REUSE_FROM skysep_nets)
+set_source_files_properties(learner_config.cc batch_source.cc episode_log.cc bus_store.cc
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -19,9 +19,11 @@ RunPaths RunPathsIn(const std::string& dir) {
   return p;
 }
 
-RunPlan PlanRun(const pb::Config& c) {
-  return PlanRun(c, c.run().out_dir() + "/" + c.run().run_id());
+RunPaths RunPathsOf(const pb::Config& c) {
+  return RunPathsIn(c.run().out_dir() + "/" + c.run().run_id());
 }
+
+RunPlan PlanRun(const pb::Config& c) { return PlanRun(c, RunPathsOf(c).dir); }
 
 RunPlan PlanRun(const pb::Config& c, const std::string& run_dir) {
   RunPlan plan;

@@ -25,6 +25,8 @@ struct RunPaths {
   std::string File(const std::string& name) const { return dir + "/" + name; }
 };
 RunPaths RunPathsIn(const std::string& dir);
+// The files of the run `c` describes: in run.out_dir/run.run_id.
+RunPaths RunPathsOf(const pb::Config& c);
 
 struct RunPlan {
   RunPaths paths;

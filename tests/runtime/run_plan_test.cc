@@ -27,6 +27,8 @@ TEST(RunPlanTest, PathsAreTheRunsFilesInItsDirectory) {
   EXPECT_EQ(plan.paths.table, std::string("/tmp/out/r1/") + replay::kTableFile);
   EXPECT_EQ(plan.paths.ledgers, "/tmp/out/r1/ledgers");
   EXPECT_EQ(PlanRun(c, "/elsewhere").paths.table, std::string("/elsewhere/") + replay::kTableFile);
+  EXPECT_EQ(RunPathsOf(c).checkpoint, plan.paths.checkpoint);
+  EXPECT_EQ(RunPathsOf(c).File("config.txtpb"), "/tmp/out/r1/config.txtpb");
 }
 
 TEST(RunPlanTest, DerivedValuesFollowTheConfig) {
