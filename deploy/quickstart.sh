@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Sets skysep up on a fresh Debian 12 machine and runs the main job: a short single-process
 # training of the relative-state FNN (paper profile, 20 aircraft), then an evaluation of the
-# trained policy against the MVP and no-drift references on the same scenarios. About 5 minutes on 2
-# cores. Works from any directory; extra arguments go to `skysep train`.
+# trained policy against the MVP and no-drift references on the same scenarios. On 2 cores, from
+# a fresh clone: ~5 minutes compiling, 2 (bf16) to 6 (fp32) training. Works from any directory;
+# extra arguments go to `skysep train`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/install-deps.sh"
