@@ -43,11 +43,10 @@ struct TrainFlags : SimFlags {
 
 // A new run must not overwrite a checkpoint; a resume needs one.
 void CheckCheckpoint(const pb::Config& config, const runtime::RunPaths& run, bool resume) {
-  const std::string& run_dir = run.dir;
   const bool has = std::filesystem::exists(run.checkpoint);
   if (!resume && has) {
     throw Error(ErrorCode::kInvalidArgument,
-                "run '" + run_dir +
+                "run '" + run.dir +
                     "' already has a checkpoint: pass --resume to continue "
                     "it, or choose another --run-id");
   }
@@ -60,11 +59,11 @@ void CheckCheckpoint(const pb::Config& config, const runtime::RunPaths& run, boo
                                     "at a clean stop), so there is nothing to resume "
                                     "from; start it again without --resume (move its "
                                     "files aside first to keep them)",
-                                    run_dir, learner::kCheckpointFile,
+                                    run.dir, learner::kCheckpointFile,
                                     config.learner().checkpoint_every_updates())
                       : fmt::format("--resume: no run at '{}' (no {}); check --run-id and "
                                     "run.out_dir",
-                                    run_dir, learner::kCheckpointFile));
+                                    run.dir, learner::kCheckpointFile));
 }
 
 int Train(const CommonOptions& common, const TrainFlags& f) {
