@@ -1,6 +1,7 @@
 #include "cli/app.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <new>
@@ -18,6 +19,7 @@
 #include "common/log.h"
 #include "common/nets/precision.h"
 #include "common/torch_runtime.h"
+#include "learner/checkpoint_meta.h"
 #include "runtime/graph.h"
 
 namespace skysep::cli {
@@ -110,6 +112,47 @@ void AddTopicsCommand(CLI::App* app, CommandContext* ctx) {
   });
 }
 
+void AddCheckpointCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand("checkpoint", "Work on checkpoint files");
+  cmd->require_subcommand(1);
+  CLI::App* up = cmd->add_subcommand(
+      "upgrade",
+      "Convert format-1 checkpoints (networks as a TorchScript archive, which can run code when "
+      "LibTorch loads it) to format 2 (a tensor table skysep parses itself). The archive is read "
+      "as data; one holding code is refused. Each PATH is a checkpoint file or a run directory "
+      "(its checkpoint.skyckpt and actor.skyckpt)");
+  auto paths = std::make_shared<std::vector<std::string>>();
+  auto no_backup = std::make_shared<bool>(false);
+  up->add_option("PATH", *paths, "checkpoint files or run directories")->required();
+  up->add_flag("--no-backup", *no_backup,
+               "do not keep the format-1 file beside the new one as PATH.format1");
+  up->callback([ctx, paths, no_backup] {
+    ctx->action = [paths, no_backup] {
+      std::vector<std::string> files;
+      for (const auto& p : *paths) {
+        if (!std::filesystem::is_directory(p)) {
+          files.push_back(p);
+          continue;
+        }
+        const size_t before = files.size();
+        for (const char* name : {learner::kCheckpointFile, learner::kActorFile}) {
+          const auto f = std::filesystem::path(p) / name;
+          if (std::filesystem::exists(f)) files.push_back(f.string());
+        }
+        if (files.size() == before) {
+          throw Error(ErrorCode::kNotFound, "'" + p + "' holds no " +
+                                                std::string(learner::kCheckpointFile) + " or " +
+                                                learner::kActorFile);
+        }
+      }
+      for (const auto& f : files) {
+        std::cout << learner::UpgradeCheckpoint(f, /*keep_backup=*/!*no_backup) << "\n";
+      }
+      return 0;
+    };
+  });
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"skysep: multi-agent reinforcement learning for air-traffic conflict resolution"};
   app.require_subcommand(1);
@@ -120,6 +163,7 @@ int Main(int argc, char** argv) {
   CommandContext ctx;
   AddConfigCommand(&app, &ctx);
   AddTopicsCommand(&app, &ctx);
+  AddCheckpointCommand(&app, &ctx);
   AddTrainCommand(&app, &ctx);
   AddRuntimeCommands(&app, &ctx);
   AddMonitorCommand(&app, &ctx);

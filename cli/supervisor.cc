@@ -16,7 +16,6 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
                  bool accept_older_table) {
   runtime::NameProcess("train");
   const runtime::RunPaths run = runtime::RunPathsOf(config);
-  std::filesystem::create_directories(run.dir);
   // Refused before anything is written when another trainer holds the run (its learner keeps
   // the lock; this one's learner takes it once started).
   { RunLock probe(run.dir); }

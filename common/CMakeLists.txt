@@ -10,7 +10,7 @@ add_custom_target(skysep_git_commit
   COMMENT "skysep: the git commit of this build")
 
 skysep_library(NAME common
-  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc stats.cc stop.cc build_info.cc json.cc
+  SRCS error.cc log.cc config.cc blas_env.cc checkpoint_file.cc tensor_pack.cc stats.cc stop.cc build_info.cc json.cc
        tfevents.cc bottleneck.cc run_lock.cc heap.cc script.cc
        ${PROJECT_BINARY_DIR}/common/git_commit.cc
   DEPS skysep::proto spdlog::spdlog ${CMAKE_DL_LIBS})

@@ -100,6 +100,21 @@ SectionViews ViewSections(std::string_view bytes, const std::string& magic, uint
   return sections;
 }
 
+void CreateRegularFile(const std::string& path, bool truncate) {
+  const int fd = ::open(
+      path.c_str(), O_WRONLY | O_CREAT | O_NOFOLLOW | O_CLOEXEC | (truncate ? O_TRUNC : 0), 0644);
+  if (fd < 0 && errno == ELOOP) {
+    throw Error(ErrorCode::kUnavailable,
+                "'" + path +
+                    "' is a symbolic link: refused (a run writes its own files, never "
+                    "through a link someone put in its directory); remove it");
+  }
+  if (fd < 0) {
+    throw Error(ErrorCode::kIo, "cannot create '" + path + "': " + std::strerror(errno));
+  }
+  ::close(fd);
+}
+
 namespace {
 
 // "cannot write 'path': <reason>", naming a full disk as such.
@@ -114,7 +129,10 @@ namespace {
 void WriteAtomic(const std::string& path,
                  const std::function<void(const std::function<void(std::string_view)>&)>& fill) {
   const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  // A temporary left by a crash is removed; a new one is created, never opened through a link
+  // someone put there (O_EXCL and O_NOFOLLOW: a link, even a dangling one, fails the open).
+  if (::unlink(tmp.c_str()) != 0 && errno != ENOENT) WriteFailed("remove", tmp, errno);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) WriteFailed("create", tmp, errno);
   const auto fail = [&](const char* what, int err) {
     ::close(fd);

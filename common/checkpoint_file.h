@@ -46,6 +46,11 @@ void WriteSectionsAtomic(const std::string& path, const std::string& magic, uint
 // Throws Error(kNotFound / kIo).
 std::string ReadFile(const std::string& path);
 
+// Creates `path` when missing (emptied with `truncate`) without following a link, for a file a
+// run then writes through a stream: a link there is refused with Error(kUnavailable) naming it,
+// any other failure is Error(kIo).
+void CreateRegularFile(const std::string& path, bool truncate);
+
 // A file mapped read-only, for reading a large one without a copy in memory. Throws
 // Error(kNotFound / kIo) naming it.
 class MappedFile {

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,11 +16,44 @@
 
 namespace skysep {
 
-RunLock::RunLock(const std::string& run_dir) {
+void PrepareRunDir(const std::string& run_dir) {
   std::error_code ec;
-  std::filesystem::create_directories(run_dir, ec);
-  const std::string path = run_dir + "/" + kRunLockFile;
-  fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0600);
+  // Made here: this user's alone, whatever the umask.
+  if (std::filesystem::create_directories(run_dir, ec)) ::chmod(run_dir.c_str(), 0755);
+  const auto refuse = [&](const std::string& what, const std::string& why) {
+    throw Error(ErrorCode::kUnavailable,
+                fmt::format("run directory: '{}' {}: the run would write its files through "
+                            "what someone else put there; remove it, or give the run a "
+                            "directory only you can write (run.out_dir, run.run_id)",
+                            what, why));
+  };
+  struct stat st {};
+  if (::lstat(run_dir.c_str(), &st) != 0) {
+    throw Error(ErrorCode::kIo, fmt::format("cannot make the run directory '{}': {}", run_dir,
+                                            ec ? ec.message() : std::strerror(errno)));
+  }
+  if (S_ISLNK(st.st_mode)) refuse(run_dir, "is a symbolic link");
+  if (!S_ISDIR(st.st_mode)) refuse(run_dir, "is not a directory");
+  if (st.st_uid != ::geteuid()) {
+    refuse(run_dir,
+           fmt::format("belongs to uid {}, not to this user ({})", st.st_uid, ::geteuid()));
+  }
+  if ((st.st_mode & 022) != 0) {
+    refuse(run_dir, fmt::format("can be written by other users (mode {:o})", st.st_mode & 0777));
+  }
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir, ec)) {
+    struct stat fst {};
+    const std::string f = entry.path().string();
+    if (::lstat(f.c_str(), &fst) != 0) continue;
+    if (S_ISLNK(fst.st_mode)) refuse(f, "is a symbolic link");
+    if (fst.st_uid != ::geteuid()) refuse(f, fmt::format("belongs to uid {}", fst.st_uid));
+  }
+}
+
+RunLock::RunLock(const std::string& run_dir, const char* name) {
+  PrepareRunDir(run_dir);
+  const std::string path = run_dir + "/" + name;
+  fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC | O_NOFOLLOW, 0600);
   if (fd_ < 0) {
     throw Error(ErrorCode::kIo,
                 fmt::format("cannot open the run's lock '{}': {}", path, std::strerror(errno)));
@@ -42,10 +76,11 @@ RunLock::RunLock(const std::string& run_dir) {
     ::close(fd_);
     fd_ = -1;
     throw Error(ErrorCode::kUnavailable,
-                fmt::format("run directory '{}' is in use by another skysep trainer ({}): two "
-                            "trainers on one run would interleave its files; stop that one first "
+                fmt::format("run directory '{}' is in use by another skysep {} ({}): two "
+                            "of them on one run would interleave its files; stop that one first "
                             "(a resume goes on from its checkpoint), or give another run.run_id",
-                            run_dir, who.empty() ? "its pid is not recorded" : who));
+                            run_dir, std::string(name) == kRunLockFile ? "trainer" : "replay",
+                            who.empty() ? "its pid is not recorded" : who));
   }
   const std::time_t now = std::time(nullptr);
   char utc[32];

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "proto/tensorboard.pb.h"
 
@@ -75,6 +76,7 @@ EventWriter::EventWriter(const std::string& path, double wall_time) : path_(path
                                             "written once",
                                             path));
   }
+  CreateRegularFile(path, true);
   out_.open(path, std::ios::binary | std::ios::trunc);
   if (!out_) throw Error(ErrorCode::kIo, fmt::format("cannot write event file '{}'", path));
   tb::Event e;

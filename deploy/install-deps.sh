@@ -25,6 +25,7 @@ PACKAGES=(
   cyclonedds-dev cyclonedds-tools
   libexpat1-dev        # DDS Security: the run's section put into the DDS XML by a real parse
   libprotobuf-dev protobuf-compiler
+  zlib1g-dev           # skysep checkpoint upgrade: the code files of a format-1 checkpoint
   libspdlog-dev libeigen3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   libcairo2-dev libjemalloc-dev

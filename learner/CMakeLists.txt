@@ -1,9 +1,10 @@
 # The SAC learner: the algorithm, batches, checkpoints, the learner loop and its runner over the
 # transport seam (learner_runner.h).
 skysep_library(NAME learner
-  SRCS learner_config.cc sac.cc batch.cc checkpoint.cc batch_source.cc learner_loop.cc
-       learner_runner.cc episode_log.cc speed.cc gloo_group.cc bus_store.cc tensorboard.cc
-  DEPS skysep::common skysep::nets skysep::wire skysep::render)
+  SRCS learner_config.cc sac.cc batch.cc checkpoint.cc legacy_archive.cc batch_source.cc
+       learner_loop.cc learner_runner.cc episode_log.cc speed.cc gloo_group.cc bus_store.cc
+       tensorboard.cc
+  DEPS skysep::common skysep::nets skysep::wire skysep::render ZLIB::ZLIB)
 # c10d's Gloo process group: Debian's LibTorch is built with it; its headers need Gloo's
 # (libgloo-dev) and USE_C10D_GLOO.
 find_path(SKYSEP_GLOO_INCLUDE gloo/config.h)
@@ -16,4 +17,4 @@ set_source_files_properties(gloo_group.cc PROPERTIES COMPILE_DEFINITIONS USE_C10
 # them about 4.5 CPU-s, more than such a unit's whole compile.
 target_precompile_headers(skysep_learner REUSE_FROM skysep_nets)
 set_source_files_properties(learner_config.cc batch_source.cc episode_log.cc bus_store.cc
-                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+                            legacy_archive.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

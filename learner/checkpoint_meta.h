@@ -39,4 +39,12 @@ struct CheckpointMeta {
 // Reads and verifies the file (checksum, format); throws Error(kNotFound / kCorrupt).
 CheckpointMeta ReadCheckpointMeta(const std::string& path);
 
+// Converts a format-1 checkpoint file (networks as a TorchScript archive) to format 2 in place:
+// the archive is read as data (learner/legacy_archive.h: one holding code is refused), each
+// tensor matched to the networks the checkpoint's config builds and loaded into them as a
+// check before anything is written; the other sections are kept byte for byte. With
+// `keep_backup` the old file stays beside it as PATH.format1. A format-2 file is left alone.
+// Returns what was done, in a line.
+std::string UpgradeCheckpoint(const std::string& path, bool keep_backup);
+
 }  // namespace skysep::learner

@@ -109,6 +109,7 @@ void AppendRunEvent(const std::string& run_dir, const RunEvent& e) {
   std::replace(detail.begin(), detail.end(), ',', ';');
   std::string row = fmt::format("{},{},{},{}\n", e.episode, e.event, utc, detail);
   if (fresh) row = "episode,event,utc,detail\n" + row;
+  CreateRegularFile(path, false);
   std::ofstream out(path, std::ios::app);
   out << row;
   out.flush();

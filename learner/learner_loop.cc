@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "common/seeds.h"
+#include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/error.h"
 #include "common/heap.h"
@@ -130,7 +131,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
                           l.attention_lr_decay_end_episode())
             : std::string());
   }
-  std::filesystem::create_directories(run_dir);
+  PrepareRunDir(run_dir);
   const std::string csv = run_dir + "/episodes.csv";
   if (resume) {
     LoadCheckpointModel(ckpt, sac_.get());
@@ -140,8 +141,10 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
                              fmt::format("from the checkpoint at {} updates", sac_->updates())});
   }
   if (resume && std::filesystem::exists(csv) && std::filesystem::file_size(csv) > 0) {
+    CreateRegularFile(csv, false);
     csv_.open(csv, std::ios::app);
   } else {
+    CreateRegularFile(csv, true);
     csv_.open(csv, std::ios::trunc);
     csv_ << kEpisodeLogHeader << "\n";
   }

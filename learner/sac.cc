@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -364,43 +365,96 @@ std::string Sac::NonFiniteParameter() const {
   return "";
 }
 
-void Sac::Save(torch::serialize::OutputArchive* a) const {
-  for (const auto& [name, mod] : Networks()) {
-    torch::serialize::OutputArchive sub;
-    mod->save(sub);
-    a->write(name, sub);
+namespace {
+
+// Every parameter of `opt` with an Adam state (a fresh one, step 0 and zeros, is what Adam
+// itself creates before its first step, so making it early changes nothing).
+std::vector<torch::optim::AdamParamState*> AdamStates(torch::optim::Optimizer* opt) {
+  std::vector<torch::optim::AdamParamState*> out;
+  for (auto& group : opt->param_groups()) {
+    SKYSEP_CHECK(!static_cast<torch::optim::AdamOptions&>(group.options()).amsgrad(),
+                 "amsgrad states are not saved");
+    for (auto& p : group.params()) {
+      auto& slot = opt->state()[c10::guts::to_string(p.unsafeGetTensorImpl())];
+      if (!slot) {
+        auto st = std::make_unique<torch::optim::AdamParamState>();
+        st->step(0);
+        st->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        st->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        slot = std::move(st);
+      }
+      out.push_back(static_cast<torch::optim::AdamParamState*>(slot.get()));
+    }
   }
-  a->write("log_alpha", log_alpha_.detach());
-  a->write("updates", torch::tensor(updates_));
-  const auto save_opt = [&](const char* name, const torch::optim::Optimizer& o) {
-    torch::serialize::OutputArchive sub;
-    o.save(sub);
-    a->write(name, sub);
-  };
-  save_opt("actor_opt", *actor_opt_);
-  save_opt("critic_opt", *critic_opt_);
-  save_opt("alpha_opt", *alpha_opt_);
-  if (value_opt_) save_opt("value_opt", *value_opt_);
+  return out;
+}
+
+}  // namespace
+
+// The state as named tensors; `counters` gets the int64 tensors that stand for plain counters
+// (updates, then each optimiser's steps), which LoadFromString writes back after the copy.
+std::vector<nets::NamedTensor> Sac::StateTensors(std::vector<torch::Tensor>* counters) const {
+  std::vector<nets::NamedTensor> t;
+  for (const auto& [name, mod] : Networks()) nets::AppendModuleTensors(*mod, name, &t);
+  t.push_back({"log_alpha", log_alpha_});
+  counters->push_back(torch::tensor(updates_, torch::kLong).reshape({}));
+  t.push_back({"updates", counters->back()});
+  for (const auto& [name, opt] : Optimizers()) {
+    const auto states = AdamStates(opt);
+    std::vector<int64_t> steps;
+    for (const auto* st : states) steps.push_back(st->step());
+    counters->push_back(torch::tensor(steps, torch::kLong));
+    t.push_back({name + ".step", counters->back()});
+    for (size_t i = 0; i < states.size(); ++i) {
+      t.push_back({fmt::format("{}.{}.exp_avg", name, i), states[i]->exp_avg()});
+      t.push_back({fmt::format("{}.{}.exp_avg_sq", name, i), states[i]->exp_avg_sq()});
+    }
+  }
+  return t;
+}
+
+std::vector<std::pair<std::string, torch::optim::Optimizer*>> Sac::Optimizers() const {
+  std::vector<std::pair<std::string, torch::optim::Optimizer*>> out = {
+      {"actor_opt", actor_opt_.get()},
+      {"critic_opt", critic_opt_.get()},
+      {"alpha_opt", alpha_opt_.get()}};
+  if (value_opt_) out.push_back({"value_opt", value_opt_.get()});
+  return out;
+}
+
+std::vector<TensorSpec> Sac::StateSpecs() const {
+  std::vector<torch::Tensor> counters;
+  return nets::SpecsOf(StateTensors(&counters));
 }
 
 std::string Sac::SaveToString() const {
-  torch::serialize::OutputArchive a;
-  Save(&a);
-  std::ostringstream out;
-  a.save_to(out);
-  return out.str();
+  std::vector<torch::Tensor> counters;
+  return nets::PackNamedTensors(StateTensors(&counters));
 }
 
-void Sac::LoadFromString(const std::string& bytes) {
-  try {
-    std::istringstream in(bytes);
-    torch::serialize::InputArchive a;
-    a.load_from(in);
-    Load(&a);
-  } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kCorrupt,
-                fmt::format("a SAC state of {} bytes does not load into these networks ({}): {}",
-                            bytes.size(), nets::DescribeSpec(spec_), e.what_without_backtrace()));
+void Sac::LoadFromString(std::string_view bytes, const std::string& source) {
+  std::vector<torch::Tensor> counters;
+  const std::vector<nets::NamedTensor> t = StateTensors(&counters);
+  // Counters are checked on the staged values, before anything is copied in.
+  const auto check = [&](const std::vector<nets::NamedTensor>& staged) {
+    for (const auto& s : staged) {
+      if (s.tensor.scalar_type() == torch::kLong && s.tensor.numel() > 0 &&
+          (s.tensor.min().item<int64_t>() < 0 ||
+           s.tensor.max().item<int64_t>() > (int64_t{1} << 53))) {
+        throw Error(ErrorCode::kCorrupt,
+                    fmt::format("'{}': counter '{}' out of [0, 2^53]", source, s.name));
+      }
+    }
+  };
+  nets::LoadNamedTensors(bytes, t, source, check);
+  updates_ = counters[0].item<int64_t>();
+  size_t k = 1;
+  for (const auto& [name, opt] : Optimizers()) {
+    const auto states = AdamStates(opt);
+    const auto steps = counters[k++];
+    for (size_t i = 0; i < states.size(); ++i) {
+      states[i]->step(steps[static_cast<int64_t>(i)].item<int64_t>());
+    }
   }
 }
 
@@ -434,31 +488,6 @@ std::vector<int64_t> Sac::Checksums() const {
   for (const auto& net : Networks()) out.push_back(hash(net.second->parameters()));
   out.push_back(hash({log_alpha_}));
   return out;
-}
-
-void Sac::Load(torch::serialize::InputArchive* a) {
-  for (const auto& [name, mod] : Networks()) {
-    torch::serialize::InputArchive sub;
-    a->read(name, sub);
-    mod->load(sub);
-  }
-  torch::Tensor la, upd;
-  a->read("log_alpha", la);
-  a->read("updates", upd);
-  {
-    torch::NoGradGuard g;
-    log_alpha_.copy_(la);
-  }
-  updates_ = upd.item<int64_t>();
-  const auto load_opt = [&](const char* name, torch::optim::Optimizer& o) {
-    torch::serialize::InputArchive sub;
-    a->read(name, sub);
-    o.load(sub);
-  };
-  load_opt("actor_opt", *actor_opt_);
-  load_opt("critic_opt", *critic_opt_);
-  load_opt("alpha_opt", *alpha_opt_);
-  if (value_opt_) load_opt("value_opt", *value_opt_);
 }
 
 }  // namespace skysep::learner

@@ -6,12 +6,14 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include <torch/torch.h>
 
 #include "common/nets/networks.h"
 #include "learner/collective.h"
 #include "common/nets/precision.h"
+#include "common/nets/tensor_io.h"
 #include "common/nets/weights.h"
 #include "proto/config.pb.h"
 
@@ -65,10 +67,15 @@ class Sac {
   // Data-parallel learners; nullptr (the default) trains alone. Not owned.
   void set_collective(Collective* collective) { collective_ = collective; }
 
-  // Every learnable tensor and optimiser state, serialised (Save's archive) and restored;
-  // LoadFromString throws Error(kCorrupt) when the bytes are not such a state of these networks.
+  // Every learnable tensor, optimiser state and the update count as a tensor table
+  // (common/nets/tensor_io.h): what checkpoints and data-parallel ranks carry. LoadFromString
+  // throws what nets::LoadNamedTensors throws (another network: kInvalidArgument; damaged:
+  // kCorrupt; a non-finite value: kInvalidArgument), naming `source`; on an error nothing
+  // changed.
   std::string SaveToString() const;
-  void LoadFromString(const std::string& bytes);
+  void LoadFromString(std::string_view bytes, const std::string& source = "SAC state");
+  // The tensors SaveToString writes, in order: names, dtypes, shapes.
+  std::vector<TensorSpec> StateSpecs() const;
   // FNV-1a of each network's parameters' bytes, in NetworkNames() order ("log_alpha" last).
   std::vector<int64_t> Checksums() const;
   // The variant's networks: actor, q1, q2, q1_target, q2_target (sac_twin_q) or actor, q1, q2,
@@ -85,10 +92,6 @@ class Sac {
   int64_t updates() const { return updates_; }
   const nets::PrecisionChoice& precision() const { return precision_; }
   double alpha() const;
-
-  // Everything learnable and every optimiser state, for checkpoints.
-  void Save(torch::serialize::OutputArchive* archive) const;
-  void Load(torch::serialize::InputArchive* archive);
 
  private:
   pb::LearnerConfig config_;
@@ -107,6 +110,9 @@ class Sac {
   UpdateMetrics UpdateValue(const Batch& b, double rows);
   // The variant's networks, named as in NetworkNames().
   std::vector<std::pair<std::string, torch::nn::Module*>> Networks() const;
+  // The optimisers, named as in the tensor table.
+  std::vector<std::pair<std::string, torch::optim::Optimizer*>> Optimizers() const;
+  std::vector<nets::NamedTensor> StateTensors(std::vector<torch::Tensor>* counters) const;
 };
 
 // Copies `source`'s parameters and buffers into `target` (same architecture).

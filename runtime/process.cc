@@ -9,6 +9,7 @@
 
 #include "common/checkpoint_file.h"
 #include "common/dds.h"
+#include "common/run_lock.h"
 #include "runtime/credentials.h"
 #include "runtime/processes.h"
 
@@ -26,7 +27,7 @@ std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const RunPlan& pl
 }
 
 void WriteLedger(const RunPaths& run, const std::string& name, const google::protobuf::Message& m) {
-  std::filesystem::create_directories(run.dir);
+  PrepareRunDir(run.dir);
   const std::filesystem::path path = run.File(name);
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) {

@@ -1,4 +1,5 @@
 #include "common/log.h"
+#include "common/run_lock.h"
 #include "common/seeds.h"
 #include "common/stop.h"
 #include "replay/replay_server.h"
@@ -14,6 +15,8 @@ int RunReplayProcess(const pb::Config& c, bool resume, bool accept_older_table) 
   NameProcess("replay");
   auto logger = log::Get("replay");
   const RunPlan plan = PlanRun(c);
+  // One replay per run, by hand or supervised: a second one would write the same table.
+  const RunLock lock(plan.paths.dir, kReplayLockFile);
   auto p = JoinRun(c, plan, Role::kReplay);
   DdsBus bus(*p, c.run().run_id(), plan.limits);
   auto e = OpenReplay(bus, c.learner().num_learners());

@@ -1,6 +1,6 @@
 # Policy and critic networks (LibTorch), shared by actor inference and the learner.
 skysep_library(NAME nets
-  SRCS networks.cc featurize.cc weights.cc precision.cc token_attention.cc
+  SRCS networks.cc featurize.cc weights.cc tensor_io.cc precision.cc token_attention.cc
   DEPS skysep::sim ${TORCH_LIBRARIES})
 target_precompile_headers(skysep_nets PRIVATE <torch/torch.h>)
 # The fused kernels: their loops over keys are reductions, so let them vectorise (no NaN/Inf

@@ -1,5 +1,7 @@
 skysep_test(NAME common_test
-  SRCS config_test.cc blas_env_test.cc stats_test.cc checkpoint_file_test.cc tfevents_test.cc
+  SRCS config_test.cc blas_env_test.cc stats_test.cc checkpoint_file_test.cc tensor_pack_test.cc
+       run_dir_test.cc
+       tfevents_test.cc
        heap_test.cc script_test.cc seeds_test.cc
   DEPS skysep::common)
 

@@ -9,21 +9,14 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include "tests/testing/errors.h"
+
 #include "common/error.h"
 
 namespace skysep {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f, ErrorCode expected) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), expected) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error thrown";
-  return "";
-}
+using testing::ErrorOf;
 
 TEST(ConfigTest, DefaultsArePresentAndMatchTheSchema) {
   const pb::Config c = DefaultConfig();

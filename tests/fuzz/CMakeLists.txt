@@ -11,13 +11,18 @@ add_library(skysep_fuzz_episode_log STATIC ${PROJECT_SOURCE_DIR}/learner/episode
 target_include_directories(skysep_fuzz_episode_log PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 target_link_libraries(skysep_fuzz_episode_log PUBLIC skysep::sim)
 
+# The format-1 archive reader of `checkpoint upgrade` (torch-free, zlib for its code files).
+add_library(skysep_fuzz_legacy STATIC ${PROJECT_SOURCE_DIR}/learner/legacy_archive.cc)
+target_include_directories(skysep_fuzz_legacy PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+target_link_libraries(skysep_fuzz_legacy PUBLIC skysep::common ZLIB::ZLIB)
+
 foreach(t fuzz_wire fuzz_config fuzz_files)
   add_executable(${t} ${t}.cc)
   target_link_options(${t} PRIVATE -fsanitize=fuzzer,address)
 endforeach()
 target_link_libraries(fuzz_wire PRIVATE skysep::replay skysep::wire skysep::monitor)
 target_link_libraries(fuzz_config PRIVATE skysep_fuzz_validate)
-target_link_libraries(fuzz_files PRIVATE skysep::replay skysep_fuzz_episode_log)
+target_link_libraries(fuzz_files PRIVATE skysep::replay skysep_fuzz_episode_log skysep_fuzz_legacy)
 
 add_executable(make_seeds make_seeds.cc)
 target_link_options(make_seeds PRIVATE -fsanitize=address)

@@ -2,8 +2,9 @@
 // reader: the checkpoint / weights / table container (magic, layout, checksum); the replay
 // table's sections (past the checksum, as if the file had been rewritten with a valid one);
 // a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes; a run's
-// events.csv (resumes and refills); a TensorBoard event file (common/tfevents.h). LibTorch's
-// own archive reader (a checkpoint's model section) is not covered.
+// events.csv (resumes and refills); a TensorBoard event file (common/tfevents.h); the tensor
+// table of checkpoints and weights (common/tensor_pack.h); a format-1 networks archive as
+// `checkpoint upgrade` reads it (learner/legacy_archive.h).
 #include <unistd.h>
 
 #include <cstddef>
@@ -18,7 +19,9 @@
 #include "common/error.h"
 #include "common/sim/normalization.h"
 #include "common/sim/params.h"
+#include "common/tensor_pack.h"
 #include "common/tfevents.h"
+#include "learner/legacy_archive.h"
 #include "learner/episode_log.h"
 #include "replay/scene_buffer.h"
 #include "tests/fuzz/fuzz_common.h"
@@ -29,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
   static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
   try {
-    switch (data[0] % 6) {
+    switch (data[0] % 8) {
       case 0:
         for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
           try {
@@ -76,6 +79,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         const bool cut_ok = data[1] % 2;
         const tfevents::EventFile f = tfevents::ReadEventFile(path, cut_ok);
         if (f.file_version.empty()) __builtin_trap();  // the reader's contract
+        break;
+      }
+      case 6: {
+        // What the listing accepts, the checked read accepts against its own specs.
+        std::vector<TensorSpec> specs;
+        for (const auto& e : ListTensors(rest, "fuzz")) specs.push_back(e.spec);
+        const auto views = ReadTensors(rest, specs, "fuzz");
+        for (size_t i = 0; i < views.size(); ++i) {
+          if (views[i].size() !=
+              static_cast<size_t>(Numel(specs[i].shape)) * DTypeSize(specs[i].dtype))
+            __builtin_trap();
+        }
+        break;
+      }
+      case 7: {
+        for (const auto& [key, v] : learner::ReadLegacyArchive(rest, "fuzz")) {
+          if (key.empty()) __builtin_trap();
+          const auto& t = v.tensor;
+          if (v.kind == learner::LegacyValue::Kind::kTensor &&
+              t.bytes.size() != static_cast<size_t>(Numel(t.spec.shape)) * DTypeSize(t.spec.dtype))
+            __builtin_trap();
+        }
         break;
       }
     }

@@ -11,6 +11,7 @@
 #include "common/checkpoint_file.h"
 #include "common/config.h"
 #include "common/sim/normalization.h"
+#include "common/tensor_pack.h"
 #include "common/tfevents.h"
 #include "proto/wire.pb.h"
 #include "replay/scene_buffer.h"
@@ -172,6 +173,13 @@ int main(int argc, char** argv) {
     Put(f, "tfevents", std::string{5, 0} + bytes);
     std::filesystem::remove(tf);
   }
+  {
+    const std::string w(24, '\x01'), b(8, '\x02');
+    Put(f, "tensors",
+        std::string{6, 0} + PackTensors({{{"actor.fc1.weight", DType::kFloat32, {2, 3}}, w},
+                                         {{"updates", DType::kInt64, {}}, b}}));
+  }
+  Put(f, "legacy", std::string{7, 0} + fuzz::LegacyArchive());
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }

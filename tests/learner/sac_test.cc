@@ -258,13 +258,11 @@ TEST(WeightsTest, NonFiniteWeightsAreRefusedAndTheActorKeepsItsOwn) {
     a->parameters()[0][0][0] = std::nan("");
   }
   // Built by hand: the export itself refuses a non-finite actor.
-  std::ostringstream os;
-  torch::serialize::OutputArchive archive;
-  a->save(archive);
-  archive.save_to(os);
+  std::vector<nets::NamedTensor> tensors;
+  nets::AppendModuleTensors(*a, "", &tensors);
   const std::string blob = PackSections(
-      "SKYSEPWT", 1,
-      {{"spec", nets::DescribeSpec(a->spec())}, {"version", "9"}, {"actor", os.str()}});
+      "SKYSEPWT", 2,
+      {{"spec", nets::DescribeSpec(a->spec())}, {"tensors", nets::PackNamedTensors(tensors)}});
   try {
     nets::ImportActorWeights(blob, &b);
     FAIL() << "NaN weights were loaded";
