@@ -23,6 +23,8 @@ if(HTTPLIB_FOUND)
   skysep_library(NAME dashboard
     SRCS dashboard.cc
     DEPS skysep::monitor PkgConfig::HTTPLIB)
+  # Every unit that includes httplib.h sees the same value (its server code is inline).
+  target_compile_definitions(skysep_dashboard PUBLIC CPPHTTPLIB_LISTEN_BACKLOG=128)
 elseif(SKYSEP_DASHBOARD STREQUAL "OFF")
   message(STATUS "skysep: the dashboard (monitor --http) is not built (SKYSEP_DASHBOARD=OFF)")
 else()

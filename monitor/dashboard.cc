@@ -28,6 +28,34 @@ bool SameToken(const std::string& a, const std::string& b) {
   return d == 0;
 }
 
+bool IPv4Literal(const std::string& h) {
+  int parts = 0;
+  size_t at = 0;
+  while (at <= h.size()) {
+    const size_t dot = std::min(h.find('.', at), h.size());
+    const std::string part = h.substr(at, dot - at);
+    if (part.empty() || part.size() > 3 ||
+        part.find_first_not_of("0123456789") != std::string::npos)
+      return false;
+    ++parts;
+    at = dot + 1;
+  }
+  return parts == 4;
+}
+
+// The Host a browser sent names this dashboard: a loopback name, its own address, or (bound to
+// every address) an address literal. A DNS name of someone else's (DNS rebinding: a page of
+// theirs that resolves to this machine) is refused.
+bool HostAllowed(const std::string& header, const std::string& bound) {
+  std::string name = header;
+  if (!name.empty() && name.front() == '[') return name.substr(0, name.find(']') + 1) == "[::1]";
+  const size_t colon = name.rfind(':');
+  if (colon != std::string::npos) name.resize(colon);
+  if (name == "localhost" || name == bound) return true;
+  if (!IPv4Literal(name)) return false;
+  return name.rfind("127.", 0) == 0 || bound == "0.0.0.0";
+}
+
 void JsonError(httplib::Response& res, int status, const std::string& why) {
   res.status = status;
   res.set_content(fmt::format("{{\"error\":{}}}", JsonString(why)), "application/json");
@@ -48,9 +76,21 @@ Dashboard::Dashboard(const MonitorState* state, std::mutex* mu, DashboardOptions
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
   s.set_payload_max_length(64 << 10);
-  s.set_read_timeout(5, 0);
+  // Slow clients cannot starve the others: a request whose next byte takes over a second is
+  // dropped (a browser sends it at once), 32 workers, and a backlog of 128
+  // (CPPHTTPLIB_LISTEN_BACKLOG, monitor/CMakeLists.txt) instead of httplib's 5.
+  s.new_task_queue = [] { return new httplib::ThreadPool(32); };
+  s.set_read_timeout(1, 0);
   s.set_write_timeout(5, 0);
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (!HostAllowed(req.get_header_value("Host"), options_.host)) {
+      res.status = 421;
+      res.set_content(
+          "421: this dashboard answers only to its own address (Host: localhost, 127.0.0.1 or "
+          "the --http address)\n",
+          "text/plain");
+      return httplib::Server::HandlerResponse::Handled;
+    }
     if (options_.token.empty()) return httplib::Server::HandlerResponse::Unhandled;
     std::string given = req.get_param_value("token");
     const std::string auth = req.get_header_value("Authorization");

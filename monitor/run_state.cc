@@ -6,7 +6,9 @@
 
 #include <fmt/format.h>
 
+#include "common/config.h"
 #include "common/json.h"
+#include "common/log.h"
 
 namespace skysep::monitor {
 
@@ -136,9 +138,24 @@ std::string TerminalLine(const std::string& run, const RunState& r, const Verdic
   return out;
 }
 
+RunState* MonitorState::Admit(const std::string& run, const std::string& sender) {
+  if (ValidRunId(run) && (sender.empty() || ValidRunId(sender))) return &runs_[run];
+  if (refused_names_++ == 0) {
+    std::string shown;
+    for (const char c : run.substr(0, 64)) shown += (c >= 0x20 && c < 0x7f) ? c : '?';
+    log::Get("monitor")->warn(
+        "dropped a message whose run id or sender ('{}') is not a valid name ({}); further ones "
+        "are counted, not logged",
+        shown, kRunIdRule);
+  }
+  return nullptr;
+}
+
 void MonitorState::OnEpisode(const std::string& run, const std::string& sender,
                              const pb::EpisodeReport& m, Clock::time_point at) {
-  RunState& r = runs_[run];
+  RunState* admitted = Admit(run, sender);
+  if (!admitted) return;
+  RunState& r = *admitted;
   const double t = SecondsAt(at);
   ActorView& a = r.actors[sender];
   a.seen.last_s = t;
@@ -169,21 +186,27 @@ void MonitorState::OnEpisode(const std::string& run, const std::string& sender,
 
 void MonitorState::OnActorStatus(const std::string& run, const std::string& sender,
                                  const pb::ActorStatus& m, Clock::time_point at) {
-  ActorView& a = runs_[run].actors[sender];
+  RunState* r = Admit(run, sender);
+  if (!r) return;
+  ActorView& a = r->actors[sender];
   a.status = m;
   a.seen.last_s = SecondsAt(at);
 }
 
 void MonitorState::OnReplayStatus(const std::string& run, const pb::ReplayStatus& m,
                                   Clock::time_point at) {
-  RunState& r = runs_[run];
+  RunState* admitted = Admit(run);
+  if (!admitted) return;
+  RunState& r = *admitted;
   r.replay = m;
   r.replay_seen.last_s = SecondsAt(at);
 }
 
 void MonitorState::OnLearnerStatus(const std::string& run, const pb::LearnerStatus& m,
                                    Clock::time_point at) {
-  RunState& r = runs_[run];
+  RunState* admitted = Admit(run);
+  if (!admitted) return;
+  RunState& r = *admitted;
   // A rank beyond the group's size is not a rank of this run's group.
   if (m.rank() < 0 || (m.num_learners() > 0 && m.rank() >= m.num_learners())) return;
   r.learners[m.rank()] = m;
@@ -192,12 +215,16 @@ void MonitorState::OnLearnerStatus(const std::string& run, const pb::LearnerStat
 
 void MonitorState::OnTrajectory(const std::string& run, const pb::EpisodeTrajectory& m,
                                 Clock::time_point at) {
-  RunState& r = runs_[run];
+  RunState* admitted = Admit(run);
+  if (!admitted) return;
+  RunState& r = *admitted;
   r.airspace = m;
   (void)at;
 }
 
-void MonitorState::OnStop(const std::string& run) { runs_[run].stopped = true; }
+void MonitorState::OnStop(const std::string& run) {
+  if (RunState* r = Admit(run)) r->stopped = true;
+}
 
 const RunState* MonitorState::run(const std::string& id) const {
   const auto it = runs_.find(id);

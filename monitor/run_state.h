@@ -92,6 +92,10 @@ class MonitorState {
   void OnLearnerStatus(const std::string& run, const pb::LearnerStatus& m, Clock::time_point at);
   void OnTrajectory(const std::string& run, const pb::EpisodeTrajectory& m, Clock::time_point at);
   void OnStop(const std::string& run);
+  // Messages refused because their run id (or sender name) is not a valid one (common/config.h,
+  // ValidRunId): under `--run '*'` the run id is whatever a sender wrote, and it reaches the
+  // page, /metrics and the terminal only as a valid id. The first is logged.
+  int64_t refused_names() const { return refused_names_; }
 
   double SecondsAt(Clock::time_point t) const {
     return std::chrono::duration<double>(t - start_).count();
@@ -111,8 +115,13 @@ class MonitorState {
   std::string PrometheusText(double now_s) const;
 
  private:
+  // The run's state, made on first sight; nullptr (the message dropped) for an invalid run id
+  // or sender name.
+  RunState* Admit(const std::string& run, const std::string& sender = "");
+
   Clock::time_point start_;
   std::map<std::string, RunState> runs_;
+  int64_t refused_names_ = 0;
 };
 
 }  // namespace skysep::monitor

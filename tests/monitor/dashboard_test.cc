@@ -1,5 +1,13 @@
 #include "monitor/dashboard.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <vector>
+
 #include <gtest/gtest.h>
 #include <httplib.h>
 
@@ -98,6 +106,88 @@ TEST_F(DashboardTest, ATokenIsRequiredOfEveryRequestWhenSet) {
   auto query = Get("/api/runs?token=" + token);
   ASSERT_TRUE(query);
   EXPECT_EQ(query->status, 200);
+}
+
+// DNS rebinding: a page of someone else's whose name resolves to this machine sends its own
+// name as Host; only this dashboard's names are answered.
+TEST_F(DashboardTest, OnlyRequestsForThisDashboardsNameAreAnswered) {
+  Open();
+  const std::string port = std::to_string(dashboard_->port());
+  for (const std::string host : {"evil.example:" + port, std::string("evil.example"),
+                                 "127.0.0.1.nip.io:" + port, "10.0.0.7:" + port}) {
+    auto r = Get("/api/runs", {{"Host", host}});
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 421) << host;
+    EXPECT_EQ(r->body.find("run-a"), std::string::npos);
+  }
+  for (const std::string host :
+       {"localhost:" + port, "127.0.0.1:" + port, std::string("127.0.0.1"), "[::1]:" + port}) {
+    auto r = Get("/api/runs", {{"Host", host}});
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << host;
+  }
+}
+
+// 40 clients that send a request's first bytes and then nothing hold no worker for long: a
+// normal request still gets its answer.
+TEST_F(DashboardTest, SlowClientsDoNotLockTheOthersOut) {
+  Open();
+  std::vector<int> slow;
+  for (int i = 0; i < 40; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(dashboard_->port()));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    ASSERT_EQ(::send(fd, "GET / HTTP/1.1\r\nHo", 18, 0), 18);
+    slow.push_back(fd);
+  }
+  client_->set_read_timeout(10, 0);
+  auto r = Get("/api/runs");
+  ASSERT_TRUE(r) << "a normal request was starved by 40 slow clients";
+  EXPECT_EQ(r->status, 200);
+  for (const int fd : slow) ::close(fd);
+}
+
+// Strings from the bus are text on the page, never markup: a run id that is not a run id is
+// dropped before it reaches any view, and another string (here a learner's precision, fed past
+// the wire checks) is shown escaped. In Debian's Chromium, headless.
+TEST_F(DashboardTest, HostileStringsAreShownAsTextInABrowser) {
+  const std::string chromium = "/usr/bin/chromium";
+  if (::access(chromium.c_str(), X_OK) != 0) GTEST_SKIP() << "Debian's chromium is not installed";
+  Open();
+  const std::string hostile = "<img src=x onerror=\"document.title='pwned'\">";
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    pb::EpisodeReport e;
+    state_.OnEpisode(hostile, "actor-0", e, Clock::now());
+    state_.OnEpisode("run-b", "actor-<b>0</b>", e, Clock::now());
+    pb::LearnerStatus l;
+    l.set_precision(hostile);
+    state_.OnLearnerStatus("run-a", l, Clock::now());
+    EXPECT_EQ(state_.refused_names(), 2);
+  }
+  auto runs = Get("/api/runs");
+  ASSERT_TRUE(runs);
+  EXPECT_EQ(runs->body, "{\"runs\":[\"run-a\"]}");
+  auto metrics = Get("/metrics");
+  ASSERT_TRUE(metrics);
+  EXPECT_EQ(metrics->body.find("<img"), std::string::npos);
+  const std::string cmd = chromium +
+                          " --headless --no-sandbox --disable-gpu --virtual-time-budget=4000 "
+                          "--dump-dom 'http://127.0.0.1:" +
+                          std::to_string(dashboard_->port()) + "/?run=run-a' 2>/dev/null";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string dom;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) dom.append(buf, n);
+  ::pclose(p);
+  ASSERT_NE(dom.find("learner precision"), std::string::npos) << "the page did not render";
+  EXPECT_NE(dom.find("&lt;img src=x onerror="), std::string::npos) << "not shown as text";
+  EXPECT_EQ(dom.find("<img src=\"x\""), std::string::npos) << "markup from the bus ran";
+  EXPECT_EQ(dom.find("pwned</title>"), std::string::npos);
 }
 
 TEST(DashboardAddressTest, HostAndPortAreChecked) {
