@@ -100,6 +100,28 @@ SectionViews ViewSections(std::string_view bytes, const std::string& magic, uint
   return sections;
 }
 
+std::string ReadBoundedFile(const std::string& path, const std::string& what, size_t max_bytes) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status))
+    throw Error(ErrorCode::kNotFound, what + ": no such file");
+  if (!std::filesystem::is_regular_file(status)) {
+    throw Error(ErrorCode::kInvalidArgument,
+                what + ": not a regular file (a device, a FIFO or a directory is not read)");
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size > max_bytes) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("{}: {} bytes, over the limit of {}", what, ec ? 0 : size, max_bytes));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::kNotFound, what + ": cannot open");
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(size));
+  bytes.resize(static_cast<size_t>(in.gcount()));
+  return bytes;
+}
+
 void CreateRegularFile(const std::string& path, bool truncate) {
   const int fd = ::open(
       path.c_str(), O_WRONLY | O_CREAT | O_NOFOLLOW | O_CLOEXEC | (truncate ? O_TRUNC : 0), 0644);
@@ -215,6 +237,12 @@ void WriteSectionsAtomic(const std::string& path, const std::string& magic, uint
 }
 
 std::string ReadFile(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "'" + path + "': not a regular file (a device, a FIFO or a directory is not read)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kNotFound, "'" + path + "': cannot open");
   std::stringstream ss;

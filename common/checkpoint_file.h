@@ -43,8 +43,15 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes);
 // Error(kInvalidArgument) for a name given twice.
 void WriteSectionsAtomic(const std::string& path, const std::string& magic, uint32_t version,
                          std::vector<SectionPieces> sections);
-// Throws Error(kNotFound / kIo).
+// Throws Error(kNotFound / kIo), and Error(kInvalidArgument) for a path that is not a regular
+// file (a device or a FIFO would never end).
 std::string ReadFile(const std::string& path);
+
+// A small file a user names (a config, a DDS XML file, a token): a regular file of at most
+// `max_bytes`, read whole. A device (/dev/zero), a FIFO or a directory is refused before it is
+// read, so it can neither exhaust memory nor block. Errors name `what` (e.g. "--config =
+// 'run.txtpb'"): Error(kNotFound) for a missing file, Error(kInvalidArgument) otherwise.
+std::string ReadBoundedFile(const std::string& path, const std::string& what, size_t max_bytes);
 
 // Creates `path` when missing (emptied with `truncate`) without following a link, for a file a
 // run then writes through a stream: a link there is refused with Error(kUnavailable) naming it,

@@ -147,11 +147,9 @@ pb::Config ParseConfigText(const std::string& text, const std::string& source_na
 }
 
 pb::Config LoadConfigFile(const std::string& path, bool with_defaults) {
-  std::ifstream in(path);
-  if (!in) throw Error(ErrorCode::kNotFound, "config file '" + path + "': cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseConfigText(ss.str(), path, with_defaults);
+  // A config is a few KB; a MB is far more than any.
+  return ParseConfigText(ReadBoundedFile(path, "config file '" + path + "'", 1 << 20), path,
+                         with_defaults);
 }
 
 namespace {

@@ -23,6 +23,7 @@
 
 #include "common/dds_loopback_xml.h"
 #include "common/dds_xml.h"
+#include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "envelope.h"
@@ -176,26 +177,7 @@ bool WaitMatched(int32_t entity, bool publication, int n, std::chrono::milliseco
 constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
 
 std::string ReadConfigFile(const std::string& path) {
-  const std::string field = "transport.dds_config_file = '" + path + "'";
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status))
-    throw Error(ErrorCode::kNotFound, field + ": no such file");
-  if (!std::filesystem::is_regular_file(status)) {
-    throw Error(ErrorCode::kInvalidArgument,
-                field + ": not a regular file (a Cyclone DDS XML file is)");
-  }
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec || size > kMaxConfigBytes) {
-    throw Error(ErrorCode::kInvalidArgument,
-                fmt::format("{}: {} bytes; a DDS configuration is at most {} bytes", field,
-                            ec ? 0 : size, kMaxConfigBytes));
-  }
-  std::ifstream in(path);
-  if (!in) throw Error(ErrorCode::kNotFound, field + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return ReadBoundedFile(path, "transport.dds_config_file = '" + path + "'", kMaxConfigBytes);
 }
 
 // Domains are process-wide in Cyclone: the first participant on a domain id creates it with

@@ -174,6 +174,13 @@ TEST(CliTest, ADdsConfigThatIsNotARegularFileIsRefused) {
     EXPECT_NE(r.output.find("transport.dds_config_file = '" + file + "': not a regular file"),
               std::string::npos)
         << r.output;
+    // --config likewise (it took 6.3 GB of /dev/zero before failing, and blocked on a FIFO).
+    const CommandResult c =
+        skysep::testing::RunCommand(std::string(SKYSEP_BINARY) + " config --config " + file,
+                                    /*timeout_s=*/30);
+    EXPECT_EQ(c.exit_code, 2) << file << ": " << c.output;
+    EXPECT_NE(c.output.find("config file '" + file + "': not a regular file"), std::string::npos)
+        << c.output;
   }
   ::unlink(fifo.c_str());
 }

@@ -2,14 +2,18 @@
 
 #include <signal.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "tests/testing/errors.h"
 #include "tests/testing/util.h"
 
 namespace skysep {
@@ -106,6 +110,26 @@ TEST(WriteSectionsAtomicTest, AFailedWriteKeepsTheOldFileAndRemovesTheTemporary)
   EXPECT_EQ(testing::ReadFile(p), "old");
   EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
   fs::remove(p);
+}
+
+// A file a user names that is a device or a FIFO is refused before a byte is read (/dev/zero
+// would fill memory, a FIFO block forever); a small file's bound is enforced.
+TEST(ReadFileTest, DevicesAndFifosAreRefusedAndBoundsHold) {
+  for (const auto& read : std::vector<std::function<void()>>{
+           [] { (void)ReadFile("/dev/zero"); },
+           [] { (void)ReadBoundedFile("/dev/zero", "--config = '/dev/zero'", 1 << 20); }}) {
+    const std::string what = testing::ErrorOf(read, ErrorCode::kInvalidArgument);
+    EXPECT_NE(what.find("not a regular file"), std::string::npos) << what;
+  }
+  const std::string f = ::testing::TempDir() + "/bounded_" + std::to_string(::getpid());
+  WriteFileAtomic(f, std::string(100, 'x'));
+  EXPECT_EQ(ReadBoundedFile(f, "f", 100), std::string(100, 'x'));
+  EXPECT_NE(
+      testing::ErrorOf([&] { (void)ReadBoundedFile(f, "f", 99); }, ErrorCode::kInvalidArgument)
+          .find("100 bytes, over the limit of 99"),
+      std::string::npos);
+  std::remove(f.c_str());
+  testing::ErrorOf([&] { (void)ReadBoundedFile(f, "f", 99); }, ErrorCode::kNotFound);
 }
 
 TEST(MappedFileTest, AMissingFileIsNotFoundAndAnEmptyOneIsEmpty) {
