@@ -127,6 +127,7 @@ add_subdirectory(actor)
 add_subdirectory(monitor)
 add_subdirectory(runtime)
 add_subdirectory(evaluation)
+add_subdirectory(export)
 add_subdirectory(cli)
 
 # The Python package (python/), for Debian's /usr/bin/python3 unless Python3_EXECUTABLE is given.

@@ -19,6 +19,7 @@
 #include "common/log.h"
 #include "common/nets/precision.h"
 #include "common/torch_runtime.h"
+#include "export/onnx_export.h"
 #include "learner/checkpoint_meta.h"
 #include "runtime/graph.h"
 
@@ -153,6 +154,30 @@ void AddCheckpointCommand(CLI::App* app, CommandContext* ctx) {
   });
 }
 
+void AddExportCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand(
+      "export",
+      "Export a trained policy for other programs (ONNX and policy.json, docs/export.md)");
+  auto from = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>("policy.onnx");
+  auto check_rows = std::make_shared<int64_t>(0);
+  cmd->add_option("--onnx", *from, "the run directory or checkpoint file to export")->required();
+  cmd->add_option("--out", *out, "the ONNX file to write; policy.json goes beside it")
+      ->capture_default_str();
+  cmd->add_option("--check-rows", *check_rows,
+                  "also record this many observations of held-out flights and LibTorch's "
+                  "outputs for them, in OUT.check.bin, to check another runtime against")
+      ->check(CLI::Range(int64_t{0}, int64_t{1000000}));
+  auto common = AddCommonOptions(cmd);
+  cmd->callback([ctx, from, out, check_rows, common] {
+    ctx->action = [from, out, check_rows, common] {
+      Prepare(*common, {}, /*uses_torch=*/true, nullptr, /*training=*/false);
+      std::cout << exporter::WriteOnnxPolicy(*from, *out, *check_rows);
+      return 0;
+    };
+  });
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"skysep: multi-agent reinforcement learning for air-traffic conflict resolution"};
   app.require_subcommand(1);
@@ -164,6 +189,7 @@ int Main(int argc, char** argv) {
   AddConfigCommand(&app, &ctx);
   AddTopicsCommand(&app, &ctx);
   AddCheckpointCommand(&app, &ctx);
+  AddExportCommand(&app, &ctx);
   AddTrainCommand(&app, &ctx);
   AddRuntimeCommands(&app, &ctx);
   AddMonitorCommand(&app, &ctx);

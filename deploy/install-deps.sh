@@ -26,6 +26,7 @@ PACKAGES=(
   libexpat1-dev        # DDS Security: the run's section put into the DDS XML by a real parse
   libprotobuf-dev protobuf-compiler
   zlib1g-dev           # skysep checkpoint upgrade: the code files of a format-1 checkpoint
+  libonnx-dev          # skysep export --onnx: the model built and checked with ONNX's own code
   libspdlog-dev libeigen3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   libcairo2-dev libjemalloc-dev
@@ -59,6 +60,27 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 else
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+fi
+
+# ONNX Runtime for Node (npm; its CPU library is in the package, ONNXRUNTIME_NODE_INSTALL=skip
+# stops its postinstall fetching GPU files): the exported policies' check
+# (tests/export/onnx_export_test.sh). Into deploy/.node/, which the tests read.
+if [ "$with_test" -eq 1 ]; then
+  node_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/.node"
+  if [ ! -f "$node_dir/node_modules/onnxruntime-node/package.json" ]; then
+    if ! command -v npm > /dev/null; then
+      SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+      DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends npm
+    fi
+    mkdir -p "$node_dir"
+    if ONNXRUNTIME_NODE_INSTALL=skip npm install --prefix "$node_dir" --no-audit --no-fund \
+         --loglevel=error onnxruntime-node@1.31.1 > "$node_dir/install.log" 2>&1; then
+      echo "install-deps: onnxruntime-node 1.31.1 in $node_dir"
+    else
+      echo "install-deps: WARNING: npm could not install onnxruntime-node ($node_dir/install.log);" \
+           "the ONNX Runtime check of exported policies will skip"
+    fi
+  fi
 fi
 
 blas=$(readlink -f /usr/lib/x86_64-linux-gnu/libblas.so.3 2>/dev/null || echo "none")
