@@ -1,5 +1,6 @@
-"""PettingZoo's own API and seed tests, when pettingzoo and gymnasium are importable (they are
-not Debian packages, so CI skips this file; docs/python.md says how it was run)."""
+"""PettingZoo's own API and seed tests, when pettingzoo and gymnasium are importable. They are
+not Debian packages: ctest runs this file against ../shared/thirdparty's copies
+(with_thirdparty.sh, never skipped there) and skips it plainly where that folder is absent."""
 
 import warnings
 
