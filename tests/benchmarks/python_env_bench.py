@@ -42,14 +42,15 @@ def cpu():
 
 
 def cpp_rates():
-    """Medians of 3 of the two C++ baselines: (BM_StepRewardRelObs/20, BM_EnvLoopRelObs/20)."""
+    """Medians of 3 of the two C++ baselines: (BM_StepRewardRelObs/20/0, BM_EnvLoopRelObs/20);
+    the second argument of the step benchmarks is the proximity index (0: auto)."""
     out = subprocess.run([os.path.join(BUILD, "bench", "sim_bench"),
-                          "--benchmark_filter=(BM_StepRewardRelObs|BM_EnvLoopRelObs)/20$",
+                          "--benchmark_filter=^(BM_StepRewardRelObs/20/0|BM_EnvLoopRelObs/20)$",
                           "--benchmark_repetitions=3", "--benchmark_format=json"],
                          capture_output=True, text=True, check=True)
     rows = json.loads(out.stdout)["benchmarks"]
     med = {r["run_name"]: r["agent_steps/s"] for r in rows if r.get("aggregate_name") == "median"}
-    return med["BM_StepRewardRelObs/20"], med["BM_EnvLoopRelObs/20"]
+    return med["BM_StepRewardRelObs/20/0"], med["BM_EnvLoopRelObs/20"]
 
 
 def vector_rate(observation, threads=1, num_envs=64, n=20, seconds=3.0):
