@@ -59,6 +59,58 @@ class Graph {
     return Init(name, c.sizes().vec(), c.data_ptr<float>());
   }
   std::string Scalar(const std::string& name, float v) { return Init(name, {}, &v); }
+  std::string Ints(const std::string& name, const std::vector<int64_t>& v) {
+    onnx::TensorProto* t = g_->add_initializer();
+    t->set_name(name);
+    t->set_data_type(onnx::TensorProto::INT64);
+    t->add_dims(static_cast<int64_t>(v.size()));
+    t->set_raw_data(std::string(reinterpret_cast<const char*>(v.data()), v.size() * 8));
+    return name;
+  }
+  // A node with integer or integer-list attributes.
+  std::string Op(const std::string& op, const std::vector<std::string>& in, const std::string& out,
+                 const std::vector<std::pair<std::string, std::vector<int64_t>>>& ints = {},
+                 bool list = true) {
+    onnx::NodeProto* n = g_->add_node();
+    n->set_op_type(op);
+    n->set_name(out);
+    for (const auto& i : in) n->add_input(i);
+    n->add_output(out);
+    for (const auto& [k, v] : ints) {
+      onnx::AttributeProto* a = n->add_attribute();
+      a->set_name(k);
+      if (list) {
+        a->set_type(onnx::AttributeProto::INTS);
+        for (const int64_t x : v) a->add_ints(x);
+      } else {
+        a->set_type(onnx::AttributeProto::INT);
+        a->set_i(v.at(0));
+      }
+    }
+    return out;
+  }
+  // Columns [a, b) of the last axis.
+  std::string Cols(const std::string& x, int64_t a, int64_t b, const std::string& out) {
+    return Op("Slice", {x, Ints(out + ".s", {a}), Ints(out + ".e", {b}), Ints(out + ".ax", {-1})},
+              out);
+  }
+  // y = x W^T + b on the last axis of a tensor of any rank.
+  std::string Dense(const std::string& x, const torch::nn::Module& linear,
+                    const std::string& name) {
+    const auto p = linear.named_parameters();
+    const std::string w = Init(name + ".weight_t", p["weight"].t().contiguous());
+    return Op("Add", {Op("MatMul", {x, w}, name + ".mm"), Init(name + ".bias", p["bias"])},
+              name + ".out");
+  }
+  void Io3(bool input, const std::string& name, int elem, int64_t width) {
+    onnx::ValueInfoProto* v = input ? g_->add_input() : g_->add_output();
+    v->set_name(name);
+    auto* t = v->mutable_type()->mutable_tensor_type();
+    t->set_elem_type(elem);
+    t->mutable_shape()->add_dim()->set_dim_param("scenes");
+    t->mutable_shape()->add_dim()->set_dim_param("aircraft");
+    if (width > 0) t->mutable_shape()->add_dim()->set_dim_value(width);
+  }
 
   std::string Node(const std::string& op, const std::vector<std::string>& in,
                    const std::string& out, int64_t trans_b = -1) {
@@ -143,6 +195,158 @@ std::string FnnModel(const learner::LoadedActor& a, const sim::ColumnScaling& sc
   return m.SerializeAsString();
 }
 
+onnx::ModelProto NewModel(const learner::LoadedActor& a) {
+  onnx::ModelProto m;
+  m.set_ir_version(onnx::IR_VERSION);
+  m.set_producer_name("skysep");
+  m.set_producer_version(kVersion);
+  m.set_doc_string("skysep actor (" +
+                   std::string(nets::ArchitectureName(a.meta.config.learner().architecture())) +
+                   "); see policy.json");
+  onnx::OperatorSetIdProto* op = m.add_opset_import();
+  op->set_domain("");
+  op->set_version(kOpset);
+  m.mutable_graph()->set_name("skysep_actor");
+  return m;
+}
+
+std::string Checked(onnx::ModelProto& m) {
+  try {
+    onnx::checker::check_model(m);
+  } catch (const std::exception& e) {
+    throw Error(ErrorCode::kInternal,
+                std::string("the exported model fails onnx::checker: ") + e.what());
+  }
+  return m.SerializeAsString();
+}
+
+// The clean relative transformer reading every other aircraft (networks.h, 4; networks.cc,
+// RelPairTokens, Attention, ValueProjection), for whole scenes: inputs "tokens" (scenes x
+// aircraft x 8, the raw per-aircraft tokens) and "mask" (scenes x aircraft, true for a real
+// aircraft); outputs per aircraft. Both dimensions dynamic.
+std::string RelTransformerModel(const learner::LoadedActor& a) {
+  onnx::ModelProto m = NewModel(a);
+  Graph gr(m.mutable_graph());
+  gr.Io3(true, "tokens", onnx::TensorProto::FLOAT, nets::kTokenDim);
+  gr.Io3(true, "mask", onnx::TensorProto::BOOL, 0);
+  const torch::nn::Module& enc = Child(a.actor, "encoder");
+  const auto p = enc.named_parameters();
+  const auto b = enc.named_buffers();
+  const auto col = [&](int64_t c, const std::string& name) {
+    return gr.Cols("tokens", c, c + 1, name);
+  };
+  // Pairs (i, j): i the query aircraft (axis 1), j the key (axis 2).
+  const auto pair = [&](const std::string& c) {
+    return gr.Op("Sub", {gr.Op("Transpose", {c}, c + ".j", {{"perm", {0, 2, 1}}}), c}, "d" + c);
+  };
+  const std::string dx = pair(col(0, "x")), dy = pair(col(1, "y"));
+  const std::string dvx = pair(col(2, "vx")), dvy = pair(col(3, "vy"));
+  const std::string trk = col(7, "track");
+  const std::string st = gr.Op("Sin", {trk}, "sin_track"), ct = gr.Op("Cos", {trk}, "cos_track");
+  const std::string lu =
+      gr.Scalar("length_unit", static_cast<float>(1.0 / nets::kRelDistanceUnitM));
+  const std::string vu = gr.Scalar("speed_unit", static_cast<float>(1.0 / nets::kRelSpeedUnitMps));
+  const auto rot = [&](const std::string& u, const std::string& v, bool fwd,
+                       const std::string& unit, const std::string& name) {
+    // forward: u sin + v cos; left: v sin - u cos.
+    const std::string first = gr.Op("Mul", {fwd ? u : v, st}, name + ".a");
+    const std::string second = gr.Op("Mul", {fwd ? v : u, ct}, name + ".b");
+    return gr.Op("Mul", {gr.Op(fwd ? "Add" : "Sub", {first, second}, name + ".s"), unit}, name);
+  };
+  const std::string fwd = rot(dx, dy, true, lu, "fwd"), left = rot(dx, dy, false, lu, "left");
+  const std::string vfwd = rot(dvx, dvy, true, vu, "vfwd"),
+                    vleft = rot(dvx, dvy, false, vu, "vleft");
+  const std::string r = gr.Op(
+      "Sqrt",
+      {gr.Op("Add", {gr.Op("Mul", {fwd, fwd}, "fwd2"), gr.Op("Mul", {left, left}, "left2")}, "r2")},
+      "r");
+  const std::string f = gr.Op(
+      "Sigmoid",
+      {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
+             "2m5r")},
+      "f");
+  std::vector<std::string> parts;
+  for (const auto& t : {fwd, left, vfwd, vleft, f}) {
+    parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
+  }
+  const std::string keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
+  // Valid keys: real aircraft other than the query.
+  const auto scalar = [&](const std::string& v, const std::string& name) {
+    return gr.Op("Squeeze", {v, gr.Ints(name + ".axes", {0})}, name);
+  };
+  const std::string n = scalar(
+      gr.Op("Gather", {gr.Op("Shape", {"tokens"}, "shape"), gr.Ints("one_i", {1})}, "n1"), "n");
+  const std::string idx = gr.Op(
+      "Range", {scalar(gr.Ints("zero_v", {0}), "zero"), n, scalar(gr.Ints("one_v", {1}), "step")},
+      "idx");
+  const std::string self = gr.Op("Equal",
+                                 {gr.Op("Unsqueeze", {idx, gr.Ints("ax1", {1})}, "idx_i"),
+                                  gr.Op("Unsqueeze", {idx, gr.Ints("ax0", {0})}, "idx_j")},
+                                 "self");
+  const std::string valid = gr.Op(
+      "And",
+      {gr.Op("Unsqueeze", {"mask", gr.Ints("ax1b", {1})}, "mask_j"), gr.Op("Not", {self}, "other")},
+      "valid");  // (B,N,N)
+  // Query: normalised (v, sin d, cos d).
+  const std::string query =
+      gr.Op("Mul",
+            {gr.Op("Sub", {gr.Cols("tokens", 4, 7, "qraw"), gr.Init("query_mean", b["query_mean"])},
+                   "qc"),
+             gr.Init("query_inv_std", b["query_inv_std"])},
+            "query");
+  // Attention with the key projection on the query side: W_qk = Wk_h^T Wq_h.
+  const torch::Tensor wq = p["w_q.weight"], wk = p["w_k.weight"], wv = p["w_v.weight"];
+  const int64_t e = 5, d = wk.size(0) / nets::kHeads;
+  const torch::Tensor w_qk =
+      torch::bmm(wk.view({nets::kHeads, d, e}).transpose(1, 2), wq.view({nets::kHeads, d, -1}))
+          .reshape({nets::kHeads * e, -1});
+  const std::string qk =
+      gr.Op("Reshape",
+            {gr.Op("MatMul", {query, gr.Init("w_qk_t", w_qk.t().contiguous())}, "qk_flat"),
+             gr.Ints("qk_shape", {0, 0, nets::kHeads, e})},
+            "qk");  // (B,N,H,e)
+  const std::string score = gr.Op(
+      "Mul",
+      {gr.Op("MatMul", {keys, gr.Op("Transpose", {qk}, "qk_t", {{"perm", {0, 1, 3, 2}}})}, "dots"),
+       gr.Scalar("scale", static_cast<float>(1.0 / std::sqrt(static_cast<double>(d))))},
+      "score");  // (B,N,N,H)
+  const std::string valid4 = gr.Op("Unsqueeze", {valid, gr.Ints("ax3", {-1})}, "valid4");
+  // As MaskedSoftmax: a finite fill, then zeroed (a row with no valid key gives 0).
+  const std::string w = gr.Op(
+      "Mul",
+      {gr.Op("Softmax", {gr.Op("Where", {valid4, score, gr.Scalar("fill", -1e30f)}, "masked")},
+             "soft", {{"axis", {2}}}, false),
+       gr.Op("Cast", {valid4}, "valid4f", {{"to", {onnx::TensorProto::FLOAT}}}, false)},
+      "weights");
+  const std::string xbar = gr.Op(
+      "MatMul", {gr.Op("Transpose", {w}, "weights_t", {{"perm", {0, 1, 3, 2}}}), keys}, "xbar");
+  std::vector<torch::Tensor> blocks;
+  for (int64_t h = 0; h < nets::kHeads; ++h) blocks.push_back(wv.slice(0, h * d, (h + 1) * d));
+  const std::string att =
+      gr.Op("MatMul",
+            {gr.Op("Reshape", {xbar, gr.Ints("xbar_shape", {0, 0, nets::kHeads * e})}, "xbar_flat"),
+             gr.Init("w_v_block_t", torch::block_diag(blocks).t().contiguous())},
+            "attention");
+  std::string x = gr.Op("Concat", {att, query}, "features", {{"axis", {-1}}}, false);
+  x = gr.Op("Relu", {gr.Dense(x, Child(a.actor, "fc1"), "fc1")}, "h1");
+  x = gr.Op("Relu", {gr.Dense(x, Child(a.actor, "fc2"), "fc2")}, "h2");
+  const std::string mu = gr.Op("Tanh", {gr.Dense(x, Child(a.actor, "mu"), "mu_layer")}, "mu");
+  gr.Op("Tanh", {mu}, "action");
+  const std::string s2 =
+      gr.Op("Tanh", {gr.Dense(x, Child(a.actor, "log_std"), "log_std_layer")}, "log_std_tanh");
+  gr.Op("Add",
+        {gr.Op("Mul",
+               {gr.Op("Add", {s2, gr.Scalar("one", 1.0f)}, "log_std_plus1"),
+                gr.Scalar("eleven", 11.0f)},
+               "log_std_x11"),
+         gr.Scalar("minus_twenty", -20.0f)},
+        "log_std");
+  for (const char* out : {"action", "mu", "log_std"}) {
+    gr.Io3(false, out, onnx::TensorProto::FLOAT, nets::kActionDim);
+  }
+  return Checked(m);
+}
+
 std::string UnitOf(const std::string& feature) {
   const std::string f = feature.substr(feature.rfind('.') + 1);
   if (f.rfind("sin", 0) == 0 || f.rfind("cos", 0) == 0) return "1";
@@ -158,14 +362,40 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
                        const sim::ColumnScaling& scaling) {
   const pb::Config& c = a.meta.config;
   const sim::ObsView view = nets::ViewOf(c.learner().architecture());
+  const bool tokens = view == sim::ObsView::kRelTokens || view == sim::ObsView::kAbsTokens;
   const std::vector<std::string> names = sim::ObsFeatureNames(view, p);
   std::vector<std::string> features;
   for (size_t i = 0; i < names.size(); ++i) {
-    features.push_back(
-        fmt::format("      {{\"name\": {}, \"unit\": {}, \"mean\": {:.9g}, \"std\": {:.9g}}}",
-                    JsonString(names[i]), JsonString(UnitOf(names[i])), scaling.mean[i],
-                    1.0 / static_cast<double>(scaling.inv_std[i])));
+    features.push_back(tokens ? fmt::format("      {{\"name\": {}, \"unit\": {}}}",
+                                            JsonString(names[i]), JsonString(UnitOf(names[i])))
+                              : fmt::format("      {{\"name\": {}, \"unit\": {}, \"mean\": "
+                                            "{:.9g}, \"std\": {:.9g}}}",
+                                            JsonString(names[i]), JsonString(UnitOf(names[i])),
+                                            scaling.mean[i],
+                                            1.0 / static_cast<double>(scaling.inv_std[i])));
   }
+  const std::string observation =
+      tokens ? fmt::format(R"json({{
+    "inputs": {{"tokens": ["scenes", "aircraft", {}], "mask": ["scenes", "aircraft"]}},
+    "dtype": "tokens float32, mask bool (true for a real aircraft; padding rows give outputs to ignore)",
+    "rows": "one token per aircraft of each scene; every aircraft is a query that attends to every other real aircraft of its scene, in its own frame (docs/learner.md, the relative transformer)",
+    "normalisation": "inside the graph: the query's (v, sin_drift, cos_drift) by the statistics the policy was trained with; relative positions / 26479 m, velocities / 50 m/s",
+    "features": [
+{}
+    ]
+  }})json",
+                           names.size(), fmt::join(features, ",\n"))
+             : fmt::format(R"json({{
+    "input": "observation",
+    "shape": ["batch", {}],
+    "dtype": "float32",
+    "rows": "one per aircraft: its own features, then its {} nearest neighbours' (docs/simulator.md, Observations)",
+    "normalisation": "inside the graph: (value - mean) / std per feature, the statistics the policy was trained with",
+    "features": [
+{}
+    ]
+  }})json",
+                           names.size(), sim::kNeighbours, fmt::join(features, ",\n"));
   const pb::EnvConfig& e = c.env();
   return fmt::format(
       R"json({{
@@ -177,18 +407,9 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
   "skysep_version": {},
   "skysep_commit": {},
   "checkpoint": {{"file": {}, "episodes": {}, "updates": {}, "seed": {}, "net_spec": {}}},
-  "observation": {{
-    "input": "observation",
-    "shape": ["batch", {}],
-    "dtype": "float32",
-    "rows": "one per aircraft: its own features, then its {} nearest neighbours' (docs/simulator.md, Observations)",
-    "normalisation": "inside the graph: (value - mean) / std per feature, the statistics the policy was trained with",
-    "features": [
-{}
-    ]
-  }},
+  "observation": {},
   "outputs": {{
-    "action": "the deterministic action, [-1, 1] x 2: heading change, speed change (batch x 2)",
+    "action": "the deterministic action, [-1, 1] x 2: heading change, speed change ({} x 2)",
     "mu": "the Gaussian's mean before the tanh; a sampled action is tanh(mu + exp(log_std) * N(0, 1))",
     "log_std": "the Gaussian's log standard deviation, in (-20, 2)"
   }},
@@ -203,10 +424,10 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
       JsonString(onnx_name), kOpset, JsonString(nets::ArchitectureName(c.learner().architecture())),
       JsonString(sim::ProfileName(e.profile())), JsonString(kVersion), JsonString(GitCommit()),
       JsonString(checkpoint), a.meta.counters.episodes, a.meta.counters.updates, c.run().seed(),
-      JsonString(nets::DescribeSpec(a.actor->spec())), names.size(), sim::kNeighbours,
-      fmt::join(features, ",\n"), e.dt_s(), e.max_heading_change_deg(), e.max_speed_change_mps(),
-      e.min_speed_mps(), e.max_speed_mps(), e.separation_m(), p.num_aircraft, e.airspace_area_m2(),
-      e.episode_steps());
+      JsonString(nets::DescribeSpec(a.actor->spec())), observation,
+      tokens ? "scenes x aircraft" : "batch", e.dt_s(), e.max_heading_change_deg(),
+      e.max_speed_change_mps(), e.min_speed_mps(), e.max_speed_mps(), e.separation_m(),
+      p.num_aircraft, e.airspace_area_m2(), e.episode_steps());
 }
 
 struct Loaded {
@@ -219,11 +440,20 @@ Loaded Load(const std::string& path) {
   Loaded l;
   l.checkpoint = CheckpointOf(path);
   const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(l.checkpoint);
-  const pb::Architecture arch = meta.config.learner().architecture();
-  if (arch != pb::ABS_FNN && arch != pb::REL_FNN) {
+  const pb::LearnerConfig& lc = meta.config.learner();
+  const pb::Architecture arch = lc.architecture();
+  const bool rel_transformer = arch == pb::REL_TRANSFORMER &&
+                               lc.networks() == pb::LearnerConfig::CLEAN &&
+                               lc.attention() == pb::LearnerConfig::DOT && lc.attention_k() == 0;
+  if (arch != pb::ABS_FNN && arch != pb::REL_FNN && !rel_transformer) {
     throw Error(ErrorCode::kNotImplemented,
-                "export --onnx of " + std::string(nets::ArchitectureName(arch)) +
-                    " is not built yet: the FNN architectures (abs-fnn, rel-fnn) are");
+                "export --onnx of " +
+                    nets::DescribeSpec(learner::LoadActorFor(
+                                           l.checkpoint, sim::ResolveEnvParams(meta.config.env()))
+                                           .actor->spec()) +
+                    (lc.attention_k() > 0 ? fmt::format(" attention_k={}", lc.attention_k()) : "") +
+                    " is not built yet: abs-fnn, rel-fnn and rel-transformer (clean networks, dot "
+                    "attention over every aircraft) are");
   }
   l.params = sim::ResolveEnvParams(meta.config.env());
   l.actor = learner::LoadActorFor(l.checkpoint, l.params);
@@ -280,10 +510,58 @@ std::string CheckRecord(Loaded& l, int64_t rows) {
   return bytes;
 }
 
+// Transformers: scenes of 5, 20 and 80 aircraft at the training density (about `rows` tokens in
+// all), flown by the policy on held-out scenarios (every 5th step), and LibTorch's actions. One
+// file checks the aircraft dimension too.
+std::string CheckRecordTokens(const Loaded& l, int64_t rows) {
+  std::string bytes = "SKYSEPOT";
+  const auto put32 = [&](uint32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
+  const auto put = [&](const torch::Tensor& t) {
+    const torch::Tensor c = t.to(torch::kFloat).contiguous();
+    bytes.append(reinterpret_cast<const char*>(c.data_ptr<float>()),
+                 static_cast<size_t>(c.numel()) * sizeof(float));
+  };
+  const std::vector<int> sizes = {5, 20, 80};
+  put32(static_cast<uint32_t>(sizes.size()));
+  torch::NoGradGuard g;
+  for (const int n : sizes) {
+    pb::EnvConfig env = l.actor.meta.config.env();
+    env.clear_num_aircraft_min();
+    env.set_airspace_area_m2(env.airspace_area_m2() * n / l.params.num_aircraft);
+    env.set_num_aircraft(n);
+    const sim::EnvParams p = sim::ResolveEnvParams(env);
+    learner::LoadedActor a = learner::LoadActorFor(l.checkpoint, p);
+    sim::Env flight(p, kCheckSeed);
+    const int64_t want =
+        std::max<int64_t>(1, (rows / static_cast<int64_t>(sizes.size()) + n - 1) / n);
+    std::vector<sim::Scene> scenes;
+    std::vector<double> actions;
+    while (static_cast<int64_t>(scenes.size()) < want) {
+      if (flight.step_index() < 0 || flight.done()) flight.Reset();
+      const sim::Scene scene = flight.scene();
+      if (flight.step_index() % 5 == 0) scenes.push_back(scene);
+      const auto act = a.actor->forward(a.featurizer->AllAircraft({&scene, 1}), true)
+                           .action.to(torch::kDouble)
+                           .contiguous();
+      actions.assign(act.data_ptr<double>(), act.data_ptr<double>() + act.numel());
+      flight.Step(actions);
+    }
+    const nets::NetInput in = a.featurizer->AllAircraft(scenes);
+    const torch::Tensor action = a.actor->forward(in, true).action;
+    put32(static_cast<uint32_t>(scenes.size()));
+    put32(static_cast<uint32_t>(n));
+    put(in.x);
+    put(in.mask);
+    put(action);
+  }
+  return bytes;
+}
+
 OnnxPolicy Build(const Loaded& l, const std::string& onnx_name) {
   const sim::ObsView view = nets::ViewOf(l.actor.meta.config.learner().architecture());
   const sim::ColumnScaling& scaling = l.actor.normalizer->For(view);
-  return {FnnModel(l.actor, scaling),
+  const bool tokens = view == sim::ObsView::kRelTokens;
+  return {tokens ? RelTransformerModel(l.actor) : FnnModel(l.actor, scaling),
           PolicyJson(l.actor, l.checkpoint, onnx_name, l.params, scaling)};
 }
 
@@ -304,7 +582,9 @@ std::string WriteOnnxPolicy(const std::string& path, const std::string& out, int
   std::string wrote = onnx.string() + "\n" + json.string() + "\n";
   if (check_rows > 0) {
     const std::string check = onnx.string() + ".check.bin";
-    WriteFileAtomic(check, CheckRecord(l, check_rows));
+    const bool tokens =
+        nets::ViewOf(l.actor.meta.config.learner().architecture()) == sim::ObsView::kRelTokens;
+    WriteFileAtomic(check, tokens ? CheckRecordTokens(l, check_rows) : CheckRecord(l, check_rows));
     wrote += check + "\n";
   }
   return wrote;

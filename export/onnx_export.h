@@ -16,12 +16,14 @@ struct OnnxPolicy {
 };
 
 // The actor of the checkpoint at `path` (a checkpoint file, or a run directory: its
-// actor.skyckpt, else its checkpoint.skyckpt). Inputs "observation" (batch x obs_dim, the raw
-// features as skysep builds them; the graph normalises them), outputs "action" (the
-// deterministic action in [-1, 1]^2), "mu" and "log_std" (the Gaussian before the tanh, for a
-// sampled action tanh(mu + exp(log_std) * noise)); the batch is a dynamic dimension. Built for
-// the FNN architectures (abs-fnn, rel-fnn); the others throw Error(kNotImplemented). Throws what
-// the checkpoint loader throws for a damaged or mismatched file.
+// actor.skyckpt, else its checkpoint.skyckpt). FNNs: input "observation" (batch x obs_dim, the
+// raw features as skysep builds them; the graph normalises them). The relative transformer
+// (clean networks, dot attention over every aircraft): inputs "tokens" (scenes x aircraft x 8)
+// and "mask" (scenes x aircraft, bool). Outputs "action" (the deterministic action in
+// [-1, 1]^2), "mu" and "log_std" (the Gaussian before the tanh, for a sampled action
+// tanh(mu + exp(log_std) * noise)), per row or per aircraft; batch, scenes and aircraft are
+// dynamic. Other architectures throw Error(kNotImplemented); a damaged or mismatched file what
+// the checkpoint loader throws.
 OnnxPolicy ExportOnnx(const std::string& path);
 
 // Writes `out` and policy.json beside it (atomically), and with `check_rows` > 0

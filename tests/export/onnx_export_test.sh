@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn; both profiles), each
-# model run in ONNX Runtime (npm onnxruntime-node, deploy/.node/) on 10,000 observations of
-# held-out flights recorded with LibTorch's outputs: the largest difference must be <= 1e-5, in
-# one batch and in batches of 37 (the batch is a dynamic dimension). Then bad input: a damaged
-# checkpoint, a format-1 file, an architecture not built yet.
+# skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn in both profiles; the
+# clean rel-transformer), each model run in ONNX Runtime (npm onnxruntime-node, deploy/.node/)
+# on about 10,000 observations of held-out flights recorded with LibTorch's outputs: the largest
+# difference must be <= 1e-5, in one batch and in smaller ones (the batch is a dynamic
+# dimension; the transformer's aircraft too: scenes of 5, 20 and 80 aircraft, one file). Then
+# bad input: a damaged checkpoint, a format-1 file, an architecture not built yet.
 #   onnx_export_test.sh SKYSEP SOURCE_DIR        (exit 77: onnxruntime-node is not installed)
 set -euo pipefail
 skysep=$1
@@ -23,12 +24,13 @@ for arch in abs-fnn rel-fnn; do
     --set run.out_dir="$tmp/runs" --set env.profile=atcenv --set learner.batch_size=64 \
     --set replay.min_size_transitions=2000 --log-level warn > /dev/null
 done
-for run in "$src/docs/results/variants/runs/rel-fnn-s1" "$tmp/runs/abs-fnn" "$tmp/runs/rel-fnn"; do
+for run in "$src/docs/results/variants/runs/rel-fnn-s1" "$tmp/runs/abs-fnn" "$tmp/runs/rel-fnn" \
+           "$src/docs/results/variants/runs/rel-transformer-decay-s1"; do
   out="$tmp/$(basename "$run")-$(grep -o 'profile: [A-Z]*' "$run/config.txtpb" | head -1 | cut -d' ' -f2)"
   "$skysep" export --onnx "$run" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
   grep -q '"format": "skysep policy 1"' "$out/policy.json"
   check "$out/policy.onnx" 1e-5
-  check "$out/policy.onnx" 1e-5 37
+  check "$out/policy.onnx" 1e-5 7
 done
 expect_fail() {  # CODE PATTERN COMMAND...
   local code=$1 pattern=$2; shift 2
