@@ -220,11 +220,14 @@ std::string Checked(onnx::ModelProto& m) {
   return m.SerializeAsString();
 }
 
-// The clean relative transformer reading every other aircraft (networks.h, 4; networks.cc,
-// RelPairTokens, Attention, ValueProjection), for whole scenes: inputs "tokens" (scenes x
-// aircraft x 8, the raw per-aircraft tokens) and "mask" (scenes x aircraft, true for a real
-// aircraft); outputs per aircraft. Both dimensions dynamic.
-std::string RelTransformerModel(const learner::LoadedActor& a) {
+// The clean transformers reading every other aircraft (networks.h, 3 and 4; networks.cc,
+// AbsAttentionEncoder, RelPairTokens, Attention, AdditiveAttention, ValueProjection), for whole
+// scenes: inputs "tokens" (scenes x aircraft x 8, the raw per-aircraft tokens) and "mask"
+// (scenes x aircraft, true for a real aircraft); outputs per aircraft. Both dimensions dynamic.
+// Relative: query (v, sin d, cos d), keys the pair tokens in the query's frame (e = 5).
+// Absolute: query the ownship's 7 normalised values, keys the others' normalised (x, y, vx, vy)
+// (e = 4), the same for every query. Dot or additive attention.
+std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool additive) {
   onnx::ModelProto m = NewModel(a);
   Graph gr(m.mutable_graph());
   gr.Io3(true, "tokens", onnx::TensorProto::FLOAT, nets::kTokenDim);
@@ -232,44 +235,69 @@ std::string RelTransformerModel(const learner::LoadedActor& a) {
   const torch::nn::Module& enc = Child(a.actor, "encoder");
   const auto p = enc.named_parameters();
   const auto b = enc.named_buffers();
-  const auto col = [&](int64_t c, const std::string& name) {
-    return gr.Cols("tokens", c, c + 1, name);
-  };
-  // Pairs (i, j): i the query aircraft (axis 1), j the key (axis 2).
-  const auto pair = [&](const std::string& c) {
-    return gr.Op("Sub", {gr.Op("Transpose", {c}, c + ".j", {{"perm", {0, 2, 1}}}), c}, "d" + c);
-  };
-  const std::string dx = pair(col(0, "x")), dy = pair(col(1, "y"));
-  const std::string dvx = pair(col(2, "vx")), dvy = pair(col(3, "vy"));
-  const std::string trk = col(7, "track");
-  const std::string st = gr.Op("Sin", {trk}, "sin_track"), ct = gr.Op("Cos", {trk}, "cos_track");
-  const std::string lu =
-      gr.Scalar("length_unit", static_cast<float>(1.0 / nets::kRelDistanceUnitM));
-  const std::string vu = gr.Scalar("speed_unit", static_cast<float>(1.0 / nets::kRelSpeedUnitMps));
-  const auto rot = [&](const std::string& u, const std::string& v, bool fwd,
-                       const std::string& unit, const std::string& name) {
-    // forward: u sin + v cos; left: v sin - u cos.
-    const std::string first = gr.Op("Mul", {fwd ? u : v, st}, name + ".a");
-    const std::string second = gr.Op("Mul", {fwd ? v : u, ct}, name + ".b");
-    return gr.Op("Mul", {gr.Op(fwd ? "Add" : "Sub", {first, second}, name + ".s"), unit}, name);
-  };
-  const std::string fwd = rot(dx, dy, true, lu, "fwd"), left = rot(dx, dy, false, lu, "left");
-  const std::string vfwd = rot(dvx, dvy, true, vu, "vfwd"),
-                    vleft = rot(dvx, dvy, false, vu, "vleft");
-  const std::string r = gr.Op(
-      "Sqrt",
-      {gr.Op("Add", {gr.Op("Mul", {fwd, fwd}, "fwd2"), gr.Op("Mul", {left, left}, "left2")}, "r2")},
-      "r");
-  const std::string f = gr.Op(
-      "Sigmoid",
-      {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
-             "2m5r")},
-      "f");
-  std::vector<std::string> parts;
-  for (const auto& t : {fwd, left, vfwd, vleft, f}) {
-    parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
+  std::string keys, query;
+  int64_t e = 0;
+  if (relative) {
+    e = 5;
+    const auto col = [&](int64_t c, const std::string& name) {
+      return gr.Cols("tokens", c, c + 1, name);
+    };
+    // Pairs (i, j): i the query aircraft (axis 1), j the key (axis 2).
+    const auto pair = [&](const std::string& c) {
+      return gr.Op("Sub", {gr.Op("Transpose", {c}, c + ".j", {{"perm", {0, 2, 1}}}), c}, "d" + c);
+    };
+    const std::string dx = pair(col(0, "x")), dy = pair(col(1, "y"));
+    const std::string dvx = pair(col(2, "vx")), dvy = pair(col(3, "vy"));
+    const std::string trk = col(7, "track");
+    const std::string st = gr.Op("Sin", {trk}, "sin_track"), ct = gr.Op("Cos", {trk}, "cos_track");
+    const std::string lu =
+        gr.Scalar("length_unit", static_cast<float>(1.0 / nets::kRelDistanceUnitM));
+    const std::string vu =
+        gr.Scalar("speed_unit", static_cast<float>(1.0 / nets::kRelSpeedUnitMps));
+    const auto rot = [&](const std::string& u, const std::string& v, bool fwd,
+                         const std::string& unit, const std::string& name) {
+      // forward: u sin + v cos; left: v sin - u cos.
+      const std::string first = gr.Op("Mul", {fwd ? u : v, st}, name + ".a");
+      const std::string second = gr.Op("Mul", {fwd ? v : u, ct}, name + ".b");
+      return gr.Op("Mul", {gr.Op(fwd ? "Add" : "Sub", {first, second}, name + ".s"), unit}, name);
+    };
+    const std::string fwd = rot(dx, dy, true, lu, "fwd"), left = rot(dx, dy, false, lu, "left");
+    const std::string vfwd = rot(dvx, dvy, true, vu, "vfwd"),
+                      vleft = rot(dvx, dvy, false, vu, "vleft");
+    const std::string r =
+        gr.Op("Sqrt",
+              {gr.Op("Add", {gr.Op("Mul", {fwd, fwd}, "fwd2"), gr.Op("Mul", {left, left}, "left2")},
+                     "r2")},
+              "r");
+    const std::string f = gr.Op(
+        "Sigmoid",
+        {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
+               "2m5r")},
+        "f");
+    std::vector<std::string> parts;
+    for (const auto& t : {fwd, left, vfwd, vleft, f}) {
+      parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
+    }
+    keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
+    // Query: normalised (v, sin d, cos d).
+    query = gr.Op(
+        "Mul",
+        {gr.Op("Sub", {gr.Cols("tokens", 4, 7, "qraw"), gr.Init("query_mean", b["query_mean"])},
+               "qc"),
+         gr.Init("query_inv_std", b["query_inv_std"])},
+        "query");
+  } else {
+    e = 4;
+    const std::string norm = gr.Op(
+        "Mul",
+        {gr.Op("Sub", {gr.Cols("tokens", 0, 7, "raw7"), gr.Init("token_mean", b["token_mean"])},
+               "centred"),
+         gr.Init("token_inv_std", b["token_inv_std"])},
+        "norm");  // (B,N,7)
+    query = norm;
+    keys = gr.Op("Unsqueeze", {gr.Cols(norm, 0, 4, "norm4"), gr.Ints("axk", {1})},
+                 "keys");  // (B,1,N,4): every query reads the same keys
   }
-  const std::string keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
   // Valid keys: real aircraft other than the query.
   const auto scalar = [&](const std::string& v, const std::string& name) {
     return gr.Op("Squeeze", {v, gr.Ints(name + ".axes", {0})}, name);
@@ -287,29 +315,45 @@ std::string RelTransformerModel(const learner::LoadedActor& a) {
       "And",
       {gr.Op("Unsqueeze", {"mask", gr.Ints("ax1b", {1})}, "mask_j"), gr.Op("Not", {self}, "other")},
       "valid");  // (B,N,N)
-  // Query: normalised (v, sin d, cos d).
-  const std::string query =
-      gr.Op("Mul",
-            {gr.Op("Sub", {gr.Cols("tokens", 4, 7, "qraw"), gr.Init("query_mean", b["query_mean"])},
-                   "qc"),
-             gr.Init("query_inv_std", b["query_inv_std"])},
-            "query");
   // Attention with the key projection on the query side: W_qk = Wk_h^T Wq_h.
   const torch::Tensor wq = p["w_q.weight"], wk = p["w_k.weight"], wv = p["w_v.weight"];
-  const int64_t e = 5, d = wk.size(0) / nets::kHeads;
-  const torch::Tensor w_qk =
-      torch::bmm(wk.view({nets::kHeads, d, e}).transpose(1, 2), wq.view({nets::kHeads, d, -1}))
-          .reshape({nets::kHeads * e, -1});
-  const std::string qk =
-      gr.Op("Reshape",
-            {gr.Op("MatMul", {query, gr.Init("w_qk_t", w_qk.t().contiguous())}, "qk_flat"),
-             gr.Ints("qk_shape", {0, 0, nets::kHeads, e})},
-            "qk");  // (B,N,H,e)
-  const std::string score = gr.Op(
-      "Mul",
-      {gr.Op("MatMul", {keys, gr.Op("Transpose", {qk}, "qk_t", {{"perm", {0, 1, 3, 2}}})}, "dots"),
-       gr.Scalar("scale", static_cast<float>(1.0 / std::sqrt(static_cast<double>(d))))},
-      "score");  // (B,N,N,H)
+  const int64_t d = wk.size(0) / nets::kHeads;
+  std::string score;
+  if (!additive) {
+    const torch::Tensor w_qk =
+        torch::bmm(wk.view({nets::kHeads, d, e}).transpose(1, 2), wq.view({nets::kHeads, d, -1}))
+            .reshape({nets::kHeads * e, -1});
+    const std::string qk =
+        gr.Op("Reshape",
+              {gr.Op("MatMul", {query, gr.Init("w_qk_t", w_qk.t().contiguous())}, "qk_flat"),
+               gr.Ints("qk_shape", {0, 0, nets::kHeads, e})},
+              "qk");  // (B,N,H,e)
+    score =
+        gr.Op("Mul",
+              {gr.Op("MatMul", {keys, gr.Op("Transpose", {qk}, "qk_t", {{"perm", {0, 1, 3, 2}}})},
+                     "dots"),
+               gr.Scalar("scale", static_cast<float>(1.0 / std::sqrt(static_cast<double>(d))))},
+              "score");  // (B,N,N,H)
+  } else {
+    // score_h = v_h . tanh(Wq_h q + Wk_h x_m), no scaling.
+    const std::string qp =
+        gr.Op("Reshape",
+              {gr.Op("MatMul", {query, gr.Init("w_q_t", wq.t().contiguous())}, "qp_flat"),
+               gr.Ints("qp_shape", {0, 0, 1, nets::kHeads, d})},
+              "qp");  // (B,N,1,H,d)
+    const std::string kp =
+        gr.Op("Reshape",
+              {gr.Op("MatMul", {keys, gr.Init("w_k_t", wk.t().contiguous())}, "kp_flat"),
+               gr.Ints("kp_shape", {0, 0, 0, nets::kHeads, d})},
+              "kp");  // (B,N|1,N,H,d)
+    score =
+        gr.Op("ReduceSum",
+              {gr.Op("Mul",
+                     {gr.Op("Tanh", {gr.Op("Add", {qp, kp}, "qkp")}, "tqkp"), gr.Init("v", p["v"])},
+                     "vt"),
+               gr.Ints("sum_axis", {-1})},
+              "score", {{"keepdims", {0}}}, false);  // (B,N,N,H)
+  }
   const std::string valid4 = gr.Op("Unsqueeze", {valid, gr.Ints("ax3", {-1})}, "valid4");
   // As MaskedSoftmax: a finite fill, then zeroed (a row with no valid key gives 0).
   const std::string w = gr.Op(
@@ -362,8 +406,12 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
                        const sim::ColumnScaling& scaling) {
   const pb::Config& c = a.meta.config;
   const sim::ObsView view = nets::ViewOf(c.learner().architecture());
-  const bool tokens = view == sim::ObsView::kRelTokens || view == sim::ObsView::kAbsTokens;
-  const std::vector<std::string> names = sim::ObsFeatureNames(view, p);
+  const bool tokens =
+      c.learner().architecture() != pb::ABS_FNN && c.learner().architecture() != pb::REL_FNN;
+  // The transformers read the raw per-aircraft tokens (8 values; the absolute one ignores the
+  // track).
+  const std::vector<std::string> names =
+      sim::ObsFeatureNames(tokens ? sim::ObsView::kRelTokens : view, p);
   std::vector<std::string> features;
   for (size_t i = 0; i < names.size(); ++i) {
     features.push_back(tokens ? fmt::format("      {{\"name\": {}, \"unit\": {}}}",
@@ -378,13 +426,22 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
       tokens ? fmt::format(R"json({{
     "inputs": {{"tokens": ["scenes", "aircraft", {}], "mask": ["scenes", "aircraft"]}},
     "dtype": "tokens float32, mask bool (true for a real aircraft; padding rows give outputs to ignore)",
-    "rows": "one token per aircraft of each scene; every aircraft is a query that attends to every other real aircraft of its scene, in its own frame (docs/learner.md, the relative transformer)",
-    "normalisation": "inside the graph: the query's (v, sin_drift, cos_drift) by the statistics the policy was trained with; relative positions / 26479 m, velocities / 50 m/s",
+    "rows": "one token per aircraft of each scene; every aircraft is a query that attends to every other real aircraft of its scene (docs/learner.md)",
+    "normalisation": {},
     "features": [
 {}
     ]
   }})json",
-                           names.size(), fmt::join(features, ",\n"))
+                           names.size(),
+                           JsonString(c.learner().architecture() == pb::REL_TRANSFORMER
+                                          ? "inside the graph: the query's (v, sin_drift, "
+                                            "cos_drift) by the statistics the policy was trained "
+                                            "with; the others' positions and velocities in the "
+                                            "query's frame, / 26479 m and / 50 m/s"
+                                          : "inside the graph: x, y, vx, vy, v, sin_drift, "
+                                            "cos_drift by the statistics the policy was trained "
+                                            "with (the track is not read)"),
+                           fmt::join(features, ",\n"))
              : fmt::format(R"json({{
     "input": "observation",
     "shape": ["batch", {}],
@@ -442,18 +499,17 @@ Loaded Load(const std::string& path) {
   const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(l.checkpoint);
   const pb::LearnerConfig& lc = meta.config.learner();
   const pb::Architecture arch = lc.architecture();
-  const bool rel_transformer = arch == pb::REL_TRANSFORMER &&
-                               lc.networks() == pb::LearnerConfig::CLEAN &&
-                               lc.attention() == pb::LearnerConfig::DOT && lc.attention_k() == 0;
-  if (arch != pb::ABS_FNN && arch != pb::REL_FNN && !rel_transformer) {
+  const bool transformer = (arch == pb::REL_TRANSFORMER || arch == pb::ABS_TRANSFORMER) &&
+                           lc.networks() == pb::LearnerConfig::CLEAN && lc.attention_k() == 0;
+  if (arch != pb::ABS_FNN && arch != pb::REL_FNN && !transformer) {
     throw Error(ErrorCode::kNotImplemented,
                 "export --onnx of " +
                     nets::DescribeSpec(learner::LoadActorFor(
                                            l.checkpoint, sim::ResolveEnvParams(meta.config.env()))
                                            .actor->spec()) +
                     (lc.attention_k() > 0 ? fmt::format(" attention_k={}", lc.attention_k()) : "") +
-                    " is not built yet: abs-fnn, rel-fnn and rel-transformer (clean networks, dot "
-                    "attention over every aircraft) are");
+                    " is not built yet: abs-fnn, rel-fnn and both transformers (clean networks, "
+                    "dot or additive attention over every aircraft) are");
   }
   l.params = sim::ResolveEnvParams(meta.config.env());
   l.actor = learner::LoadActorFor(l.checkpoint, l.params);
@@ -560,8 +616,11 @@ std::string CheckRecordTokens(const Loaded& l, int64_t rows) {
 OnnxPolicy Build(const Loaded& l, const std::string& onnx_name) {
   const sim::ObsView view = nets::ViewOf(l.actor.meta.config.learner().architecture());
   const sim::ColumnScaling& scaling = l.actor.normalizer->For(view);
-  const bool tokens = view == sim::ObsView::kRelTokens;
-  return {tokens ? RelTransformerModel(l.actor) : FnnModel(l.actor, scaling),
+  const pb::Architecture arch = l.actor.meta.config.learner().architecture();
+  const bool additive = l.actor.meta.config.learner().attention() == pb::LearnerConfig::ADDITIVE;
+  return {arch == pb::ABS_FNN || arch == pb::REL_FNN
+              ? FnnModel(l.actor, scaling)
+              : TransformerModel(l.actor, arch == pb::REL_TRANSFORMER, additive),
           PolicyJson(l.actor, l.checkpoint, onnx_name, l.params, scaling)};
 }
 

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn in both profiles; the
-# clean rel-transformer), each model run in ONNX Runtime (npm onnxruntime-node, deploy/.node/)
-# on about 10,000 observations of held-out flights recorded with LibTorch's outputs: the largest
-# difference must be <= 1e-5, in one batch and in smaller ones (the batch is a dynamic
-# dimension; the transformer's aircraft too: scenes of 5, 20 and 80 aircraft, one file). Then
-# bad input: a damaged checkpoint, a format-1 file, an architecture not built yet.
+# skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn in both profiles; both
+# clean transformers, dot and additive attention), each model run in ONNX Runtime (npm
+# onnxruntime-node, deploy/.node/) on about 10,000 observations of held-out flights recorded with
+# LibTorch's outputs: the largest difference must be within the bound, in one batch and in
+# smaller ones (the batch is a dynamic dimension; the transformers' aircraft too: scenes of 5,
+# 20 and 80 aircraft, one file). Then bad input: a damaged checkpoint, a format-1 file, an
+# architecture not built yet.
 #   onnx_export_test.sh SKYSEP SOURCE_DIR        (exit 77: onnxruntime-node is not installed)
 set -euo pipefail
 skysep=$1
@@ -17,20 +18,36 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 check() { NODE_PATH="$modules" node "$src/tests/export/ort_check.js" "$@"; }
-# A trained actor of each FNN: the committed rel-fnn (paper), abs-fnn (atcenv) and rel-fnn
-# (atcenv) trained for two episodes here (the numbers, not the skill, are compared).
-for arch in abs-fnn rel-fnn; do
-  "$skysep" train --transport inproc --architecture $arch --episodes 2 --run-id $arch \
-    --set run.out_dir="$tmp/runs" --set env.profile=atcenv --set learner.batch_size=64 \
-    --set replay.min_size_transitions=2000 --log-level warn > /dev/null
+# An actor of each architecture export builds, trained for two episodes here (abs-fnn and
+# rel-fnn in both profiles, both transformers with dot and with additive attention): the
+# numbers, not the skill, are compared, at the 1e-5 bound. Then the committed trained actors
+# (rel-fnn, rel-transformer dot and additive): their larger weights carry float rounding
+# further (up to 9.4e-6 on the development machine, docs/export.md), and another CPU's kernels
+# round differently, so they are held to 2e-5.
+train() {  # RUN_ID ARGS...
+  local id=$1; shift
+  "$skysep" train --transport inproc --episodes 2 --run-id "$id" --set run.out_dir="$tmp/runs" \
+    --set learner.batch_size=64 --set replay.min_size_transitions=2000 --log-level warn "$@" > /dev/null
+}
+for profile in paper atcenv; do
+  train abs-fnn-$profile --architecture abs-fnn --set env.profile=$profile
+  train rel-fnn-$profile --architecture rel-fnn --set env.profile=$profile
 done
-for run in "$src/docs/results/variants/runs/rel-fnn-s1" "$tmp/runs/abs-fnn" "$tmp/runs/rel-fnn" \
-           "$src/docs/results/variants/runs/rel-transformer-decay-s1"; do
-  out="$tmp/$(basename "$run")-$(grep -o 'profile: [A-Z]*' "$run/config.txtpb" | head -1 | cut -d' ' -f2)"
-  "$skysep" export --onnx "$run" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
+for arch in abs-transformer rel-transformer; do
+  train $arch --architecture $arch
+  train $arch-additive --architecture $arch --set learner.attention=additive
+done
+export_and_check() {  # RUN BOUND
+  local out="$tmp/out/$(basename "$1")"
+  "$skysep" export --onnx "$1" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
   grep -q '"format": "skysep policy 1"' "$out/policy.json"
-  check "$out/policy.onnx" 1e-5
-  check "$out/policy.onnx" 1e-5 7
+  check "$out/policy.onnx" "$2"
+  check "$out/policy.onnx" "$2" 7
+}
+for run in "$tmp"/runs/*; do export_and_check "$run" 1e-5; done
+v="$src/docs/results/variants/runs"
+for run in "$v/rel-fnn-s1" "$v/rel-transformer-decay-s1" "$v/rel-transformer-additive-s1"; do
+  export_and_check "$run" 2e-5
 done
 expect_fail() {  # CODE PATTERN COMMAND...
   local code=$1 pattern=$2; shift 2
@@ -39,7 +56,7 @@ expect_fail() {  # CODE PATTERN COMMAND...
     echo "FAIL: '$*' exited $rc (want $code) saying: $said (want '$pattern')"; exit 1
   fi
 }
-cp "$tmp/runs/abs-fnn/actor.skyckpt" "$tmp/damaged.skyckpt"
+cp "$tmp/runs/abs-fnn-atcenv/actor.skyckpt" "$tmp/damaged.skyckpt"
 printf 'X' | dd of="$tmp/damaged.skyckpt" bs=1 seek=5000 conv=notrunc status=none
 expect_fail 1 "checksum mismatch" "$skysep" export --onnx "$tmp/damaged.skyckpt" --out "$tmp/d.onnx"
 expect_fail 1 "format-1 checkpoint" "$skysep" export --onnx "$src/tests/data/format1-rel-fnn-actor.skyckpt" --out "$tmp/f.onnx"
