@@ -89,6 +89,16 @@ class Graph {
     }
     return out;
   }
+  // A node with several outputs ("" for an omitted one); attributes are the caller's.
+  onnx::NodeProto* Raw(const std::string& op, const std::vector<std::string>& in,
+                       const std::vector<std::string>& out) {
+    onnx::NodeProto* n = g_->add_node();
+    n->set_op_type(op);
+    n->set_name(op + "." + out.back());
+    for (const auto& i : in) n->add_input(i);
+    for (const auto& o : out) n->add_output(o);
+    return n;
+  }
   // Columns [a, b) of the last axis.
   std::string Cols(const std::string& x, int64_t a, int64_t b, const std::string& out) {
     return Op("Slice", {x, Ints(out + ".s", {a}), Ints(out + ".e", {b}), Ints(out + ".ax", {-1})},
@@ -220,6 +230,80 @@ std::string Checked(onnx::ModelProto& m) {
   return m.SerializeAsString();
 }
 
+// rel-gru's state (GruEncoder): keys (B,N,N,5) of every pair, valid (B,N,N). Sorted nearest first
+// by the raw positions' squared distance (SelectKeys), invalid keys last; ONNX's GRU
+// (linear_before_reset: PyTorch's formula) in reverse over each row's valid prefix. (B,N,H).
+std::string GruState(Graph& gr, const torch::nn::Module& enc, const std::string& keys,
+                     const std::string& valid) {
+  const auto p = enc.named_parameters();
+  const int64_t h = nets::kGruHidden;
+  const auto sq = [&](int64_t c, const std::string& name) {
+    const std::string v = gr.Cols("tokens", c, c + 1, name);
+    const std::string d =
+        gr.Op("Sub", {gr.Op("Transpose", {v}, name + ".j", {{"perm", {0, 2, 1}}}), v}, name + ".d");
+    return gr.Op("Mul", {d, d}, name + ".d2");
+  };
+  const std::string d2 = gr.Op("Add", {sq(0, "gx"), sq(1, "gy")}, "dist2");  // (B,N,N)
+  const std::string order = gr.Op("Where", {valid, d2, gr.Scalar("inf", INFINITY)}, "order");
+  const std::string shape = gr.Op("Shape", {"tokens"}, "gshape");
+  const std::string n = gr.Op("Gather", {shape, gr.Ints("g1", {1})}, "gn");  // [N]
+  onnx::NodeProto* topk = gr.Raw("TopK", {order, n}, {"sorted_d2", "sorted_idx"});
+  for (const auto& [k, v] :
+       std::vector<std::pair<const char*, int64_t>>{{"axis", -1}, {"largest", 0}, {"sorted", 1}}) {
+    onnx::AttributeProto* at = topk->add_attribute();
+    at->set_name(k);
+    at->set_type(onnx::AttributeProto::INT);
+    at->set_i(v);
+  }
+  const std::string idx5 =
+      gr.Op("Expand",
+            {gr.Op("Unsqueeze", {"sorted_idx", gr.Ints("gax", {-1})}, "sorted_idx_u"),
+             gr.Op("Shape", {keys}, "keys_shape")},
+            "sorted_idx5");
+  const std::string sorted_keys =
+      gr.Op("GatherElements", {keys, idx5}, "sorted_keys", {{"axis", {2}}}, false);  // (B,N,N,5)
+  const std::string lens =
+      gr.Op("Reshape",
+            {gr.Op("ReduceSum",
+                   {gr.Op("Cast", {valid}, "valid_i", {{"to", {onnx::TensorProto::INT32}}}, false),
+                    gr.Ints("lax", {-1})},
+                   "lens2", {{"keepdims", {0}}}, false),
+             gr.Ints("flat", {-1})},
+            "lens");  // (B*N,) int32
+  const std::string rows_shape = gr.Op("Concat", {gr.Ints("m1", {-1}), n, gr.Ints("e5", {5})},
+                                       "rows_shape", {{"axis", {0}}}, false);
+  const std::string x =
+      gr.Op("Transpose", {gr.Op("Reshape", {sorted_keys, rows_shape}, "seq_rows")}, "seq",
+            {{"perm", {1, 0, 2}}});  // (N, B*N, 5)
+  // PyTorch's gates are (r, z, n); ONNX's (z, r, h).
+  const auto zrh = [&](const torch::Tensor& t) {
+    return torch::cat({t.slice(0, h, 2 * h), t.slice(0, 0, h), t.slice(0, 2 * h, 3 * h)}, 0);
+  };
+  const std::string w = gr.Init("gru_W", zrh(p["gru.weight_ih"]).unsqueeze(0).contiguous());
+  const std::string r = gr.Init("gru_R", zrh(p["gru.weight_hh"]).unsqueeze(0).contiguous());
+  const std::string b =
+      gr.Init("gru_B",
+              torch::cat({zrh(p["gru.bias_ih"]), zrh(p["gru.bias_hh"])}).unsqueeze(0).contiguous());
+  onnx::NodeProto* g = gr.Raw("GRU", {x, w, r, b, lens}, {"", "gru_h"});
+  const auto attr = [&](const char* k, int64_t v) {
+    onnx::AttributeProto* at = g->add_attribute();
+    at->set_name(k);
+    at->set_type(onnx::AttributeProto::INT);
+    at->set_i(v);
+  };
+  attr("hidden_size", h);
+  attr("linear_before_reset", 1);
+  onnx::AttributeProto* dir = g->add_attribute();
+  dir->set_name("direction");
+  dir->set_type(onnx::AttributeProto::STRING);
+  dir->set_s("reverse");
+  const std::string out_shape = gr.Op(
+      "Concat",
+      {gr.Op("Slice", {shape, gr.Ints("s0", {0}), gr.Ints("s2", {2})}, "bn"), gr.Ints("hdim", {h})},
+      "state_shape", {{"axis", {0}}}, false);
+  return gr.Op("Reshape", {"gru_h", out_shape}, "gru_state");  // (B,N,H)
+}
+
 // The clean transformers reading every other aircraft (networks.h, 3 and 4; networks.cc,
 // AbsAttentionEncoder, RelPairTokens, Attention, AdditiveAttention, ValueProjection), for whole
 // scenes: inputs "tokens" (scenes x aircraft x 8, the raw per-aircraft tokens) and "mask"
@@ -227,7 +311,12 @@ std::string Checked(onnx::ModelProto& m) {
 // Relative: query (v, sin d, cos d), keys the pair tokens in the query's frame (e = 5).
 // Absolute: query the ownship's 7 normalised values, keys the others' normalised (x, y, vx, vy)
 // (e = 4), the same for every query. Dot or additive attention.
-std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool additive) {
+// rel-gru (`gru`): the relative pair tokens of every other real aircraft, nearest first by
+// distance (TopK; the invalid last), through ONNX's GRU run in reverse over each row's valid
+// prefix: farthest first, nearest last, as GruEncoder's cell skips the invalid keys it puts
+// first; then [final state, query].
+std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool additive,
+                             bool gru = false) {
   onnx::ModelProto m = NewModel(a);
   Graph gr(m.mutable_graph());
   gr.Io3(true, "tokens", onnx::TensorProto::FLOAT, nets::kTokenDim);
@@ -314,64 +403,70 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
   const std::string valid = gr.Op(
       "And",
       {gr.Op("Unsqueeze", {"mask", gr.Ints("ax1b", {1})}, "mask_j"), gr.Op("Not", {self}, "other")},
-      "valid");  // (B,N,N)
-  // Attention with the key projection on the query side: W_qk = Wk_h^T Wq_h.
-  const torch::Tensor wq = p["w_q.weight"], wk = p["w_k.weight"], wv = p["w_v.weight"];
-  const int64_t d = wk.size(0) / nets::kHeads;
-  std::string score;
-  if (!additive) {
-    const torch::Tensor w_qk =
-        torch::bmm(wk.view({nets::kHeads, d, e}).transpose(1, 2), wq.view({nets::kHeads, d, -1}))
-            .reshape({nets::kHeads * e, -1});
-    const std::string qk =
-        gr.Op("Reshape",
-              {gr.Op("MatMul", {query, gr.Init("w_qk_t", w_qk.t().contiguous())}, "qk_flat"),
-               gr.Ints("qk_shape", {0, 0, nets::kHeads, e})},
-              "qk");  // (B,N,H,e)
-    score =
-        gr.Op("Mul",
-              {gr.Op("MatMul", {keys, gr.Op("Transpose", {qk}, "qk_t", {{"perm", {0, 1, 3, 2}}})},
-                     "dots"),
-               gr.Scalar("scale", static_cast<float>(1.0 / std::sqrt(static_cast<double>(d))))},
-              "score");  // (B,N,N,H)
+      "valid");         // (B,N,N)
+  std::string encoded;  // (B,N,*): the attention heads, or the GRU's final state
+  if (gru) {
+    encoded = GruState(gr, enc, keys, valid);
   } else {
-    // score_h = v_h . tanh(Wq_h q + Wk_h x_m), no scaling.
-    const std::string qp =
-        gr.Op("Reshape",
-              {gr.Op("MatMul", {query, gr.Init("w_q_t", wq.t().contiguous())}, "qp_flat"),
-               gr.Ints("qp_shape", {0, 0, 1, nets::kHeads, d})},
-              "qp");  // (B,N,1,H,d)
-    const std::string kp =
-        gr.Op("Reshape",
-              {gr.Op("MatMul", {keys, gr.Init("w_k_t", wk.t().contiguous())}, "kp_flat"),
-               gr.Ints("kp_shape", {0, 0, 0, nets::kHeads, d})},
-              "kp");  // (B,N|1,N,H,d)
-    score =
-        gr.Op("ReduceSum",
-              {gr.Op("Mul",
-                     {gr.Op("Tanh", {gr.Op("Add", {qp, kp}, "qkp")}, "tqkp"), gr.Init("v", p["v"])},
-                     "vt"),
-               gr.Ints("sum_axis", {-1})},
-              "score", {{"keepdims", {0}}}, false);  // (B,N,N,H)
+    // Attention with the key projection on the query side: W_qk = Wk_h^T Wq_h.
+    const torch::Tensor wq = p["w_q.weight"], wk = p["w_k.weight"], wv = p["w_v.weight"];
+    const int64_t d = wk.size(0) / nets::kHeads;
+    std::string score;
+    if (!additive) {
+      const torch::Tensor w_qk =
+          torch::bmm(wk.view({nets::kHeads, d, e}).transpose(1, 2), wq.view({nets::kHeads, d, -1}))
+              .reshape({nets::kHeads * e, -1});
+      const std::string qk =
+          gr.Op("Reshape",
+                {gr.Op("MatMul", {query, gr.Init("w_qk_t", w_qk.t().contiguous())}, "qk_flat"),
+                 gr.Ints("qk_shape", {0, 0, nets::kHeads, e})},
+                "qk");  // (B,N,H,e)
+      score =
+          gr.Op("Mul",
+                {gr.Op("MatMul", {keys, gr.Op("Transpose", {qk}, "qk_t", {{"perm", {0, 1, 3, 2}}})},
+                       "dots"),
+                 gr.Scalar("scale", static_cast<float>(1.0 / std::sqrt(static_cast<double>(d))))},
+                "score");  // (B,N,N,H)
+    } else {
+      // score_h = v_h . tanh(Wq_h q + Wk_h x_m), no scaling.
+      const std::string qp =
+          gr.Op("Reshape",
+                {gr.Op("MatMul", {query, gr.Init("w_q_t", wq.t().contiguous())}, "qp_flat"),
+                 gr.Ints("qp_shape", {0, 0, 1, nets::kHeads, d})},
+                "qp");  // (B,N,1,H,d)
+      const std::string kp =
+          gr.Op("Reshape",
+                {gr.Op("MatMul", {keys, gr.Init("w_k_t", wk.t().contiguous())}, "kp_flat"),
+                 gr.Ints("kp_shape", {0, 0, 0, nets::kHeads, d})},
+                "kp");  // (B,N|1,N,H,d)
+      score = gr.Op(
+          "ReduceSum",
+          {gr.Op("Mul",
+                 {gr.Op("Tanh", {gr.Op("Add", {qp, kp}, "qkp")}, "tqkp"), gr.Init("v", p["v"])},
+                 "vt"),
+           gr.Ints("sum_axis", {-1})},
+          "score", {{"keepdims", {0}}}, false);  // (B,N,N,H)
+    }
+    const std::string valid4 = gr.Op("Unsqueeze", {valid, gr.Ints("ax3", {-1})}, "valid4");
+    // As MaskedSoftmax: a finite fill, then zeroed (a row with no valid key gives 0).
+    const std::string w = gr.Op(
+        "Mul",
+        {gr.Op("Softmax", {gr.Op("Where", {valid4, score, gr.Scalar("fill", -1e30f)}, "masked")},
+               "soft", {{"axis", {2}}}, false),
+         gr.Op("Cast", {valid4}, "valid4f", {{"to", {onnx::TensorProto::FLOAT}}}, false)},
+        "weights");
+    const std::string xbar = gr.Op(
+        "MatMul", {gr.Op("Transpose", {w}, "weights_t", {{"perm", {0, 1, 3, 2}}}), keys}, "xbar");
+    std::vector<torch::Tensor> blocks;
+    for (int64_t h = 0; h < nets::kHeads; ++h) blocks.push_back(wv.slice(0, h * d, (h + 1) * d));
+    const std::string att = gr.Op(
+        "MatMul",
+        {gr.Op("Reshape", {xbar, gr.Ints("xbar_shape", {0, 0, nets::kHeads * e})}, "xbar_flat"),
+         gr.Init("w_v_block_t", torch::block_diag(blocks).t().contiguous())},
+        "attention");
+    encoded = att;
   }
-  const std::string valid4 = gr.Op("Unsqueeze", {valid, gr.Ints("ax3", {-1})}, "valid4");
-  // As MaskedSoftmax: a finite fill, then zeroed (a row with no valid key gives 0).
-  const std::string w = gr.Op(
-      "Mul",
-      {gr.Op("Softmax", {gr.Op("Where", {valid4, score, gr.Scalar("fill", -1e30f)}, "masked")},
-             "soft", {{"axis", {2}}}, false),
-       gr.Op("Cast", {valid4}, "valid4f", {{"to", {onnx::TensorProto::FLOAT}}}, false)},
-      "weights");
-  const std::string xbar = gr.Op(
-      "MatMul", {gr.Op("Transpose", {w}, "weights_t", {{"perm", {0, 1, 3, 2}}}), keys}, "xbar");
-  std::vector<torch::Tensor> blocks;
-  for (int64_t h = 0; h < nets::kHeads; ++h) blocks.push_back(wv.slice(0, h * d, (h + 1) * d));
-  const std::string att =
-      gr.Op("MatMul",
-            {gr.Op("Reshape", {xbar, gr.Ints("xbar_shape", {0, 0, nets::kHeads * e})}, "xbar_flat"),
-             gr.Init("w_v_block_t", torch::block_diag(blocks).t().contiguous())},
-            "attention");
-  std::string x = gr.Op("Concat", {att, query}, "features", {{"axis", {-1}}}, false);
+  std::string x = gr.Op("Concat", {encoded, query}, "features", {{"axis", {-1}}}, false);
   x = gr.Op("Relu", {gr.Dense(x, Child(a.actor, "fc1"), "fc1")}, "h1");
   x = gr.Op("Relu", {gr.Dense(x, Child(a.actor, "fc2"), "fc2")}, "h2");
   const std::string mu = gr.Op("Tanh", {gr.Dense(x, Child(a.actor, "mu"), "mu_layer")}, "mu");
@@ -426,14 +521,14 @@ std::string PolicyJson(const learner::LoadedActor& a, const std::string& checkpo
       tokens ? fmt::format(R"json({{
     "inputs": {{"tokens": ["scenes", "aircraft", {}], "mask": ["scenes", "aircraft"]}},
     "dtype": "tokens float32, mask bool (true for a real aircraft; padding rows give outputs to ignore)",
-    "rows": "one token per aircraft of each scene; every aircraft is a query that attends to every other real aircraft of its scene (docs/learner.md)",
+    "rows": "one token per aircraft of each scene; every aircraft is a query that reads every other real aircraft of its scene (docs/learner.md)",
     "normalisation": {},
     "features": [
 {}
     ]
   }})json",
                            names.size(),
-                           JsonString(c.learner().architecture() == pb::REL_TRANSFORMER
+                           JsonString(c.learner().architecture() != pb::ABS_TRANSFORMER
                                           ? "inside the graph: the query's (v, sin_drift, "
                                             "cos_drift) by the statistics the policy was trained "
                                             "with; the others' positions and velocities in the "
@@ -499,8 +594,9 @@ Loaded Load(const std::string& path) {
   const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(l.checkpoint);
   const pb::LearnerConfig& lc = meta.config.learner();
   const pb::Architecture arch = lc.architecture();
-  const bool transformer = (arch == pb::REL_TRANSFORMER || arch == pb::ABS_TRANSFORMER) &&
-                           lc.networks() == pb::LearnerConfig::CLEAN && lc.attention_k() == 0;
+  const bool transformer =
+      (arch == pb::REL_TRANSFORMER || arch == pb::ABS_TRANSFORMER || arch == pb::REL_GRU) &&
+      lc.networks() == pb::LearnerConfig::CLEAN && lc.attention_k() == 0;
   if (arch != pb::ABS_FNN && arch != pb::REL_FNN && !transformer) {
     throw Error(ErrorCode::kNotImplemented,
                 "export --onnx of " +
@@ -508,8 +604,8 @@ Loaded Load(const std::string& path) {
                                            l.checkpoint, sim::ResolveEnvParams(meta.config.env()))
                                            .actor->spec()) +
                     (lc.attention_k() > 0 ? fmt::format(" attention_k={}", lc.attention_k()) : "") +
-                    " is not built yet: abs-fnn, rel-fnn and both transformers (clean networks, "
-                    "dot or additive attention over every aircraft) are");
+                    " is not built yet: abs-fnn, rel-fnn, both transformers (clean networks, "
+                    "dot or additive attention) and rel-gru, over every aircraft, are");
   }
   l.params = sim::ResolveEnvParams(meta.config.env());
   l.actor = learner::LoadActorFor(l.checkpoint, l.params);
@@ -618,10 +714,11 @@ OnnxPolicy Build(const Loaded& l, const std::string& onnx_name) {
   const sim::ColumnScaling& scaling = l.actor.normalizer->For(view);
   const pb::Architecture arch = l.actor.meta.config.learner().architecture();
   const bool additive = l.actor.meta.config.learner().attention() == pb::LearnerConfig::ADDITIVE;
-  return {arch == pb::ABS_FNN || arch == pb::REL_FNN
-              ? FnnModel(l.actor, scaling)
-              : TransformerModel(l.actor, arch == pb::REL_TRANSFORMER, additive),
-          PolicyJson(l.actor, l.checkpoint, onnx_name, l.params, scaling)};
+  return {
+      arch == pb::ABS_FNN || arch == pb::REL_FNN
+          ? FnnModel(l.actor, scaling)
+          : TransformerModel(l.actor, arch != pb::ABS_TRANSFORMER, additive, arch == pb::REL_GRU),
+      PolicyJson(l.actor, l.checkpoint, onnx_name, l.params, scaling)};
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn in both profiles; both
-# clean transformers, dot and additive attention), each model run in ONNX Runtime (npm
+# clean transformers, dot and additive attention; rel-gru), each model run in ONNX Runtime (npm
 # onnxruntime-node, deploy/.node/) on about 10,000 observations of held-out flights recorded with
 # LibTorch's outputs: the largest difference must be within the bound, in one batch and in
 # smaller ones (the batch is a dynamic dimension; the transformers' aircraft too: scenes of 5,
@@ -19,9 +19,9 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 check() { NODE_PATH="$modules" node "$src/tests/export/ort_check.js" "$@"; }
 # An actor of each architecture export builds, trained for two episodes here (abs-fnn and
-# rel-fnn in both profiles, both transformers with dot and with additive attention): the
+# rel-fnn in both profiles, both transformers with dot and with additive attention, rel-gru): the
 # numbers, not the skill, are compared, at the 1e-5 bound. Then the committed trained actors
-# (rel-fnn, rel-transformer dot and additive): their larger weights carry float rounding
+# (rel-fnn, rel-transformer dot and additive, rel-gru): their larger weights carry float rounding
 # further (up to 9.4e-6 on the development machine, docs/export.md), and another CPU's kernels
 # round differently, so they are held to 2e-5.
 train() {  # RUN_ID ARGS...
@@ -37,6 +37,7 @@ for arch in abs-transformer rel-transformer; do
   train $arch --architecture $arch
   train $arch-additive --architecture $arch --set learner.attention=additive
 done
+train rel-gru --architecture rel-gru
 export_and_check() {  # RUN BOUND
   local out="$tmp/out/$(basename "$1")"
   "$skysep" export --onnx "$1" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
@@ -46,7 +47,8 @@ export_and_check() {  # RUN BOUND
 }
 for run in "$tmp"/runs/*; do export_and_check "$run" 1e-5; done
 v="$src/docs/results/variants/runs"
-for run in "$v/rel-fnn-s1" "$v/rel-transformer-decay-s1" "$v/rel-transformer-additive-s1"; do
+for run in "$v/rel-fnn-s1" "$v/rel-transformer-decay-s1" "$v/rel-transformer-additive-s1" \
+           "$v/rel-gru-s1"; do
   export_and_check "$run" 2e-5
 done
 expect_fail() {  # CODE PATTERN COMMAND...
@@ -60,6 +62,7 @@ cp "$tmp/runs/abs-fnn-atcenv/actor.skyckpt" "$tmp/damaged.skyckpt"
 printf 'X' | dd of="$tmp/damaged.skyckpt" bs=1 seek=5000 conv=notrunc status=none
 expect_fail 1 "checksum mismatch" "$skysep" export --onnx "$tmp/damaged.skyckpt" --out "$tmp/d.onnx"
 expect_fail 1 "format-1 checkpoint" "$skysep" export --onnx "$src/tests/data/format1-rel-fnn-actor.skyckpt" --out "$tmp/f.onnx"
-expect_fail 3 "not built yet" "$skysep" export --onnx "$src/docs/results/variants/runs/rel-gru-s1" --out "$tmp/g.onnx"
+# The published code's networks (the long run's transformer) are not built yet.
+expect_fail 3 "not built yet" "$skysep" export --onnx "$src/docs/results/long/runs/rel-transformer-s1" --out "$tmp/g.onnx"
 [ ! -e "$tmp/d.onnx" ] && [ ! -e "$tmp/f.onnx" ] && [ ! -e "$tmp/g.onnx" ]
 echo "onnx_export_test: passed"
