@@ -316,7 +316,7 @@ std::string GruState(Graph& gr, const torch::nn::Module& enc, const std::string&
 // prefix: farthest first, nearest last, as GruEncoder's cell skips the invalid keys it puts
 // first; then [final state, query].
 std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool additive,
-                             bool gru = false) {
+                             bool gru = false, bool atcenv = false) {
   onnx::ModelProto m = NewModel(a);
   Graph gr(m.mutable_graph());
   gr.Io3(true, "tokens", onnx::TensorProto::FLOAT, nets::kTokenDim);
@@ -326,7 +326,66 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
   const auto b = enc.named_buffers();
   std::string keys, query;
   int64_t e = 0;
-  if (relative) {
+  if (atcenv) {
+    // The published code's relative transformer (AtcenvRelAttentionEncoder): query = [7
+    // normalised values, raw track]; differences of normalised (x, y, vx, vy) rotated
+    // counter-clockwise by pi/2 - psi_j (the key's track); keys [x/r, y/r, vx, vy, f(r)].
+    e = 5;
+    const std::string norm = gr.Op(
+        "Mul",
+        {gr.Op("Sub", {gr.Cols("tokens", 0, 7, "raw7"), gr.Init("token_mean", b["token_mean"])},
+               "centred"),
+         gr.Init("token_inv_std", b["token_inv_std"])},
+        "norm");  // (B,N,7)
+    const std::string trk = gr.Cols("tokens", 7, 8, "track");
+    query = gr.Op("Concat", {norm, trk}, "query", {{"axis", {-1}}}, false);  // (B,N,8)
+    const auto pair = [&](int64_t c, const std::string& name) {
+      const std::string v = gr.Cols(norm, c, c + 1, name);
+      return gr.Op("Sub", {gr.Op("Transpose", {v}, name + ".j", {{"perm", {0, 2, 1}}}), v},
+                   "d" + name);
+    };
+    const std::string dx = pair(0, "x"), dy = pair(1, "y"), dvx = pair(2, "vx"),
+                      dvy = pair(3, "vy");
+    const std::string theta = gr.Op("Sub",
+                                    {gr.Scalar("half_pi", static_cast<float>(M_PI / 2)),
+                                     gr.Op("Transpose", {trk}, "track.j", {{"perm", {0, 2, 1}}})},
+                                    "theta");  // (B,1,N): the key's
+    const std::string c = gr.Op("Cos", {theta}, "cos_theta"),
+                      sn = gr.Op("Sin", {theta}, "sin_theta");
+    const auto rotate = [&](const std::string& u, const std::string& v, const std::string& name,
+                            std::string* ru, std::string* rv) {
+      *ru = gr.Op("Sub", {gr.Op("Mul", {u, c}, name + "u.c"), gr.Op("Mul", {v, sn}, name + "v.s")},
+                  name + "_u");
+      *rv = gr.Op("Add", {gr.Op("Mul", {u, sn}, name + "u.s"), gr.Op("Mul", {v, c}, name + "v.c")},
+                  name + "_v");
+    };
+    std::string x, y, vx, vy;
+    rotate(dx, dy, "pos", &x, &y);
+    rotate(dvx, dvy, "vel", &vx, &vy);
+    const std::string r =
+        gr.Op("Sqrt",
+              {gr.Op("Add", {gr.Op("Mul", {x, x}, "x2"), gr.Op("Mul", {y, y}, "y2")}, "r2")}, "r");
+    // 1 / r where r > 0, else 0 (coincident aircraft, padding).
+    const std::string inv_r = gr.Op(
+        "Where",
+        {gr.Op("Greater", {r, gr.Scalar("zero_f", 0.0f)}, "r_pos"),
+         gr.Op("Div",
+               {gr.Scalar("one_f", 1.0f), gr.Op("Max", {r, gr.Scalar("tiny", 1e-12f)}, "r_c")},
+               "r_inv"),
+         gr.Scalar("zero_g", 0.0f)},
+        "inv_r");
+    const std::string f = gr.Op(
+        "Sigmoid",
+        {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
+               "2m5r")},
+        "f");
+    std::vector<std::string> parts;
+    for (const auto& t :
+         {gr.Op("Mul", {x, inv_r}, "x_r"), gr.Op("Mul", {y, inv_r}, "y_r"), vx, vy, f}) {
+      parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
+    }
+    keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
+  } else if (relative) {
     e = 5;
     const auto col = [&](int64_t c, const std::string& name) {
       return gr.Cols("tokens", c, c + 1, name);
@@ -594,9 +653,12 @@ Loaded Load(const std::string& path) {
   const learner::CheckpointMeta meta = learner::ReadCheckpointMeta(l.checkpoint);
   const pb::LearnerConfig& lc = meta.config.learner();
   const pb::Architecture arch = lc.architecture();
+  const bool clean = lc.networks() == pb::LearnerConfig::CLEAN;
   const bool transformer =
-      (arch == pb::REL_TRANSFORMER || arch == pb::ABS_TRANSFORMER || arch == pb::REL_GRU) &&
-      lc.networks() == pb::LearnerConfig::CLEAN && lc.attention_k() == 0;
+      lc.attention_k() == 0 &&
+      (((arch == pb::REL_TRANSFORMER || arch == pb::ABS_TRANSFORMER || arch == pb::REL_GRU) &&
+        clean) ||
+       (arch == pb::REL_TRANSFORMER && lc.attention() == pb::LearnerConfig::DOT));
   if (arch != pb::ABS_FNN && arch != pb::REL_FNN && !transformer) {
     throw Error(ErrorCode::kNotImplemented,
                 "export --onnx of " +
@@ -717,7 +779,8 @@ OnnxPolicy Build(const Loaded& l, const std::string& onnx_name) {
   return {
       arch == pb::ABS_FNN || arch == pb::REL_FNN
           ? FnnModel(l.actor, scaling)
-          : TransformerModel(l.actor, arch != pb::ABS_TRANSFORMER, additive, arch == pb::REL_GRU),
+          : TransformerModel(l.actor, arch != pb::ABS_TRANSFORMER, additive, arch == pb::REL_GRU,
+                             l.actor.meta.config.learner().networks() == pb::LearnerConfig::ATCENV),
       PolicyJson(l.actor, l.checkpoint, onnx_name, l.params, scaling)};
 }
 

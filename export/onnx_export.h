@@ -18,8 +18,9 @@ struct OnnxPolicy {
 // The actor of the checkpoint at `path` (a checkpoint file, or a run directory: its
 // actor.skyckpt, else its checkpoint.skyckpt). FNNs: input "observation" (batch x obs_dim, the
 // raw features as skysep builds them; the graph normalises them). Both transformers (dot or
-// additive attention) and rel-gru, clean networks, over every aircraft: inputs "tokens" (scenes
-// x aircraft x 8) and "mask" (scenes x aircraft, bool). Outputs "action" (the deterministic action
+// additive attention) and rel-gru with the clean networks, and the published code's relative
+// transformer, over every aircraft: inputs "tokens" (scenes x aircraft x 8) and "mask" (scenes x
+// aircraft, bool). Outputs "action" (the deterministic action
 // in
 // [-1, 1]^2), "mu" and "log_std" (the Gaussian before the tanh, for a sampled action
 // tanh(mu + exp(log_std) * noise)), per row or per aircraft; batch, scenes and aircraft are

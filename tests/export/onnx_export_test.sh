@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # skysep export --onnx for every architecture it builds (abs-fnn, rel-fnn in both profiles; both
-# clean transformers, dot and additive attention; rel-gru), each model run in ONNX Runtime (npm
-# onnxruntime-node, deploy/.node/) on about 10,000 observations of held-out flights recorded with
-# LibTorch's outputs: the largest difference must be within the bound, in one batch and in
-# smaller ones (the batch is a dynamic dimension; the transformers' aircraft too: scenes of 5,
-# 20 and 80 aircraft, one file). Then bad input: a damaged checkpoint, a format-1 file, an
-# architecture not built yet.
+# clean transformers, dot and additive attention; rel-gru; the published code's relative
+# transformer), each model run in ONNX Runtime (npm onnxruntime-node, deploy/.node/) on about
+# 10,000 observations of held-out flights recorded with LibTorch's outputs: the largest
+# difference must be within the bound, in one batch and in smaller ones (the batch is a dynamic
+# dimension; the transformers' aircraft too: scenes of 5, 20 and 80 aircraft, one file). Then
+# bad input: a damaged checkpoint, a format-1 file, an architecture not built yet.
 #   onnx_export_test.sh SKYSEP SOURCE_DIR        (exit 77: onnxruntime-node is not installed)
 set -euo pipefail
 skysep=$1
@@ -19,11 +19,12 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 check() { NODE_PATH="$modules" node "$src/tests/export/ort_check.js" "$@"; }
 # An actor of each architecture export builds, trained for two episodes here (abs-fnn and
-# rel-fnn in both profiles, both transformers with dot and with additive attention, rel-gru): the
-# numbers, not the skill, are compared, at the 1e-5 bound. Then the committed trained actors
-# (rel-fnn, rel-transformer dot and additive, rel-gru): their larger weights carry float rounding
-# further (up to 9.4e-6 on the development machine, docs/export.md), and another CPU's kernels
-# round differently, so they are held to 2e-5.
+# rel-fnn in both profiles, both transformers with dot and with additive attention, rel-gru, the
+# atcenv relative transformer): the numbers, not the skill, are compared, at the 1e-5 bound. Then
+# the committed trained actors (rel-fnn, rel-transformer dot and additive, rel-gru, the long
+# run's atcenv transformer): their larger weights carry float rounding further (up to 9.4e-6 on
+# the development machine, docs/export.md), and another CPU's kernels round differently, so they
+# are held to 2e-5.
 train() {  # RUN_ID ARGS...
   local id=$1; shift
   "$skysep" train --transport inproc --episodes 2 --run-id "$id" --set run.out_dir="$tmp/runs" \
@@ -38,6 +39,8 @@ for arch in abs-transformer rel-transformer; do
   train $arch-additive --architecture $arch --set learner.attention=additive
 done
 train rel-gru --architecture rel-gru
+train rel-transformer-atcenv --architecture rel-transformer --set env.profile=atcenv \
+  --set learner.networks=atcenv
 export_and_check() {  # RUN BOUND
   local out="$tmp/out/$(basename "$1")"
   "$skysep" export --onnx "$1" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
@@ -46,9 +49,12 @@ export_and_check() {  # RUN BOUND
   check "$out/policy.onnx" "$2" 7
 }
 for run in "$tmp"/runs/*; do export_and_check "$run" 1e-5; done
+# Not built yet: the published code's absolute transformer.
+train abs-transformer-atcenv --architecture abs-transformer --set env.profile=atcenv \
+  --set learner.networks=atcenv
 v="$src/docs/results/variants/runs"
 for run in "$v/rel-fnn-s1" "$v/rel-transformer-decay-s1" "$v/rel-transformer-additive-s1" \
-           "$v/rel-gru-s1"; do
+           "$v/rel-gru-s1" "$src/docs/results/long/runs/rel-transformer-s1"; do
   export_and_check "$run" 2e-5
 done
 expect_fail() {  # CODE PATTERN COMMAND...
@@ -62,7 +68,6 @@ cp "$tmp/runs/abs-fnn-atcenv/actor.skyckpt" "$tmp/damaged.skyckpt"
 printf 'X' | dd of="$tmp/damaged.skyckpt" bs=1 seek=5000 conv=notrunc status=none
 expect_fail 1 "checksum mismatch" "$skysep" export --onnx "$tmp/damaged.skyckpt" --out "$tmp/d.onnx"
 expect_fail 1 "format-1 checkpoint" "$skysep" export --onnx "$src/tests/data/format1-rel-fnn-actor.skyckpt" --out "$tmp/f.onnx"
-# The published code's networks (the long run's transformer) are not built yet.
-expect_fail 3 "not built yet" "$skysep" export --onnx "$src/docs/results/long/runs/rel-transformer-s1" --out "$tmp/g.onnx"
+expect_fail 3 "not built yet" "$skysep" export --onnx "$tmp/runs/abs-transformer-atcenv" --out "$tmp/g.onnx"
 [ ! -e "$tmp/d.onnx" ] && [ ! -e "$tmp/f.onnx" ] && [ ! -e "$tmp/g.onnx" ]
 echo "onnx_export_test: passed"
