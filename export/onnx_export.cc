@@ -164,47 +164,6 @@ const torch::nn::Module& Child(const nets::Actor& actor, const std::string& name
   throw Error(ErrorCode::kInternal, "the actor has no layer '" + name + "'");
 }
 
-// The FNN actor (networks.h, ActorImpl): normalise, fc1, ReLU, fc2, ReLU, then the heads
-// mu = tanh(W_mu h + b), action = tanh(mu), log_std = -20 + 11 (tanh(W_s h + b) + 1).
-std::string FnnModel(const learner::LoadedActor& a, const sim::ColumnScaling& scaling) {
-  onnx::ModelProto m;
-  m.set_ir_version(onnx::IR_VERSION);
-  m.set_producer_name("skysep");
-  m.set_producer_version(kVersion);
-  m.set_doc_string("skysep actor (" +
-                   std::string(nets::ArchitectureName(a.meta.config.learner().architecture())) +
-                   "); see policy.json");
-  onnx::OperatorSetIdProto* op = m.add_opset_import();
-  op->set_domain("");
-  op->set_version(kOpset);
-  onnx::GraphProto* g = m.mutable_graph();
-  g->set_name("skysep_actor");
-  Graph gr(g);
-  const int64_t d = a.actor->spec().obs_dim;
-  gr.Io(true, "observation", d);
-  const std::string mean = gr.Init("obs_mean", {d}, scaling.mean.data());
-  const std::string inv = gr.Init("obs_inv_std", {d}, scaling.inv_std.data());
-  // As sim::ColumnScaling::Apply: (v - mean) * inv_std, in float.
-  std::string x = gr.Node("Mul", {gr.Node("Sub", {"observation", mean}, "centred"), inv}, "x");
-  x = gr.Node("Relu", {gr.Linear(x, Child(a.actor, "fc1"), "fc1")}, "h1");
-  x = gr.Node("Relu", {gr.Linear(x, Child(a.actor, "fc2"), "fc2")}, "h2");
-  const std::string mu = gr.Node("Tanh", {gr.Linear(x, Child(a.actor, "mu"), "mu_layer")}, "mu");
-  gr.Node("Tanh", {mu}, "action");
-  const std::string s =
-      gr.Node("Tanh", {gr.Linear(x, Child(a.actor, "log_std"), "log_std_layer")}, "log_std_tanh");
-  const std::string plus1 = gr.Node("Add", {s, gr.Scalar("one", 1.0f)}, "log_std_plus1");
-  const std::string times = gr.Node("Mul", {plus1, gr.Scalar("eleven", 11.0f)}, "log_std_x11");
-  gr.Node("Add", {times, gr.Scalar("minus_twenty", -20.0f)}, "log_std");
-  for (const char* out : {"action", "mu", "log_std"}) gr.Io(false, out, nets::kActionDim);
-  try {
-    onnx::checker::check_model(m);
-  } catch (const std::exception& e) {
-    throw Error(ErrorCode::kInternal,
-                std::string("the exported model fails onnx::checker: ") + e.what());
-  }
-  return m.SerializeAsString();
-}
-
 onnx::ModelProto NewModel(const learner::LoadedActor& a) {
   onnx::ModelProto m;
   m.set_ir_version(onnx::IR_VERSION);
@@ -228,6 +187,30 @@ std::string Checked(onnx::ModelProto& m) {
                 std::string("the exported model fails onnx::checker: ") + e.what());
   }
   return m.SerializeAsString();
+}
+
+// The FNN actor (networks.h, ActorImpl): normalise, fc1, ReLU, fc2, ReLU, then the heads
+// mu = tanh(W_mu h + b), action = tanh(mu), log_std = -20 + 11 (tanh(W_s h + b) + 1).
+std::string FnnModel(const learner::LoadedActor& a, const sim::ColumnScaling& scaling) {
+  onnx::ModelProto m = NewModel(a);
+  Graph gr(m.mutable_graph());
+  const int64_t d = a.actor->spec().obs_dim;
+  gr.Io(true, "observation", d);
+  const std::string mean = gr.Init("obs_mean", {d}, scaling.mean.data());
+  const std::string inv = gr.Init("obs_inv_std", {d}, scaling.inv_std.data());
+  // As sim::ColumnScaling::Apply: (v - mean) * inv_std, in float.
+  std::string x = gr.Node("Mul", {gr.Node("Sub", {"observation", mean}, "centred"), inv}, "x");
+  x = gr.Node("Relu", {gr.Linear(x, Child(a.actor, "fc1"), "fc1")}, "h1");
+  x = gr.Node("Relu", {gr.Linear(x, Child(a.actor, "fc2"), "fc2")}, "h2");
+  const std::string mu = gr.Node("Tanh", {gr.Linear(x, Child(a.actor, "mu"), "mu_layer")}, "mu");
+  gr.Node("Tanh", {mu}, "action");
+  const std::string s =
+      gr.Node("Tanh", {gr.Linear(x, Child(a.actor, "log_std"), "log_std_layer")}, "log_std_tanh");
+  const std::string plus1 = gr.Node("Add", {s, gr.Scalar("one", 1.0f)}, "log_std_plus1");
+  const std::string times = gr.Node("Mul", {plus1, gr.Scalar("eleven", 11.0f)}, "log_std_x11");
+  gr.Node("Add", {times, gr.Scalar("minus_twenty", -20.0f)}, "log_std");
+  for (const char* out : {"action", "mu", "log_std"}) gr.Io(false, out, nets::kActionDim);
+  return Checked(m);
 }
 
 // rel-gru's state (GruEncoder): keys (B,N,N,5) of every pair, valid (B,N,N). Sorted nearest first
