@@ -45,6 +45,10 @@ if [ "$with_test" -eq 1 ]; then
   # Network namespaces and the faults put into them (tests/integration/multihost_test.sh).
   PACKAGES+=(iproute2 nftables)
   PACKAGES+=(clang-format-14)  # deploy/format.sh, CI's format check
+  # What ../shared/thirdparty's BlueSky, Gymnasium and PettingZoo need (its setup.sh would
+  # install them itself, in the middle of a test): tests/python/with_thirdparty.sh.
+  PACKAGES+=(python3-scipy python3-pandas python3-msgpack python3-zmq python3-yaml
+             python3-cloudpickle python3-typing-extensions)
 fi
 
 missing=()
