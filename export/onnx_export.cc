@@ -213,6 +213,40 @@ std::string FnnModel(const learner::LoadedActor& a, const sim::ColumnScaling& sc
   return Checked(m);
 }
 
+// Pairs (i, j) of a per-aircraft column v (B,N,1): v_j - v_i (B,N,N), i the query (axis 1).
+std::string Pairwise(Graph& gr, const std::string& v, const std::string& out) {
+  return gr.Op("Sub", {gr.Op("Transpose", {v}, v + ".j", {{"perm", {0, 2, 1}}}), v}, out);
+}
+
+// The distance map f(r) = sigmoid(2 - 5 r) (networks.h, eq. 5 in its logistic form).
+std::string DistanceMap(Graph& gr, const std::string& r) {
+  return gr.Op(
+      "Sigmoid",
+      {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
+             "2m5r")},
+      "f");
+}
+
+// Per-pair values (B,N,N) stacked into key tokens (B,N,N,k).
+std::string StackKeys(Graph& gr, const std::vector<std::string>& values) {
+  std::vector<std::string> parts;
+  for (const auto& t : values) {
+    parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
+  }
+  return gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);
+}
+
+// The tokens' first 7 values normalised with the abs_tokens statistics (the encoder's
+// token_mean and token_inv_std buffers): (B,N,7).
+std::string NormalisedTokens(Graph& gr, const torch::OrderedDict<std::string, torch::Tensor>& b) {
+  return gr.Op(
+      "Mul",
+      {gr.Op("Sub", {gr.Cols("tokens", 0, 7, "raw7"), gr.Init("token_mean", b["token_mean"])},
+             "centred"),
+       gr.Init("token_inv_std", b["token_inv_std"])},
+      "norm");
+}
+
 // rel-gru's state (GruEncoder): keys (B,N,N,5) of every pair, valid (B,N,N). Sorted nearest first
 // by the raw positions' squared distance (SelectKeys), invalid keys last; ONNX's GRU
 // (linear_before_reset: PyTorch's formula) in reverse over each row's valid prefix. (B,N,H).
@@ -221,9 +255,7 @@ std::string GruState(Graph& gr, const torch::nn::Module& enc, const std::string&
   const auto p = enc.named_parameters();
   const int64_t h = nets::kGruHidden;
   const auto sq = [&](int64_t c, const std::string& name) {
-    const std::string v = gr.Cols("tokens", c, c + 1, name);
-    const std::string d =
-        gr.Op("Sub", {gr.Op("Transpose", {v}, name + ".j", {{"perm", {0, 2, 1}}}), v}, name + ".d");
+    const std::string d = Pairwise(gr, gr.Cols("tokens", c, c + 1, name), name + ".d");
     return gr.Op("Mul", {d, d}, name + ".d2");
   };
   const std::string d2 = gr.Op("Add", {sq(0, "gx"), sq(1, "gy")}, "dist2");  // (B,N,N)
@@ -314,18 +346,11 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
     // normalised values, raw track]; differences of normalised (x, y, vx, vy) rotated
     // counter-clockwise by pi/2 - psi_j (the key's track); keys [x/r, y/r, vx, vy, f(r)].
     e = 5;
-    const std::string norm = gr.Op(
-        "Mul",
-        {gr.Op("Sub", {gr.Cols("tokens", 0, 7, "raw7"), gr.Init("token_mean", b["token_mean"])},
-               "centred"),
-         gr.Init("token_inv_std", b["token_inv_std"])},
-        "norm");  // (B,N,7)
+    const std::string norm = NormalisedTokens(gr, b);  // (B,N,7)
     const std::string trk = gr.Cols("tokens", 7, 8, "track");
     query = gr.Op("Concat", {norm, trk}, "query", {{"axis", {-1}}}, false);  // (B,N,8)
     const auto pair = [&](int64_t c, const std::string& name) {
-      const std::string v = gr.Cols(norm, c, c + 1, name);
-      return gr.Op("Sub", {gr.Op("Transpose", {v}, name + ".j", {{"perm", {0, 2, 1}}}), v},
-                   "d" + name);
+      return Pairwise(gr, gr.Cols(norm, c, c + 1, name), "d" + name);
     };
     const std::string dx = pair(0, "x"), dy = pair(1, "y"), dvx = pair(2, "vx"),
                       dvy = pair(3, "vy");
@@ -357,26 +382,14 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
                "r_inv"),
          gr.Scalar("zero_g", 0.0f)},
         "inv_r");
-    const std::string f = gr.Op(
-        "Sigmoid",
-        {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
-               "2m5r")},
-        "f");
-    std::vector<std::string> parts;
-    for (const auto& t :
-         {gr.Op("Mul", {x, inv_r}, "x_r"), gr.Op("Mul", {y, inv_r}, "y_r"), vx, vy, f}) {
-      parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
-    }
-    keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
+    keys = StackKeys(gr, {gr.Op("Mul", {x, inv_r}, "x_r"), gr.Op("Mul", {y, inv_r}, "y_r"), vx, vy,
+                          DistanceMap(gr, r)});  // (B,N,N,5)
   } else if (relative) {
     e = 5;
     const auto col = [&](int64_t c, const std::string& name) {
       return gr.Cols("tokens", c, c + 1, name);
     };
-    // Pairs (i, j): i the query aircraft (axis 1), j the key (axis 2).
-    const auto pair = [&](const std::string& c) {
-      return gr.Op("Sub", {gr.Op("Transpose", {c}, c + ".j", {{"perm", {0, 2, 1}}}), c}, "d" + c);
-    };
+    const auto pair = [&](const std::string& c) { return Pairwise(gr, c, "d" + c); };
     const std::string dx = pair(col(0, "x")), dy = pair(col(1, "y"));
     const std::string dvx = pair(col(2, "vx")), dvy = pair(col(3, "vy"));
     const std::string trk = col(7, "track");
@@ -400,16 +413,7 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
               {gr.Op("Add", {gr.Op("Mul", {fwd, fwd}, "fwd2"), gr.Op("Mul", {left, left}, "left2")},
                      "r2")},
               "r");
-    const std::string f = gr.Op(
-        "Sigmoid",
-        {gr.Op("Sub", {gr.Scalar("two", 2.0f), gr.Op("Mul", {gr.Scalar("five", 5.0f), r}, "r5")},
-               "2m5r")},
-        "f");
-    std::vector<std::string> parts;
-    for (const auto& t : {fwd, left, vfwd, vleft, f}) {
-      parts.push_back(gr.Op("Unsqueeze", {t, gr.Ints(t + ".axis", {-1})}, t + ".u"));
-    }
-    keys = gr.Op("Concat", parts, "keys", {{"axis", {-1}}}, false);  // (B,N,N,5)
+    keys = StackKeys(gr, {fwd, left, vfwd, vleft, DistanceMap(gr, r)});  // (B,N,N,5)
     // Query: normalised (v, sin d, cos d).
     query = gr.Op(
         "Mul",
@@ -419,12 +423,7 @@ std::string TransformerModel(const learner::LoadedActor& a, bool relative, bool 
         "query");
   } else {
     e = 4;
-    const std::string norm = gr.Op(
-        "Mul",
-        {gr.Op("Sub", {gr.Cols("tokens", 0, 7, "raw7"), gr.Init("token_mean", b["token_mean"])},
-               "centred"),
-         gr.Init("token_inv_std", b["token_inv_std"])},
-        "norm");  // (B,N,7)
+    const std::string norm = NormalisedTokens(gr, b);  // (B,N,7)
     query = norm;
     keys = gr.Op("Unsqueeze", {gr.Cols(norm, 0, 4, "norm4"), gr.Ints("axk", {1})},
                  "keys");  // (B,1,N,4): every query reads the same keys

@@ -1,7 +1,6 @@
 #include "learner/sac.h"
 
 #include <cmath>
-#include <sstream>
 #include <string_view>
 
 #include <fmt/format.h>
