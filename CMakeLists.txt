@@ -128,6 +128,7 @@ add_subdirectory(monitor)
 add_subdirectory(runtime)
 add_subdirectory(evaluation)
 add_subdirectory(export)
+add_subdirectory(integrations/bluesky)
 add_subdirectory(cli)
 
 # The Python package (python/), for Debian's /usr/bin/python3 unless Python3_EXECUTABLE is given.

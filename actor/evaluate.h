@@ -8,6 +8,7 @@
 #include "common/sim/metrics.h"
 #include "common/sim/params.h"
 #include "common/sim/policy.h"
+#include "common/sim/scene.h"
 
 namespace skysep::actor {
 
@@ -23,5 +24,9 @@ using EvalProgress = std::function<void(int done, int total, double agent_steps_
 // the policy. Throws what scenario generation throws.
 EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy, int episodes,
                     uint64_t env_seed, const EvalProgress& progress = {});
+// One episode from each of `scenes` (imported scenarios), in order. Throws what
+// sim::Env::ResetTo throws.
+EvalResult Evaluate(const sim::EnvParams& params, sim::Policy* policy,
+                    const std::vector<sim::Scene>& scenes, const EvalProgress& progress = {});
 
 }  // namespace skysep::actor

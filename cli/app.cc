@@ -198,6 +198,7 @@ int Main(int argc, char** argv) {
   AddTuneMvpCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
+  AddScenariosCommand(&app, &ctx);
   AddExperimentCommands(&app, &ctx);
   AddBenchCommand(&app, &ctx);
 

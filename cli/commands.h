@@ -59,6 +59,8 @@ void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);
 void AddMonitorCommand(CLI::App* app, CommandContext* ctx);
 void AddBenchCommand(CLI::App* app, CommandContext* ctx);
+// scenarios export / import: BlueSky scenario files.
+void AddScenariosCommand(CLI::App* app, CommandContext* ctx);
 // replay, learner and actor: the processes of the distributed runtime.
 void AddRuntimeCommands(CLI::App* app, CommandContext* ctx);
 // experiment and report (the paper's experiment, tables and figures).

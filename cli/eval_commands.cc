@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "cli/commands.h"
+#include "cli/scenarios.h"
 #include "evaluation/evaluation.h"
 #include "evaluation/sweep.h"
 #include "common/checkpoint_file.h"
@@ -138,16 +139,24 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
     int episodes = 100;
     bool json = false;
     bool per_episode = false;
-    std::string scenarios_csv;
+    std::string scenarios_csv, scenarios, origin;
     bool deterministic = false;
     int64_t attention_k = -1;
   };
   auto f = std::make_shared<Flags>();
   AddPolicyOption(cmd, &f->policies);
-  cmd->add_option("--episodes", f->episodes, "Scenarios in the set (with --seed, they define it)")
-      ->check(CLI::Range(1, 100000000))
-      ->capture_default_str();
+  CLI::Option* episodes = cmd->add_option("--episodes", f->episodes,
+                                          "Scenarios in the set (with --seed, they define it)")
+                              ->check(CLI::Range(1, 100000000))
+                              ->capture_default_str();
   AddSimFlags(cmd, f.get());
+  cmd->add_option("--scenarios", f->scenarios,
+                  "Fly BlueSky scenario files instead: a .scn file or a directory of them (in "
+                  "name order; skysep scenarios import shows what they hold)")
+      ->excludes(episodes);
+  cmd->add_option("--origin", f->origin,
+                  "With --scenarios: LAT,LON of skysep's x = y = 0 (default: each file's "
+                  "skysep-origin comment, else its aircraft's mean position)");
   cmd->add_flag("--deterministic", f->deterministic,
                 "Checkpoint policies: act with the mean action instead of sampling");
   AddAttentionKOption(cmd, &f->attention_k);
@@ -167,10 +176,22 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
       if (f->attention_k >= 0) SetAttentionK(f->attention_k, &specs);
       const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
                                         BaseConfig(specs), /*training=*/false);
+      if (!f->origin.empty() && f->scenarios.empty()) {
+        throw Error(ErrorCode::kInvalidArgument, "--origin: needs --scenarios");
+      }
       ScenarioSet set;
-      set.params = sim::ResolveEnvParams(config.env());
-      set.seed = config.run().seed();
-      set.episodes = f->episodes;
+      if (!f->scenarios.empty()) {
+        if (f->aircraft != 0) {
+          throw Error(ErrorCode::kInvalidArgument,
+                      "--aircraft: the files of --scenarios decide the aircraft");
+        }
+        set = ImportedSet(f->scenarios, f->origin, sim::ResolveEnvParams(config.env()),
+                          config.run().seed());
+      } else {
+        set.params = sim::ResolveEnvParams(config.env());
+        set.seed = config.run().seed();
+        set.episodes = f->episodes;
+      }
       log::Get("eval")->info("scenario set: {}", set.Describe());
       const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, f->deterministic, "eval");
       if (!f->scenarios_csv.empty()) WriteFileAtomic(f->scenarios_csv, ScenarioRowsCsv(runs));

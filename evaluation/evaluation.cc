@@ -184,6 +184,11 @@ std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvPa
 std::string ScenarioSet::Describe() const {
   const int lo = params.min_aircraft(), hi = params.num_aircraft;
   const double mean = 0.5 * (lo + hi);
+  if (!scenes.empty()) {
+    return fmt::format("{} imported scenarios from {}, {} profile, {} aircraft", scenes.size(),
+                       source, sim::ProfileName(params.profile),
+                       lo == hi ? std::to_string(hi) : fmt::format("{} to {}", lo, hi));
+  }
   return fmt::format(
       "seed {}, {} scenarios, {} profile, {} aircraft, {:.0f} km^2 airspaces "
       "({}{:.2f} aircraft per 10,000 km^2)",
@@ -204,15 +209,17 @@ std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
     PolicyRun run;
     run.label = PolicyLabel(specs[k], deterministic);
     const auto started = Clock::now();
-    const actor::EvalResult r = actor::Evaluate(
-        set.params, built->policy(), set.episodes, sim::EnvSeed(set.seed, 0, 0),
-        [&](int done, int total, double rate) {
-          const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
-          logger->info("{}{}: episode {}/{} ({:.0f}%), {:.0f} agent-steps/s, ETA {:.0f} s",
-                       specs.size() > 1 ? fmt::format("policy {}/{} ", k + 1, specs.size()) : "",
-                       run.label, done, total, 100.0 * done / total, rate,
-                       elapsed / done * (total - done));
-        });
+    const auto progress = [&](int done, int total, double rate) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
+      logger->info("{}{}: episode {}/{} ({:.0f}%), {:.0f} agent-steps/s, ETA {:.0f} s",
+                   specs.size() > 1 ? fmt::format("policy {}/{} ", k + 1, specs.size()) : "",
+                   run.label, done, total, 100.0 * done / total, rate,
+                   elapsed / done * (total - done));
+    };
+    const actor::EvalResult r =
+        set.scenes.empty() ? actor::Evaluate(set.params, built->policy(), set.episodes,
+                                             sim::EnvSeed(set.seed, 0, 0), progress)
+                           : actor::Evaluate(set.params, built->policy(), set.scenes, progress);
     run.episodes = r.episodes;
     run.agent_steps_per_s = r.agent_steps_per_s;
     runs.push_back(std::move(run));

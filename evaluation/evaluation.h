@@ -10,6 +10,7 @@
 #include "common/sim/metrics.h"
 #include "common/sim/params.h"
 #include "common/sim/policy.h"
+#include "common/sim/scene.h"
 #include "common/stats.h"
 #include "proto/config.pb.h"
 
@@ -56,6 +57,10 @@ struct ScenarioSet {
   sim::EnvParams params;
   uint64_t seed = 1;
   int episodes = 100;
+  // Imported scenarios (eval --scenarios): when not empty, the set is these, in order,
+  // `episodes` is their count and `seed` seeds only the policies' own draws.
+  std::vector<sim::Scene> scenes;
+  std::string source;            // where they came from, for Describe
   std::string Describe() const;  // "seed 1, 500 scenarios, paper profile, 20 aircraft, ..."
 };
 

@@ -23,6 +23,32 @@ void Env::Reset() {
   } else {
     scene_ = GenerateScenario(params_, &rng_);
   }
+  Begin();
+}
+
+void Env::ResetTo(const Scene& scene) {
+  const int n = scene.num_aircraft();
+  if (n < 1 || n > params_.num_aircraft) {
+    throw Error(
+        ErrorCode::kInvalidArgument,
+        fmt::format("a scenario of {} aircraft: this env takes 1 to {}", n, params_.num_aircraft));
+  }
+  for (int i = 0; i < n; ++i) {
+    const double v[] = {scene.x[i],     scene.y[i],        scene.track[i],
+                        scene.speed[i], scene.target_x[i], scene.target_y[i]};
+    if (!std::all_of(std::begin(v), std::end(v), [](double d) { return std::isfinite(d); }) ||
+        !(scene.speed[i] > 0)) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("aircraft {} of the scenario has a non-finite value or a speed "
+                              "that is not positive",
+                              i));
+    }
+  }
+  scene_ = scene;
+  Begin();
+}
+
+void Env::Begin() {
   rewards_.resize(static_cast<size_t>(scene_.num_aircraft()));
   ComputeKinematics(scene_, &kin_);
   acc_.Reset();

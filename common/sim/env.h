@@ -22,6 +22,10 @@ class Env {
   // Draws the next scenario (with mixed traffic, first its aircraft count, uniform in
   // [num_aircraft_min, num_aircraft]). Throws Error(kInvalidArgument) when none fits.
   void Reset();
+  // Starts an episode from `scene` (an imported scenario) instead of drawing one; the scenario
+  // RNG is not touched. Throws Error(kInvalidArgument) for an empty scene, one with more than
+  // params().num_aircraft aircraft, or one with a non-finite or non-positive-speed aircraft.
+  void ResetTo(const Scene& scene);
   // Aircraft in the current scenario (params().num_aircraft unless the traffic is mixed).
   int num_aircraft() const { return scene_.num_aircraft(); }
   // Applies 2 actions per aircraft (see StepDynamics), then computes rewards and metrics of
@@ -47,6 +51,8 @@ class Env {
   }
 
  private:
+  void Begin();
+
   EnvParams params_;
   Rng rng_;
   Scene scene_;

@@ -37,7 +37,7 @@ TEST(CliTest, HelpListsEverySubcommand) {
   const CommandResult r = RunSkysep("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* sub : {"config", "train", "actor", "replay", "learner", "monitor", "eval",
-                          "sweep", "render", "experiment", "report"}) {
+                          "sweep", "render", "experiment", "report", "scenarios"}) {
     EXPECT_NE(r.output.find(std::string("\n  ") + sub), std::string::npos) << sub << r.output;
   }
 }
@@ -547,4 +547,52 @@ TEST(CliTest, TheValueNetworkSacTrainsAndAResumeMustKeepTheAlgorithmAndNetworks)
             std::string::npos)
       << other.output;
   std::filesystem::remove_all(out);
+}
+
+// BlueSky scenario files out and in, with eval flying them (integrations/bluesky/scn.h).
+TEST(CliTest, ScenariosExportImportAndEval) {
+  const std::string dir = ::testing::TempDir() + "/skysep_cli_scn";
+  std::filesystem::remove_all(dir);
+  const CommandResult x =
+      RunSkysep("scenarios export --seed 3 --episodes 2 --aircraft 6 --out " + dir);
+  ASSERT_EQ(x.exit_code, 0) << x.output;
+  EXPECT_NE(x.output.find("wrote 2 scenarios"), std::string::npos) << x.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/scenario-00001.scn"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/states.csv"));
+  // Never over an earlier set.
+  const CommandResult again = RunSkysep("scenarios export --episodes 1 --out " + dir);
+  EXPECT_EQ(again.exit_code, 2) << again.output;
+  EXPECT_NE(again.output.find("must be a new or empty directory"), std::string::npos);
+  const CommandResult im = RunSkysep("scenarios import " + dir);
+  EXPECT_EQ(im.exit_code, 0) << im.output;
+  EXPECT_NE(im.output.find("scenario-00001.scn                  6"), std::string::npos)
+      << im.output;
+  // eval flies the files as it flies its own set: the same measures.
+  const CommandResult own =
+      RunSkysep("eval --seed 3 --episodes 2 --aircraft 6 --policy mvp --json");
+  const CommandResult flown = RunSkysep("eval --scenarios " + dir + " --policy mvp --json");
+  ASSERT_EQ(flown.exit_code, 0) << flown.output;
+  EXPECT_NE(flown.output.find("2 imported scenarios from " + dir), std::string::npos);
+  const auto field = [](const std::string& out, const std::string& key) {
+    const size_t at = out.find("\"" + key + "\": ");
+    return at == std::string::npos ? std::string() : out.substr(at, out.find(',', at) - at);
+  };
+  EXPECT_EQ(field(own.output, "los_per_aircraft_hour"),
+            field(flown.output, "los_per_aircraft_hour"));
+  EXPECT_FALSE(field(own.output, "los_per_aircraft_hour").empty()) << own.output;
+  const CommandResult both = RunSkysep("eval --scenarios " + dir + " --episodes 5");
+  EXPECT_EQ(both.exit_code, 2) << both.output;
+  const CommandResult origin = RunSkysep("eval --scenarios " + dir + " --origin 95,0");
+  EXPECT_EQ(origin.exit_code, 2) << origin.output;
+  EXPECT_NE(origin.output.find("--origin = '95,0'"), std::string::npos) << origin.output;
+  {
+    std::ofstream bad(dir + "/scenario-00002.scn");
+    bad << "00:00:00.00>CRE A B744 0 0 90 FL300 250\n00:00:00.00>CRE A B744 1 1 90 FL300 250\n";
+  }
+  const CommandResult dup = RunSkysep("eval --scenarios " + dir);
+  EXPECT_NE(dup.exit_code, 0);
+  EXPECT_NE(dup.output.find("scenario-00002.scn:2: CRE: aircraft 'A' already exists (line 1)"),
+            std::string::npos)
+      << dup.output;
+  std::filesystem::remove_all(dir);
 }

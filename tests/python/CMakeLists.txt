@@ -16,7 +16,7 @@ endif()
 # the development machines have them, and the files that need them then run against them,
 # never skipped (with_thirdparty.sh).
 set(skysep_thirdparty ${PROJECT_SOURCE_DIR}/../shared/thirdparty/setup.sh)
-set(skysep_thirdparty_tests test_pettingzoo_api)
+set(skysep_thirdparty_tests test_pettingzoo_api test_bluesky_scenarios)
 file(GLOB skysep_py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
 foreach(t ${skysep_py_tests})
   get_filename_component(name ${t} NAME_WE)

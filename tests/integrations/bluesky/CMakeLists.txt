@@ -1,0 +1,3 @@
+skysep_test(NAME bluesky_scn_test
+  SRCS scn_test.cc
+  DEPS skysep::bluesky skysep::actor)
