@@ -205,6 +205,12 @@ void VectorEngine::ResetEnv(int e) {
   trajectories_[e].clear();
 }
 
+void VectorEngine::ResetEnvTo(int e, const sim::Scene& scene) {
+  envs_[e]->ResetTo(scene);
+  ++episode_index_[e];
+  trajectories_[e].clear();
+}
+
 void VectorEngine::ResetEnvs(const uint8_t* reset, float* obs) {
   const size_t stride = static_cast<size_t>(max_aircraft()) * width_;
   pool_.For(num_envs(), [&](int e) {

@@ -84,6 +84,9 @@ class VectorEngine {
   // Draws the next scenario of every env (ResetAll) or of env e.
   void ResetAll();
   void ResetEnv(int e);
+  // Starts env e's next episode from `scene` (sim::Env::ResetTo: at most max_aircraft()
+  // aircraft, finite values); its scenario stream is not drawn from.
+  void ResetEnvTo(int e, const sim::Scene& scene);
   // Resets every env e with reset[e] != 0 and writes its new observation into obs (E x M x
   // obs_width()); the other rows are left as they are.
   void ResetEnvs(const uint8_t* reset, float* obs);

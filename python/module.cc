@@ -4,12 +4,14 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "common/config.h"
 #include "common/error.h"
 #include "common/sim/metrics.h"
+#include "common/sim/geometry.h"
 #include "common/sim/params.h"
 #include "common/sim/render.h"
 #include "python/engine.h"
@@ -174,6 +176,17 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("episode_steps",
                              [](const VectorEngine& e) { return e.params().episode_steps; })
       .def_property_readonly("dt_s", [](const VectorEngine& e) { return e.params().dt_s; })
+      .def_property_readonly("action_limits",
+                             [](const VectorEngine& e) {
+                               const sim::EnvParams& p = e.params();
+                               py::dict d;
+                               d["max_heading_change_rad"] = p.max_heading_change_rad;
+                               d["max_speed_change_mps"] = p.max_speed_change_mps;
+                               d["min_speed_mps"] = p.min_speed_mps;
+                               d["max_speed_mps"] = p.max_speed_mps;
+                               d["dt_s"] = p.dt_s;
+                               return d;
+                             })
       .def_property_readonly("separation_m",
                              [](const VectorEngine& e) { return e.params().separation_m; })
       .def_property_readonly("num_threads", [](VectorEngine& e) { return e.pool().threads(); })
@@ -198,6 +211,51 @@ PYBIND11_MODULE(_core, m) {
              CheckEnv(e, k);
              e.ResetEnv(k);
            })
+      .def(
+          "reset_env_to",
+          [](VectorEngine& e, int k, const py::dict& scene) {
+            CheckEnv(e, k);
+            static const char* kKeys[] = {"x_m",       "y_m",        "track_rad",
+                                          "speed_mps", "target_x_m", "target_y_m"};
+            for (const auto& item : scene) {
+              const std::string key = py::str(item.first);
+              if (std::find_if(std::begin(kKeys), std::end(kKeys),
+                               [&](const char* k2) { return key == k2; }) == std::end(kKeys)) {
+                throw Error(ErrorCode::kInvalidArgument,
+                            "scene: unknown key '" + key +
+                                "' (x_m, y_m, track_rad, speed_mps, target_x_m, target_y_m)");
+              }
+            }
+            std::vector<py::array_t<double, py::array::c_style | py::array::forcecast>> cols;
+            for (const char* key : kKeys) {
+              if (!scene.contains(key)) {
+                throw Error(ErrorCode::kInvalidArgument, std::string("scene: no '") + key + "'");
+              }
+              cols.emplace_back(scene[key]);
+              if (cols.back().ndim() != 1 || cols.back().shape(0) != cols[0].shape(0)) {
+                throw Error(ErrorCode::kInvalidArgument,
+                            std::string("scene['") + key + "'] has " +
+                                std::to_string(cols.back().ndim()) + " dimension(s) and " +
+                                std::to_string(cols.back().size()) +
+                                " values: every entry must be a 1-D array of one value per "
+                                "aircraft (" +
+                                std::to_string(cols[0].shape(0)) + " in scene['x_m'])");
+              }
+            }
+            const int n = static_cast<int>(cols[0].shape(0));
+            sim::Scene s;
+            s.Resize(n);
+            Eigen::ArrayXd* fields[] = {&s.x, &s.y, &s.track, &s.speed, &s.target_x, &s.target_y};
+            for (size_t c = 0; c < cols.size(); ++c) {
+              std::copy(cols[c].data(), cols[c].data() + n, fields[c]->data());
+            }
+            std::vector<sim::Vec2> points;
+            for (int i = 0; i < n; ++i) points.push_back({s.x[i], s.y[i]});
+            s.airspace = sim::ConvexHull(points);
+            e.ResetEnvTo(k, s);
+          },
+          py::arg("env"), py::arg("scene"),
+          "Starts env k's episode from a scene dict (the keys of scene())")
       .def(
           "reset_envs",
           [](VectorEngine& e, const py::array_t<bool>& which, py::array_t<float>& obs) {

@@ -152,10 +152,31 @@ class Measure:
         }
 
 
-def start(workdir=None):
-    """Starts BlueSky headless in this process (once); import nothing from bluesky before."""
+PLUGIN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "plugins", "skysep_policy.py")
+
+
+def install_plugin(workdir):
+    """Links the SKYSEP plugin into BlueSky's workdir/plugins, where BlueSky looks for plugins."""
+    plugins = os.path.join(workdir, "plugins")
+    os.makedirs(plugins, exist_ok=True)
+    link = os.path.join(plugins, "skysep_policy.py")
+    if os.path.realpath(link) != os.path.realpath(PLUGIN):
+        if os.path.lexists(link):
+            raise SystemExit(f"{link} exists and is not skysep's plugin ({PLUGIN}): move it")
+        os.symlink(PLUGIN, link)
+        print(f"fly: linked the SKYSEP plugin into {plugins}", file=sys.stderr)
+
+
+def start(workdir=None, plugin=False):
+    """Starts BlueSky headless in this process (once); import nothing from bluesky before.
+    With `plugin`, first links the SKYSEP plugin into the workdir so that BlueSky finds it."""
+    workdir = workdir or os.environ.get("BLUESKY_WORKDIR")
+    if plugin:
+        if not workdir:
+            raise SystemExit("fly: the SKYSEP plugin needs a BlueSky workdir (BLUESKY_WORKDIR)")
+        install_plugin(workdir)
     import bluesky as bs
-    bs.init(mode="sim", detached=True, workdir=workdir or os.environ.get("BLUESKY_WORKDIR"))
+    bs.init(mode="sim", detached=True, workdir=workdir)
     return bs
 
 
@@ -174,16 +195,27 @@ def state(bs, origin):
     return x, y, np.radians(bs.traf.trk) % (2 * math.pi), np.array(bs.traf.gs, dtype=float)
 
 
-def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None):
+def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None, policy=None):
     """One episode of `path` in BlueSky; returns its row. `every_interval(bs, info, k)` runs at
-    the start of each interval k (a policy acting every dt, as the plugin does)."""
+    the start of each interval k. With `policy` (a run directory or checkpoint) the SKYSEP
+    plugin (start(plugin=True)) flies it, acting every dt."""
     info = ScnInfo(path)
     load(bs, path)
-    bs.stack.stack(f"RESO {reso}")
     from bluesky.stack import simstack
+    bs.stack.stack(f"RESO {reso}")
     simstack.process()
     if info.origin is None:
         info.origin = (float(np.mean(bs.traf.lat)), float(np.mean(bs.traf.lon)))
+    if policy is not None:
+        bs.stack.stack("PLUGINS LOAD SKYSEP")
+        bs.stack.stack(f"SKYSEP POLICY {policy} {dt!r} {info.origin[0]!r} {info.origin[1]!r}")
+        simstack.process()
+        from bluesky.core.plugin import Plugin
+        if "SKYSEP" not in Plugin.loaded_plugins:
+            raise SystemExit("fly: BlueSky did not load the SKYSEP plugin (see its output)")
+        pilot = sys.modules["bluesky.plugins.skysep_policy"]
+        if not pilot.SkysepPilot.instance().policy:
+            raise SystemExit(f"fly: SKYSEP POLICY {policy} failed (see BlueSky's output)")
     ids = [i.upper() for i in bs.traf.id]
     missing = [i for i in ids if i not in info.targets]
     if missing:
@@ -222,6 +254,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=150, help="intervals per episode")
     ap.add_argument("--dt", type=float, default=5.0, help="interval, s (skysep's step)")
     ap.add_argument("--episodes", type=int, default=0, help="only the first N files")
+    ap.add_argument("--policy", default=None,
+                    help="a skysep run directory or checkpoint flown by the SKYSEP plugin "
+                         "(use with --reso OFF)")
     ap.add_argument("--label", default="", help="the policy column (default bluesky-RESO)")
     ap.add_argument("--out", required=True, help="rows CSV")
     a = ap.parse_args(argv)
@@ -230,8 +265,8 @@ def main(argv=None):
     files = scenario_files(a.path)
     if a.episodes > 0:
         files = files[:a.episodes]
-    bs = start()
-    label = a.label or f"bluesky-{a.reso.lower()}"
+    bs = start(plugin=a.policy is not None)
+    label = a.label or (f"bluesky-skysep:{a.policy}" if a.policy else f"bluesky-{a.reso.lower()}")
     cols = ["scenario", "policy"] + MEASURES + ["aircraft", "los_events", "min_separation_m",
                                                 "bluesky_los_events", "file", "wall_s"]
     t0 = time.time()
@@ -240,7 +275,7 @@ def main(argv=None):
         w.writerow(cols)
         for k, f in enumerate(files):
             t = time.time()
-            row = fly(bs, f, a.reso, a.steps, a.dt)
+            row = fly(bs, f, a.reso, a.steps, a.dt, policy=a.policy)
             row.update(scenario=k, policy=label, file=os.path.basename(f),
                        wall_s=round(time.time() - t, 3))
             w.writerow([repr(row[c]) if isinstance(row[c], float) else row[c] for c in cols])

@@ -80,10 +80,24 @@ class SkysepParallelEnv(_ParallelBase):
     def reset(self, seed=None, options=None):
         """Draws the next scenario; with `seed`, first restarts the scenario stream at `seed`
         (the stream of `skysep eval --seed SEED`: the k-th reset after reset(seed=S) is
-        scenario k of that set). Before any seed is given, the stream is run.seed's (1)."""
+        scenario k of that set). Before any seed is given, the stream is run.seed's (1).
+
+        With options={"scene": S} the episode starts from S instead (nothing is drawn): a dict
+        with the keys of scene() (x_m, y_m, track_rad, speed_mps, target_x_m, target_y_m), one
+        entry per aircraft, at most num_aircraft of them, e.g. a state read from BlueSky."""
         if seed is not None:
             self._core.seed(_seed_value(seed))
-        self._core.reset_all()
+        scene = None
+        if options is not None:
+            if not isinstance(options, dict) or set(options) - {"scene"}:
+                raise _core.Error(f"reset(options = {options!r}): the only option is 'scene'")
+            scene = options.get("scene")
+        if scene is not None:
+            if not isinstance(scene, dict):
+                raise _core.Error("reset(options={'scene': S}): S must be a dict of arrays")
+            self._core.reset_env_to(0, scene)
+        else:
+            self._core.reset_all()
         self.agents = self.possible_agents[:self._core.num_aircraft(0)]
         return self._observations(), {a: {} for a in self.agents}
 
@@ -144,6 +158,13 @@ class SkysepParallelEnv(_ParallelBase):
         """The current scene in SI units: x_m, y_m (east, north), track_rad (compass), speed_mps,
         target_x_m, target_y_m, one entry per aircraft of the scenario."""
         return self._core.scene(0)
+
+    @property
+    def action_limits(self):
+        """How an action moves an aircraft: heading change a[0] x max_heading_change_rad and
+        speed change a[1] x max_speed_change_mps per step of dt_s, the speed held in
+        [min_speed_mps, max_speed_mps] (a dict of those keys)."""
+        return self._core.action_limits
 
     @property
     def feature_names(self):

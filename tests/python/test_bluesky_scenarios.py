@@ -38,9 +38,13 @@ def rows(path):
         return list(csv.DictReader(f))
 
 
+REL_FNN = os.path.join(HERE, "..", "..", "docs", "results", "variants", "runs", "rel-fnn-s1",
+                       "actor.skyckpt")   # paper profile, 1,000 episodes
+
+
 @pytest.fixture(scope="module")
 def bs():
-    return fly.start()
+    return fly.start(plugin=True)   # links the SKYSEP plugin into the workdir
 
 
 @pytest.fixture(scope="module")
@@ -153,3 +157,52 @@ def test_a_file_skysep_refuses_names_its_line(tmp_path):
     r = subprocess.run([SKYSEP, "scenarios", "import", str(scn)], capture_output=True, text=True)
     assert r.returncode != 0
     assert f"{scn}:2: LNAV: a command skysep cannot represent" in r.stderr + r.stdout
+
+
+def test_the_skysep_plugin_flies_the_policy_as_skysep_would(bs, exported):
+    """The plugin's first decision is the one skysep's package makes on the same state, and it
+    keeps deciding every 5 s beside BlueSky's conflict detection."""
+    import skysep
+    d = exported["paper"]
+    name = "scenario-00003.scn"
+    aircraft = by_file(rows(d / "states.csv"))[name]
+    fly.load(bs, d / name)
+    from bluesky.stack import simstack
+    for cmd in ("RESO OFF", "PLUGINS LOAD SKYSEP", f"SKYSEP POLICY {REL_FNN} 5 0 0"):
+        bs.stack.stack(cmd)
+    simstack.process()
+    pilot = sys.modules["bluesky.plugins.skysep_policy"].SkysepPilot.instance()
+    assert pilot.policy is not None and pilot.interval == 5.0
+    bs.sim.step()   # the plugin acts before BlueSky moves the aircraft
+    assert pilot.decisions == 1
+    policy = skysep.load_policy(REL_FNN)
+    env = skysep.parallel_env(profile="paper", num_aircraft=len(aircraft), observation="rel-fnn")
+    keys = ("x_m", "y_m", "track_rad", "speed_mps", "target_x_m", "target_y_m")
+    env.reset(options={"scene": {k: np.array([float(a[k]) for a in aircraft]) for k in keys}})
+    act = policy(env)
+    a = np.array([act[f"aircraft_{i}"] for i in range(len(aircraft))])
+    track = np.array([float(a_["track_rad"]) for a_ in aircraft])
+    expect = np.degrees(track + np.clip(a[:, 0], -1, 1) * math.radians(25)) % 360
+    assert np.abs((bs.traf.ap.trk - expect + 180) % 360 - 180).max() < 0.01
+    assert not bs.traf.swlnav.any()   # the policy steers, not the route
+    assert np.abs(a[:, 0]).max() > 0   # it did ask for a turn
+    while bs.sim.simt < 100.0 - 1e-9:
+        bs.sim.step()
+    assert pilot.decisions == 20
+    bs.stack.stack("SKYSEP OFF")
+    simstack.process()
+    assert pilot.policy is None
+
+
+def test_the_plugin_refuses_what_it_cannot_fly(bs):
+    import bluesky.stack as stack
+    pilot = sys.modules["bluesky.plugins.skysep_policy"].SkysepPilot.instance()
+    ok, msg = pilot.command("POLICY", "/nonexistent/run", 5.0)
+    assert not ok and "/nonexistent/run" in msg
+    ok, msg = pilot.command("POLICY", "policy.onnx", 5.0)
+    assert not ok and "ONNX Runtime" in msg
+    ok, msg = pilot.command("POLICY", REL_FNN, -1.0)
+    assert not ok and "interval" in msg
+    ok, msg = pilot.command("FLY")
+    assert not ok
+    assert stack is not None
