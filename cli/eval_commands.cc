@@ -61,7 +61,8 @@ void AddAttentionKOption(CLI::App* cmd, int64_t* k) {
 void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
   cmd->add_option("--policy", *policies,
                   "no-drift, random, mvp (the authors' MVP: look-ahead 300 s), mvp:SECONDS, "
-                  "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR, "
+                  "mvp:SECONDS:MARGIN, mvp:bluesky (BlueSky's own MVP), mvp:bluesky-params "
+                  "(the authors' MVP with BlueSky's values) or checkpoint:DIR, "
                   "optionally LABEL=POLICY; repeat or separate with commas to compare policies "
                   "on the same scenarios")
       ->delimiter(',')

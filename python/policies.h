@@ -38,8 +38,8 @@ class PerEnvBatchPolicy : public BatchPolicy {
 };
 
 // "no-drift", "random" (N(0, 0.33^2) per component; env e draws from seed + e) or any MVP
-// name of sim::ParseMvpName ("mvp", "mvp:SECONDS[:MARGIN]", "mvp:bluesky"). Throws
-// Error(kInvalidArgument) naming the rule otherwise.
+// name of sim::ParseMvpName ("mvp", "mvp:SECONDS[:MARGIN]", "mvp:bluesky", "mvp:bluesky-params").
+// Throws Error(kInvalidArgument) naming the rule otherwise.
 class ReferenceBatchPolicy : public PerEnvBatchPolicy {
  public:
   ReferenceBatchPolicy(const std::string& name, uint64_t seed);

@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "common/sim/mvp.h"
+#include "common/sim/mvp_bluesky.h"
 
 namespace skysep::sim {
 
@@ -38,7 +39,7 @@ double Number(const std::string& text) {
 std::optional<MvpOptions> ParseMvpName(const std::string& name) {
   if (name == "mvp") return MvpOptions{};
   if (name.rfind("mvp:", 0) != 0) return std::nullopt;
-  if (name == "mvp:bluesky") {
+  if (name == "mvp:bluesky" || name == "mvp:bluesky-params") {
     MvpOptions o;
     o.lookahead_s = 300.0;       // asas_dtlookahead
     o.margin = 1.0;              // detection at the protected zone itself
@@ -53,7 +54,8 @@ std::optional<MvpOptions> ParseMvpName(const std::string& name) {
     throw Error(ErrorCode::kInvalidArgument,
                 "--policy = '" + name +
                     "': the MVP look-ahead must be a number of seconds in "
-                    "(0, 1e6], as in mvp:300 (or mvp:SECONDS:MARGIN, mvp:bluesky)");
+                    "(0, 1e6], as in mvp:300 (or mvp:SECONDS:MARGIN, mvp:bluesky, "
+                    "mvp:bluesky-params)");
   }
   if (colon != std::string::npos) {
     const double m = Number(rest.substr(colon + 1));
@@ -78,11 +80,17 @@ std::unique_ptr<Policy> MakeReferencePolicy(const std::string& name, uint64_t se
   if (name == "no-drift") return std::make_unique<NoDriftPolicy>();
   if (name == "random") return std::make_unique<RandomPolicy>(seed);
   if (const std::optional<MvpOptions> o = ParseMvpName(name)) {
+    if (name == "mvp:bluesky") {
+      return std::make_unique<BlueSkyMvpPolicy>(
+          params, BlueSkyMvpOptions{o->lookahead_s, o->resolution_margin});
+    }
     return std::make_unique<MvpPolicy>(params, *o);
   }
-  throw Error(ErrorCode::kInvalidArgument, "--policy = '" + name +
-                                               "': must be no-drift, random, mvp, mvp:SECONDS, "
-                                               "mvp:SECONDS:MARGIN, mvp:bluesky or checkpoint:DIR");
+  throw Error(ErrorCode::kInvalidArgument,
+              "--policy = '" + name +
+                  "': must be no-drift, random, mvp, mvp:SECONDS, "
+                  "mvp:SECONDS:MARGIN, mvp:bluesky, mvp:bluesky-params or "
+                  "checkpoint:DIR");
 }
 
 }  // namespace skysep::sim

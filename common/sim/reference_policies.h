@@ -33,10 +33,11 @@ class RandomPolicy : public Policy {
 
 // MVP's names: "mvp" (the authors' code: look-ahead 300 s, detection margin 1.05, resolution
 // to the bare minimum), "mvp:SECONDS" (another look-ahead), "mvp:SECONDS:MARGIN" (MARGIN on
-// detection and resolution alike, as BlueSky's resolution factor), "mvp:bluesky" (BlueSky's
-// defaults: look-ahead 300 s, detection at the bare minimum, resolution factor 1.01; see
-// docs/simulator.md). nullopt for a name that does not start with "mvp"; throws
-// Error(kInvalidArgument) naming the rule for a bad one.
+// detection and resolution alike, as BlueSky's resolution factor), "mvp:bluesky-params" (the
+// authors' algorithm with BlueSky's values: look-ahead 300 s, detection at the bare minimum,
+// resolution factor 1.01) and "mvp:bluesky" (those values; MakeReferencePolicy builds BlueSky's
+// own algorithm for it, BlueSkyMvpPolicy; see docs/simulator.md). nullopt for a name that does
+// not start with "mvp"; throws Error(kInvalidArgument) naming the rule for a bad one.
 std::optional<MvpOptions> ParseMvpName(const std::string& name);
 
 // "no-drift", "random" or an MVP name; throws Error(kInvalidArgument) naming the choices

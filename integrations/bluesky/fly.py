@@ -46,6 +46,7 @@ class ScnInfo:
         self.origin = None
         self.profile = "paper"
         self.separation_m = None
+        self.rfach = None
         self.targets = {}
         with open(path) as f:
             for raw in f:
@@ -66,6 +67,8 @@ class ScnInfo:
                         self.targets[args[1].upper()] = (float(args[2]), float(args[3]))
                     elif name in ("ZONER", "PZR", "RPZ", "PZRADIUS") and len(args) == 2:
                         self.separation_m = float(args[1]) * NM
+                    elif name in ("RFACH", "RESOFACH", "HRFAC", "HRESOFAC") and len(args) == 2:
+                        self.rfach = float(args[1])
         if self.profile not in PROFILES:
             raise SystemExit(f"{path}: unknown skysep-profile '{self.profile}'")
         if self.separation_m is None:
@@ -203,6 +206,10 @@ def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None, policy=Non
     load(bs, path)
     from bluesky.stack import simstack
     bs.stack.stack(f"RESO {reso}")
+    if info.rfach is not None:
+        # RESO makes a new resolver, whose factor is settings.cfg's asas_marh (1.05 in BlueSky's
+        # default.cfg, where its code's default is 1.01): the file's RFACH again.
+        bs.stack.stack(f"RFACH {info.rfach!r}")
     simstack.process()
     if info.origin is None:
         info.origin = (float(np.mean(bs.traf.lat)), float(np.mean(bs.traf.lon)))

@@ -28,7 +28,7 @@ class MVP(_Policy):
     (`skysep eval --policy mvp`): it detects conflicts within `lookahead_s` closer than 1.05 S
     and resolves them to the bare separation S. With `margin`, it detects and resolves to
     S x margin alike, as BlueSky's resolution factor (`--policy mvp:LOOKAHEAD_S:MARGIN`).
-    `MVP.bluesky()` takes BlueSky's defaults (`--policy mvp:bluesky`)."""
+    `MVP.bluesky()` is BlueSky's own MVP (`--policy mvp:bluesky`)."""
 
     def __init__(self, lookahead_s=300.0, margin=None):
         self.lookahead_s = float(lookahead_s)
@@ -39,7 +39,9 @@ class MVP(_Policy):
 
     @classmethod
     def bluesky(cls):
-        """BlueSky's MVP settings: look-ahead 300 s, detection at S, resolution to 1.01 S."""
+        """BlueSky's own resolver (`--policy mvp:bluesky`): its state-based detection (look-ahead
+        300 s), MVP resolution to 1.01 S and navigation resumed past the closest point of
+        approach, acting through skysep's dynamics (docs/simulator.md, "Stronger MVPs")."""
         policy = cls.__new__(cls)
         _Policy.__init__(policy, _core.ReferencePolicy("mvp:bluesky", 0))
         policy.lookahead_s, policy.margin, policy.name = 300.0, None, "mvp:bluesky"

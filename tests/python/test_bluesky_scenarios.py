@@ -206,3 +206,47 @@ def test_the_plugin_refuses_what_it_cannot_fly(bs):
     ok, msg = pilot.command("FLY")
     assert not ok
     assert stack is not None
+
+
+def test_mvp_bluesky_decides_as_bluesky_does_on_the_same_state(bs, exported):
+    """skysep's mvp:bluesky resolves as BlueSky's RESO MVP (statebased.py, mvp.py, pastcpa.py)
+    on the same state: the same aircraft resolving, the same resolution tracks and speeds.
+    BlueSky then caps the resolved ground speed with OpenAP's CAS envelope (vmax 180 m/s for a
+    B744, below skysep's 200 m/s floor): lifted here to compare the algorithm itself."""
+    import skysep
+    from bluesky.stack import simstack
+    d = exported["paper"]
+    keys = ("x_m", "y_m", "track_rad", "speed_mps", "target_x_m", "target_y_m")
+    resolving = 0
+    for name, aircraft in sorted(by_file(rows(d / "states.csv")).items())[:20]:
+        fly.load(bs, d / name)
+        bs.stack.stack("RESO MVP")
+        simstack.process()
+        assert bs.traf.cr.resofach == pytest.approx(1.05)   # settings.cfg's, not the file's
+        bs.stack.stack("RFACH 1.01")
+        simstack.process()
+        assert bs.traf.perf.vmax.max() <= 180.0   # the cap this comparison lifts
+        bs.traf.perf.vmax[:] = 1e9
+        bs.traf.perf.vmin[:] = 0.0
+        t = bs.traf
+        t.cd.update(t, t)
+        t.cr.update(t.cd, t, t)
+        t.resnav.update(t.cd, t, t)
+        active = np.array(t.cr.active, dtype=bool)
+        env = skysep.parallel_env(profile="paper", num_aircraft=len(aircraft))
+        env.reset(options={"scene": {k: np.array([float(a[k]) for a in aircraft]) for k in keys}})
+        act = skysep.policies.MVP.bluesky()(env)
+        a = np.array([act[f"aircraft_{i}"] for i in range(len(aircraft))])
+        track = np.array([float(r["track_rad"]) for r in aircraft])
+        speed = np.array([float(r["speed_mps"]) for r in aircraft])
+        ours_active = (np.abs(a) > 1e-9).any(axis=1)
+        assert (ours_active == active).all(), name
+        # What BlueSky asks for, as one step's action: its resolution track and speed, the
+        # speed in skysep's range, each change over one step's largest (25 deg, 50 m/s).
+        turn = (t.cr.trk - np.degrees(track) + 180) % 360 - 180
+        want_hdg = np.clip(turn / 25.0, -1, 1)
+        want_spd = np.clip((np.clip(t.cr.tas, 200.0, 250.0) - speed) / 50.0, -1, 1)
+        assert np.abs(a[active, 0] - want_hdg[active]).max(initial=0) < 0.05 / 25, name
+        assert np.abs(a[active, 1] - want_spd[active]).max(initial=0) < 0.05 / 50, name
+        resolving += int(active.sum())
+    assert resolving >= 20   # the comparison saw real resolutions
