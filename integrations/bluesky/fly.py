@@ -198,6 +198,26 @@ def state(bs, origin):
     return x, y, np.radians(bs.traf.trk) % (2 * math.pi), np.array(bs.traf.gs, dtype=float)
 
 
+def cap_mvp_speeds(bs, lo, hi):
+    """A diagnostic: BlueSky's MVP clips its resolved ground speed to perf.vmin/vmax, which
+    OpenAP fills with CAS limits (180 m/s for a B744, below skysep's TAS range at cruise); this
+    makes the resolver clip to [lo, hi] m/s instead, leaving the performance model as it is."""
+    from bluesky.traffic.asas.mvp import MVP
+    resolve = getattr(MVP, "_skysep_uncapped", MVP.resolve)
+
+    def capped(self, conf, ownship, intruder):
+        perf = ownship.perf
+        vmin, vmax = perf.vmin.copy(), perf.vmax.copy()
+        perf.vmin[:], perf.vmax[:] = lo, hi
+        try:
+            return resolve(self, conf, ownship, intruder)
+        finally:
+            perf.vmin[:], perf.vmax[:] = vmin, vmax
+
+    MVP._skysep_uncapped = resolve
+    MVP.resolve = capped
+
+
 def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None, policy=None):
     """One episode of `path` in BlueSky; returns its row. `every_interval(bs, info, k)` runs at
     the start of each interval k. With `policy` (a run directory or checkpoint) the SKYSEP
@@ -264,6 +284,9 @@ def main(argv=None):
     ap.add_argument("--policy", default=None,
                     help="a skysep run directory or checkpoint flown by the SKYSEP plugin "
                          "(use with --reso OFF)")
+    ap.add_argument("--mvp-speed-cap", default=None, metavar="LO,HI",
+                    help="diagnostic: BlueSky's MVP clips resolved speeds to [LO, HI] m/s "
+                         "instead of OpenAP's CAS limits")
     ap.add_argument("--label", default="", help="the policy column (default bluesky-RESO)")
     ap.add_argument("--out", required=True, help="rows CSV")
     a = ap.parse_args(argv)
@@ -273,6 +296,13 @@ def main(argv=None):
     if a.episodes > 0:
         files = files[:a.episodes]
     bs = start(plugin=a.policy is not None)
+    cap = None
+    if a.mvp_speed_cap:
+        try:
+            cap = tuple(float(v) for v in a.mvp_speed_cap.split(","))
+            assert len(cap) == 2 and 0 < cap[0] < cap[1]
+        except (ValueError, AssertionError):
+            ap.error(f"--mvp-speed-cap {a.mvp_speed_cap!r}: must be LO,HI in m/s, 0 < LO < HI")
     label = a.label or (f"bluesky-skysep:{a.policy}" if a.policy else f"bluesky-{a.reso.lower()}")
     cols = ["scenario", "policy"] + MEASURES + ["aircraft", "los_events", "min_separation_m",
                                                 "bluesky_los_events", "file", "wall_s"]
@@ -282,6 +312,8 @@ def main(argv=None):
         w.writerow(cols)
         for k, f in enumerate(files):
             t = time.time()
+            if cap and k == 0:
+                cap_mvp_speeds(bs, *cap)
             row = fly(bs, f, a.reso, a.steps, a.dt, policy=a.policy)
             row.update(scenario=k, policy=label, file=os.path.basename(f),
                        wall_s=round(time.time() - t, 3))

@@ -22,7 +22,7 @@ foreach(t fuzz_wire fuzz_config fuzz_files)
 endforeach()
 target_link_libraries(fuzz_wire PRIVATE skysep::replay skysep::wire skysep::monitor)
 target_link_libraries(fuzz_config PRIVATE skysep_fuzz_validate)
-target_link_libraries(fuzz_files PRIVATE skysep::replay skysep_fuzz_episode_log skysep_fuzz_legacy)
+target_link_libraries(fuzz_files PRIVATE skysep::replay skysep::bluesky skysep_fuzz_episode_log skysep_fuzz_legacy)
 
 add_executable(make_seeds make_seeds.cc)
 target_link_options(make_seeds PRIVATE -fsanitize=address)

@@ -4,7 +4,8 @@
 // a normstats file; an episodes.csv truncated at a checkpoint of byte 1 % 8 episodes; a run's
 // events.csv (resumes and refills); a TensorBoard event file (common/tfevents.h); the tensor
 // table of checkpoints and weights (common/tensor_pack.h); a format-1 networks archive as
-// `checkpoint upgrade` reads it (learner/legacy_archive.h).
+// `checkpoint upgrade` reads it (learner/legacy_archive.h); a BlueSky scenario file
+// (integrations/bluesky/scn.h).
 #include <unistd.h>
 
 #include <cstddef>
@@ -21,6 +22,7 @@
 #include "common/sim/params.h"
 #include "common/tensor_pack.h"
 #include "common/tfevents.h"
+#include "integrations/bluesky/scn.h"
 #include "learner/legacy_archive.h"
 #include "learner/episode_log.h"
 #include "replay/scene_buffer.h"
@@ -32,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
   static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
   try {
-    switch (data[0] % 8) {
+    switch (data[0] % 9) {
       case 0:
         for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
           try {
@@ -100,6 +102,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           if (v.kind == learner::LegacyValue::Kind::kTensor &&
               t.bytes.size() != static_cast<size_t>(Numel(t.spec.shape)) * DTypeSize(t.spec.dtype))
             __builtin_trap();
+        }
+        break;
+      }
+      case 8: {
+        // Whatever it accepts is a scene the simulator can start from.
+        const bluesky::ImportedScenario s = bluesky::ParseScn(rest, "fuzz.scn");
+        const int n = s.scene.num_aircraft();
+        if (n < 1 || n > 1000 || static_cast<int>(s.ids.size()) != n) __builtin_trap();
+        for (int i = 0; i < n; ++i) {
+          if (!(s.scene.speed[i] > 0)) __builtin_trap();
         }
         break;
       }

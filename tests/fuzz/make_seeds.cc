@@ -180,6 +180,12 @@ int main(int argc, char** argv) {
                                          {{"updates", DType::kInt64, {}}, b}}));
   }
   Put(f, "legacy", std::string{7, 0} + fuzz::LegacyArchive());
+  Put(f, "scn",
+      std::string{8, 0} +
+          "# skysep-origin: 0,0\n00:00:00.00>CRE A,B744,0.1,0.2,90,FL300,280\n"
+          "00:00:00.00>CRE B B744 N0.1 W0.2 270T 30000 M0.8; SPD B 250\n"
+          "00:00:00.00>ADDWPT A 0.1 3.0\n00:00:00.00>POLY AIRSPACE 0 0 1 0 1 1 \\\n 0 1\n"
+          "00:00:00.00>ZONER 5\n00:00:00.00>SYN SUPER 3\n");
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""The cross-check table: each policy in skysep against the same policy in BlueSky, paired
+scenario by scenario (the rows of `skysep eval --scenarios-csv` and integrations/bluesky/fly.py).
+
+    make_table.py DIR > DIR/table.md
+
+DIR holds skysep_rows.csv and bluesky_off.csv, bluesky_mvp.csv, bluesky_rel_fnn.csv (and the
+diagnostic bluesky_mvp_cap.csv: fly.py --mvp-speed-cap 200,250).
+"""
+import csv
+import math
+import os
+import sys
+
+from scipy import stats
+
+PAIRS = [  # (row, skysep policy, BlueSky file)
+    ("no resolution: skysep `no-drift` / BlueSky `RESO OFF`", "no-drift", "bluesky_off.csv"),
+    ("MVP: skysep `mvp:bluesky` / BlueSky `RESO MVP`", "mvp:bluesky", "bluesky_mvp.csv"),
+    ("trained rel-fnn-s1: skysep / BlueSky + SKYSEP plugin", "rel-fnn-s1 (deterministic)",
+     "bluesky_rel_fnn.csv"),
+    ("diagnostic: BlueSky `RESO MVP` with its speed cap at [200, 250] m/s", "mvp:bluesky",
+     "bluesky_mvp_cap.csv"),
+]
+MEASURES = [("los_per_aircraft_hour", "LoS events / aircraft-hour", 3),
+            ("min_separation_m", "min separation, m", 0),
+            ("extra_path_pct", "extra path, %", 2),
+            ("heading_change_deg", "heading change, deg/step", 2)]
+
+
+def read(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def paired(a, b):
+    """Mean of b - a with its 95 % t interval."""
+    d = [y - x for x, y in zip(a, b)]
+    n = len(d)
+    mean = sum(d) / n
+    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1)) if n > 1 else 0.0
+    h = stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n) if n > 1 else 0.0
+    return mean, mean - h, mean + h
+
+
+def fmt(v, digits):
+    return f"{v:,.{digits}f}"
+
+
+def main(d):
+    ours = read(os.path.join(d, "skysep_rows.csv"))
+    print("| policy | measure | skysep | BlueSky | BlueSky - skysep (95 % paired t) | relative |")
+    print("|---|---|---|---|---|---|")
+    notes = []
+    for label, policy, fname in PAIRS:
+        path = os.path.join(d, fname)
+        if not os.path.exists(path):
+            notes.append(f"- {label}: {fname} not run yet")
+            continue
+        a_rows = [r for r in ours if r["policy"] == policy]
+        b_rows = read(path)
+        if len(a_rows) != len(b_rows):
+            raise SystemExit(f"{policy}: {len(a_rows)} skysep rows, {len(b_rows)} in {fname}")
+        for k, (x, y) in enumerate(zip(a_rows, b_rows)):
+            if int(x["scenario"]) != int(y["scenario"]) or int(x["aircraft"]) != int(y["aircraft"]):
+                raise SystemExit(f"{fname} row {k}: not the scenario of skysep's row {k}")
+        for key, name, digits in MEASURES:
+            a = [float(r[key]) for r in a_rows]
+            b = [float(r[key]) for r in b_rows]
+            ma, mb = sum(a) / len(a), sum(b) / len(b)
+            m, lo, hi = paired(a, b)
+            rel = f"{100 * (mb - ma) / ma:+.1f} %" if abs(ma) > 1e-6 else "-"
+            print(f"| {label} | {name} | {fmt(ma, digits)} | {fmt(mb, digits)} | "
+                  f"{m:+,.{digits}f} [{lo:+,.{digits}f}, {hi:+,.{digits}f}] | {rel} |")
+        equal = sum(int(x["los_events"]) == int(y["los_events"]) for x, y in zip(a_rows, b_rows))
+        own = sum(int(y["bluesky_los_events"]) for y in b_rows)
+        sampled = sum(int(y["los_events"]) for y in b_rows)
+        notes.append(f"- {label}: LoS events equal in {equal} of {len(a_rows)} scenarios; "
+                     f"BlueSky's own count (every 1 s detection) {own} against {sampled} "
+                     "at skysep's 5 s samples")
+    print()
+    print(f"{len(ours) // max(1, len({r['policy'] for r in ours}))} scenarios per policy.")
+    print()
+    print("\n".join(notes))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__)))
