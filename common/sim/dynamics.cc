@@ -12,12 +12,17 @@ void StepDynamics(const EnvParams& p, std::span<const double> actions, Scene* s,
   const int n = s->num_aircraft();
   SKYSEP_CHECK(actions.size() == static_cast<size_t>(2 * n), "actions must hold 2 per aircraft");
   constexpr double kTwoPi = 2.0 * M_PI;
+  constexpr double kG = 9.80665;  // m/s^2, BlueSky's g0
   if (kin != nullptr) {
     kin->sin_track.resize(n);
     kin->cos_track.resize(n);
   }
   for (int i = 0; i < n; ++i) {
-    const double dpsi = std::clamp(actions[2 * i], -1.0, 1.0) * p.max_heading_change_rad;
+    double dpsi = std::clamp(actions[2 * i], -1.0, 1.0) * p.max_heading_change_rad;
+    if (p.max_bank_rad > 0) {  // BlueSky's turn rate at the speed flown into the step
+      const double most = kG * std::tan(p.max_bank_rad) / s->speed[i] * p.dt_s;
+      dpsi = std::clamp(dpsi, -most, most);
+    }
     const double dv = std::clamp(actions[2 * i + 1], -1.0, 1.0) * p.max_speed_change_mps;
     double psi = s->track[i] + dpsi;  // |dpsi| <= pi, so one wrap suffices
     if (psi < 0) psi += kTwoPi;

@@ -12,8 +12,9 @@ namespace skysep::sim {
 // heading change and speed change in [-1, 1] (values outside are clipped), mapped to
 // +-max_heading_change_rad and +-max_speed_change_mps and applied to the current track and
 // speed: track <- (track + dpsi) mod 2 pi, speed <- clip(speed + dv), then straight-line
-// propagation over dt with the new track and speed. When `kin` is given it is filled for the
-// new state, exactly as ComputeKinematics(*scene, kin) would.
+// propagation over dt with the new track and speed. With params.max_bank_rad > 0 the heading
+// change is first held within +-g tan(bank) / speed x dt (BlueSky's bank-limited turn rate). When
+// `kin` is given it is filled for the new state, exactly as ComputeKinematics(*scene, kin) would.
 void StepDynamics(const EnvParams& params, std::span<const double> actions, Scene* scene,
                   Kinematics* kin = nullptr);
 

@@ -57,6 +57,8 @@ void ValidateEnvConfig(const pb::EnvConfig& c, ConfigErrors* errors) {
                   "env.max_heading_change_deg", c.max_heading_change_deg(), "must be in (0, 180]");
   errors->Require(c.max_speed_change_mps() >= 0, "env.max_speed_change_mps",
                   c.max_speed_change_mps(), "must be >= 0");
+  errors->Require(c.max_bank_deg() >= 0 && c.max_bank_deg() <= 80, "env.max_bank_deg",
+                  c.max_bank_deg(), "must be in [0, 80] (0 = no turn-rate limit)");
   errors->Require(c.min_speed_mps() > 0, "env.min_speed_mps", c.min_speed_mps(), "must be > 0");
   errors->Require(c.max_speed_mps() >= c.min_speed_mps(), "env.max_speed_mps", c.max_speed_mps(),
                   fmt::format("must be >= env.min_speed_mps ({})", c.min_speed_mps()));
@@ -91,6 +93,7 @@ EnvParams ResolveEnvParams(const pb::EnvConfig& c) {
   p.spawn_distance_m = c.has_separation_m() ? c.separation_m() : d.spawn_distance_m;
   p.max_heading_change_rad = c.max_heading_change_deg() * M_PI / 180.0;
   p.max_speed_change_mps = c.max_speed_change_mps();
+  p.max_bank_rad = c.max_bank_deg() * M_PI / 180.0;
   p.min_speed_mps = c.min_speed_mps();
   p.max_speed_mps = c.max_speed_mps();
   p.drift_weight = c.drift_weight();

@@ -59,6 +59,8 @@ struct EnvParams {
   double spawn_distance_m = 9260.0;
   double max_heading_change_rad = 0.4363323129985824;
   double max_speed_change_mps = 50.0;
+  // > 0: a step turns at most g tan(max_bank_rad) / speed x dt_s (BlueSky's bank-limited turn).
+  double max_bank_rad = 0.0;
   double min_speed_mps = 200.0;
   double max_speed_mps = 250.0;
   double drift_weight = -0.1;

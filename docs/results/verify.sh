@@ -6,7 +6,8 @@
 # - every eval table (heldout.txt, heldout/heldout.md) with its per-scenario rows beside it
 #   (heldout_scenarios.csv): every mean, quantile and paired interval recomputed by
 #   verify_heldout.py, independently of skysep's C++;
-# - every paired table (paired_*.txt) beside such rows: variants/paired.py again.
+# - every paired table (paired_*.txt) beside such rows: variants/paired.py again;
+# - the BlueSky cross-check (docs/results/bluesky): scenarios, skysep's rows and the table.
 #   docs/results/verify.sh [SKYSEP_BINARY=build/skysep]
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -48,5 +49,28 @@ while IFS= read -r rows; do
     fi
   done
 done < <(find docs/results -name heldout_scenarios.csv | sort)
+# The BlueSky cross-check: its scenarios re-exported byte for byte, the reference policies' rows
+# re-flown (the trained policy's depend on the CPU's float kernels: run.sh re-flies them), the
+# table re-paired from the committed rows (BlueSky's rows are not re-flown: run.sh does that).
+bsk=docs/results/bluesky
+if [ -f "$bsk/table.md" ]; then
+  checked=$((checked + 1))
+  if "$skysep" scenarios export --seed 1000 --episodes 100 --out "$tmp/scn" --log-level warn > "$tmp/scn.log" 2>&1 &&
+    (cd "$tmp/scn" && sha256sum scenario-*.scn) | cmp -s - "$bsk/scenarios.sha256"; then
+    for rows in skysep_rows.csv skysep_bank25_rows.csv; do
+      bank=""; [ "$rows" = skysep_bank25_rows.csv ] && bank="--set env.max_bank_deg=25"
+      # shellcheck disable=SC2086
+      "$skysep" eval --scenarios "$tmp/scn" --policy no-drift,mvp:bluesky $bank \
+        --scenarios-csv "$tmp/$rows" --log-level warn > /dev/null 2>&1 ||
+        { echo "verify: $bsk: skysep eval for $rows failed"; fail=1; }
+      grep -v ',rel-fnn-s1,' "$bsk/$rows" | cmp -s - "$tmp/$rows" ||
+        { echo "verify: $bsk/$rows: the reference policies' rows differ from what skysep flies now"; fail=1; }
+    done
+  else
+    echo "verify: $bsk: the exported scenarios differ from scenarios.sha256"; cat "$tmp/scn.log"; fail=1
+  fi
+  /usr/bin/python3 "$bsk/make_table.py" "$bsk" | cmp -s - "$bsk/table.md" ||
+    { echo "verify: $bsk/table.md differs from what make_table.py gives from the rows"; fail=1; }
+fi
 echo "verify: $checked tables checked, $([ $fail -eq 0 ] && echo "all equal" || echo "DIFFERENCES above")"
 exit $fail

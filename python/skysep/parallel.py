@@ -84,14 +84,15 @@ class SkysepParallelEnv(_ParallelBase):
 
         With options={"scene": S} the episode starts from S instead (nothing is drawn): a dict
         with the keys of scene() (x_m, y_m, track_rad, speed_mps, target_x_m, target_y_m), one
-        entry per aircraft, at most num_aircraft of them, e.g. a state read from BlueSky."""
+        entry per aircraft, at most num_aircraft of them, e.g. a state read from BlueSky. Other
+        options are ignored."""
         if seed is not None:
             self._core.seed(_seed_value(seed))
         scene = None
         if options is not None:
-            if not isinstance(options, dict) or set(options) - {"scene"}:
-                raise _core.Error(f"reset(options = {options!r}): the only option is 'scene'")
-            scene = options.get("scene")
+            if not isinstance(options, dict):
+                raise _core.Error(f"reset(options = {options!r}): must be a dict")
+            scene = options.get("scene")   # other keys are ignored, as PettingZoo's API expects
         if scene is not None:
             if not isinstance(scene, dict):
                 raise _core.Error("reset(options={'scene': S}): S must be a dict of arrays")

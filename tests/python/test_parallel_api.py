@@ -1,6 +1,7 @@
 """The PettingZoo Parallel API's semantics, as pettingzoo.test.parallel_api_test checks them
 (written here: PettingZoo is not a Debian package), for every observation."""
 
+import math
 import warnings
 
 import numpy as np
@@ -206,3 +207,27 @@ def test_spaces_without_gymnasium_behave_like_gymnasiums():
     assert not d.contains({"tokens": s["tokens"]})
     assert skysep.HAVE_GYMNASIUM == (type(skysep.parallel_env().action_space("aircraft_0")).__module__
                                      .startswith("gymnasium"))
+
+
+def test_reset_to_a_scene_starts_there():
+    """reset(options={"scene": S}) starts the episode from S (a state read from BlueSky, say):
+    the same observations as the env's own scenario, fewer aircraft than num_aircraft allowed;
+    a malformed scene is refused naming the key."""
+    env = skysep.parallel_env(num_aircraft=10)
+    obs, _ = env.reset(seed=3)
+    scene = env.scene()
+    other = skysep.parallel_env(num_aircraft=12)
+    again, _ = other.reset(options={"scene": scene})
+    assert list(again) == env.agents
+    assert all(np.array_equal(obs[a], again[a]) for a in obs)
+    assert other.scene()["x_m"].tolist() == scene["x_m"].tolist()
+    with pytest.raises(skysep.Error, match=r"scene\['y_m'\] has 1 dimension\(s\) and 3 values"):
+        other.reset(options={"scene": dict(scene, y_m=scene["y_m"][:3])})
+    with pytest.raises(skysep.Error, match="no 'target_x_m'"):
+        other.reset(options={"scene": {k: v for k, v in scene.items() if k != "target_x_m"}})
+    with pytest.raises(skysep.Error, match="unknown key 'z_m'"):
+        other.reset(options={"scene": dict(scene, z_m=scene["x_m"])})
+    small = skysep.parallel_env(num_aircraft=4)
+    with pytest.raises(skysep.Error, match="a scenario of 10 aircraft: this env takes 1 to 4"):
+        small.reset(options={"scene": scene})
+    assert other.action_limits["max_heading_change_rad"] == pytest.approx(math.radians(25))

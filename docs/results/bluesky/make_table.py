@@ -12,12 +12,10 @@ import math
 import os
 import sys
 
-from scipy import stats
-
 PAIRS = [  # (row, skysep policy, BlueSky file)
     ("no resolution: skysep `no-drift` / BlueSky `RESO OFF`", "no-drift", "bluesky_off.csv"),
     ("MVP: skysep `mvp:bluesky` / BlueSky `RESO MVP`", "mvp:bluesky", "bluesky_mvp.csv"),
-    ("trained rel-fnn-s1: skysep / BlueSky + SKYSEP plugin", "rel-fnn-s1 (deterministic)",
+    ("trained rel-fnn-s1: skysep / BlueSky + SKYSEP plugin", "rel-fnn-s1",
      "bluesky_rel_fnn.csv"),
     ("diagnostic: BlueSky `RESO MVP` with its speed cap at [200, 250] m/s", "mvp:bluesky",
      "bluesky_mvp_cap.csv"),
@@ -33,13 +31,25 @@ def read(path):
         return list(csv.DictReader(f))
 
 
+def t975(dof):
+    """Student's t 0.975 quantile, Cornish-Fisher from the normal's (error < 1e-6 for dof >= 30;
+    docs/results/verify_heldout.py's)."""
+    if dof < 30:
+        raise SystemExit(f"make_table: {dof} degrees of freedom: needs at least 31 scenarios")
+    z = 1.959963984540054
+    g1 = (z ** 3 + z) / 4
+    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96
+    g3 = (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / 384
+    return z + g1 / dof + g2 / dof ** 2 + g3 / dof ** 3
+
+
 def paired(a, b):
     """Mean of b - a with its 95 % t interval."""
     d = [y - x for x, y in zip(a, b)]
     n = len(d)
     mean = sum(d) / n
-    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1)) if n > 1 else 0.0
-    h = stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n) if n > 1 else 0.0
+    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1))
+    h = t975(n - 1) * sd / math.sqrt(n)
     return mean, mean - h, mean + h
 
 
@@ -48,14 +58,25 @@ def fmt(v, digits):
 
 
 def main(d):
-    ours = read(os.path.join(d, "skysep_rows.csv"))
+    table(d, "skysep_rows.csv", notes=True)
+    bank = os.path.join(d, "skysep_bank25_rows.csv")
+    if os.path.exists(bank):
+        print()
+        print("With BlueSky's turn rate in skysep (`--set env.max_bank_deg=25`: at most "
+              "g tan(25 deg) / v per second, as BlueSky turns), against the same BlueSky rows:")
+        print()
+        table(d, "skysep_bank25_rows.csv", notes=False)
+
+
+def table(d, rows_file, notes):
+    ours = read(os.path.join(d, rows_file))
     print("| policy | measure | skysep | BlueSky | BlueSky - skysep (95 % paired t) | relative |")
     print("|---|---|---|---|---|---|")
-    notes = []
+    said = []
     for label, policy, fname in PAIRS:
         path = os.path.join(d, fname)
         if not os.path.exists(path):
-            notes.append(f"- {label}: {fname} not run yet")
+            said.append(f"- {label}: {fname} not run yet")
             continue
         a_rows = [r for r in ours if r["policy"] == policy]
         b_rows = read(path)
@@ -75,13 +96,14 @@ def main(d):
         equal = sum(int(x["los_events"]) == int(y["los_events"]) for x, y in zip(a_rows, b_rows))
         own = sum(int(y["bluesky_los_events"]) for y in b_rows)
         sampled = sum(int(y["los_events"]) for y in b_rows)
-        notes.append(f"- {label}: LoS events equal in {equal} of {len(a_rows)} scenarios; "
+        said.append(f"- {label}: LoS events equal in {equal} of {len(a_rows)} scenarios; "
                      f"BlueSky's own count (every 1 s detection) {own} against {sampled} "
                      "at skysep's 5 s samples")
-    print()
-    print(f"{len(ours) // max(1, len({r['policy'] for r in ours}))} scenarios per policy.")
-    print()
-    print("\n".join(notes))
+    if notes:
+        print()
+        print(f"{len(ours) // max(1, len({r['policy'] for r in ours}))} scenarios per policy.")
+        print()
+        print("\n".join(said))
 
 
 if __name__ == "__main__":

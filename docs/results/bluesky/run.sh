@@ -18,6 +18,9 @@ trap 'rm -rf "$work"' EXIT
 (cd "$work/scn" && sha256sum scenario-*.scn) > "$here/scenarios.sha256"
 "$skysep" eval --scenarios "$work/scn" --deterministic --scenarios-csv "$here/skysep_rows.csv" \
   --policy "no-drift,mvp:bluesky,rel-fnn-s1=checkpoint:$policy" > "$here/skysep_eval.txt"
+"$skysep" eval --scenarios "$work/scn" --deterministic --set env.max_bank_deg=25 \
+  --scenarios-csv "$here/skysep_bank25_rows.csv" \
+  --policy "no-drift,mvp:bluesky,rel-fnn-s1=checkpoint:$policy" > /dev/null
 fly="$root/integrations/bluesky/fly.py"
 nice "$py" "$fly" "$work/scn" --reso OFF --out "$here/bluesky_off.csv"
 nice "$py" "$fly" "$work/scn" --reso MVP --out "$here/bluesky_mvp.csv"

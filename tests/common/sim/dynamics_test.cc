@@ -25,6 +25,22 @@ TEST(DynamicsTest, FullActionTurnsAccelerates) {
   EXPECT_NEAR(s.y[0], 2000 + 240 * std::cos(102.5 * kDeg) * 5, 1e-9);
 }
 
+// env.max_bank_deg: BlueSky's turn rate, g tan(bank) / v: at 25 deg and 200 m/s, 1.310 deg/s.
+TEST(DynamicsTest, ABankLimitHoldsTheTurnRate) {
+  EnvParams p = Params(pb::PAPER, 3);
+  p.max_bank_rad = 25 * kDeg;
+  Scene s =
+      MakeScene({{0, 0, 90, 200, 0, 0}, {0, 50000, 90, 250, 0, 0}, {0, 90000, 90, 200, 0, 0}});
+  const std::vector<double> a = {1, 0, -1, 0, 0.01, 0};
+  StepDynamics(p, a, &s);
+  const double at200 = 9.80665 * std::tan(25 * kDeg) / 200 * 5;
+  const double at250 = 9.80665 * std::tan(25 * kDeg) / 250 * 5;
+  EXPECT_NEAR(s.track[0], 90 * kDeg + at200, 1e-12);
+  EXPECT_NEAR(s.track[1], 90 * kDeg - at250, 1e-12);
+  EXPECT_NEAR(at200 / 5 / kDeg, 1.3100, 1e-4);
+  EXPECT_NEAR(s.track[2], 90.25 * kDeg, 1e-12);  // a small turn is not touched
+}
+
 TEST(DynamicsTest, TrackWrapsAroundNorthBothWays) {
   const EnvParams p = Params(pb::PAPER, 2);
   Scene s = MakeScene({{0, 0, 350, 240, 0, 0}, {0, 50000, 10, 240, 0, 0}});
