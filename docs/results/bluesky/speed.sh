@@ -22,7 +22,7 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 "$build/skysep" eval --scenarios "$work/first" --policy mvp:bluesky --log-level warn > /dev/null
 t2=$(date +%s.%N)
-/usr/bin/python3 "$root/integrations/bluesky/fly.py" "$work/first" --reso MVP --out "$work/bs.csv" 2> "$work/fly.log"
+/usr/bin/python3 "$root/integrations/bluesky/fly.py" "$work/first" --reso MVP --out "$work/bs.csv" > "$work/fly.log" 2>&1
 t3=$(date +%s.%N)
 /usr/bin/python3 - "$t0" "$t1" "$t2" "$t3" "$n" <<'PY'
 import sys
