@@ -63,7 +63,7 @@ if [ -f "$bsk/table.md" ]; then
       "$skysep" eval --scenarios "$tmp/scn" --policy no-drift,mvp:bluesky $bank \
         --scenarios-csv "$tmp/$rows" --log-level warn > /dev/null 2>&1 ||
         { echo "verify: $bsk: skysep eval for $rows failed"; fail=1; }
-      grep -v ',rel-fnn-s1,' "$bsk/$rows" | cmp -s - "$tmp/$rows" ||
+      grep -v ',rel-fnn-' "$bsk/$rows" | cmp -s - "$tmp/$rows" ||
         { echo "verify: $bsk/$rows: the reference policies' rows differ from what skysep flies now"; fail=1; }
     done
   else

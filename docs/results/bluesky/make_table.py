@@ -17,6 +17,8 @@ PAIRS = [  # (row, skysep policy, BlueSky file)
     ("MVP: skysep `mvp:bluesky` / BlueSky `RESO MVP`", "mvp:bluesky", "bluesky_mvp.csv"),
     ("trained rel-fnn-s1: skysep / BlueSky + SKYSEP plugin", "rel-fnn-s1",
      "bluesky_rel_fnn.csv"),
+    ("rel-fnn-bank25-s1, trained with BlueSky's turn rate: skysep / BlueSky + plugin",
+     "rel-fnn-bank25-s1", "bluesky_rel_fnn_bank25.csv"),
     ("diagnostic: BlueSky `RESO MVP` with its speed cap at [200, 250] m/s", "mvp:bluesky",
      "bluesky_mvp_cap.csv"),
 ]
@@ -66,6 +68,34 @@ def main(d):
               "g tan(25 deg) / v per second, as BlueSky turns), against the same BlueSky rows:")
         print()
         table(d, "skysep_bank25_rows.csv", notes=False)
+    inside(d)
+
+
+INSIDE = [  # (what, BlueSky file, against BlueSky file): paired within BlueSky
+    ("rel-fnn-bank25-s1 - BlueSky's MVP", "bluesky_rel_fnn_bank25.csv", "bluesky_mvp.csv"),
+    ("rel-fnn-bank25-s1 - rel-fnn-s1", "bluesky_rel_fnn_bank25.csv", "bluesky_rel_fnn.csv"),
+    ("rel-fnn-s1 - BlueSky's MVP", "bluesky_rel_fnn.csv", "bluesky_mvp.csv"),
+    ("rel-fnn-bank25-s1 - BlueSky's MVP without its speed cap", "bluesky_rel_fnn_bank25.csv",
+     "bluesky_mvp_cap.csv"),
+]
+
+
+def inside(d):
+    lines = []
+    for what, f, g in INSIDE:
+        if not (os.path.exists(os.path.join(d, f)) and os.path.exists(os.path.join(d, g))):
+            continue
+        a = [float(r["los_per_aircraft_hour"]) for r in read(os.path.join(d, g))]
+        b = [float(r["los_per_aircraft_hour"]) for r in read(os.path.join(d, f))]
+        m, lo, hi = paired(a, b)
+        lines.append(f"| {what} | {m:+.3f} [{lo:+.3f}, {hi:+.3f}] |")
+    if lines:
+        print()
+        print("Within BlueSky, LoS events per aircraft-hour, paired over the same scenarios:")
+        print()
+        print("| difference | mean (95 % paired t) |")
+        print("|---|---|")
+        print("\n".join(lines))
 
 
 def table(d, rows_file, notes):
