@@ -20,6 +20,7 @@
 #include "common/nets/precision.h"
 #include "common/torch_runtime.h"
 #include "export/onnx_export.h"
+#include "export/policy_check.h"
 #include "learner/checkpoint_meta.h"
 #include "runtime/graph.h"
 
@@ -161,7 +162,13 @@ void AddExportCommand(CLI::App* app, CommandContext* ctx) {
   auto from = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("policy.onnx");
   auto check_rows = std::make_shared<int64_t>(0);
-  cmd->add_option("--onnx", *from, "the run directory or checkpoint file to export")->required();
+  auto verify = std::make_shared<std::string>();
+  CLI::Option* onnx =
+      cmd->add_option("--onnx", *from, "the run directory or checkpoint file to export");
+  cmd->add_option("--verify", *verify,
+                  "instead: check that an exported POLICY.onnx and the policy.json beside it "
+                  "agree (inputs, shapes, features, outputs, opset)")
+      ->excludes(onnx);
   cmd->add_option("--out", *out, "the ONNX file to write; policy.json goes beside it")
       ->capture_default_str();
   cmd->add_option("--check-rows", *check_rows,
@@ -169,9 +176,18 @@ void AddExportCommand(CLI::App* app, CommandContext* ctx) {
                   "outputs for them, in OUT.check.bin, to check another runtime against")
       ->check(CLI::Range(int64_t{0}, int64_t{1000000}));
   auto common = AddCommonOptions(cmd);
-  cmd->callback([ctx, from, out, check_rows, common] {
-    ctx->action = [from, out, check_rows, common] {
-      Prepare(*common, {}, /*uses_torch=*/true, nullptr, /*training=*/false);
+  cmd->callback([ctx, from, out, check_rows, verify, common] {
+    ctx->action = [from, out, check_rows, verify, common] {
+      Prepare(*common, {}, /*uses_torch=*/verify->empty(), nullptr, /*training=*/false);
+      if (!verify->empty()) {
+        std::cout << exporter::VerifyOnnxPolicy(*verify);
+        return 0;
+      }
+      if (from->empty()) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    "export: name the policy to export (--onnx RUN_DIR|CHECKPOINT) or to check "
+                    "(--verify POLICY.onnx)");
+      }
       std::cout << exporter::WriteOnnxPolicy(*from, *out, *check_rows);
       return 0;
     };

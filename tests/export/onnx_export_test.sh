@@ -45,6 +45,7 @@ export_and_check() {  # RUN BOUND
   local out="$tmp/out/$(basename "$1")"
   "$skysep" export --onnx "$1" --out "$out/policy.onnx" --check-rows 10000 > /dev/null
   grep -q '"format": "skysep policy 1"' "$out/policy.json"
+  "$skysep" export --verify "$out/policy.onnx" | grep -q "agrees with"
   check "$out/policy.onnx" "$2"
   check "$out/policy.onnx" "$2" 7
 }
@@ -70,4 +71,21 @@ expect_fail 1 "checksum mismatch" "$skysep" export --onnx "$tmp/damaged.skyckpt"
 expect_fail 1 "format-1 checkpoint" "$skysep" export --onnx "$src/tests/data/format1-rel-fnn-actor.skyckpt" --out "$tmp/f.onnx"
 expect_fail 3 "not built yet" "$skysep" export --onnx "$tmp/runs/abs-transformer-atcenv" --out "$tmp/g.onnx"
 [ ! -e "$tmp/d.onnx" ] && [ ! -e "$tmp/f.onnx" ] && [ ! -e "$tmp/g.onnx" ]
+# A policy.json that disagrees with its network: refused naming the field.
+tamper() {  # EXPORT SED_EXPR CODE PATTERN
+  rm -rf "$tmp/t" && cp -r "$tmp/out/$1" "$tmp/t"
+  sed -i "$2" "$tmp/t/policy.json"
+  expect_fail "$3" "$4" "$skysep" export --verify "$tmp/t/policy.onnx"
+}
+tamper rel-fnn-paper 's/"shape": \["batch", 18\]/"shape": ["batch", 19]/' 2 \
+  "observation.shape: \[\"batch\", 19\], but the model's input 'observation' is \[\"batch\", 18\]"
+tamper rel-fnn-paper '/"name": "n3.dist"/d' 2 "observation.features: 17 features, but the model's input 'observation' has 18 columns"
+tamper rel-fnn-paper 's/"opset": 13/"opset": 12/' 2 "opset: 12, but the model imports opset 13"
+tamper rel-fnn-paper 's/"log_std": "/"sigma": "/' 2 "outputs: does not describe the model's output 'log_std'"
+tamper rel-fnn-paper 's/"model": "policy.onnx"/"model": "other.onnx"/' 2 "model: 'other.onnx', but it sits beside 'policy.onnx'"
+tamper rel-fnn-paper '1s/{/[/' 2 "policy.json: not JSON"
+tamper rel-transformer 's/"mask": \["scenes", "aircraft"\]/"mask": ["scenes", 20]/' 2 \
+  "observation.inputs.mask: \[\"scenes\", 20\], but the model's input 'mask' is"
+tamper rel-transformer 's/"mask": \["scenes", "aircraft"\]/"weights": ["scenes", "aircraft"]/' 2 \
+  "does not name the model's input 'mask'"
 echo "onnx_export_test: passed"
