@@ -358,6 +358,12 @@ class Parser {
   }
 
   void SetTarget(const std::string& cmd, const std::vector<std::string>& a) {
+    if (a.size() == 2 && !a[1].empty()) {
+      Fail(
+          fmt::format("{}: '{}' names a waypoint, airport or navaid, which needs BlueSky's "
+                      "navigation data: give the position as LAT LON",
+                      cmd, Clip(a[1])));
+    }
     Args(cmd, a, 3, 3, "ACID LAT LON (one waypoint, no altitude or speed)");
     Aircraft* ac = Find(cmd, a[0]);
     if (ac->has_target) {
@@ -371,10 +377,24 @@ class Parser {
     ac->target_line = line_;
   }
 
+  static bool Known(const std::string& cmd) {
+    static const std::set<std::string> state = {
+        "CRE",  "CREATE", "HDG",       "HEADING", "TURN", "SPD", "SPEED",    "ALT",  "ADDWPT",
+        "DEST", "SYN",    "SYNTHETIC", "ZONER",   "PZR",  "RPZ", "PZRADIUS", "POLY", "POLYGON"};
+    return state.count(cmd) > 0 || SettingCommands().count(cmd) > 0;
+  }
+
   void Command(const std::string& text) {
     std::vector<std::string> a = SplitArgs(text);
     std::string cmd = Upper(a.front());
     a.erase(a.begin());
+    // simstack.py: "ACID CMD args" is "CMD ACID args" (and a bare "ACID" is POS, a display).
+    if (!Known(cmd) && index_.count(cmd)) {
+      if (a.empty()) return;
+      const std::string acid = cmd;
+      cmd = Upper(a.front());
+      a.front() = acid;
+    }
     if (cmd == "CREATE") cmd = "CRE";
     if (cmd == "POLYGON") cmd = "POLY";
     if (cmd == "SYNTHETIC") cmd = "SYN";

@@ -170,7 +170,7 @@ TEST(ScnTest, ReadsBlueSkysSyntax) {
       "00:00:00.00>cre KL2 B744 -0.1 0.2 270T 30000 M0.80\n"
       "00:00:00.00>CRE KL3, A320, S0.05, W0.1, 45, FL300, \\\n"
       "   250\n"
-      "00:00:00.00>HDG KL3 180; SPD KL3 260\n"
+      "00:00:00.00>HDG KL3 180; KL3 SPD 260\n"  // BlueSky's "ACID CMD" order too
       "00:00:00.00>ADDWPT KL1 0.1 3.0\n"
       "00:00:00.00>DEST KL2 -0.1,-3.0\n"
       "00:00:00.00>ZONER 5; DTLOOK 300; ASAS ON; RESO MVP\n";
@@ -240,7 +240,8 @@ TEST(ScnTest, RefusesWhatItCannotRepresent) {
       {cre + "00:00:00.00>CRE B B744 1 1 90 FL310 250\n", "f.scn:2: B flies at 31000 ft"},
       {cre + "00:00:00.00>ADDWPT A 1 1\n00:00:00.00>ADDWPT A 2 2\n",
        "f.scn:3: ADDWPT: A already has a waypoint (line 2)"},
-      {cre + "00:00:00.00>ADDWPT A SPY\n", "ADDWPT takes 3 arguments, not 2"},
+      {cre + "00:00:00.00>ADDWPT A SPY\n", "ADDWPT: 'SPY' names a waypoint, airport or navaid"},
+      {cre + "00:00:00.00>A DEST EHAM\n", "f.scn:2: DEST: 'EHAM' names a waypoint"},
       {cre + "00:00:00.00>ADDWPT A SPY SUGOL\n", "'SPY' is not a latitude (a named waypoint"},
       {cre + "00:00:00.00>ADDWPT A 1 1 FL200\n", "ADDWPT takes 3 arguments, not 4"},
       {cre + "00:00:00.00>SPD B 250\n", "SPD: no aircraft 'B' created before"},
