@@ -83,6 +83,21 @@ std::vector<std::string> ProfileNotes(const bsk::ImportedScenario& s, const sim:
   return notes;
 }
 
+constexpr const char* kStatesHeader =
+    "scenario,file,aircraft,id,x_m,y_m,track_rad,speed_mps,target_x_m,target_y_m\n";
+
+// Every aircraft of `s` as states.csv rows, full precision.
+std::string StatesRows(size_t scenario, const std::string& file, const sim::Scene& s,
+                       const std::vector<std::string>& ids) {
+  std::string out;
+  for (int i = 0; i < s.num_aircraft(); ++i) {
+    out += fmt::format("{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", scenario,
+                       file, i, ids[static_cast<size_t>(i)], s.x[i], s.y[i], s.track[i], s.speed[i],
+                       s.target_x[i], s.target_y[i]);
+  }
+  return out;
+}
+
 void AddExport(CLI::App* parent, CommandContext* ctx) {
   CLI::App* cmd = parent->add_subcommand(
       "export", "Write the scenarios of an eval set as BlueSky scenario files (.scn)");
@@ -164,8 +179,7 @@ void AddExport(CLI::App* parent, CommandContext* ctx) {
         }
       }
       sim::Env env(params, sim::EnvSeed(seed, 0, 0));
-      std::string states =
-          "scenario,file,aircraft,id,x_m,y_m,track_rad,speed_mps,target_x_m,target_y_m\n";
+      std::string states = kStatesHeader;
       double worst = 0;
       int warned = 0;
       for (int e = 0; e < f->episodes; ++e) {
@@ -184,11 +198,9 @@ void AddExport(CLI::App* parent, CommandContext* ctx) {
         }
         worst = std::max(worst, x.max_distance_error);
         WriteFileAtomic(f->out + "/" + name, x.text);
-        for (int i = 0; i < s.num_aircraft(); ++i) {
-          states += fmt::format("{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", e,
-                                name, i, bsk::AircraftId(i), s.x[i], s.y[i], s.track[i], s.speed[i],
-                                s.target_x[i], s.target_y[i]);
-        }
+        std::vector<std::string> ids;
+        for (int i = 0; i < s.num_aircraft(); ++i) ids.push_back(bsk::AircraftId(i));
+        states += StatesRows(static_cast<size_t>(e), name, s, ids);
       }
       if (warned > 10) logger->warn("... and {} more speed warnings", warned - 10);
       WriteFileAtomic(f->out + "/states.csv", states);
@@ -234,8 +246,7 @@ void AddImport(CLI::App* parent, CommandContext* ctx) {
       auto logger = log::Get("scenarios");
       std::cout << fmt::format("{:<28} {:>8} {:>6} {:>15} {:>12} {:>10} {:>9}\n", "file",
                                "aircraft", "FL", "TAS m/s", "min sep km", "area km2", "origin");
-      std::string csv =
-          "scenario,file,aircraft,id,x_m,y_m,track_rad,speed_mps,target_x_m,target_y_m\n";
+      std::string csv = kStatesHeader;
       for (size_t k = 0; k < all.size(); ++k) {
         const bsk::ImportedScenario& s = all[k];
         const std::string name = std::filesystem::path(s.file).filename().string();
@@ -246,12 +257,7 @@ void AddImport(CLI::App* parent, CommandContext* ctx) {
             sim::Area(s.scene.airspace) / 1e6,
             io.origin ? "--origin" : (s.origin_from_file ? "file" : "mean"));
         for (const std::string& n : ProfileNotes(s, params)) logger->warn("{}", n);
-        for (int i = 0; i < s.scene.num_aircraft(); ++i) {
-          csv += fmt::format("{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", k,
-                             name, i, s.ids[static_cast<size_t>(i)], s.scene.x[i], s.scene.y[i],
-                             s.scene.track[i], s.scene.speed[i], s.scene.target_x[i],
-                             s.scene.target_y[i]);
-        }
+        csv += StatesRows(k, name, s.scene, s.ids);
       }
       if (!f->csv.empty()) WriteFileAtomic(f->csv, csv);
       logger->info("read {} scenario{} from {}", all.size(), all.size() == 1 ? "" : "s", f->path);

@@ -218,10 +218,9 @@ def cap_mvp_speeds(bs, lo, hi):
     MVP.resolve = capped
 
 
-def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None, policy=None):
-    """One episode of `path` in BlueSky; returns its row. `every_interval(bs, info, k)` runs at
-    the start of each interval k. With `policy` (a run directory or checkpoint) the SKYSEP
-    plugin (start(plugin=True)) flies it, acting every dt."""
+def fly(bs, path, reso="OFF", steps=150, dt=5.0, policy=None):
+    """One episode of `path` in BlueSky; returns its row. With `policy` (a run directory or
+    checkpoint) the SKYSEP plugin (start(plugin=True)) flies it, acting every dt."""
     info = ScnInfo(path)
     load(bs, path)
     from bluesky.stack import simstack
@@ -253,8 +252,6 @@ def fly(bs, path, reso="OFF", steps=150, dt=5.0, every_interval=None, policy=Non
     tx, ty = project(info.origin, tlat, tlon)
     m = Measure(info, *state(bs, info.origin), tx, ty, dt)
     for k in range(steps):
-        if every_interval is not None:
-            every_interval(bs, info, k)
         end = (k + 1) * dt
         while bs.sim.simt < end - 1e-9:
             bs.sim.step()

@@ -97,6 +97,17 @@ TEST(ValidateConfigTest, OutOfRangeValueNamesFieldValueAndLimit) {
             std::string::npos);
 }
 
+TEST(ValidateConfigTest, BankLimitIsOffOrAnAngle) {
+  pb::Config c = DefaultConfig();
+  c.mutable_env()->set_max_bank_deg(90);
+  EXPECT_NE(ValidationError(c).find("env.max_bank_deg = 90: must be in [0, 80]"),
+            std::string::npos);
+  c.mutable_env()->set_max_bank_deg(-1);
+  EXPECT_NE(ValidationError(c).find("env.max_bank_deg = -1"), std::string::npos);
+  c.mutable_env()->set_max_bank_deg(25);
+  EXPECT_NO_THROW(ValidateConfig(c));
+}
+
 // The data-parallel learner's and the value SAC's fields, each refused by name.
 TEST(ValidateConfigTest, LearnerGroupFieldsNameFieldValueAndLimit) {
   const auto refused = [](const std::string& text, const std::string& expected) {

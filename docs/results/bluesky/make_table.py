@@ -12,6 +12,9 @@ import math
 import os
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from verify_heldout import t975  # noqa: E402  (Student's t, the same as the held-out checks)
+
 PAIRS = [  # (row, skysep policy, BlueSky file)
     ("no resolution: skysep `no-drift` / BlueSky `RESO OFF`", "no-drift", "bluesky_off.csv"),
     ("MVP: skysep `mvp:bluesky` / BlueSky `RESO MVP`", "mvp:bluesky", "bluesky_mvp.csv"),
@@ -31,18 +34,6 @@ MEASURES = [("los_per_aircraft_hour", "LoS events / aircraft-hour", 3),
 def read(path):
     with open(path) as f:
         return list(csv.DictReader(f))
-
-
-def t975(dof):
-    """Student's t 0.975 quantile, Cornish-Fisher from the normal's (error < 1e-6 for dof >= 30;
-    docs/results/verify_heldout.py's)."""
-    if dof < 30:
-        raise SystemExit(f"make_table: {dof} degrees of freedom: needs at least 31 scenarios")
-    z = 1.959963984540054
-    g1 = (z ** 3 + z) / 4
-    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96
-    g3 = (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / 384
-    return z + g1 / dof + g2 / dof ** 2 + g3 / dof ** 3
 
 
 def paired(a, b):
