@@ -343,6 +343,9 @@ void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors) {
   errors->Require(c.tensorboard_every_updates() >= 1 && c.tensorboard_every_updates() <= 1000000,
                   "run.tensorboard_every_updates", c.tensorboard_every_updates(),
                   "must be in [1, 1000000]");
+  errors->Require(c.keep_actor_every_episodes() >= 0 && c.keep_actor_every_episodes() <= 1000000000,
+                  "run.keep_actor_every_episodes", c.keep_actor_every_episodes(),
+                  "must be in [0, 1000000000] (0 = keep only the latest actor)");
 }
 
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors) {

@@ -151,6 +151,9 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   if (!csv_) throw Error(ErrorCode::kIo, "cannot write '" + csv + "'");
   SaveConfig(config, run_dir + "/config.txtpb");
   last_checkpoint_ = sac_->updates();
+  if (const int64_t keep = config.run().keep_actor_every_episodes(); keep > 0) {
+    kept_actor_bucket_ = episodes_ / keep;
+  }
   if (config.run().tensorboard()) {
     tensorboard_ = std::make_unique<RunTensorboard>(run_dir, resume, episodes_, sac_->updates());
     for (const sim::EpisodeMetrics& m : history_)
@@ -312,6 +315,16 @@ void LearnerLoop::Checkpoint() {
   if (options_.checkpoint_extras) options_.checkpoint_extras(&meta);
   SaveCheckpoint(run_dir_ + "/" + kCheckpointFile, meta, *sac_);
   last_checkpoint_ = sac_->updates();
+  if (const int64_t keep = config_.run().keep_actor_every_episodes();
+      keep > 0 && episodes_ / keep > kept_actor_bucket_) {
+    // The first checkpoint past each multiple of `keep`: named by the episodes it has seen.
+    const std::string dir = run_dir_ + "/actors";
+    PrepareRunDir(dir);
+    const std::string kept = fmt::format("{}/actor-ep{:06d}.skyckpt", dir, episodes_);
+    WriteFileAtomic(kept, ReadFile(run_dir_ + "/" + kActorFile));
+    kept_actor_bucket_ = episodes_ / keep;
+    log::Get("learner")->info("episode {}: actor weights kept as {}", episodes_, kept);
+  }
   if (!history_.empty()) {
     std::vector<sim::CurveMark> marks;
     for (const RunEvent& e : ReadRunEvents(run_dir_)) marks.push_back({e.episode, e.event});

@@ -93,6 +93,7 @@ class LearnerLoop {
   UpdateMetrics last_;
   int64_t episodes_ = 0;
   int64_t last_checkpoint_ = 0;
+  int64_t kept_actor_bucket_ = 0;  // episodes_ / run.keep_actor_every_episodes at the last kept
   double lag_sum_ = 0;
   int64_t lag_count_ = 0;
   double wait_s_ = 0;

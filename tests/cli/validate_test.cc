@@ -108,6 +108,15 @@ TEST(ValidateConfigTest, BankLimitIsOffOrAnAngle) {
   EXPECT_NO_THROW(ValidateConfig(c));
 }
 
+TEST(ValidateConfigTest, KeptActorsAreOffOrAPositiveInterval) {
+  pb::Config c = DefaultConfig();
+  c.mutable_run()->set_keep_actor_every_episodes(-5);
+  EXPECT_NE(ValidationError(c).find("run.keep_actor_every_episodes = -5: must be in [0, "),
+            std::string::npos);
+  c.mutable_run()->set_keep_actor_every_episodes(500);
+  EXPECT_NO_THROW(ValidateConfig(c));
+}
+
 // The data-parallel learner's and the value SAC's fields, each refused by name.
 TEST(ValidateConfigTest, LearnerGroupFieldsNameFieldValueAndLimit) {
   const auto refused = [](const std::string& text, const std::string& expected) {

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -13,6 +14,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "common/sim/params.h"
 #include "common/tfevents.h"
 #include "common/nets/featurize.h"
 #include "common/nets/weights.h"
@@ -193,6 +195,51 @@ TEST_F(LearnerLoopTest, WritesTensorboardScalars) {
   LearnerLoop off(config_, RunDir(), false, &source, &weights);
   off.Step(0ms);
   EXPECT_FALSE(std::filesystem::exists(RunDir() + "/" + kTensorboardDir));
+}
+
+// run.keep_actor_every_episodes = K: the first checkpoint past each multiple of K keeps the
+// actor as actors/actor-ep<episodes>.skyckpt, a loadable copy of that checkpoint's actor; a
+// resume keeps counting from the checkpoint's episodes.
+TEST_F(LearnerLoopTest, KeepsTheActorEveryKEpisodes) {
+  config_.mutable_run()->set_keep_actor_every_episodes(3);
+  config_.mutable_run()->set_episodes(100);
+  FakeBatchSource source([&] { return Sample(); });
+  RecordingPublisher<pb::Weights> weights;
+  const auto kept = [&] {
+    std::vector<std::string> names;
+    if (!std::filesystem::exists(RunDir() + "/actors")) return names;
+    for (const auto& e : std::filesystem::directory_iterator(RunDir() + "/actors"))
+      names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  {
+    LearnerLoop loop(config_, RunDir(), false, &source, &weights);
+    for (int e = 0; e < 2; ++e) loop.OnEpisode(Report(e));
+    loop.Step(0ms);
+    loop.Checkpoint();
+    EXPECT_TRUE(kept().empty());
+    for (int e = 2; e < 4; ++e) loop.OnEpisode(Report(e));  // 4 episodes: past 3
+    loop.Checkpoint();
+    loop.OnEpisode(Report(4));  // 5: the same multiple, nothing new
+    loop.Checkpoint();
+    EXPECT_EQ(kept(), (std::vector<std::string>{"actor-ep000004.skyckpt"}));
+    EXPECT_EQ(ReadFile(RunDir() + "/actors/actor-ep000004.skyckpt").size(),
+              ReadFile(RunDir() + "/" + kActorFile).size());
+  }
+  {
+    LearnerLoop resumed(config_, RunDir(), true, &source, &weights);
+    resumed.Checkpoint();  // 5 episodes, as checkpointed: nothing new
+    EXPECT_EQ(kept().size(), 1u);
+    resumed.OnEpisode(Report(5));  // 6: the second multiple
+    resumed.Step(0ms);
+    resumed.Checkpoint();
+  }
+  EXPECT_EQ(kept(), (std::vector<std::string>{"actor-ep000004.skyckpt", "actor-ep000006.skyckpt"}));
+  const std::string six = RunDir() + "/actors/actor-ep000006.skyckpt";
+  EXPECT_EQ(ReadCheckpointMeta(six).counters.episodes, 6);
+  const LoadedActor loaded = LoadActorFor(six, sim::ResolveEnvParams(config_.env()));
+  EXPECT_TRUE(loaded.actor);
 }
 
 // One trainer per run directory: a second learner on it (another trainer, or a --resume of the

@@ -6,7 +6,7 @@
 # learner updates again (docs/learner.md), and events.csv and learning_curves.png mark that.
 #   docs/results/long/resume.sh [RUNS_DIR=runs/long] [RUN=rel-fnn-s1] [METHOD=rel-fnn]
 # SKYSEP_BIN names the binary (default build/skysep): a copy of it keeps a run on one build while
-# build/ is rebuilt.
+# build/ is rebuilt; SKYSEP_NICE its niceness (default 10). The seed is the run's -sN.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 here="$root/docs/results/long"
@@ -28,9 +28,12 @@ else
   [ -d "$snap" ] || snap="$here/runs/$run"
   for f in checkpoint.skyckpt episodes.csv config.txtpb; do cp "$snap/$f" "$runs/$run/$f"; done
   [ -f "$snap/events.csv" ] && cp "$snap/events.csv" "$runs/$run/events.csv"
+  if [ -d "$snap/actors" ]; then mkdir -p "$runs/$run/actors" && cp "$snap"/actors/* "$runs/$run/actors/"; fi
   echo "resume: copied the committed snapshot of $run into $runs/$run (the replay table refills)"
 fi
 bin="${SKYSEP_BIN:-$root/build/skysep}"
-nohup nice -n 10 "$bin" experiment --config "$root/deploy/protocols/long.txtpb" \
-  --methods "$method" --references "" --heldout-episodes 0 --out "$runs" >> "$runs.log" 2>&1 &
+seed="${run##*-s}"  # rel-fnn-s2 -> 2
+nohup nice -n "${SKYSEP_NICE:-10}" "$bin" experiment --config "$root/deploy/protocols/long.txtpb" \
+  --methods "$method" --seeds "$seed" --references "" --heldout-episodes 0 --out "$runs" \
+  >> "$runs.log" 2>&1 &
 echo "resume: $run from episode $(tail -n 1 "$runs/$run/episodes.csv" | cut -d, -f1); log: $runs.log"

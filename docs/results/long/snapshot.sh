@@ -19,4 +19,6 @@ mkdir -p "$dst"
 for f in checkpoint.skyckpt actor.skyckpt metadata.json episodes.csv events.csv config.txtpb learning_curves.png; do
   [ -f "$src/$f" ] && cp "$src/$f" "$dst/$f"
 done
+# The actors kept every run.keep_actor_every_episodes (seeds 2 and 3): the validation choice.
+if [ -d "$src/actors" ]; then mkdir -p "$dst/actors" && cp "$src"/actors/*.skyckpt "$dst/actors/"; fi
 echo "snapshot: $run at $have of $want episodes -> $dst"
