@@ -212,6 +212,7 @@ int Main(int argc, char** argv) {
   AddEvalCommand(&app, &ctx);
   AddSweepCommand(&app, &ctx);
   AddTuneMvpCommand(&app, &ctx);
+  AddStressCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
   AddScenariosCommand(&app, &ctx);

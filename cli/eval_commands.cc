@@ -4,9 +4,13 @@
 #include <iostream>
 #include <string_view>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include "cli/commands.h"
 #include "cli/scenarios.h"
 #include "evaluation/evaluation.h"
+#include "evaluation/stress.h"
 #include "evaluation/sweep.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
@@ -327,6 +331,82 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
       plan.episodes = f->episodes;
       plan.deterministic = f->deterministic;
       RunSweep(specs, plan, f->out);
+      return 0;
+    };
+  });
+}
+
+// stress: the robustness suite (evaluation/stress.h).
+void AddStressCommand(CLI::App* app, CommandContext* ctx) {
+  CLI::App* cmd = app->add_subcommand(
+      "stress",
+      "The robustness suite: every policy under observation noise, action delay, "
+      "non-cooperative traffic, super-conflicts and higher density, with the tails");
+  auto common = AddCommonOptions(cmd);
+  struct Flags : SimFlags {
+    std::vector<std::string> policies;
+    std::vector<std::string> conditions = {"all"};
+    int episodes = 100;
+    double nmac_radius_m = 150;
+    bool deterministic = false;
+    std::string out;
+  };
+  auto f = std::make_shared<Flags>();
+  f->seed = 1000;
+  AddPolicyOption(cmd, &f->policies);
+  cmd->get_option("--policy")->required();
+  cmd->add_option("--conditions", f->conditions,
+                  "nominal, noise:SIGMA (position error SIGMA x S, velocity error SIGMA x S per "
+                  "minute), delay:STEPS, noncoop:FRACTION, super:N, density:FACTOR, or all (" +
+                      fmt::format("{}", fmt::join(evaluation::DefaultStressConditions(), " ")) +
+                      ")")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--episodes", f->episodes, "Scenarios per condition")
+      ->check(CLI::Range(2, 100000000))
+      ->capture_default_str();
+  cmd->add_option("--nmac-radius", f->nmac_radius_m,
+                  "Near mid-air collision radius, metres (capped at the separation)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  cmd->add_flag("--deterministic", f->deterministic,
+                "Checkpoint policies: act with the mean action instead of sampling");
+  cmd->add_option("--out", f->out,
+                  "Directory for stress.md, stress_summary.csv, stress_rows.csv and stress.png")
+      ->required();
+  AddSimFlags(cmd, f.get());
+  cmd->get_option("--seed")->description(
+      "Seed of the scenario set (default 1000: the held-out set)");
+  cmd->callback([ctx, common, f] {
+    ctx->action = [common, f] {
+      RefuseNonSimulationOverrides(*common, "stress");
+      const std::vector<evaluation::StressCondition> conditions =
+          evaluation::ParseStressConditions(f->conditions);
+      std::vector<PolicySpec> specs = ParsePolicies(f->policies);
+      const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
+                                        BaseConfig(specs), /*training=*/false);
+      ScenarioSet set;
+      set.params = sim::ResolveEnvParams(config.env());
+      set.params.nmac_radius_m = f->nmac_radius_m;
+      set.seed = config.run().seed();
+      set.episodes = f->episodes;
+      log::Get("stress")->info("{} conditions x {} policies on {}", conditions.size(), specs.size(),
+                               set.Describe());
+      const auto results =
+          evaluation::RunStress(specs, set, conditions, f->deterministic, "stress");
+      std::filesystem::create_directories(f->out);
+      const std::string md = fmt::format(
+          "# skysep stress\n\nEach condition applied identically to every policy on the same "
+          "scenarios; paired against {}. LoS events p99: the 99th percentile of per-episode "
+          "loss-of-separation events; min sep p1 / p5: the 1st and 5th percentiles of each "
+          "episode's minimum separation; NMAC: pairs closer than {:g} m.\n\n{}",
+          results.front().runs.front().label, std::min(f->nmac_radius_m, set.params.separation_m),
+          evaluation::StressTable(results));
+      WriteFileAtomic(f->out + "/stress.md", md);
+      WriteFileAtomic(f->out + "/stress_rows.csv", evaluation::StressRowsCsv(results));
+      WriteFileAtomic(f->out + "/stress_summary.csv", evaluation::StressSummaryCsv(results));
+      evaluation::PlotStress(f->out);
+      std::cout << md;
       return 0;
     };
   });

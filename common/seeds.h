@@ -30,5 +30,11 @@ constexpr uint64_t ReplaySampling(uint64_t run_seed) { return run_seed ^ 0x7e7e7
 // A frozen policy's own draws in evaluation (random, a stochastic checkpoint), apart from the
 // scenarios of `scenario_seed`, so that the scenarios do not depend on the policy.
 constexpr uint64_t EvalPolicy(uint64_t scenario_seed) { return scenario_seed ^ kPolicyMask; }
+// A stress condition's own draws (observation noise, which aircraft do not cooperate, a
+// super-conflict's rotation and speed), the same for every policy: `condition` is the FNV-1a
+// hash of its name ("noise:0.1"), so a condition draws the same wherever it is listed.
+constexpr uint64_t Stress(uint64_t scenario_seed, uint64_t condition) {
+  return (scenario_seed ^ 0x57e55c0d57e55c0dULL) + 0x9E3779B97F4A7C15ULL * condition;
+}
 
 }  // namespace skysep::seeds

@@ -185,7 +185,7 @@ std::string ScenarioSet::Describe() const {
   const int lo = params.min_aircraft(), hi = params.num_aircraft;
   const double mean = 0.5 * (lo + hi);
   if (!scenes.empty()) {
-    return fmt::format("{} imported scenarios from {}, {} profile, {} aircraft", scenes.size(),
+    return fmt::format("{} {} scenarios from {}, {} profile, {} aircraft", scenes.size(), origin,
                        source, sim::ProfileName(params.profile),
                        lo == hi ? std::to_string(hi) : fmt::format("{} to {}", lo, hi));
   }
@@ -199,13 +199,15 @@ std::string ScenarioSet::Describe() const {
 
 std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
                                         const ScenarioSet& set, bool deterministic,
-                                        const std::string& logger_name) {
+                                        const std::string& logger_name, const PolicyWrap& wrap) {
   auto logger = log::Get(logger_name);
   std::vector<PolicyRun> runs;
   for (size_t k = 0; k < specs.size(); ++k) {
     // Every policy draws from the same policy stream, so a policy listed twice scores twice
     // the same; scenarios come from the env stream alone.
     auto built = BuildPolicy(specs[k], set.params, seeds::EvalPolicy(set.seed), deterministic);
+    std::unique_ptr<sim::Policy> wrapped = wrap ? wrap(built->policy()) : nullptr;
+    sim::Policy* policy = wrapped ? wrapped.get() : built->policy();
     PolicyRun run;
     run.label = PolicyLabel(specs[k], deterministic);
     const auto started = Clock::now();
@@ -216,10 +218,10 @@ std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
                    run.label, done, total, 100.0 * done / total, rate,
                    elapsed / done * (total - done));
     };
-    const actor::EvalResult r =
-        set.scenes.empty() ? actor::Evaluate(set.params, built->policy(), set.episodes,
-                                             sim::EnvSeed(set.seed, 0, 0), progress)
-                           : actor::Evaluate(set.params, built->policy(), set.scenes, progress);
+    const actor::EvalResult r = set.scenes.empty()
+                                    ? actor::Evaluate(set.params, policy, set.episodes,
+                                                      sim::EnvSeed(set.seed, 0, 0), progress)
+                                    : actor::Evaluate(set.params, policy, set.scenes, progress);
     run.episodes = r.episodes;
     run.agent_steps_per_s = r.agent_steps_per_s;
     runs.push_back(std::move(run));

@@ -3,6 +3,7 @@
 // experiment's held-out comparison share them).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,8 +61,9 @@ struct ScenarioSet {
   // Imported scenarios (eval --scenarios): when not empty, the set is these, in order,
   // `episodes` is their count and `seed` seeds only the policies' own draws.
   std::vector<sim::Scene> scenes;
-  std::string source;            // where they came from, for Describe
-  std::string Describe() const;  // "seed 1, 500 scenarios, paper profile, 20 aircraft, ..."
+  std::string source;               // where they came from, for Describe
+  std::string origin = "imported";  // how they came: "imported" (files), "generated" (stress)
+  std::string Describe() const;     // "seed 1, 500 scenarios, paper profile, 20 aircraft, ..."
 };
 
 struct PolicyRun {
@@ -70,10 +72,16 @@ struct PolicyRun {
   double agent_steps_per_s = 0;
 };
 
-// Runs every policy on the same scenarios, logging progress. Throws what BuildPolicy throws.
+// Wraps the policy built for one evaluation (stress.h's conditions): the wrapper acts through
+// `inner`, which outlives it.
+using PolicyWrap = std::function<std::unique_ptr<sim::Policy>(sim::Policy* inner)>;
+
+// Runs every policy on the same scenarios, logging progress; with `wrap`, each policy acts
+// through its wrapper. Throws what BuildPolicy throws.
 std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
                                         const ScenarioSet& set, bool deterministic,
-                                        const std::string& logger_name);
+                                        const std::string& logger_name,
+                                        const PolicyWrap& wrap = {});
 
 // The per-episode values of one measure.
 std::vector<double> Values(const PolicyRun& run, const EvalMeasure& m);

@@ -19,12 +19,40 @@ void SafetyAccumulator::Begin(const EnvParams& params, const Scene& s, const Kin
   dt_s_ = params.dt_s;
   m_ = SafetyMetrics();
   m_.separation_m = params.separation_m;
+  m_.nmac_radius_m = std::min(params.nmac_radius_m, params.separation_m);
   track_.assign(s.track.data(), s.track.data() + n);
   speed_.assign(s.speed.data(), s.speed.data() + n);
   to_target_.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) to_target_[static_cast<size_t>(i)] = DistanceToTarget(s, i);
   k.near.PairsWithin(m_.separation_m, &intruding_);
+  NmacPairs(s, intruding_, &nmac_);
 }
+
+void SafetyAccumulator::NmacPairs(const Scene& s, const std::vector<uint64_t>& within,
+                                  std::vector<uint64_t>* out) const {
+  // The NMAC radius is at most the separation: its pairs are among `within`, so no other scan.
+  out->clear();
+  const double r2 = m_.nmac_radius_m * m_.nmac_radius_m;
+  for (const uint64_t pair : within) {
+    const auto i = static_cast<Eigen::Index>(pair >> 32);
+    const auto j = static_cast<Eigen::Index>(pair & 0xffffffffu);
+    const double dx = s.x[i] - s.x[j], dy = s.y[i] - s.y[j];
+    if (dx * dx + dy * dy < r2) out->push_back(pair);
+  }
+}
+
+namespace {
+// Pairs of `now` not in `before`; both ascend.
+int64_t Entries(const std::vector<uint64_t>& now, const std::vector<uint64_t>& before) {
+  int64_t entries = 0;
+  auto b = before.begin();
+  for (const uint64_t pair : now) {
+    while (b != before.end() && *b < pair) ++b;
+    entries += b == before.end() || *b != pair;
+  }
+  return entries;
+}
+}  // namespace
 
 void SafetyAccumulator::Add(const Scene& s, const Kinematics& k) {
   const int n = s.num_aircraft();
@@ -32,15 +60,12 @@ void SafetyAccumulator::Add(const Scene& s, const Kinematics& k) {
   // An event is a pair closer than the separation now and not before: both lists ascend.
   double min_d;
   k.near.PairsWithin(m_.separation_m, &now_, &min_d);
-  int64_t entries = 0;
-  auto before = intruding_.begin();
-  for (const uint64_t pair : now_) {
-    while (before != intruding_.end() && *before < pair) ++before;
-    entries += before == intruding_.end() || *before != pair;
-  }
+  m_.los_events += Entries(now_, intruding_);
   intruding_.swap(now_);
+  NmacPairs(s, intruding_, &nmac_now_);
+  m_.nmac_events += Entries(nmac_now_, nmac_);
+  nmac_.swap(nmac_now_);
   m_.min_separation_m = std::min(m_.min_separation_m, min_d);
-  m_.los_events += entries;
   for (int i = 0; i < n; ++i) {
     const size_t u = static_cast<size_t>(i);
     double dpsi = std::abs(s.track[i] - track_[u]);

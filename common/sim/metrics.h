@@ -25,7 +25,14 @@ struct SafetyMetrics {
   double heading_change_sum_deg = 0;  // sum over aircraft and steps of |track change|
   double speed_change_sum_mps = 0;    // sum over aircraft and steps of |speed change|
   int64_t agent_steps = 0;            // aircraft x steps
+  // Near mid-air collisions: a pair closer than nmac_radius_m (EnvParams) in a post-step state
+  // and not in the state before, counted once per entry, as los_events.
+  int64_t nmac_events = 0;
+  double nmac_radius_m = 0;
 
+  double nmac_per_aircraft_hour() const {
+    return aircraft_hours > 0 ? nmac_events / aircraft_hours : 0;
+  }
   double los_per_aircraft_hour() const {
     return aircraft_hours > 0 ? los_events / aircraft_hours : 0;
   }
@@ -56,6 +63,9 @@ class SafetyAccumulator {
   double dt_s_ = 0;
   std::vector<double> track_, speed_, to_target_;
   std::vector<uint64_t> intruding_, now_;  // pairs closer than the separation (Proximity keys)
+  std::vector<uint64_t> nmac_, nmac_now_;  // of those, the pairs closer than the NMAC radius
+  void NmacPairs(const Scene& scene, const std::vector<uint64_t>& within,
+                 std::vector<uint64_t>* out) const;
   SafetyMetrics m_;
 };
 

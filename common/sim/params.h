@@ -74,6 +74,9 @@ struct EnvParams {
   int spawn_airspace_attempts = 50;
   // Target = a boundary point scaled by this about the origin (the published code: 10).
   double target_scale = 10.0;
+  // Near mid-air collision radius of the safety measures (SafetyMetrics::nmac_events); not a
+  // config field: `skysep stress --nmac-radius` sets it.
+  double nmac_radius_m = 150.0;
 };
 
 // Rules of the env section.

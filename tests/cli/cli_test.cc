@@ -37,7 +37,7 @@ TEST(CliTest, HelpListsEverySubcommand) {
   const CommandResult r = RunSkysep("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* sub : {"config", "train", "actor", "replay", "learner", "monitor", "eval",
-                          "sweep", "render", "experiment", "report", "scenarios"}) {
+                          "sweep", "render", "experiment", "report", "scenarios", "stress"}) {
     EXPECT_NE(r.output.find(std::string("\n  ") + sub), std::string::npos) << sub << r.output;
   }
 }
@@ -433,6 +433,34 @@ TEST(CliTest, SweepOnATinyGridWritesCsvMarkdownAndPlots) {
   }
   const CommandResult one = RunSkysep("sweep --policy mvp --aircraft 1 --episodes 1 --out " + out);
   EXPECT_EQ(one.exit_code, 2) << one.output;  // a pair needs 2 aircraft
+  std::filesystem::remove_all(out);
+}
+
+TEST(CliTest, StressWritesItsTablesRowsAndFigure) {
+  const std::string out = ::testing::TempDir() + "skysep_stress_" + std::to_string(::getpid());
+  const CommandResult bad =
+      RunSkysep("stress --policy mvp --conditions nominal,delay:0 --out " + out);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--conditions: 'delay:0': STEPS must be a whole number in [1, 20]"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const CommandResult r = RunSkysep(
+      "stress --policy mvp,no-drift --conditions nominal,noise:0.1,super:6 --episodes 3 "
+      "--aircraft 5 --out " +
+      out + " --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = skysep::testing::ReadFile(out + "/stress.md");
+  for (const char* want : {"## nominal", "## noise:0.1", "## super:6", "vs mvp (95 % paired t)",
+                           "NMAC: pairs closer than 150 m", "3 generated scenarios from"}) {
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
+  }
+  const std::string rows = skysep::testing::ReadFile(out + "/stress_rows.csv");
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 3 * 2 * 3) << rows;
+  EXPECT_NE(rows.find("\nsuper:6,0,no-drift,6,15,"), std::string::npos) << rows;  // 6 choose 2
+  const std::string png = skysep::testing::ReadFile(out + "/stress.png");
+  ASSERT_GT(png.size(), 8u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
   std::filesystem::remove_all(out);
 }
 

@@ -19,6 +19,7 @@ TEST(SeedsTest, TheDerivationsAreTheOnesTheCommittedRunsUsed) {
   EXPECT_EQ(LearnerRankNoise(42, 1), 42u ^ 0x9E3779B97F4A7C15ULL);
   EXPECT_EQ(ReplaySampling(1), 1u ^ 0x7e7e7e7e7e7e7e7eULL);
   EXPECT_EQ(EvalPolicy(1000), 1000u ^ 0x5eed5eed5eed5eedULL);
+  EXPECT_EQ(Stress(1000, 3), (1000u ^ 0x57e55c0d57e55c0dULL) + 3 * 0x9E3779B97F4A7C15ULL);
 }
 
 // Within one run (seeds 1-50, 4 actors of 8 envs, 4 learner ranks) no two streams of the same

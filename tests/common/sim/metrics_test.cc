@@ -134,6 +134,45 @@ TEST(SafetyMetricsTest, EachEntryIntoIntrusionIsOneEvent) {
   EXPECT_EQ(acc.Result().los_events, 0);
 }
 
+// Near mid-air collisions: entries closer than the NMAC radius (150 m by default), counted as
+// LoS events are; a radius above the separation counts as the separation.
+TEST(SafetyMetricsTest, NearMidAirCollisionsAreEntriesInsideTheirRadius) {
+  EnvParams p = testing::Params(pb::PAPER, 3);
+  auto scene = [](double d) {
+    return testing::MakeScene(
+        {{0, 0, 0, 200, 0, 1e9}, {d, 0, 0, 200, d, 1e9}, {1e6, 0, 0, 200, 1e6, 1e9}});
+  };
+  const auto fly = [&](const std::vector<double>& distances) {
+    Kinematics k;
+    Scene s = scene(distances[0]);
+    ComputeKinematics(s, &k);
+    SafetyAccumulator acc;
+    acc.Begin(p, s, k);
+    for (size_t t = 1; t < distances.size(); ++t) {
+      s = scene(distances[t]);
+      ComputeKinematics(s, &k);
+      acc.Add(s, k);
+    }
+    return acc.Result();
+  };
+  // 20 km, 140 m (entry), 100 m (in), 151 m (out, still a LoS), 149.9 m (entry): two NMACs in
+  // one LoS event; 3 aircraft x 4 steps x 5 s.
+  SafetyMetrics m = fly({20000, 140, 100, 151, 149.9});
+  EXPECT_DOUBLE_EQ(m.nmac_radius_m, 150.0);
+  EXPECT_EQ(m.nmac_events, 2);
+  EXPECT_EQ(m.los_events, 1);
+  EXPECT_NEAR(m.nmac_per_aircraft_hour(), 2 / (3 * 4 * 5.0 / 3600), 1e-9);
+  // Starting inside the radius is no entry.
+  EXPECT_EQ(fly({100, 100, 120}).nmac_events, 0);
+  p.nmac_radius_m = 500;
+  EXPECT_EQ(fly({2000, 400, 600, 450}).nmac_events, 2);
+  p.nmac_radius_m = 1e6;  // capped at the separation: every LoS is then an NMAC
+  m = fly({20000, 9000, 12000, 8000});
+  EXPECT_DOUBLE_EQ(m.nmac_radius_m, p.separation_m);
+  EXPECT_EQ(m.nmac_events, m.los_events);
+  EXPECT_EQ(m.nmac_events, 2);
+}
+
 TEST(SafetyMetricsTest, TurnAndSpeedChangesAndExtraPath) {
   // One aircraft turns 25 deg and speeds up by 10 m/s on the first step, then holds: mean
   // |heading change| = 25 / 20 steps, mean |speed change| = 10 / 20, and with its target 1e9 m
