@@ -3,7 +3,7 @@
 skysep_library(NAME cli
   SRCS validate.cc app.cc sim_commands.cc learn_commands.cc runtime_commands.cc supervisor.cc
        monitor_command.cc experiment_commands.cc bench_command.cc eval_commands.cc
-       scenario_commands.cc
+       scenario_commands.cc robustness_commands.cc
   DEPS skysep::common skysep::sim skysep::render skysep::actor skysep::replay skysep::learner skysep::dds
        skysep::torch_runtime skysep::monitor skysep::runtime skysep::runtime_processes skysep::evaluation skysep::export skysep::bluesky CLI11::CLI11)
 if(SKYSEP_DASHBOARD_BUILT)

@@ -213,6 +213,7 @@ int Main(int argc, char** argv) {
   AddSweepCommand(&app, &ctx);
   AddTuneMvpCommand(&app, &ctx);
   AddStressCommand(&app, &ctx);
+  AddFrontierCommand(&app, &ctx);
   AddRenderCommand(&app, &ctx);
   AddNormstatsCommand(&app, &ctx);
   AddScenariosCommand(&app, &ctx);

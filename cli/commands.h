@@ -55,6 +55,7 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx);
 void AddSweepCommand(CLI::App* app, CommandContext* ctx);
 void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx);
 void AddStressCommand(CLI::App* app, CommandContext* ctx);
+void AddFrontierCommand(CLI::App* app, CommandContext* ctx);
 void AddRenderCommand(CLI::App* app, CommandContext* ctx);
 void AddNormstatsCommand(CLI::App* app, CommandContext* ctx);
 void AddTrainCommand(CLI::App* app, CommandContext* ctx);

@@ -8,8 +8,10 @@
 #include <fmt/ranges.h>
 
 #include "cli/commands.h"
+#include "cli/eval_flags.h"
 #include "cli/scenarios.h"
 #include "evaluation/evaluation.h"
+#include "evaluation/frontier.h"
 #include "evaluation/stress.h"
 #include "evaluation/sweep.h"
 #include "common/checkpoint_file.h"
@@ -36,8 +38,6 @@ using evaluation::SetAttentionK;
 using evaluation::SweepPlan;
 using evaluation::Values;
 
-namespace {
-
 std::vector<PolicySpec> ParsePolicies(const std::vector<std::string>& names) {
   if (names.empty()) throw Error(ErrorCode::kInvalidArgument, "--policy: name at least one policy");
   std::vector<PolicySpec> specs;
@@ -55,13 +55,6 @@ const pb::Config* BaseConfig(const std::vector<PolicySpec>& specs) {
 
 bool AnyTrained(const std::vector<PolicySpec>& specs) { return BaseConfig(specs) != nullptr; }
 
-void AddAttentionKOption(CLI::App* cmd, int64_t* k) {
-  cmd->add_option("--attention-k", *k,
-                  "Trained transformer and rel-gru policies read only their K nearest other "
-                  "aircraft (0 = all; default: as trained)")
-      ->check(CLI::Range(0, 4096));
-}
-
 void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
   cmd->add_option("--policy", *policies,
                   "no-drift, random, mvp (the authors' MVP: look-ahead 300 s), mvp:SECONDS, "
@@ -72,6 +65,15 @@ void AddPolicyOption(CLI::App* cmd, std::vector<std::string>* policies) {
       ->delimiter(',')
       ->capture_default_str();
 }
+
+void AddAttentionKOption(CLI::App* cmd, int64_t* k) {
+  cmd->add_option("--attention-k", *k,
+                  "Trained transformer and rel-gru policies read only their K nearest other "
+                  "aircraft (0 = all; default: as trained)")
+      ->check(CLI::Range(0, 4096));
+}
+
+namespace {
 
 // The candidates ranked by mean LoS events per aircraft-hour (then intrusions, then extra path),
 // each with its paired difference in LoS rate against the authors' MVP (runs[0]).
@@ -206,21 +208,22 @@ void AddEvalCommand(CLI::App* app, CommandContext* ctx) {
   });
 }
 
-// tune-mvp: MVP's look-ahead and margin chosen on a validation scenario set.
+// tune-mvp: MVP's look-ahead and margin chosen on a validation scenario set, per aircraft count.
 void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
   CLI::App* cmd = app->add_subcommand(
       "tune-mvp",
       "Choose MVP's look-ahead and margin on a validation scenario set: the fewest "
-      "LoS events per aircraft-hour");
+      "LoS events per aircraft-hour, at each aircraft count");
   auto common = AddCommonOptions(cmd);
-  struct Flags : SimFlags {
+  struct Flags {
     std::vector<double> lookahead = {60, 120, 300, 600, 900, 1200, 1800, 3600};
     std::vector<double> margin = {1.0, 1.05, 1.1, 1.15, 1.2, 1.3, 1.5};
-    int episodes = 200;
-    std::string out;
+    std::vector<int> episodes = {200};
+    std::vector<int> aircraft;
+    std::string out, profile;
+    int64_t seed = 2000;
   };
   auto f = std::make_shared<Flags>();
-  f->seed = 2000;
   cmd->add_option("--lookahead", f->lookahead, "Look-ahead times to try, seconds")
       ->delimiter(',')
       ->check(CLI::Range(1e-3, 1e6))
@@ -229,44 +232,90 @@ void AddTuneMvpCommand(CLI::App* app, CommandContext* ctx) {
       ->delimiter(',')
       ->check(CLI::Range(1.0, 3.0))
       ->capture_default_str();
-  cmd->add_option("--episodes", f->episodes, "Scenarios in the validation set")
+  cmd->add_option("--aircraft", f->aircraft,
+                  "Aircraft counts, each tuned on its own at the base density (area grows with "
+                  "N, as sweep's cells); default: the config's count")
+      ->delimiter(',')
+      ->check(CLI::Range(2, 1000));
+  cmd->add_option("--episodes", f->episodes,
+                  "Scenarios in the validation set: one value, or one per --aircraft count")
+      ->delimiter(',')
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
-  cmd->add_option("--out", f->out, "Also write tune.csv (every candidate) and tune.md here");
-  AddSimFlags(cmd, f.get());
-  cmd->get_option("--seed")->description(
-      "Seed of the validation set (default 2000: apart from the held-out set's 1000 and from "
-      "training seeds)");
+  cmd->add_option("--out", f->out,
+                  "Also write tune.csv (every candidate), tune.md (under n<N>/ for several "
+                  "counts) and tuned.csv (the choice per count, what frontier reads) here");
+  cmd->add_option("--profile", f->profile, "paper or atcenv (= --set env.profile=...)")
+      ->check(CLI::IsMember({"paper", "atcenv"}, CLI::ignore_case));
+  cmd->add_option("--seed", f->seed,
+                  "Seed of the validation set (default 2000: apart from the held-out set's 1000 "
+                  "and from training seeds)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->callback([ctx, common, f] {
     ctx->action = [common, f] {
       RefuseNonSimulationOverrides(*common, "tune-mvp");
-      const pb::Config config = Prepare(*common, f->Overrides(), /*uses_torch=*/false, nullptr,
-                                        /*training=*/false);
-      ScenarioSet set;
-      set.params = sim::ResolveEnvParams(config.env());
-      set.seed = config.run().seed();
-      set.episodes = f->episodes;
-      // The authors' MVP first (what every candidate is paired against), BlueSky's next.
-      std::vector<PolicySpec> specs = {ParsePolicy("mvp"), ParsePolicy("mvp:bluesky")};
-      for (const double l : f->lookahead) {
-        for (const double m : f->margin)
-          specs.push_back(ParsePolicy(fmt::format("mvp:{:g}:{:g}", l, m)));
+      std::vector<std::string> extra = {"run.seed=" + std::to_string(f->seed)};
+      if (!f->profile.empty()) extra.push_back("env.profile=" + f->profile);
+      const pb::Config config =
+          Prepare(*common, extra, /*uses_torch=*/false, nullptr, /*training=*/false);
+      const std::vector<int> counts =
+          f->aircraft.empty() ? std::vector<int>{config.env().num_aircraft()} : f->aircraft;
+      if (f->episodes.size() != 1 && f->episodes.size() != counts.size()) {
+        throw Error(ErrorCode::kInvalidArgument,
+                    fmt::format("--episodes: {} values for {} aircraft counts (give one, or one "
+                                "per count)",
+                                f->episodes.size(), counts.size()));
       }
       auto logger = log::Get("tune-mvp");
-      logger->info("validation set: {}; {} candidates", set.Describe(), specs.size());
-      const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, true, "tune-mvp");
-      const std::string best = WriteTuneOutputs(set, runs, f->out, std::cout);
-      const auto edge = [](const std::vector<double>& grid, double v) {
-        return grid.size() > 1 && (v == *std::min_element(grid.begin(), grid.end()) ||
-                                   v == *std::max_element(grid.begin(), grid.end()));
-      };
-      if (const auto o = sim::ParseMvpName(best);
-          o && best != "mvp" && best != "mvp:bluesky" &&
-          (edge(f->lookahead, o->lookahead_s) || edge(f->margin, o->margin))) {
-        logger->warn(
-            "the best candidate, {}, lies on an edge of the grid: widen --lookahead or "
-            "--margin to see whether a better one lies beyond it",
-            best);
+      std::vector<evaluation::TunedMvp> tuned;
+      for (size_t c = 0; c < counts.size(); ++c) {
+        ScenarioSet set;
+        set.params = evaluation::ParamsAtCount(config, counts[c]);
+        set.seed = config.run().seed();
+        set.episodes = f->episodes.size() == 1 ? f->episodes[0] : f->episodes[c];
+        // The authors' MVP first (what every candidate is paired against), BlueSky's next.
+        std::vector<PolicySpec> specs = {ParsePolicy("mvp"), ParsePolicy("mvp:bluesky")};
+        for (const std::string& g : evaluation::MvpGridNames(f->lookahead, f->margin)) {
+          specs.push_back(ParsePolicy(g));
+        }
+        logger->info("{} aircraft ({}/{}): validation set {}; {} candidates", counts[c], c + 1,
+                     counts.size(), set.Describe(), specs.size());
+        const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, true, "tune-mvp");
+        const std::string dir = f->out.empty() || counts.size() == 1
+                                    ? f->out
+                                    : f->out + "/n" + std::to_string(counts[c]);
+        const std::string best = WriteTuneOutputs(set, runs, dir, std::cout);
+        evaluation::TunedMvp row;
+        row.aircraft = counts[c];
+        row.area_km2 = set.params.area_m2 / 1e6;
+        row.policy = best;
+        row.episodes = set.episodes;
+        row.seed = set.seed;
+        for (const PolicyRun& r : runs) {
+          if (r.label != best) continue;
+          double sum = 0;
+          for (const auto& e : r.episodes) sum += e.safety.los_per_aircraft_hour();
+          row.los_per_aircraft_hour = sum / static_cast<double>(r.episodes.size());
+        }
+        tuned.push_back(row);
+        const auto edge = [](const std::vector<double>& grid, double v) {
+          return grid.size() > 1 && (v == *std::min_element(grid.begin(), grid.end()) ||
+                                     v == *std::max_element(grid.begin(), grid.end()));
+        };
+        if (const auto o = sim::ParseMvpName(best);
+            o && best != "mvp" && best != "mvp:bluesky" &&
+            (edge(f->lookahead, o->lookahead_s) || edge(f->margin, o->margin))) {
+          logger->warn(
+              "{} aircraft: the best candidate, {}, lies on an edge of the grid: widen "
+              "--lookahead or --margin to see whether a better one lies beyond it",
+              counts[c], best);
+        }
+      }
+      if (!f->out.empty()) {
+        WriteFileAtomic(f->out + "/tuned.csv", evaluation::TunedMvpCsv(tuned));
+        logger->info("wrote {}/tuned.csv: the MVP tuned for each of {} aircraft counts", f->out,
+                     tuned.size());
       }
       return 0;
     };
@@ -331,82 +380,6 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
       plan.episodes = f->episodes;
       plan.deterministic = f->deterministic;
       RunSweep(specs, plan, f->out);
-      return 0;
-    };
-  });
-}
-
-// stress: the robustness suite (evaluation/stress.h).
-void AddStressCommand(CLI::App* app, CommandContext* ctx) {
-  CLI::App* cmd = app->add_subcommand(
-      "stress",
-      "The robustness suite: every policy under observation noise, action delay, "
-      "non-cooperative traffic, super-conflicts and higher density, with the tails");
-  auto common = AddCommonOptions(cmd);
-  struct Flags : SimFlags {
-    std::vector<std::string> policies;
-    std::vector<std::string> conditions = {"all"};
-    int episodes = 100;
-    double nmac_radius_m = 150;
-    bool deterministic = false;
-    std::string out;
-  };
-  auto f = std::make_shared<Flags>();
-  f->seed = 1000;
-  AddPolicyOption(cmd, &f->policies);
-  cmd->get_option("--policy")->required();
-  cmd->add_option("--conditions", f->conditions,
-                  "nominal, noise:SIGMA (position error SIGMA x S, velocity error SIGMA x S per "
-                  "minute), delay:STEPS, noncoop:FRACTION, super:N, density:FACTOR, or all (" +
-                      fmt::format("{}", fmt::join(evaluation::DefaultStressConditions(), " ")) +
-                      ")")
-      ->delimiter(',')
-      ->capture_default_str();
-  cmd->add_option("--episodes", f->episodes, "Scenarios per condition")
-      ->check(CLI::Range(2, 100000000))
-      ->capture_default_str();
-  cmd->add_option("--nmac-radius", f->nmac_radius_m,
-                  "Near mid-air collision radius, metres (capped at the separation)")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
-  cmd->add_flag("--deterministic", f->deterministic,
-                "Checkpoint policies: act with the mean action instead of sampling");
-  cmd->add_option("--out", f->out,
-                  "Directory for stress.md, stress_summary.csv, stress_rows.csv and stress.png")
-      ->required();
-  AddSimFlags(cmd, f.get());
-  cmd->get_option("--seed")->description(
-      "Seed of the scenario set (default 1000: the held-out set)");
-  cmd->callback([ctx, common, f] {
-    ctx->action = [common, f] {
-      RefuseNonSimulationOverrides(*common, "stress");
-      const std::vector<evaluation::StressCondition> conditions =
-          evaluation::ParseStressConditions(f->conditions);
-      std::vector<PolicySpec> specs = ParsePolicies(f->policies);
-      const pb::Config config = Prepare(*common, f->Overrides(), AnyTrained(specs),
-                                        BaseConfig(specs), /*training=*/false);
-      ScenarioSet set;
-      set.params = sim::ResolveEnvParams(config.env());
-      set.params.nmac_radius_m = f->nmac_radius_m;
-      set.seed = config.run().seed();
-      set.episodes = f->episodes;
-      log::Get("stress")->info("{} conditions x {} policies on {}", conditions.size(), specs.size(),
-                               set.Describe());
-      const auto results =
-          evaluation::RunStress(specs, set, conditions, f->deterministic, "stress");
-      std::filesystem::create_directories(f->out);
-      const std::string md = fmt::format(
-          "# skysep stress\n\nEach condition applied identically to every policy on the same "
-          "scenarios; paired against {}. LoS events p99: the 99th percentile of per-episode "
-          "loss-of-separation events; min sep p1 / p5: the 1st and 5th percentiles of each "
-          "episode's minimum separation; NMAC: pairs closer than {:g} m.\n\n{}",
-          results.front().runs.front().label, std::min(f->nmac_radius_m, set.params.separation_m),
-          evaluation::StressTable(results));
-      WriteFileAtomic(f->out + "/stress.md", md);
-      WriteFileAtomic(f->out + "/stress_rows.csv", evaluation::StressRowsCsv(results));
-      WriteFileAtomic(f->out + "/stress_summary.csv", evaluation::StressSummaryCsv(results));
-      evaluation::PlotStress(f->out);
-      std::cout << md;
       return 0;
     };
   });

@@ -197,9 +197,30 @@ std::string ScenarioSet::Describe() const {
       params.area_m2 / 1e6, lo == hi ? "" : "mean ", mean / (params.area_m2 / 1e10));
 }
 
+void RefuseTrainingScenarios(const std::vector<PolicySpec>& specs, const ScenarioSet& set) {
+  if (!set.scenes.empty()) return;
+  constexpr uint64_t kActorStride = seeds::Env(0, 1, 0);
+  constexpr uint64_t kMaxActors = 1024;
+  for (const PolicySpec& spec : specs) {
+    if (!spec.trained) continue;
+    const uint64_t train = spec.config.run().seed();
+    const uint64_t envs = static_cast<uint64_t>(std::max(1, spec.config.actor().num_envs()));
+    if (set.seed < train) continue;
+    const uint64_t off = set.seed - train, actor = off / kActorStride, env = off % kActorStride;
+    if (actor < kMaxActors && env < envs) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  fmt::format("--seed {}: the scenarios of stream {} are those {} trained on (env "
+                              "{} of actor {} of its run, run.seed = {}); evaluate it on scenarios "
+                              "it never saw: --seed 1000 (the held-out set) or 2000 (validation)",
+                              set.seed, set.seed, PolicyLabel(spec, true), env, actor, train));
+    }
+  }
+}
+
 std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
                                         const ScenarioSet& set, bool deterministic,
                                         const std::string& logger_name, const PolicyWrap& wrap) {
+  RefuseTrainingScenarios(specs, set);
   auto logger = log::Get(logger_name);
   std::vector<PolicyRun> runs;
   for (size_t k = 0; k < specs.size(); ++k) {

@@ -72,6 +72,13 @@ struct PolicyRun {
   double agent_steps_per_s = 0;
 };
 
+// A generated set's scenario stream (its seed) must not be one a trained policy of `specs`
+// trained on: env e of actor a of a run with run.seed S steps stream S + a x 1000003 + e
+// (common/seeds.h), for e below its actor.num_envs and any a below 1024. Throws
+// Error(kInvalidArgument) naming the policy, the stream and the held-out and validation seeds.
+// EvaluatePolicies checks it; imported scenes are not a stream and pass.
+void RefuseTrainingScenarios(const std::vector<PolicySpec>& specs, const ScenarioSet& set);
+
 // Wraps the policy built for one evaluation (stress.h's conditions): the wrapper acts through
 // `inner`, which outlives it.
 using PolicyWrap = std::function<std::unique_ptr<sim::Policy>(sim::Policy* inner)>;

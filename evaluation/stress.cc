@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <fmt/format.h>
 
 #include "common/checkpoint_file.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/seeds.h"
+#include "common/sim/env.h"
 #include "common/stats.h"
 #include "evaluation/report.h"
 #include "evaluation/stress_plots_py.h"
@@ -187,8 +189,8 @@ sim::Scene SuperConflictScene(int n, double radius_m, double rotation_rad, doubl
     if (track < 0) track += 2 * M_PI;
     s.track[i] = track;
     s.speed[i] = speed_mps;
-    s.target_x[i] = -2 * s.x[i];
-    s.target_y[i] = -2 * s.y[i];
+    s.target_x[i] = -10 * s.x[i];  // never reached in an episode: as the generator's targets
+    s.target_y[i] = -10 * s.y[i];
   }
   // The circle's square, as the airspace the scene was "spawned" in (no role after that).
   const double r = radius_m;
@@ -252,11 +254,24 @@ std::vector<StressResult> RunStress(const std::vector<PolicySpec>& specs, const 
                                     const std::vector<StressCondition>& conditions,
                                     bool deterministic, const std::string& logger_name) {
   auto logger = log::Get(logger_name);
+  // Every condition's first scenario made before any is flown: a density at which the
+  // scenarios cannot be generated fails the command at once, naming the condition.
+  std::vector<ScenarioSet> sets;
+  for (const StressCondition& c : conditions) {
+    sets.push_back(StressScenarioSet(c, base));
+    if (!sets.back().scenes.empty()) continue;
+    try {
+      sim::Env env(sets.back().params, sim::EnvSeed(sets.back().seed, 0, 0));
+      env.Reset();
+    } catch (const Error& e) {
+      throw Error(e.code(), fmt::format("condition '{}': {}", c.name, e.what()));
+    }
+  }
   std::vector<StressResult> out;
   for (size_t k = 0; k < conditions.size(); ++k) {
     StressResult r;
     r.condition = conditions[k];
-    r.set = StressScenarioSet(conditions[k], base);
+    r.set = sets[k];
     logger->info("condition {}/{}: {} ({})", k + 1, conditions.size(), conditions[k].name,
                  r.set.Describe());
     r.runs = EvaluatePolicies(specs, r.set, deterministic, logger_name,
@@ -274,13 +289,12 @@ struct Tails {
 };
 
 Tails TailsOf(const PolicyRun& run) {
-  std::vector<double> los, sep, extra, rate;
+  std::vector<double> los, sep, rate;
   double hours = 0;
   Tails t;
   for (const sim::EpisodeMetrics& e : run.episodes) {
     los.push_back(static_cast<double>(e.safety.los_events));
     sep.push_back(e.safety.min_separation_frac());
-    extra.push_back(e.safety.extra_path_pct());
     rate.push_back(e.safety.los_per_aircraft_hour());
     t.nmac += e.safety.nmac_events;
     hours += e.safety.aircraft_hours;
@@ -290,7 +304,15 @@ Tails TailsOf(const PolicyRun& run) {
   t.sep_p1 = Quantile(sep, 0.01);
   t.sep_p5 = Quantile(sep, 0.05);
   t.nmac_rate = hours > 0 ? t.nmac / hours : 0;
-  t.extra_path = TInterval(extra).mean;
+  // Pooled over episodes (distance flown over progress, all aircraft together): a per-episode
+  // ratio has no meaning when turning away leaves next to no progress (super-conflicts).
+  double flown = 0, progress = 0;
+  for (const sim::EpisodeMetrics& e : run.episodes) {
+    flown += e.safety.flown_m;
+    progress += e.safety.progress_m;
+  }
+  t.extra_path = progress > 0 ? 100.0 * (flown - progress) / progress
+                              : std::numeric_limits<double>::quiet_NaN();
   return t;
 }
 
@@ -309,7 +331,8 @@ std::string StressTable(const std::vector<StressResult>& results) {
     const std::string base = r.runs.empty() ? "" : r.runs[0].label;
     md += fmt::format(
         "| policy | LoS / ac-hour | vs {} (95 % paired t) | LoS events p99 | min sep p1 / p5 "
-        "(x S) | NMAC / ac-hour (events) | extra path % |\n|---|---|---|---|---|---|---|\n",
+        "(x S) | NMAC / ac-hour (events) | extra path % (pooled) "
+        "|\n|---|---|---|---|---|---|---|\n",
         base);
     for (size_t k = 0; k < r.runs.size(); ++k) {
       const Tails t = TailsOf(r.runs[k]);
@@ -318,9 +341,10 @@ std::string StressTable(const std::vector<StressResult>& results) {
         const MeanInterval d = PairedTInterval(LosRates(r.runs[k]), LosRates(r.runs[0]));
         diff = fmt::format("{:+.3f} [{:+.3f}, {:+.3f}]", d.mean, d.low, d.high);
       }
-      md += fmt::format("| {} | {:.3f} | {} | {:.2f} | {:.3f} / {:.3f} | {:.4f} ({}) | {:.2f} |\n",
-                        r.runs[k].label, t.los_rate, diff, t.los_p99, t.sep_p1, t.sep_p5,
-                        t.nmac_rate, t.nmac, t.extra_path);
+      md += fmt::format(
+          "| {} | {:.3f} | {} | {:.2f} | {:.3f} / {:.3f} | {:.4f} ({}) | {} |\n", r.runs[k].label,
+          t.los_rate, diff, t.los_p99, t.sep_p1, t.sep_p5, t.nmac_rate, t.nmac,
+          std::isfinite(t.extra_path) ? fmt::format("{:.2f}", t.extra_path) : "n/a (no progress)");
     }
     md += "\n";
   }

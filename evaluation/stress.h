@@ -94,8 +94,9 @@ class NonCooperativePolicy : public sim::Policy {
 
 // BlueSky's SYN SUPER n geometry in skysep's plane: n aircraft evenly spaced on a circle of
 // radius `radius_m` (BlueSky: 0.5 deg, 55.6 km) about the origin, rotated by `rotation_rad`,
-// each heading for the centre at `speed_mps`, its target as far beyond the centre as it
-// starts before it (so it flies through the centre with zero drift).
+// each heading for the centre at `speed_mps`, its target ten times as far beyond the centre as
+// it starts before it (so it flies through the centre with zero drift and never arrives, as
+// the generator's targets, env target_scale 10).
 sim::Scene SuperConflictScene(int n, double radius_m, double rotation_rad, double speed_mps);
 inline constexpr double kSuperConflictRadiusM = 55597.46;  // 0.5 deg of a 6,371 km sphere
 
@@ -122,7 +123,7 @@ std::vector<StressResult> RunStress(const std::vector<PolicySpec>& specs, const 
 // stress.md's body: per condition, each policy's LoS events per aircraft-hour with its paired
 // difference against the first policy (95 % t), the 99th percentile of per-episode LoS events,
 // the 1st and 5th percentiles of minimum separation, NMAC per aircraft-hour (and their count),
-// extra path.
+// extra path pooled over the episodes (flown over progress; n/a without progress).
 std::string StressTable(const std::vector<StressResult>& results);
 // condition,scenario,policy,aircraft,los_events,aircraft_hours,los_per_aircraft_hour,
 // min_separation_frac,nmac_events,extra_path_pct,intrusions,reward,drift_deg: one row per

@@ -476,10 +476,24 @@ TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
         " --set learner.update_every_env_steps=4 --set replay.min_size_transitions=64 --log-level "
         "warn");
     ASSERT_EQ(t.exit_code, 0) << arch << "\n" << t.output;
+    if (std::string(arch) == "rel-fnn") {
+      // Its own training scenarios (run.seed 1, envs 0 and 1: streams 1 and 2) are refused.
+      for (const char* seed : {"", " --seed 2"}) {
+        const CommandResult own = RunSkysep("eval --policy checkpoint:" + out + "/" + arch +
+                                            " --episodes 2 --log-level warn" + seed);
+        EXPECT_EQ(own.exit_code, 2) << own.output;
+        EXPECT_NE(own.output.find("are those checkpoint:"), std::string::npos) << own.output;
+        EXPECT_NE(own.output.find("--seed 1000 (the held-out set)"), std::string::npos)
+            << own.output;
+      }
+      const CommandResult other = RunSkysep("eval --policy checkpoint:" + out + "/" + arch +
+                                            " --episodes 1 --seed 3 --log-level warn");
+      EXPECT_EQ(other.exit_code, 0) << other.output;  // stream 3: no env of it trained there
+    }
     for (int n : {2, 12}) {
       const CommandResult e =
           RunSkysep("eval --policy checkpoint:" + out + "/" + arch + " --aircraft " +
-                    std::to_string(n) + " --episodes 2 --json --log-level warn");
+                    std::to_string(n) + " --episodes 2 --seed 1000 --json --log-level warn");
       ASSERT_EQ(e.exit_code, 0) << arch << " at " << n << "\n" << e.output;
       EXPECT_NE(e.output.find("\"aircraft\": " + std::to_string(n) + ","), std::string::npos)
           << e.output;
@@ -506,17 +520,18 @@ TEST(CliTest, TrainsAndEvaluatesOnMixedTraffic) {
       " --set learner.batch_size=32 --set learner.hidden=16 --set learner.update_every_env_steps=2"
       " --set replay.min_size_transitions=40 --log-level warn");
   ASSERT_EQ(t.exit_code, 0) << t.output;
-  const CommandResult e =
-      RunSkysep("eval --policy mvp,checkpoint:" + out + "/mixed --episodes 6 --log-level warn");
+  const CommandResult e = RunSkysep("eval --policy mvp,checkpoint:" + out +
+                                    "/mixed --episodes 6 --seed 1000 --log-level warn");
   ASSERT_EQ(e.exit_code, 0) << e.output;  // the checkpoint's env: the same range
   EXPECT_NE(e.output.find("2 to 7 (uniform per scenario) aircraft"), std::string::npos) << e.output;
-  const CommandResult fixed = RunSkysep("eval --policy checkpoint:" + out +
-                                        "/mixed --aircraft 5 --episodes 2 --log-level warn");
+  const CommandResult fixed =
+      RunSkysep("eval --policy checkpoint:" + out +
+                "/mixed --aircraft 5 --episodes 2 --seed 1000 --log-level warn");
   ASSERT_EQ(fixed.exit_code, 0) << fixed.output;
   EXPECT_NE(fixed.output.find(", 5 aircraft, "), std::string::npos) << fixed.output;
-  const CommandResult sweep =
-      RunSkysep("sweep --policy checkpoint:" + out + "/mixed --aircraft 3 --episodes 1 --out " +
-                out + "/sweep --log-level warn");
+  const CommandResult sweep = RunSkysep("sweep --policy checkpoint:" + out +
+                                        "/mixed --aircraft 3 --episodes 1 --seed 1000 --out " +
+                                        out + "/sweep --log-level warn");
   EXPECT_EQ(sweep.exit_code, 0) << sweep.output;
   const CommandResult half = RunSkysep("config --set env.num_aircraft_max=7");
   EXPECT_NE(half.exit_code, 0);
@@ -548,8 +563,8 @@ TEST(CliTest, TheValueNetworkSacTrainsAndAResumeMustKeepTheAlgorithmAndNetworks)
   const std::string saved = skysep::testing::ReadFile(out + "/v/config.txtpb");
   EXPECT_NE(saved.find("algorithm: SAC_VALUE"), std::string::npos);
   EXPECT_NE(saved.find("networks: ATCENV"), std::string::npos);
-  const CommandResult e =
-      RunSkysep("eval --policy checkpoint:" + out + "/v --episodes 1 --json --log-level warn");
+  const CommandResult e = RunSkysep("eval --policy checkpoint:" + out +
+                                    "/v --episodes 1 --seed 1000 --json --log-level warn");
   EXPECT_EQ(e.exit_code, 0) << e.output;
   const CommandResult more = RunSkysep(
       "train --transport inproc --architecture rel-transformer --run-id v "

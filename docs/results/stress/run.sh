@@ -16,7 +16,10 @@ if [ "$which" = paper ] || [ "$which" = both ]; then
     --out "$here/paper" --log-level warn > /dev/null
 fi
 if [ "$which" = atcenv ] || [ "$which" = both ]; then
-  "$bin" stress --profile atcenv --seed 1000 --episodes 100 --deterministic --conditions all \
+  # 4x the density does not fit the atcenv profile's spawn rule (20 aircraft 10 km apart in
+  # 2,500 km^2): 3x instead.
+  "$bin" stress --profile atcenv --seed 1000 --episodes 100 --deterministic \
+    --conditions nominal,noise:0.05,noise:0.1,noise:0.2,delay:1,delay:2,noncoop:0.1,noncoop:0.3,super:8,super:16,super:32,super:64,density:2,density:3 \
     --policy "mvp:1800:1.1,mvp,rel-fnn-long-s1=checkpoint:$l/rel-fnn-s1/actor.skyckpt,rel-transformer-long-s1=checkpoint:$l/rel-transformer-s1/actor.skyckpt" \
     --out "$here/atcenv" --log-level warn > /dev/null
 fi
