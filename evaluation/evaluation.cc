@@ -17,6 +17,7 @@
 #include "common/sim/env.h"
 #include "common/sim/normalization.h"
 #include "common/sim/reference_policies.h"
+#include "common/sim/shield.h"
 #include "learner/checkpoint.h"
 
 namespace skysep::evaluation {
@@ -94,6 +95,9 @@ std::string PolicyMembers(const ScenarioSet& set, const PolicyRun& r) {
       "\"agent_steps_per_s\": {:.1f}",
       JsonNumber(p5), JsonNumber(median), JsonNumber(p5 / p.separation_m),
       JsonNumber(median / p.separation_m), r.agent_steps_per_s);
+  if (r.override_share >= 0) {
+    s += fmt::format(", \"shield_override_share\": {}", JsonNumber(r.override_share));
+  }
   return s;
 }
 
@@ -115,6 +119,41 @@ PolicySpec ParsePolicy(const std::string& given) {
     return spec;
   }
   const std::string& name = given;
+  if (name.rfind("shield:", 0) == 0) {
+    std::string inner = name.substr(std::string("shield:").size());
+    double horizon = 120;
+    // A trailing ":T" is the horizon when it is a number (a checkpoint path may hold colons).
+    if (const size_t colon = inner.rfind(':'); colon != std::string::npos) {
+      const std::string t = inner.substr(colon + 1);
+      size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(t, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used > 0 && used == t.size() && inner.rfind("mvp", 0) != 0) {
+        if (!(v > 0) || v > 3600) {
+          throw Error(ErrorCode::kInvalidArgument,
+                      fmt::format("--policy = '{}': the shield's horizon T = {} must be in (0, "
+                                  "3600] seconds",
+                                  name, t));
+        }
+        horizon = v;
+        inner = inner.substr(0, colon);
+      }
+    }
+    if (inner.empty() || inner.rfind("shield:", 0) == 0) {
+      throw Error(ErrorCode::kInvalidArgument,
+                  "--policy = '" + name + "': shield:POLICY[:T] needs one policy to shield");
+    }
+    PolicySpec spec = ParsePolicy(inner);
+    spec.inner = inner;
+    spec.name = name;
+    spec.shield_s = horizon;
+    spec.shield_mvp = kShieldMvp;
+    return spec;
+  }
   PolicySpec spec;
   spec.name = name;
   if (name.rfind("checkpoint:", 0) == 0) {
@@ -132,8 +171,8 @@ PolicySpec ParsePolicy(const std::string& given) {
   if (!sim::IsReferencePolicy(name)) {
     throw Error(ErrorCode::kInvalidArgument, "--policy = '" + name +
                                                  "': must be no-drift, random, mvp, mvp:SECONDS, "
-                                                 "mvp:SECONDS:MARGIN, mvp:bluesky or "
-                                                 "checkpoint:DIR");
+                                                 "mvp:SECONDS:MARGIN, mvp:bluesky, "
+                                                 "checkpoint:DIR or shield:POLICY[:T]");
   }
   return spec;
 }
@@ -164,8 +203,44 @@ std::string PolicyLabel(const PolicySpec& spec, bool deterministic) {
   return spec.name + (deterministic ? " (deterministic)" : " (stochastic)");
 }
 
+namespace {
+
+// POLICY, shielded by the tuned MVP's detection and resolution.
+class ShieldEvalPolicy : public EvalPolicy {
+ public:
+  ShieldEvalPolicy(std::unique_ptr<EvalPolicy> inner, const PolicySpec& spec,
+                   const sim::EnvParams& params)
+      : inner_(std::move(inner)) {
+    const auto options = sim::ParseMvpName(spec.shield_mvp);
+    SKYSEP_CHECK(options.has_value(), "the shield's MVP must be an MVP name");
+    mvp_ = std::make_unique<sim::MvpPolicy>(params, *options);
+    shield_ = std::make_unique<sim::ShieldPolicy>(params, inner_->policy(), mvp_.get(),
+                                                  spec.shield_s, options->margin);
+  }
+  sim::Policy* policy() override { return shield_.get(); }
+  double override_share() const override {
+    return shield_->decisions() > 0
+               ? static_cast<double>(shield_->overridden()) / shield_->decisions()
+               : 0.0;
+  }
+
+ private:
+  std::unique_ptr<EvalPolicy> inner_;
+  std::unique_ptr<sim::MvpPolicy> mvp_;
+  std::unique_ptr<sim::ShieldPolicy> shield_;
+};
+
+}  // namespace
+
 std::unique_ptr<EvalPolicy> BuildPolicy(const PolicySpec& spec, const sim::EnvParams& params,
                                         uint64_t seed, bool deterministic) {
+  if (spec.shield_s > 0) {
+    PolicySpec bare = spec;
+    bare.shield_s = 0;
+    bare.name = spec.inner;
+    return std::make_unique<ShieldEvalPolicy>(BuildPolicy(bare, params, seed, deterministic), spec,
+                                              params);
+  }
   if (!spec.trained) {
     return std::make_unique<ReferenceEvalPolicy>(sim::MakeReferencePolicy(spec.name, seed, params));
   }
@@ -245,6 +320,11 @@ std::vector<PolicyRun> EvaluatePolicies(const std::vector<PolicySpec>& specs,
                                     : actor::Evaluate(set.params, policy, set.scenes, progress);
     run.episodes = r.episodes;
     run.agent_steps_per_s = r.agent_steps_per_s;
+    run.override_share = built->override_share();
+    if (run.override_share >= 0) {
+      logger->info("{}: the shield overrode {:.2f} % of aircraft-steps", run.label,
+                   100 * run.override_share);
+    }
     runs.push_back(std::move(run));
   }
   return runs;
@@ -292,10 +372,20 @@ std::string EvalTable(const ScenarioSet& set, const std::vector<PolicyRun>& runs
         Quantile(min_sep, 0.05), Quantile(min_sep, 0.05) / set.params.separation_m,
         Quantile(min_sep, 0.5), Quantile(min_sep, 0.5) / set.params.separation_m);
     s += fmt::format("{:.0f} agent-steps/s\n", r.agent_steps_per_s);
+    if (r.override_share >= 0) {
+      s += fmt::format("shield: overrode {:.2f} % of aircraft-steps\n", 100 * r.override_share);
+    }
     if (!any_best) s += "(best100 needs at least 100 episodes)\n";
     return s;
   }
-  for (size_t k = 0; k < runs.size(); ++k) s += fmt::format("P{} = {}\n", k + 1, runs[k].label);
+  for (size_t k = 0; k < runs.size(); ++k) {
+    s += fmt::format("P{} = {}", k + 1, runs[k].label);
+    if (runs[k].override_share >= 0) {
+      s += fmt::format(" (the shield overrode {:.2f} % of aircraft-steps)",
+                       100 * runs[k].override_share);
+    }
+    s += "\n";
+  }
   s += fmt::format("{:<20}", "mean over scenarios");
   for (size_t k = 0; k < runs.size(); ++k) s += fmt::format("{:>12}", fmt::format("P{}", k + 1));
   s += "\n";

@@ -22,14 +22,21 @@ using EvalMeasure = sim::EpisodeMeasure;
 inline const std::vector<EvalMeasure>& Measures() { return sim::EpisodeMeasures(); }
 
 // A policy named on the command line: no-drift, random, mvp[:SECONDS] or checkpoint:DIR (a
-// run directory or a checkpoint file), optionally as LABEL=POLICY to name it in tables.
+// run directory or a checkpoint file), optionally as LABEL=POLICY to name it in tables, and
+// shield:POLICY[:T] (common/sim/shield.h): POLICY with MVP's resolution for every aircraft
+// heading for a loss of separation within T seconds (default 120).
 struct PolicySpec {
   std::string name;
   bool trained = false;
   std::string checkpoint;  // the file, for trained policies
   pb::Config config;       // the checkpoint's config, for trained policies
   std::string display;     // a shorter label for tables (e.g. "rel-fnn-s1"); empty: the name
+  double shield_s = 0;     // > 0: shielded with this horizon
+  std::string shield_mvp;  // the MVP that detects and resolves for the shield
+  std::string inner;       // the shielded policy's name
 };
+// The shield's MVP: the one tuned at 20 aircraft on the paper profile's validation set.
+inline constexpr const char* kShieldMvp = "mvp:3600:1.15";
 // --attention-k K: every trained transformer or rel-gru policy of `specs` reads its K nearest
 // other aircraft (its config's learner.attention_k = K; 0 = all). Throws
 // Error(kInvalidArgument) when K < 0 or none of them reads tokens.
@@ -42,6 +49,8 @@ class EvalPolicy {
  public:
   virtual ~EvalPolicy() = default;
   virtual sim::Policy* policy() = 0;
+  // A shielded policy: the share of aircraft-steps the shield overrode so far; -1 otherwise.
+  virtual double override_share() const { return -1; }
 };
 // `seed` seeds the policy's own draws (random, and stochastic checkpoints). Throws
 // Error(kInvalidArgument) when a checkpoint's observations do not fit `params` (another
@@ -70,6 +79,7 @@ struct PolicyRun {
   std::string label;
   std::vector<sim::EpisodeMetrics> episodes;
   double agent_steps_per_s = 0;
+  double override_share = -1;  // shielded policies: aircraft-steps overridden / decided
 };
 
 // A generated set's scenario stream (its seed) must not be one a trained policy of `specs`

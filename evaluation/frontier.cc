@@ -279,6 +279,12 @@ std::string FrontierMarkdown(const std::vector<FrontierLevel>& levels) {
                         front[k]->los.mean, front[k]->extra_path.mean);
     }
     md += "\n\n";
+    for (const PolicyRun& run : l.runs) {
+      if (run.override_share >= 0) {
+        md += fmt::format("{}: the shield overrode {:.2f} % of aircraft-steps.\n\n", run.label,
+                          100 * run.override_share);
+      }
+    }
   }
   return md;
 }

@@ -346,7 +346,13 @@ std::string StressTable(const std::vector<StressResult>& results) {
           t.los_rate, diff, t.los_p99, t.sep_p1, t.sep_p5, t.nmac_rate, t.nmac,
           std::isfinite(t.extra_path) ? fmt::format("{:.2f}", t.extra_path) : "n/a (no progress)");
     }
-    md += "\n";
+    for (const PolicyRun& run : r.runs) {
+      if (run.override_share >= 0) {
+        md += fmt::format("{}: the shield overrode {:.2f} % of aircraft-steps. ", run.label,
+                          100 * run.override_share);
+      }
+    }
+    md += "\n\n";
   }
   return md;
 }

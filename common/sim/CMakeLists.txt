@@ -7,7 +7,7 @@ configure_file(normstats_builtin.h.in ${PROJECT_BINARY_DIR}/common/sim/normstats
 
 skysep_library(NAME sim
   SRCS params.cc geometry.cc proximity.cc scene.cc scenario.cc dynamics.cc observation.cc normalization.cc
-       metrics.cc env.cc reference_policies.cc mvp.cc mvp_bluesky.cc
+       metrics.cc env.cc reference_policies.cc mvp.cc mvp_bluesky.cc shield.cc
   DEPS skysep::common Eigen3::Eigen)
 target_compile_options(skysep_sim PRIVATE -O3)
 

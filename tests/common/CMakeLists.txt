@@ -12,7 +12,7 @@ skysep_test(NAME wire_test
 skysep_test(NAME sim_test
   SRCS sim/geometry_test.cc sim/scenario_test.cc sim/dynamics_test.cc sim/observation_test.cc
        sim/proximity_test.cc
-       sim/metrics_test.cc sim/mvp_test.cc sim/mvp_bluesky_test.cc sim/env_test.cc sim/normalization_test.cc sim/render_test.cc
+       sim/metrics_test.cc sim/mvp_test.cc sim/mvp_bluesky_test.cc sim/shield_test.cc sim/env_test.cc sim/normalization_test.cc sim/render_test.cc
   DEPS skysep::sim skysep::render)
 target_compile_definitions(common_test PRIVATE SKYSEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The event files' framing and protobuf decoded by an independent reader (no skysep code).

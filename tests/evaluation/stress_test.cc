@@ -219,5 +219,44 @@ TEST(StressRunTest, EveryAircraftNonCooperativeIsNoDrift) {
   EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 1 + 3 * 2);
 }
 
+TEST(ShieldSpecTest, ShieldNamesParseWithTheirHorizon) {
+  const PolicySpec a = ParsePolicy("shield:no-drift");
+  EXPECT_DOUBLE_EQ(a.shield_s, 120);
+  EXPECT_EQ(a.inner, "no-drift");
+  EXPECT_EQ(a.shield_mvp, kShieldMvp);
+  EXPECT_EQ(PolicyLabel(a, true), "shield:no-drift");
+  EXPECT_DOUBLE_EQ(ParsePolicy("shield:no-drift:60").shield_s, 60);
+  const PolicySpec m = ParsePolicy("shield:mvp:300");  // an MVP name keeps its colons
+  EXPECT_EQ(m.inner, "mvp:300");
+  EXPECT_DOUBLE_EQ(m.shield_s, 120);
+  EXPECT_EQ(ParsePolicy("safe=shield:no-drift").display, "safe");
+  for (const char* bad : {"shield:", "shield:no-drift:0", "shield:no-drift:4000",
+                          "shield:shield:no-drift", "shield:wander"}) {
+    EXPECT_THROW(ParsePolicy(bad), Error) << bad;
+  }
+}
+
+// A shielded no-drift policy on traffic that conflicts: the shield overrides some aircraft-steps
+// and loses separation less often than no-drift alone.
+TEST(ShieldSpecTest, AShieldedPolicyReportsItsOverridesAndResolves) {
+  ScenarioSet set;
+  set.params = sim::testing::Params(pb::PAPER, 10);
+  set.params.area_m2 = 3e9;
+  set.seed = 4;
+  set.episodes = 5;
+  const auto runs =
+      EvaluatePolicies({ParsePolicy("no-drift"), ParsePolicy("shield:no-drift:300")}, set, true, "t");
+  EXPECT_LT(runs[0].override_share, 0);
+  EXPECT_GT(runs[1].override_share, 0);
+  EXPECT_LT(runs[1].override_share, 1);
+  int64_t straight = 0, shielded = 0;
+  for (const auto& e : runs[0].episodes) straight += e.safety.los_events;
+  for (const auto& e : runs[1].episodes) shielded += e.safety.los_events;
+  EXPECT_GT(straight, 0);
+  EXPECT_LT(shielded, straight);
+  EXPECT_NE(EvalTable(set, runs).find("shield overrode"), std::string::npos);
+  EXPECT_NE(EvalJson(set, runs).find("\"shield_override_share\": "), std::string::npos);
+}
+
 }  // namespace
 }  // namespace skysep::evaluation
