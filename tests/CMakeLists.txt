@@ -18,6 +18,9 @@ if(SKYSEP_BUILD_TESTS)
   # The committed results recomputed from the committed files behind them.
   add_test(NAME results_verify COMMAND bash ${PROJECT_SOURCE_DIR}/docs/results/verify.sh $<TARGET_FILE:skysep>)
   set_tests_properties(results_verify PROPERTIES LABELS "results" TIMEOUT 300)
+  add_test(NAME results_verify_summary_tamper
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/evaluation/verify_summary_test.sh)
+  set_tests_properties(results_verify_summary_tamper PROPERTIES LABELS "results" TIMEOUT 120)
 endif()
 if(SKYSEP_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

@@ -7,7 +7,8 @@
 #   (heldout_scenarios.csv): every mean, quantile and paired interval recomputed by
 #   verify_heldout.py, independently of skysep's C++;
 # - every paired table (paired_*.txt) beside such rows: variants/paired.py again;
-# - the BlueSky cross-check (docs/results/bluesky): scenarios, skysep's rows and the table.
+# - the BlueSky cross-check (docs/results/bluesky): scenarios, skysep's rows and the table;
+# - every stress_summary.csv and frontier.csv recomputed from its rows by verify_summary.py.
 #   docs/results/verify.sh [SKYSEP_BINARY=build/skysep]
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -72,5 +73,13 @@ if [ -f "$bsk/table.md" ]; then
   /usr/bin/python3 "$bsk/make_table.py" "$bsk" | cmp -s - "$bsk/table.md" ||
     { echo "verify: $bsk/table.md differs from what make_table.py gives from the rows"; fail=1; }
 fi
+while IFS= read -r summary; do
+  checked=$((checked + 1))
+  /usr/bin/python3 docs/results/verify_summary.py stress "$(dirname "$summary")" || fail=1
+done < <(find docs/results -name stress_summary.csv | sort)
+while IFS= read -r summary; do
+  checked=$((checked + 1))
+  /usr/bin/python3 docs/results/verify_summary.py frontier "$(dirname "$summary")" || fail=1
+done < <(find docs/results -name frontier.csv | sort)
 echo "verify: $checked tables checked, $([ $fail -eq 0 ] && echo "all equal" || echo "DIFFERENCES above")"
 exit $fail

@@ -36,8 +36,9 @@ std::vector<std::string> Split(const std::string& s, char sep) {
 TEST(CliTest, HelpListsEverySubcommand) {
   const CommandResult r = RunSkysep("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* sub : {"config", "train", "actor", "replay", "learner", "monitor", "eval",
-                          "sweep", "render", "experiment", "report", "scenarios", "stress"}) {
+  for (const char* sub :
+       {"config", "train", "actor", "replay", "learner", "monitor", "eval", "sweep", "render",
+        "experiment", "report", "scenarios", "stress", "frontier"}) {
     EXPECT_NE(r.output.find(std::string("\n  ") + sub), std::string::npos) << sub << r.output;
   }
 }
