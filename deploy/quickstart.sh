@@ -18,7 +18,7 @@ echo "quickstart: training rel-fnn for 200 episodes into $out/$run (Ctrl-C stops
   --set run.out_dir="$out" --set learner.batch_mode=agent_rows \
   --set replay.min_size_transitions=8192 "$@"
 echo
-echo "quickstart: the trained policy, MVP and no-drift on the same 100 new scenarios (seed 7):"
-"$skysep" eval --policy "checkpoint:$out/$run,mvp,no-drift" --episodes 100 --seed 7 | tee "$out/$run/eval.txt"
+echo "quickstart: the trained policy, the tuned MVP, the authors' MVP and no-drift on the same 100 new scenarios (seed 7):"
+"$skysep" eval --policy "checkpoint:$out/$run,mvp:3600:1.15,mvp,no-drift" --episodes 100 --seed 7 | tee "$out/$run/eval.txt"
 "$skysep" render --seed 1 --out "$out/$run/scenario-seed1.png"
 echo "quickstart: outputs in $out/$run (episodes.csv, checkpoint, evaluations, a scenario picture)"
