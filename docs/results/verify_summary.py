@@ -7,13 +7,38 @@ Usage: verify_summary.py stress|frontier DIR
 """
 
 import csv
+import functools
 import math
 import os
 import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from verify_heldout import t975, quantile  # noqa: E402
+from verify_heldout import quantile  # noqa: E402
+
+
+def t_cdf(t, dof):
+    """Student's t CDF for t >= 0: 1/2 plus the density integrated from 0 (Simpson, 4,000
+    intervals: error far below the checked 1e-6)."""
+    c = math.exp(math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2)) / math.sqrt(dof * math.pi)
+    def f(x):
+        return c * (1 + x * x / dof) ** (-(dof + 1) / 2)
+    m = 4000
+    h = t / m
+    s = f(0) + f(t) + sum((4 if k % 2 else 2) * f(k * h) for k in range(1, m))
+    return 0.5 + s * h / 3
+
+
+@functools.lru_cache(maxsize=None)
+def t975(dof):
+    """The 0.975 quantile of Student's t, by bisection on t_cdf."""
+    if dof == 1:
+        return math.tan(math.pi * 0.475)
+    lo, hi = 0.0, 20.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if t_cdf(mid, dof) < 0.975 else (lo, mid)
+    return (lo + hi) / 2
 
 
 def interval(values):
@@ -22,10 +47,7 @@ def interval(values):
     mean = math.fsum(values) / n
     if n < 2:
         return mean, mean, mean
-    sd = statistics.stdev(values)
-    half = t975(n - 1) * sd / math.sqrt(n) if n >= 31 else None
-    if half is None:
-        raise SystemExit(f"verify: {n} scenarios: this check needs at least 31")
+    half = t975(n - 1) * statistics.stdev(values) / math.sqrt(n)
     return mean, mean - half, mean + half
 
 
@@ -101,7 +123,42 @@ def frontier(d):
             "path_vs_tuned_high": dp[2],
             "min_separation_p1": quantile([float(r["min_separation_frac"]) for r in rs], 0.01),
             "nmac_per_aircraft_hour": nmac / hours if hours > 0 else 0.0}
-    return compare(os.path.join(d, "frontier.csv"), ("aircraft", "policy"), want)
+    bad = compare(os.path.join(d, "frontier.csv"), ("aircraft", "policy"), want)
+    # The verdicts, judged again from the recomputed means (the kinds read from the file).
+    summary = list(csv.DictReader(open(os.path.join(d, "frontier.csv"))))
+    for n in sorted({r["aircraft"] for r in summary}):
+        level = [r for r in summary if r["aircraft"] == n]
+        mvp = [r for r in level if r["kind"] in ("grid", "tuned")]
+        t = want[(n, tuned[n])]
+        for r in level:
+            if r["kind"] in ("grid", "tuned"):
+                continue
+            p = want[(n, r["policy"])]
+            by = None
+            for g in mvp:
+                q = want[(n, g["policy"])]
+                if q["los"] <= p["los"] and q["extra_path"] <= p["extra_path"] and (
+                        q["los"] < p["los"] or q["extra_path"] < p["extra_path"]):
+                    if by is None or q["los"] < want[(n, by)]["los"]:
+                        by = g["policy"]
+            no_worse = p["los"] <= t["los"] and p["extra_path"] <= t["extra_path"]
+            better = p["los"] < t["los"] or p["extra_path"] < t["extra_path"]
+            if by:
+                verdict = "dominated by " + by
+            elif no_worse and better:
+                sure = (p["los_vs_tuned_high"] <= 0 and p["path_vs_tuned_high"] <= 0
+                        and (p["los_vs_tuned_high"] < 0 or p["path_vs_tuned_high"] < 0))
+                verdict = ("dominates the tuned MVP (paired intervals at or below 0)" if sure else
+                           "dominates the tuned MVP by means (a paired interval reaches above 0)")
+            elif no_worse:
+                verdict = "matches the tuned MVP"
+            else:
+                verdict = "trades"
+            if verdict != r["verdict"]:
+                print(f"verify: {d}/frontier.csv: {n} {r['policy']}: verdict '{r['verdict']}', "
+                      f"the rows give '{verdict}'")
+                bad += 1
+    return bad
 
 
 def compare(path, keys, want):
