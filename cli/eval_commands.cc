@@ -338,9 +338,13 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
     int64_t seed = -1;
     bool deterministic = false;
     int64_t attention_k = -1;
+    std::string tuned;
   };
   auto f = std::make_shared<Flags>();
   AddPolicyOption(cmd, &f->policies);
+  cmd->add_option("--tuned-mvp", f->tuned,
+                  "tuned.csv of skysep tune-mvp --aircraft ...: every cell also evaluates "
+                  "\"tuned MVP\", the MVP tuned for its aircraft count, first");
   cmd->add_option("--aircraft", f->aircraft,
                   "Aircraft counts, each at the base density (the base config's aircraft per "
                   "area: the training density for a checkpoint)")
@@ -379,6 +383,10 @@ void AddSweepCommand(CLI::App* app, CommandContext* ctx) {
       plan.density = f->density;
       plan.episodes = f->episodes;
       plan.deterministic = f->deterministic;
+      if (!f->tuned.empty()) {
+        plan.tuned = evaluation::ReadTunedMvpCsv(f->tuned);
+        plan.tuned_path = f->tuned;
+      }
       RunSweep(specs, plan, f->out);
       return 0;
     };

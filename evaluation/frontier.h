@@ -19,6 +19,9 @@ sim::EnvParams ParamsAtCount(const pb::Config& base, int n);
 std::vector<std::string> MvpGridNames(const std::vector<double>& lookahead,
                                       const std::vector<double>& margin);
 
+// The label of the MVP tuned per count in sweeps.
+inline constexpr const char* kTunedMvpLabel = "tuned MVP";
+
 // One row of tuned.csv: the MVP chosen on a validation set for one aircraft count.
 struct TunedMvp {
   int aircraft = 0;

@@ -53,10 +53,24 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
   if (cells.empty())
     throw Error(ErrorCode::kInvalidArgument,
                 "--aircraft and --density are both empty: nothing to sweep");
+  const auto tuned_for = [&](const Cell& cell) {
+    return TunedFor(plan.tuned, cell.kind == "aircraft" ? cell.n : base.num_aircraft,
+                    plan.tuned_path);
+  };
+  if (!plan.tuned.empty()) {
+    for (const Cell& cell : cells) tuned_for(cell);  // every count, before any work
+  }
   fs::create_directories(out_dir);
   std::vector<SweepRow> rows;
   for (size_t c = 0; c < cells.size(); ++c) {
     const Cell& cell = cells[c];
+    std::vector<PolicySpec> cell_specs;
+    if (!plan.tuned.empty()) {
+      PolicySpec t = ParsePolicy(tuned_for(cell).policy);
+      t.display = kTunedMvpLabel;
+      cell_specs.push_back(t);
+    }
+    cell_specs.insert(cell_specs.end(), specs.begin(), specs.end());
     pb::EnvConfig env = plan.base.env();
     env.set_num_aircraft(cell.n);
     env.clear_num_aircraft_min();  // a mixed-traffic base: each cell has exactly its N
@@ -67,7 +81,8 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
     set.seed = plan.base.run().seed();
     set.episodes = plan.episodes;
     logger->info("cell {}/{} ({} sweep): {}", c + 1, cells.size(), cell.kind, set.Describe());
-    const std::vector<PolicyRun> runs = EvaluatePolicies(specs, set, plan.deterministic, "sweep");
+    const std::vector<PolicyRun> runs =
+        EvaluatePolicies(cell_specs, set, plan.deterministic, "sweep");
     for (const PolicyRun& r : runs) {
       SweepRow row;
       row.kind = cell.kind;
@@ -118,6 +133,13 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows, const SweepPlan& pl
       "grow the area. Measures: docs/simulator.md.\n",
       plan.episodes, plan.base.run().seed(), sim::ProfileName(base.profile), base.num_aircraft,
       base.area_m2 / 1e6, base.num_aircraft);
+  if (!plan.tuned.empty()) {
+    s += fmt::format("\n\"{}\" is the MVP tuned on a validation set for each count ({}):",
+                     kTunedMvpLabel, plan.tuned_path);
+    for (const TunedMvp& t : plan.tuned)
+      s += fmt::format(" {} aircraft `{}`;", t.aircraft, t.policy);
+    s += fmt::format(" density cells use the one for {} aircraft.\n", base.num_aircraft);
+  }
   const std::vector<std::pair<const char*, const char*>> shown = {
       {"intrusions", "intrusions"},
       {"los_per_aircraft_hour", "LoS / aircraft-hour"},

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "evaluation/evaluation.h"
+#include "evaluation/frontier.h"
 
 namespace skysep::evaluation {
 
@@ -15,6 +16,10 @@ struct SweepPlan {
   std::vector<double> density;  // relative densities d at N0: area A0 / d
   int episodes = 100;
   bool deterministic = false;
+  // When set (--tuned-mvp, tune-mvp's tuned.csv): every cell first evaluates "tuned MVP", the
+  // MVP tuned for its aircraft count (density cells: the base count's).
+  std::vector<TunedMvp> tuned;
+  std::string tuned_path;
 };
 
 // One cell of the sweep for one policy.
@@ -30,6 +35,7 @@ struct SweepRow {
 
 // Evaluates every cell (each on the base seed's scenarios for its N and area), then writes
 // out_dir/sweep.csv, sweep.md and sweep_aircraft.png / sweep_density.png; returns the rows.
+// With plan.tuned, a count it has no row for is refused before any cell runs.
 std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const SweepPlan& plan,
                                const std::string& out_dir);
 

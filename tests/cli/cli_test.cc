@@ -336,6 +336,28 @@ TEST(CliTest, TuneMvpRanksEveryCandidateOnTheValidationSet) {
   const size_t row = csv.find(",mvp,");
   const std::string mvp_row = csv.substr(row, csv.find('\n', row) - row);
   EXPECT_NE(mvp_row.find(",0,0,0,"), std::string::npos) << mvp_row;
+  EXPECT_EQ(skysep::testing::ReadFile(out + "/tuned.csv")
+                .rfind("aircraft,area_km2,policy,los_per_aircraft_hour,episodes,seed\n8,4000,", 0),
+            0u);  // 8 aircraft at the default density: 4,000 km^2
+  std::filesystem::remove_all(out);
+  // Several counts: each tuned on its own, its tables under n<N>/, one tuned.csv row per count.
+  const CommandResult two =
+      RunSkysep("tune-mvp --lookahead 120,300 --margin 1,1.1 --aircraft 6,8 --episodes 3,2 --out " +
+                out + " --log-level warn");
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_NE(two.output.find("validation set: seed 2000, 2 scenarios, paper profile, 8 aircraft"),
+            std::string::npos)
+      << two.output;
+  for (const char* f : {"/n6/tune.md", "/n8/tune.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(out + f)) << f;
+  }
+  const std::string tuned = skysep::testing::ReadFile(out + "/tuned.csv");
+  EXPECT_EQ(std::count(tuned.begin(), tuned.end(), '\n'), 3) << tuned;
+  EXPECT_NE(tuned.find("\n6,3000,mvp"), std::string::npos) << tuned;
+  const CommandResult counts = RunSkysep("tune-mvp --aircraft 6,8 --episodes 1,2,3");
+  EXPECT_EQ(counts.exit_code, 2) << counts.output;
+  EXPECT_NE(counts.output.find("--episodes: 3 values for 2 aircraft counts"), std::string::npos)
+      << counts.output;
   std::filesystem::remove_all(out);
   const CommandResult bad = RunSkysep("tune-mvp --margin 0.9 --episodes 1");
   EXPECT_NE(bad.exit_code, 0) << bad.output;

@@ -8,6 +8,8 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "evaluation/sweep.h"
+#include "tests/testing/util.h"
 
 namespace skysep::evaluation {
 namespace {
@@ -131,6 +133,42 @@ TEST(FrontierRunTest, EachCountHasItsTunedMvpFirstAndKeepsTheDensity) {
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 2 * 6 * 3);
   plan.aircraft = {4, 16};
   EXPECT_THROW(RunFrontier({}, plan), skysep::Error);  // no tuned MVP for 16, before any work
+}
+
+// sweep --tuned-mvp: each cell evaluates the MVP tuned for its count first, as "tuned MVP";
+// density cells the base count's; a count without one is refused before any cell runs.
+TEST(FrontierRunTest, SweepCellsGetTheMvpTunedForTheirCount) {
+  SweepPlan plan;
+  plan.base = DefaultConfig();
+  plan.base.mutable_env()->set_num_aircraft(4);
+  plan.base.mutable_env()->set_airspace_area_m2(2e9);
+  plan.base.mutable_env()->set_episode_steps(20);
+  plan.aircraft = {4, 8};
+  plan.density = {2};
+  plan.episodes = 2;
+  plan.tuned = {{4, 2000, "mvp:300:1.1", 0, 5, 2000}, {8, 4000, "mvp:600:1.2", 0, 5, 2000}};
+  plan.tuned_path = "tuned.csv";
+  const std::string out = ::testing::TempDir() + "sweep_tuned_" + std::to_string(::getpid());
+  const auto rows = RunSweep({ParsePolicy("no-drift")}, plan, out);
+  ASSERT_EQ(rows.size(), 3u * 2);
+  for (size_t k = 0; k < rows.size(); k += 2) {
+    EXPECT_EQ(rows[k].policy, kTunedMvpLabel);
+    EXPECT_EQ(rows[k + 1].policy, "no-drift");
+  }
+  const std::string md = skysep::testing::ReadFile(out + "/sweep.md");
+  EXPECT_NE(md.find("4 aircraft `mvp:300:1.1`; 8 aircraft `mvp:600:1.2`;"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("density cells use the one for 4 aircraft"), std::string::npos) << md;
+  // The tuned MVP of 8 aircraft is mvp:600:1.2: its cell equals that policy evaluated alone.
+  SweepPlan alone = plan;
+  alone.tuned.clear();
+  alone.aircraft = {8};
+  alone.density.clear();
+  const auto direct = RunSweep({ParsePolicy("mvp:600:1.2")}, alone, out);
+  EXPECT_EQ(direct[0].measures[3].mean, rows[2].measures[3].mean);
+  plan.aircraft = {4, 16};
+  EXPECT_THROW(RunSweep({}, plan, out), skysep::Error);
+  std::filesystem::remove_all(out);
 }
 
 }  // namespace

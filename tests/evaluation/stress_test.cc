@@ -244,8 +244,8 @@ TEST(ShieldSpecTest, AShieldedPolicyReportsItsOverridesAndResolves) {
   set.params.area_m2 = 3e9;
   set.seed = 4;
   set.episodes = 5;
-  const auto runs =
-      EvaluatePolicies({ParsePolicy("no-drift"), ParsePolicy("shield:no-drift:300")}, set, true, "t");
+  const auto runs = EvaluatePolicies({ParsePolicy("no-drift"), ParsePolicy("shield:no-drift:300")},
+                                     set, true, "t");
   EXPECT_LT(runs[0].override_share, 0);
   EXPECT_GT(runs[1].override_share, 0);
   EXPECT_LT(runs[1].override_share, 1);

@@ -20,9 +20,8 @@ class Constant : public Policy {
 // 200 s, A and B fly MVP's resolution, C the learned action.
 TEST(ShieldTest, OnlyAircraftHeadingForALossWithinTheHorizonFlyMvp) {
   const EnvParams p = testing::Params(pb::PAPER, 3);
-  const Scene s = testing::MakeScene({{0, -25000, 0, 200, 0, 1e6},
-                                      {0, 25000, 180, 200, 0, -1e6},
-                                      {5e5, 0, 90, 200, 1e7, 0}});
+  const Scene s = testing::MakeScene(
+      {{0, -25000, 0, 200, 0, 1e6}, {0, 25000, 180, 200, 0, -1e6}, {5e5, 0, 90, 200, 1e7, 0}});
   Kinematics k;
   ComputeKinematics(s, &k);
   std::vector<double> a(6), alone(6);
