@@ -8,7 +8,8 @@
 #   verify_heldout.py, independently of skysep's C++;
 # - every paired table (paired_*.txt) beside such rows: variants/paired.py again;
 # - the BlueSky cross-check (docs/results/bluesky): scenarios, skysep's rows and the table;
-# - every stress_summary.csv and frontier.csv recomputed from its rows by verify_summary.py.
+# - every stress_summary.csv and frontier.csv recomputed from its rows by verify_summary.py;
+# - every figure listed in claims.csv quoted as its table gives (verify_claims.py).
 #   docs/results/verify.sh [SKYSEP_BINARY=build/skysep]
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -81,5 +82,7 @@ while IFS= read -r summary; do
   checked=$((checked + 1))
   /usr/bin/python3 docs/results/verify_summary.py frontier "$(dirname "$summary")" || fail=1
 done < <(find docs/results -name frontier.csv | sort)
+checked=$((checked + 1))
+/usr/bin/python3 docs/results/verify_claims.py docs/results/claims.csv . || fail=1
 echo "verify: $checked tables checked, $([ $fail -eq 0 ] && echo "all equal" || echo "DIFFERENCES above")"
 exit $fail

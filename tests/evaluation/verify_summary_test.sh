@@ -27,5 +27,24 @@ for pair in "stress:$root/docs/results/stress/paper:stress_rows.csv:stress_summa
     > "$tmp/$kind/$summary"
   expect 1 "$kind" "$tmp/$kind" "$kind with one summary cell changed"
 done
+# verify_claims.py: the quoted figures of claims.csv, on a copy of the files it names.
+claims="$root/docs/results/claims.csv"
+copy="$tmp/claims"
+(cd "$root" && tail -n +2 docs/results/claims.csv | /usr/bin/python3 -c '
+import csv, sys
+for r in csv.reader(sys.stdin):
+    print(r[0]); print(r[2])' | sort -u) | while read -r f; do
+  mkdir -p "$copy/$(dirname "$f")" && cp "$root/$f" "$copy/$f"
+done
+check_claims() { /usr/bin/python3 "$root/docs/results/verify_claims.py" "$claims" "$copy" > "$tmp/out" 2>&1; }
+check_claims || { echo "FAIL: claims as committed"; cat "$tmp/out"; fail=1; }
+doc=docs/results/frontier/README.md
+cp "$copy/$doc" "$tmp/doc.bak"
+sed -i 's/-0.144 \[-0.217, -0.071\]/-0.145 [-0.217, -0.071]/' "$copy/$doc"
+check_claims && { echo "FAIL: a changed quoted number in $doc passed"; fail=1; }
+cp "$tmp/doc.bak" "$copy/$doc"
+src=docs/results/frontier/frontier.csv
+awk -F, 'BEGIN{OFS=","} $1=="20" && $2=="rel-fnn-s1"{$10=$10-0.01} {print}' "$root/$src" > "$copy/$src"
+check_claims && { echo "FAIL: a changed cell of $src passed"; fail=1; }
 [ $fail -eq 0 ] && echo "verify_summary: every tamper caught"
 exit $fail
