@@ -121,6 +121,15 @@ const TunedMvp& TunedFor(const std::vector<TunedMvp>& rows, int n, const std::st
                           path, n, counts, n));
 }
 
+void RefuseValidationScenarios(const TunedMvp& tuned, uint64_t seed, const std::string& path) {
+  if (tuned.seed != seed) return;
+  throw Error(ErrorCode::kInvalidArgument,
+              fmt::format("--seed {}: the MVP for {} aircraft in '{}' was tuned on these "
+                          "scenarios (seed {}); compare on scenarios it was not chosen on: "
+                          "--seed 1000 (the held-out set)",
+                          seed, tuned.aircraft, path, tuned.seed));
+}
+
 namespace {
 
 std::vector<double> Of(const PolicyRun& r, double (*f)(const sim::EpisodeMetrics&)) {
@@ -177,7 +186,9 @@ std::vector<FrontierLevel> RunFrontier(const std::vector<PolicySpec>& specs,
                             "count)",
                             plan.episodes.size(), plan.aircraft.size()));
   }
-  for (const int n : plan.aircraft) TunedFor(plan.tuned, n, plan.tuned_path);  // all, before work
+  for (const int n : plan.aircraft) {  // all, before any work
+    RefuseValidationScenarios(TunedFor(plan.tuned, n, plan.tuned_path), plan.seed, plan.tuned_path);
+  }
   const std::vector<std::string> grid = MvpGridNames(plan.lookahead, plan.margin);
   std::vector<FrontierLevel> levels;
   for (size_t c = 0; c < plan.aircraft.size(); ++c) {

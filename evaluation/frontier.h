@@ -38,6 +38,10 @@ std::vector<TunedMvp> ReadTunedMvpCsv(const std::string& path);
 // The row for `n`; throws Error(kInvalidArgument) naming `path` and the counts it holds.
 const TunedMvp& TunedFor(const std::vector<TunedMvp>& rows, int n, const std::string& path);
 
+// Throws Error(kInvalidArgument) when `seed` is the validation seed `tuned` was chosen on: an
+// MVP compared on its own validation set would look better than it is.
+void RefuseValidationScenarios(const TunedMvp& tuned, uint64_t seed, const std::string& path);
+
 // One policy at one traffic level.
 struct FrontierPoint {
   std::string label;

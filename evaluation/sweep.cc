@@ -58,7 +58,9 @@ std::vector<SweepRow> RunSweep(const std::vector<PolicySpec>& specs, const Sweep
                     plan.tuned_path);
   };
   if (!plan.tuned.empty()) {
-    for (const Cell& cell : cells) tuned_for(cell);  // every count, before any work
+    for (const Cell& cell : cells) {  // every count, before any work
+      RefuseValidationScenarios(tuned_for(cell), plan.base.run().seed(), plan.tuned_path);
+    }
   }
   fs::create_directories(out_dir);
   std::vector<SweepRow> rows;

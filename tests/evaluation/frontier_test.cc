@@ -133,6 +133,16 @@ TEST(FrontierRunTest, EachCountHasItsTunedMvpFirstAndKeepsTheDensity) {
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 2 * 6 * 3);
   plan.aircraft = {4, 16};
   EXPECT_THROW(RunFrontier({}, plan), skysep::Error);  // no tuned MVP for 16, before any work
+  plan.aircraft = {4};
+  plan.seed = 2000;  // the validation seed the tuned MVPs were chosen on
+  try {
+    RunFrontier({}, plan);
+    ADD_FAILURE() << "the frontier ran on the tuned MVP's own validation set";
+  } catch (const skysep::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("was tuned on these scenarios (seed 2000)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // sweep --tuned-mvp: each cell evaluates the MVP tuned for its count first, as "tuned MVP";
@@ -167,6 +177,9 @@ TEST(FrontierRunTest, SweepCellsGetTheMvpTunedForTheirCount) {
   const auto direct = RunSweep({ParsePolicy("mvp:600:1.2")}, alone, out);
   EXPECT_EQ(direct[0].measures[3].mean, rows[2].measures[3].mean);
   plan.aircraft = {4, 16};
+  EXPECT_THROW(RunSweep({}, plan, out), skysep::Error);
+  plan.aircraft = {4};
+  plan.base.mutable_run()->set_seed(2000);  // the tuned MVPs' validation seed
   EXPECT_THROW(RunSweep({}, plan, out), skysep::Error);
   std::filesystem::remove_all(out);
 }
