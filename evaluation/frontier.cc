@@ -141,21 +141,24 @@ double Los(const sim::EpisodeMetrics& e) { return e.safety.los_per_aircraft_hour
 double Path(const sim::EpisodeMetrics& e) { return e.safety.extra_path_pct(); }
 double Sep(const sim::EpisodeMetrics& e) { return e.safety.min_separation_frac(); }
 
+// q has no more LoS and no more extra path than p (means), and less of one.
+bool Dominates(const FrontierPoint& q, const FrontierPoint& p) {
+  return q.los.mean <= p.los.mean && q.extra_path.mean <= p.extra_path.mean &&
+         (q.los.mean < p.los.mean || q.extra_path.mean < p.extra_path.mean);
+}
+bool IsMvp(const FrontierPoint& p) { return p.kind == "grid" || p.kind == "tuned"; }
+
 }  // namespace
 
 void JudgeFrontier(std::vector<FrontierPoint>* points) {
   SKYSEP_CHECK(!points->empty() && (*points)[0].kind == "tuned",
                "JudgeFrontier: the tuned MVP comes first");
   const FrontierPoint& tuned = (*points)[0];
-  const auto mvp = [](const FrontierPoint& g) { return g.kind == "grid" || g.kind == "tuned"; };
   for (FrontierPoint& p : *points) {
-    if (mvp(p)) continue;
+    if (IsMvp(p)) continue;
     const FrontierPoint* by = nullptr;
     for (const FrontierPoint& g : *points) {
-      if (!mvp(g)) continue;
-      const bool no_worse = g.los.mean <= p.los.mean && g.extra_path.mean <= p.extra_path.mean;
-      const bool better = g.los.mean < p.los.mean || g.extra_path.mean < p.extra_path.mean;
-      if (no_worse && better && (by == nullptr || g.los.mean < by->los.mean)) by = &g;
+      if (IsMvp(g) && Dominates(g, p) && (by == nullptr || g.los.mean < by->los.mean)) by = &g;
     }
     const bool no_worse =
         p.los.mean <= tuned.los.mean && p.extra_path.mean <= tuned.extra_path.mean;
@@ -272,13 +275,9 @@ std::string FrontierMarkdown(const std::vector<FrontierLevel>& levels) {
     // The grid's non-dominated points, by LoS: the curve of the figure.
     std::vector<const FrontierPoint*> front;
     for (const FrontierPoint& p : l.points) {
-      if (p.kind != "grid" && p.kind != "tuned") continue;
+      if (!IsMvp(p)) continue;
       bool dominated = false;
-      for (const FrontierPoint& q : l.points) {
-        if (q.kind != "grid" && q.kind != "tuned") continue;
-        dominated |= q.los.mean <= p.los.mean && q.extra_path.mean <= p.extra_path.mean &&
-                     (q.los.mean < p.los.mean || q.extra_path.mean < p.extra_path.mean);
-      }
+      for (const FrontierPoint& q : l.points) dominated |= IsMvp(q) && Dominates(q, p);
       if (!dominated) front.push_back(&p);
     }
     std::sort(front.begin(), front.end(), [](const FrontierPoint* a, const FrontierPoint* b) {
