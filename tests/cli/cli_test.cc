@@ -487,6 +487,37 @@ TEST(CliTest, StressWritesItsTablesRowsAndFigure) {
   std::filesystem::remove_all(out);
 }
 
+TEST(CliTest, FrontierReadsTunedMvpsAndWritesItsTablesAndFigures) {
+  const std::string out = ::testing::TempDir() + "skysep_frontier_" + std::to_string(::getpid());
+  const CommandResult tune =
+      RunSkysep("tune-mvp --lookahead 120,300 --margin 1,1.1 --aircraft 4,6 --episodes 3 --out " +
+                out + "/tuned --log-level warn");
+  ASSERT_EQ(tune.exit_code, 0) << tune.output;
+  const std::string tuned = out + "/tuned/tuned.csv";
+  const CommandResult none = RunSkysep("frontier --aircraft 4 --out " + out + "/f");
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.output.find("--tuned-mvp is required"), std::string::npos) << none.output;
+  const CommandResult own =
+      RunSkysep("frontier --tuned-mvp " + tuned + " --aircraft 4 --seed 2000 --out " + out + "/f");
+  EXPECT_EQ(own.exit_code, 2) << own.output;
+  EXPECT_NE(own.output.find("was tuned on these scenarios (seed 2000)"), std::string::npos)
+      << own.output;
+  const CommandResult r = RunSkysep("frontier --tuned-mvp " + tuned +
+                                    " --aircraft 4,6 --episodes 3 --lookahead 120,300 "
+                                    "--margin 1,1.1 --policy no-drift,shield:no-drift:300 --out " +
+                                    out + "/f --log-level warn");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = skysep::testing::ReadFile(out + "/f/frontier.md");
+  for (const char* want : {"## 4 aircraft", "## 6 aircraft", "| no-drift |",
+                           "| shield:no-drift:300 |", "the shield overrode", "MVP's frontier"}) {
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\n" << md;
+  }
+  for (const char* png : {"/f/frontier_N4.png", "/f/frontier_N6.png"}) {
+    EXPECT_EQ(skysep::testing::ReadFile(out + png).substr(1, 3), "PNG") << png;
+  }
+  std::filesystem::remove_all(out);
+}
+
 TEST(CliTest, EveryArchitectureEvaluatesAtAnyAircraftCount) {
   // Trained on 4 aircraft; evaluated with 2 (fewer than the FNNs' 3 neighbours) and 12.
   const std::string out = ::testing::TempDir() + "skysep_anyn_" + std::to_string(::getpid());
