@@ -219,6 +219,25 @@ TEST(StressRunTest, EveryAircraftNonCooperativeIsNoDrift) {
   EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 1 + 3 * 2);
 }
 
+// One seed, one result: every condition's draws (noise, non-cooperative choice, super-conflict
+// rotations) come from its own stream, so a second run and a run of the condition alone give
+// the same rows.
+TEST(StressRunTest, AConditionDrawsTheSameAloneAndInAList) {
+  ScenarioSet base;
+  base.params = sim::testing::Params(pb::PAPER, 6);
+  base.params.area_m2 = 2e9;
+  base.seed = 9;
+  base.episodes = 3;
+  const std::vector<PolicySpec> specs = {ParsePolicy("mvp")};
+  const auto all = ParseStressConditions({"noise:0.2", "noncoop:0.5", "super:6"});
+  const std::string rows = StressRowsCsv(RunStress(specs, base, all, true, "t"));
+  EXPECT_EQ(StressRowsCsv(RunStress(specs, base, all, true, "t")), rows);
+  const std::string alone =
+      StressRowsCsv(RunStress(specs, base, ParseStressConditions({"noncoop:0.5"}), true, "t"));
+  const std::string body = alone.substr(alone.find('\n') + 1);
+  EXPECT_NE(rows.find(body), std::string::npos) << alone << "\n" << rows;
+}
+
 TEST(ShieldSpecTest, ShieldNamesParseWithTheirHorizon) {
   const PolicySpec a = ParsePolicy("shield:no-drift");
   EXPECT_DOUBLE_EQ(a.shield_s, 120);
