@@ -4,10 +4,10 @@
 # traffic level and the safety-efficiency frontier (frontier.h). `eval`, `sweep`, `tune-mvp`,
 # `stress`, `frontier`, `experiment` and `report` are its command lines.
 skysep_library(NAME evaluation
-  SRCS evaluation.cc policies.cc sweep.cc report.cc stress.cc frontier.cc
+  SRCS evaluation.cc policies.cc sweep.cc report.cc stress.cc frontier.cc tuned_mvp.cc
   DEPS skysep::common skysep::sim skysep::actor skysep::learner)
 target_precompile_headers(skysep_evaluation REUSE_FROM skysep_nets)
-set_source_files_properties(evaluation.cc sweep.cc report.cc stress.cc frontier.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(evaluation.cc sweep.cc report.cc stress.cc frontier.cc tuned_mvp.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 file(READ report_plots.py SKYSEP_REPORT_PLOTS_PY)
 configure_file(report_plots_py.h.in ${PROJECT_BINARY_DIR}/evaluation/report_plots_py.h @ONLY)
 file(READ sweep_plots.py SKYSEP_SWEEP_PLOTS_PY)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "evaluation/evaluation.h"
+#include "evaluation/tuned_mvp.h"
 
 namespace skysep::evaluation {
 
@@ -18,29 +19,6 @@ sim::EnvParams ParamsAtCount(const pb::Config& base, int n);
 // MVP's candidates: "mvp:L:M" for every look-ahead L and margin M.
 std::vector<std::string> MvpGridNames(const std::vector<double>& lookahead,
                                       const std::vector<double>& margin);
-
-// The label of the MVP tuned per count in sweeps.
-inline constexpr const char* kTunedMvpLabel = "tuned MVP";
-
-// One row of tuned.csv: the MVP chosen on a validation set for one aircraft count.
-struct TunedMvp {
-  int aircraft = 0;
-  double area_km2 = 0;
-  std::string policy;  // an MVP name, "mvp:3600:1.15"
-  double los_per_aircraft_hour = 0;
-  int episodes = 0;
-  uint64_t seed = 0;
-};
-std::string TunedMvpCsv(const std::vector<TunedMvp>& rows);
-// Throws Error(kInvalidArgument / kNotFound) naming the file, line and field for a bad file (an
-// unknown header, a policy that is not an MVP name, an aircraft count twice).
-std::vector<TunedMvp> ReadTunedMvpCsv(const std::string& path);
-// The row for `n`; throws Error(kInvalidArgument) naming `path` and the counts it holds.
-const TunedMvp& TunedFor(const std::vector<TunedMvp>& rows, int n, const std::string& path);
-
-// Throws Error(kInvalidArgument) when `seed` is the validation seed `tuned` was chosen on: an
-// MVP compared on its own validation set would look better than it is.
-void RefuseValidationScenarios(const TunedMvp& tuned, uint64_t seed, const std::string& path);
 
 // One policy at one traffic level.
 struct FrontierPoint {

@@ -98,8 +98,20 @@ TEST_F(TunedCsvTest, RoundTripsAndRefusesBadRowsByLine) {
   EXPECT_NE(Error(header + "20,1e4,mvp,0.1,10,2000\n20,1e4,mvp,0.1,10,2000\n")
                 .find("line 3: aircraft 20 appears twice"),
             std::string::npos);
-  EXPECT_NE(Error(header + "1,1e4,mvp,0.1,10,2000\n").find("line 2: aircraft must be"),
+  EXPECT_NE(Error(header + "1,1e4,mvp,0.1,10,2000\n")
+                .find("line 2: aircraft = '1': must be a whole number in [2, 100000]"),
             std::string::npos);
+  EXPECT_NE(Error(header + "20,nan,mvp,0.1,10,2000\n").find("area_km2 = 'nan': must be a finite"),
+            std::string::npos);
+  EXPECT_NE(Error(header + "20,1e4,mvp,0.1x,10,2000\n").find("los_per_aircraft_hour = '0.1x'"),
+            std::string::npos);
+  EXPECT_NE(Error(header + "20,1e4,mvp,0.1,10,-1\n").find("seed = '-1': must be a whole number"),
+            std::string::npos);
+  EXPECT_NE(Error(header + "20,1e4,mvp,0.1,10,99999999999999999999\n").find("seed = '"),
+            std::string::npos);
+  EXPECT_NE(
+      Error(header + "20,1e4," + std::string(200, 'x') + ",0.1,10,2000\n").find("...' is not"),
+      std::string::npos);
   EXPECT_NE(Error(header + "20,1e4,mvp\n").find("line 2: 3 fields, not 6"), std::string::npos);
   EXPECT_NE(Error(header).find("no rows"), std::string::npos);
 }

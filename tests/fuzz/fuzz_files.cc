@@ -5,7 +5,7 @@
 // events.csv (resumes and refills); a TensorBoard event file (common/tfevents.h); the tensor
 // table of checkpoints and weights (common/tensor_pack.h); a format-1 networks archive as
 // `checkpoint upgrade` reads it (learner/legacy_archive.h); a BlueSky scenario file
-// (integrations/bluesky/scn.h).
+// (integrations/bluesky/scn.h); tune-mvp's tuned.csv (evaluation/tuned_mvp.h).
 #include <unistd.h>
 
 #include <cstddef>
@@ -22,6 +22,7 @@
 #include "common/sim/params.h"
 #include "common/tensor_pack.h"
 #include "common/tfevents.h"
+#include "evaluation/tuned_mvp.h"
 #include "integrations/bluesky/scn.h"
 #include "learner/legacy_archive.h"
 #include "learner/episode_log.h"
@@ -34,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string rest(reinterpret_cast<const char*>(data + 2), size - 2);
   static const std::string csv = "/tmp/skysep_fuzz_episodes_" + std::to_string(getpid()) + ".csv";
   try {
-    switch (data[0] % 9) {
+    switch (data[0] % 10) {
       case 0:
         for (const char* magic : {"SKYSEPCK", "SKYSEPWT", "SKYSEPRT"}) {
           try {
@@ -112,6 +113,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (n < 1 || n > 1000 || static_cast<int>(s.ids.size()) != n) __builtin_trap();
         for (int i = 0; i < n; ++i) {
           if (!(s.scene.speed[i] > 0)) __builtin_trap();
+        }
+        break;
+      }
+      case 9: {
+        // Whatever it accepts is rows frontier can use: one per count, each an MVP name.
+        const auto rows = evaluation::ParseTunedMvpCsv(rest, "fuzz.csv");
+        if (rows.empty()) __builtin_trap();
+        for (size_t i = 0; i < rows.size(); ++i) {
+          if (rows[i].aircraft < 2 || rows[i].episodes < 1) __builtin_trap();
+          if (&evaluation::TunedFor(rows, rows[i].aircraft, "fuzz.csv") != &rows[i])
+            __builtin_trap();
         }
         break;
       }

@@ -186,6 +186,11 @@ int main(int argc, char** argv) {
           "00:00:00.00>CRE B B744 N0.1 W0.2 270T 30000 M0.8; SPD B 250\n"
           "00:00:00.00>ADDWPT A 0.1 3.0\n00:00:00.00>POLY AIRSPACE 0 0 1 0 1 1 \\\n 0 1\n"
           "00:00:00.00>ZONER 5\n00:00:00.00>SYN SUPER 3\n");
+  Put(f, "tuned",
+      std::string{9, 0} +
+          "aircraft,area_km2,policy,los_per_aircraft_hour,episodes,seed\n"
+          "20,10000,mvp:3600:1.15,0.3972,200,2000\n100,50000,mvp:600:1.2,0.7184,30,2000\n"
+          "1000,500000,mvp,1.2,5,2000\n");
   std::printf("seeds written to %s\n", out.c_str());
   return 0;
 }
