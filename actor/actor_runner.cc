@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "common/config.h"
 #include "common/error.h"
 #include "common/log.h"
 
@@ -16,7 +17,7 @@ ActorRunner::ActorRunner(const pb::Config& config, uint32_t actor_id, ActorTopic
                          const std::atomic<bool>* stop)
     : name_("actor-" + std::to_string(actor_id)),
       where_(fmt::format("run '{}' on DDS domain {}", config.run().run_id(),
-                         config.transport().domain_id())),
+                         DomainId(config.transport(), config.run().run_id()))),
       topics_(topics),
       stop_(stop),
       loop_(config, actor_id, topics.steps, topics.episodes),

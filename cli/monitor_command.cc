@@ -3,6 +3,7 @@
 // the dashboard and /metrics (monitor/dashboard.h).
 #include <cctype>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -20,6 +21,7 @@
 #include "monitor/run_state.h"
 #include "proto/wire.pb.h"
 #include "runtime/endpoints.h"
+#include "runtime/processes.h"
 #ifdef SKYSEP_HAVE_DASHBOARD
 #include "monitor/dashboard.h"
 #endif
@@ -155,8 +157,17 @@ int RunMonitor(const CommonOptions& common, const MonitorFlags& f) {
   const pb::Config c = Prepare(common, {}, false);
   const std::optional<monitor::DashboardOptions> http = CheckFlags(c, f);
   constexpr runtime::Role kMe = runtime::Role::kMonitor;
-  dds::Participant p(c.transport().domain_id(), c.transport().dds_config_file(),
-                     dds::kDefaultMaxSampleBytes,
+  // A run with its own CA lives on its own domain: the one its start wrote into its config
+  // (run.out_dir/RUN/config.txtpb), else DomainId's for --run.
+  int domain = DomainId(c.transport(), f.run == "*" ? c.run().run_id() : f.run);
+  if (c.transport().domain_id() < 0 && domain > 0) {
+    const std::string saved = c.run().out_dir() + "/" + f.run + "/config.txtpb";
+    if (std::filesystem::exists(saved)) {
+      const int d = LoadConfigFile(saved).transport().domain_id();
+      if (d >= 0) domain = d;
+    }
+  }
+  dds::Participant p(domain, c.transport().dds_config_file(), dds::kDefaultMaxSampleBytes,
                      runtime::RunCredentials(c, f.run, std::string(runtime::RoleName(kMe))));
   // The watched runs' configs are not known here: messages are checked for what any run allows
   // (finite, from an actor, within the largest env, aircraft and step counts).
@@ -182,8 +193,8 @@ int RunMonitor(const CommonOptions& common, const MonitorFlags& f) {
   const auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(f.interval_s));
   auto next = std::chrono::steady_clock::now() + interval;
-  std::cout << "skysep monitor: domain " << c.transport().domain_id() << ", run "
-            << (f.run == "*" ? "any" : f.run) << " (Ctrl-C to stop)\n";
+  std::cout << "skysep monitor: domain " << domain << ", run " << (f.run == "*" ? "any" : f.run)
+            << " (Ctrl-C to stop)\n";
   bool run_done = false;
   while (!stop::Requested()) {
     run_done = Absorb(e, &state, &mu) || run_done;
@@ -199,7 +210,8 @@ int RunMonitor(const CommonOptions& common, const MonitorFlags& f) {
       break;
     }
   }
-  return 0;
+  std::cout.flush();
+  return runtime::EndWithin(0, runtime::kTeardownLimit, "monitor");
 }
 
 }  // namespace

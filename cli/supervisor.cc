@@ -4,6 +4,7 @@
 
 #include "cli/commands.h"
 #include "common/config.h"
+#include "common/dds.h"
 #include "common/error.h"
 #include "common/run_lock.h"
 #include "runtime/processes.h"
@@ -19,12 +20,20 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   // Refused before anything is written when another trainer holds the run (its learner keeps
   // the lock; this one's learner takes it once started).
   { RunLock probe(run.dir); }
+  // An auto domain: DomainId's, or the next one in 1..99 that no process on this machine holds,
+  // so two runs started here never share one (docs/security.md); written into the config the
+  // run's processes, and its monitor, read.
+  pb::Config resolved = config;
+  const int hashed = DomainId(config.transport(), config.run().run_id());
+  if (config.transport().domain_id() < 0 && hashed > 0) {
+    resolved.mutable_transport()->set_domain_id(dds::FirstFreeDomain(hashed, 1, 99));
+  }
   const std::string cfg = run.File("config.txtpb");
-  SaveConfig(config, cfg);
+  SaveConfig(resolved, cfg);
   runtime::LaunchPlan plan;
   plan.run_id = config.run().run_id();
   plan.run_dir = run.dir;
-  plan.domain_id = config.transport().domain_id();
+  plan.domain_id = DomainId(resolved.transport(), config.run().run_id());
   plan.learners = config.learner().num_learners();
   plan.actors = actors;
   plan.args = [&](runtime::Role role, int index) {

@@ -355,8 +355,14 @@ void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors) {
 
 void ValidateTransportConfig(const pb::TransportConfig& c, ConfigErrors* errors) {
   // Cyclone's default port mapping (7400 + 250 * domain) leaves room for domains 0..230.
-  errors->Require(c.domain_id() >= 0 && c.domain_id() <= 230, "transport.domain_id", c.domain_id(),
-                  "must be in [0, 230]");
+  errors->Require(c.domain_id() >= -1 && c.domain_id() <= 230, "transport.domain_id", c.domain_id(),
+                  "must be in [0, 230], or -1 (auto)");
+}
+
+int DomainId(const pb::TransportConfig& t, std::string_view run_id) {
+  if (t.domain_id() >= 0) return t.domain_id();
+  if (t.security() == pb::OFF || !t.security_dir().empty()) return 0;
+  return 1 + static_cast<int>(Fnv1a64(run_id.data(), run_id.size()) % 99);
 }
 
 }  // namespace skysep

@@ -70,5 +70,10 @@ bool ValidRunId(std::string_view id);
 void ValidateRunConfig(const pb::RunConfig& c, ConfigErrors* errors);
 void ValidateRuntimeConfig(const pb::RuntimeConfig& c, ConfigErrors* errors);
 void ValidateTransportConfig(const pb::TransportConfig& c, ConfigErrors* errors);
+// The DDS domain of run `run_id`: transport.domain_id unless it is -1 (auto); then, for a run
+// with its own CA (security on, no security_dir), 1 + FNV-1a(run_id) % 99 (1..99; tests use 100
+// and up), else 0. Every
+// process of a run, and a monitor given its id, computes the same.
+int DomainId(const pb::TransportConfig& t, std::string_view run_id);
 
 }  // namespace skysep

@@ -73,6 +73,15 @@ std::string DomainPortsTaken(int domain_id, int max_participant_index) {
       first, first + 2 * taken - 1, taken - 1, domain_id);
 }
 
+int FirstFreeDomain(int start, int lo, int hi) {
+  const int n = hi - lo + 1;
+  for (int k = 0; k < n; ++k) {
+    const int d = lo + (start - lo + k) % n;
+    if (DomainPortsTaken(d, 0).empty()) return d;
+  }
+  return start;
+}
+
 namespace {
 
 // Fails for a domain or participant Cyclone could not create, naming taken ports as the cause

@@ -35,6 +35,9 @@ inline constexpr int kLoopbackMaxParticipantIndex = 64;
 // Empty, or which of domain `domain_id`'s participant ports other processes hold, from index 0
 // up to the first free one: the reason Cyclone gives only as "no free participant index".
 std::string DomainPortsTaken(int domain_id, int max_participant_index);
+// The first domain from `start` on, wrapping within [lo, hi], whose first participant's ports
+// no process holds (DomainPortsTaken(d, 0) empty); `start` when every one is taken.
+int FirstFreeDomain(int start, int lo, int hi);
 
 // Kinds of topic; each maps to one QoS (see TopicQosDescription).
 enum class TopicKind {

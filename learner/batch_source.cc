@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "common/config.h"
 #include "common/log.h"
 
 namespace skysep::learner {
@@ -22,7 +23,7 @@ RequestingBatchSource::RequestingBatchSource(const pb::Config& config,
                                              RequestOptions options)
     : config_(config.learner()),
       where_(fmt::format("run '{}' on DDS domain {}", config.run().run_id(),
-                         config.transport().domain_id())),
+                         DomainId(config.transport(), config.run().run_id()))),
       requests_(requests),
       batches_(batches),
       options_(options),

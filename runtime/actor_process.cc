@@ -145,7 +145,7 @@ int RunActorProcess(const pb::Config& c, uint32_t actor_id) {
   pb::ActorLedger ledger = runner.Run();
   ledger.set_actor_id(actor_id);
   WriteLedger(plan.paths, session.me() + "_ledger.txtpb", ledger);
-  return kExitOk;
+  return EndWithin(kExitOk, kTeardownLimit, "actor");
 }
 
 }  // namespace skysep::runtime

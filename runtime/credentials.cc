@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "runtime/make_credentials_sh.h"
+#include "common/config.h"
 #include "common/script.h"
 #include "common/checkpoint_file.h"
 #include "common/error.h"
@@ -53,17 +54,19 @@ std::string ScriptOf(const std::string& dir) {
   in >> p;
   return p;
 }
+// The script and how it is called: credentials granting one domain (made before auto domains)
+// count as another skysep's and are made again.
 std::string ThisScript() {
-  const std::string_view sh(kMakeCredentialsSh);
-  return fmt::format("{:016x}", Fnv1a64(sh.data(), sh.size()));
+  const std::string made = std::string(kMakeCredentialsSh) + "\n# --domain any";
+  return fmt::format("{:016x}", Fnv1a64(made.data(), made.size()));
 }
 
 // Runs the embedded make-credentials.sh; throws with its output when it fails.
-void MakeCredentials(const std::string& dir, int domain, const std::string& partition,
-                     const std::string& protection) {
-  const ScriptResult r = RunScript("bash", kMakeCredentialsSh, dir + ".make-credentials.sh",
-                                   {dir, "--domain", std::to_string(domain), "--partition",
-                                    partition, "--protection", protection});
+void MakeCredentials(const std::string& dir, const std::string& domain,
+                     const std::string& partition, const std::string& protection) {
+  const ScriptResult r =
+      RunScript("bash", kMakeCredentialsSh, dir + ".make-credentials.sh",
+                {dir, "--domain", domain, "--partition", partition, "--protection", protection});
   if (r.status != 0) {
     throw Error(ErrorCode::kUnavailable,
                 fmt::format("cannot create the run's DDS Security credentials in {} (openssl; "
@@ -157,7 +160,7 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
       log::Get("dds")->warn(
           "transport.security = off: any participant on DDS domain {} can join "
           "this run, read its data and send it commands",
-          t.domain_id());
+          DomainId(t, run_id));
     }
     return std::nullopt;
   }
@@ -211,7 +214,9 @@ std::optional<dds::Credentials> RunCredentials(const pb::Config& c, const std::s
     fs::remove_all(dir);
   }
   if (!Complete(dir)) {
-    MakeCredentials(dir, t.domain_id(), run_id, protection);
+    // Any domain: the run's own CA and partition already confine them to this run, and its
+    // auto domain may change between sessions (FirstFreeDomain).
+    MakeCredentials(dir, "any", run_id, protection);
     log::Get("dds")->debug("made the run's DDS Security credentials in {}", dir);
   }
   return dds::Credentials{dir, role};

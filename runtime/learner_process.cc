@@ -118,13 +118,13 @@ int RunLearnerProcess(const pb::Config& c, bool resume, int rank) {
   if (rank != 0) {
     logger->info("learner rank {}: {} updates", rank, loop.updates());
     const bool early = outcome != learner::LearnerRunner::Outcome::kDone;
-    return early ? kExitInterrupted : kExitOk;
+    return EndWithin(early ? kExitInterrupted : kExitOk, kTeardownLimit, "learner");
   }
   logger->info("learner {}: {} episodes, {} updates; outputs in {}",
                loop.done() ? "done" : "stopped early (checkpoint written)", loop.episodes(),
                loop.updates(), plan.paths.dir);
   const bool early = outcome != learner::LearnerRunner::Outcome::kDone && !loop.done();
-  return early ? kExitInterrupted : kExitOk;
+  return EndWithin(early ? kExitInterrupted : kExitOk, kTeardownLimit, "learner");
 }
 
 }  // namespace skysep::runtime

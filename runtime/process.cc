@@ -1,14 +1,18 @@
 #include <sys/prctl.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <thread>
 
 #include <fmt/format.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/config.h"
 #include "common/checkpoint_file.h"
 #include "common/dds.h"
+#include "common/log.h"
 #include "common/run_lock.h"
 #include "runtime/credentials.h"
 #include "runtime/processes.h"
@@ -22,8 +26,23 @@ void NameProcess(const std::string& role) {
 
 std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const RunPlan& plan, Role role) {
   return std::make_unique<dds::Participant>(
-      c.transport().domain_id(), c.transport().dds_config_file(), plan.max_sample_bytes,
-      RunCredentials(c, c.run().run_id(), std::string(RoleName(role))));
+      DomainId(c.transport(), c.run().run_id()), c.transport().dds_config_file(),
+      plan.max_sample_bytes, RunCredentials(c, c.run().run_id(), std::string(RoleName(role))));
+}
+
+int EndWithin(int code, std::chrono::seconds limit, const std::string& role) {
+  std::thread([code, limit, role] {
+    std::this_thread::sleep_for(limit);
+    auto logger = log::Get(role);
+    logger->error(
+        "{}: the DDS teardown did not finish within {} s of the outputs being written (a known "
+        "Cyclone DDS 0.10.2 hang after failed security handshakes, docs/security.md); exiting "
+        "with status {} without it",
+        role, limit.count(), code);
+    logger->flush();
+    std::_Exit(code);
+  }).detach();
+  return code;
 }
 
 void WriteLedger(const RunPaths& run, const std::string& name, const google::protobuf::Message& m) {

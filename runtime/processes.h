@@ -4,6 +4,7 @@
 // the components to DDS, with the monitor's command.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -36,6 +37,14 @@ int RunActorProcess(const pb::Config& c, uint32_t actor_id);
 // The process's name as ps, top, ss -p and pgrep show it: "skysep-<role>" (15 characters at
 // most), not "exe" from the supervisor's /proc/self/exe.
 void NameProcess(const std::string& role);
+
+// Returns `code`, and sees that the process ends with it: a teardown (the endpoints and the
+// participant, destroyed after the caller returns, and the exit handlers) still going after
+// `limit` logs so and ends the process with `code` at once. Called once the outputs are
+// written: Cyclone DDS 0.10.2 can hang deleting a writer after failed security handshakes
+// (docs/security.md), which would otherwise hold the process, and its supervisor, forever.
+int EndWithin(int code, std::chrono::seconds limit, const std::string& role);
+inline constexpr std::chrono::seconds kTeardownLimit{20};
 
 // This process's participant in the run, as `role` (its DDS Security identity).
 std::unique_ptr<dds::Participant> JoinRun(const pb::Config& c, const RunPlan& plan, Role role);

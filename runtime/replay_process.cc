@@ -39,8 +39,7 @@ int RunReplayProcess(const pb::Config& c, bool resume, bool accept_older_table) 
   const bool saved = server.Run(e.control.get(), *stop::Flag(), [&](const pb::ReplayLedger& l) {
     WriteLedger(plan.paths, "replay_ledger.txtpb", l);
   });
-  if (!saved) return kExitFailed;
-  return kExitOk;
+  return EndWithin(saved ? kExitOk : kExitFailed, kTeardownLimit, "replay");
 }
 
 }  // namespace skysep::runtime

@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include <google/protobuf/util/message_differencer.h>
+
 #include <gtest/gtest.h>
 
 #include "tests/testing/errors.h"
@@ -143,7 +145,7 @@ TEST(ConfigTest, ValidationNamesFieldValueAndLimit) {
   ASSERT_EQ(errors.errors().size(), 2u);
   EXPECT_EQ(errors.errors()[0],
             "runtime.torch_threads = -1: must be in [0, 256] (0 = one per core)");
-  EXPECT_EQ(errors.errors()[1], "transport.domain_id = 500: must be in [0, 230]");
+  EXPECT_EQ(errors.errors()[1], "transport.domain_id = 500: must be in [0, 230], or -1 (auto)");
   const std::string msg = ErrorOf([&] { errors.ThrowIfAny(); }, ErrorCode::kInvalidArgument);
   EXPECT_NE(msg.find("transport.domain_id = 500"), std::string::npos);
 }
@@ -167,7 +169,7 @@ namespace {
 // never fills): episodes x steps x aircraft agent transitions, and room for the episodes still
 // running at the end (at least 2 %).
 TEST(ConfigTest, ProtocolReplaysKeepEveryTransitionOfTheRun) {
-  for (const char* name : {"reduced", "paper"}) {
+  for (const char* name : {"reduced", "paper", "fast"}) {
     SCOPED_TRACE(name);
     const pb::Config c =
         LoadConfigFile(std::string(SKYSEP_SOURCE_DIR) + "/deploy/protocols/" + name + ".txtpb");
@@ -175,6 +177,33 @@ TEST(ConfigTest, ProtocolReplaysKeepEveryTransitionOfTheRun) {
         static_cast<double>(c.run().episodes()) * c.env().episode_steps() * c.env().num_aircraft();
     EXPECT_GE(static_cast<double>(c.replay().capacity_transitions()), 1.02 * made);
   }
+}
+
+// Runs with their own CA get their own domain (1..99, below the tests' 100 and up), the same in
+// every process of a run; an explicit domain, a lab CA or security off keep theirs (0 for auto).
+TEST(ConfigTest, AutoDomainsKeepRunsWithTheirOwnCaApart) {
+  pb::TransportConfig t = DefaultConfig().transport();
+  ASSERT_EQ(t.domain_id(), -1);
+  std::set<int> seen;
+  for (int k = 0; k < 200; ++k) {
+    const std::string run = "run-" + std::to_string(k);
+    const int d = DomainId(t, run);
+    EXPECT_GE(d, 1) << run;
+    EXPECT_LE(d, 99) << run;
+    EXPECT_EQ(d, DomainId(t, run)) << run;
+    seen.insert(d);
+  }
+  // Spread over the range (a start: `train` then skips a domain held on this machine,
+  // dds::FirstFreeDomain, so two runs started here never share one).
+  EXPECT_GE(seen.size(), 80u);
+  t.set_domain_id(42);
+  EXPECT_EQ(DomainId(t, "rel-fnn-s1"), 42);
+  t.set_domain_id(-1);
+  t.set_security_dir("/lab/ca");
+  EXPECT_EQ(DomainId(t, "rel-fnn-s1"), 0);
+  t.clear_security_dir();
+  t.set_security(pb::OFF);
+  EXPECT_EQ(DomainId(t, "rel-fnn-s1"), 0);
 }
 
 }  // namespace

@@ -46,6 +46,21 @@ TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
   Participant p(domain, "");  // free again: it works
 }
 
+// An auto domain skips one that another process holds (a run already on it), and wraps.
+TEST(DdsGuardTest, TheFirstFreeDomainSkipsOneThatIsHeld) {
+  const int held = testing::kDomainDomainChoiceHeld, next = testing::kDomainDomainChoiceFree;
+  ASSERT_EQ(next, held + 1);
+  EXPECT_EQ(FirstFreeDomain(held, held, next), held);
+  {
+    Participant other(held, "");  // a run on `held`
+    EXPECT_EQ(FirstFreeDomain(held, held, next), next);
+    EXPECT_EQ(FirstFreeDomain(next, held, next), next);
+    Participant third(next, "");
+    EXPECT_EQ(FirstFreeDomain(held, held, next), held) << "all taken: the start";
+  }
+  EXPECT_EQ(FirstFreeDomain(held, held, next), held);
+}
+
 TEST(DdsGuardTest, TheAccessControlProbeTellsASecuredParticipantFromAPlainOne) {
   {
     Participant plain(testing::kDomainDdsGuardPlain, "");

@@ -1,5 +1,6 @@
 // Test-only DDS domain ids: one per test case, so parallel ctest processes never see each
-// other. Production runs default to domain 0; tests use 100 and up.
+// other. Production runs use 0..99 (transport.domain_id auto: common/config.h DomainId); tests
+// use 100 and up.
 #pragma once
 
 namespace skysep::testing {
@@ -41,6 +42,8 @@ enum TestDomain : int {
   kDomainLeaseStarved = 136,  // the same, to lease_test.sh
   kDomainLeaseStopped = 137,
   kDomainGraphSecurity = 138,
+  kDomainDomainChoiceHeld = 139,
+  kDomainDomainChoiceFree = 140,
 };
 
 }  // namespace skysep::testing

@@ -3,10 +3,15 @@
 
 #include <sys/wait.h>
 
+#include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
+
+#include "runtime/processes.h"
 
 namespace skysep::runtime {
 namespace {
@@ -88,4 +93,29 @@ TEST(SupervisionTest, TheRunsResultFromTheLearnerAndTheReplay) {
 }
 
 }  // namespace
+// A process whose teardown hangs (as Cyclone DDS 0.10.2's can) still ends, with its status, once
+// the limit has passed; one whose teardown finishes ends at once with it.
+TEST(SupervisionTest, AHungTeardownEndsWithTheStatusAfterTheLimit) {
+  for (const bool hang : {true, false}) {
+    const auto start = std::chrono::steady_clock::now();
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const int code = EndWithin(kExitInterrupted, std::chrono::seconds(1), "test");
+      if (hang) std::this_thread::sleep_for(std::chrono::seconds(60));
+      std::_Exit(code);
+    }
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ASSERT_TRUE(WIFEXITED(status)) << hang;
+    EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted) << hang;
+    if (hang) {
+      EXPECT_GE(s, 0.9);
+    }
+    EXPECT_LT(s, 30) << "the 60 s hang was cut short";
+  }
+}
+
 }  // namespace skysep::runtime
