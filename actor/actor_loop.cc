@@ -13,6 +13,7 @@
 #include "common/nets/featurize.h"
 #include "common/nets/weights.h"
 #include "common/wire_checks.h"
+#include "common/sim/reference_policies.h"
 #include "common/sim/rng.h"
 #include "common/step_codec.h"
 
@@ -36,6 +37,33 @@ ActorLoop::ActorLoop(const pb::Config& config, uint32_t actor_id, Publisher<pb::
     envs_.back().Reset();
     episode_ids_.push_back(0);
   }
+  if (config.actor().shield_horizon_s() > 0) {
+    const auto mvp = sim::ParseMvpName(config.actor().shield_mvp());
+    SKYSEP_CHECK(mvp.has_value(), "actor.shield_mvp is validated at start-up");
+    for (size_t e = 0; e < envs_.size(); ++e) {
+      shields_.emplace_back(params_, *mvp, config.actor().shield_horizon_s());
+      shield_at_start_.push_back(0);
+      BeginShield(e);
+    }
+  }
+}
+
+void ActorLoop::BeginShield(size_t e) {
+  if (shields_.empty()) return;
+  shields_[e].BeginEpisode(envs_[e].scene());
+  shield_at_start_[e] = shields_[e].overridden();
+}
+
+int64_t ActorLoop::shield_overrides() const {
+  int64_t sum = 0;
+  for (const auto& s : shields_) sum += s.overridden();
+  return sum;
+}
+
+int64_t ActorLoop::shield_decisions() const {
+  int64_t sum = 0;
+  for (const auto& s : shields_) sum += s.decisions();
+  return sum;
 }
 
 ActorLoop::~ActorLoop() = default;
@@ -50,6 +78,7 @@ void ActorLoop::RestartEpisodes(const std::vector<sim::Rng::State>& states, uint
     episode_rng_[e] = states[e];
     envs_[e].Reset();
     episode_ids_[e] = episode;
+    BeginShield(e);
   }
 }
 
@@ -75,6 +104,11 @@ void ActorLoop::Step() {
   }
   std::vector<double> actions(offset[e_count]);
   policy_->ActBatch(scenes, actions);
+  // The shield's overrides replace the learned actions before they are flown and recorded.
+  for (size_t e = 0; e < shields_.size(); ++e) {
+    shields_[e].Apply(scenes[e], envs_[e].kinematics(),
+                      std::span<double>(actions.data() + offset[e], offset[e + 1] - offset[e]));
+  }
   pb::StepBatch batch;
   bool ended = false;
   for (size_t e = 0; e < e_count; ++e) {
@@ -114,12 +148,14 @@ void ActorLoop::Step() {
     if (std::isfinite(m.safety.min_separation_m)) {
       rep.set_min_separation_frac(m.safety.min_separation_frac());
     }
+    if (!shields_.empty()) rep.set_shield_overrides(shields_[e].overridden() - shield_at_start_[e]);
     episodes_out_->Publish(rep);
     ++episodes_;
     if (e == 0 && !recording_.empty()) PublishTrajectory(m);
     ++episode_ids_[e];
     episode_rng_[e] = env.rng_state();
     env.Reset();
+    BeginShield(e);
     if (e == 0) MaybeRecord();
   }
 }

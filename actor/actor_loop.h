@@ -10,6 +10,7 @@
 #include "common/sim/env.h"
 #include "common/sim/normalization.h"
 #include "common/sim/rng.h"
+#include "common/sim/shield.h"
 #include "common/transport.h"
 #include "proto/config.pb.h"
 #include "proto/wire.pb.h"
@@ -52,6 +53,9 @@ class ActorLoop {
   int64_t messages_published() const { return messages_published_; }
   int64_t records_published() const { return records_published_; }
 
+  // Aircraft-steps the shield overrode and decided, all envs (0 without a shield).
+  int64_t shield_overrides() const;
+  int64_t shield_decisions() const;
   // Each env's RNG state from which its current episode was drawn, and a restart from such
   // states: each env draws that episode again, numbered `episode` (the single-process
   // trainer's resume, taken between episodes).
@@ -69,6 +73,8 @@ class ActorLoop {
   std::unique_ptr<nets::Featurizer> featurizer_;
   std::unique_ptr<TorchPolicy> policy_;  // its network is the one weights load into
   std::vector<sim::Env> envs_;
+  std::vector<sim::Shield> shields_;      // one per env with actor.shield_horizon_s > 0
+  std::vector<int64_t> shield_at_start_;  // each shield's overrides when its episode began
   std::vector<uint64_t> episode_ids_;
   std::vector<sim::Rng::State> episode_rng_;
   Publisher<pb::StepBatch>* steps_;
@@ -85,6 +91,7 @@ class ActorLoop {
   std::vector<sim::Scene> recording_;  // env 0's states this episode, while recording
 
   void MaybeRecord();
+  void BeginShield(size_t e);
   void PublishTrajectory(const sim::EpisodeMetrics& m);
 };
 

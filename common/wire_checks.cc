@@ -253,6 +253,12 @@ std::string CheckEpisodeReport(const pb::EpisodeReport& m, std::string_view send
     return fmt::format("min_separation_frac = {}: must be in [0, {:.6g}]", m.min_separation_frac(),
                        kMaxSeparationFrac);
   }
+  const double max_overrides = n * l.record.episode_steps;
+  if (m.shield_overrides() < 0 || static_cast<double>(m.shield_overrides()) > max_overrides) {
+    return fmt::format(
+        "shield_overrides = {}: must be in [0, {:.0f}] (aircraft x env.episode_steps)",
+        m.shield_overrides(), max_overrides);
+  }
   return "";
 }
 

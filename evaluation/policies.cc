@@ -151,20 +151,17 @@ class ShieldEvalPolicy : public EvalPolicy {
       : inner_(std::move(inner)) {
     const auto options = sim::ParseMvpName(spec.shield_mvp);
     SKYSEP_CHECK(options.has_value(), "the shield's MVP must be an MVP name");
-    mvp_ = std::make_unique<sim::MvpPolicy>(params, *options);
-    shield_ = std::make_unique<sim::ShieldPolicy>(params, inner_->policy(), mvp_.get(),
-                                                  spec.shield_s, options->margin);
+    shield_ =
+        std::make_unique<sim::ShieldPolicy>(params, inner_->policy(), *options, spec.shield_s);
   }
   sim::Policy* policy() override { return shield_.get(); }
   double override_share() const override {
-    return shield_->decisions() > 0
-               ? static_cast<double>(shield_->overridden()) / shield_->decisions()
-               : 0.0;
+    const sim::Shield& s = shield_->shield();
+    return s.decisions() > 0 ? static_cast<double>(s.overridden()) / s.decisions() : 0.0;
   }
 
  private:
   std::unique_ptr<EvalPolicy> inner_;
-  std::unique_ptr<sim::MvpPolicy> mvp_;
   std::unique_ptr<sim::ShieldPolicy> shield_;
 };
 

@@ -156,6 +156,7 @@ LearnerLoop::LearnerLoop(const pb::Config& config, const std::string& run_dir, b
   }
   if (config.run().tensorboard()) {
     tensorboard_ = std::make_unique<RunTensorboard>(run_dir, resume, episodes_, sac_->updates());
+    if (config.actor().shield_horizon_s() > 0) tensorboard_->set_shielded(config.env().dt_s());
     for (const sim::EpisodeMetrics& m : history_)
       tensorboard_->Prime(m.reward, m.intrusions, m.drift_deg);
     tb_updates_ = sac_->updates();

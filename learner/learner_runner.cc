@@ -38,6 +38,8 @@ LearnerRunner::LearnerRunner(const pb::Config& config, LearnerLoop* loop, Learne
 void LearnerRunner::TakeEpisodes(std::chrono::milliseconds timeout) {
   for (const auto& e : topics_.episodes->Take(timeout)) {
     CheckEpisodeNumber(e);
+    shield_overrides_ += static_cast<double>(e.message.shield_overrides());
+    shield_steps_ += e.message.aircraft_hours() * 3600.0 / config_.env().dt_s();
     loop_->OnEpisode(e.message);
   }
 }
@@ -149,11 +151,15 @@ void LearnerRunner::Report(bool final) {
   const int64_t todo = config_.run().episodes() - loop_->episodes();
   log::Get("learner")->info(
       "{}episode {}/{} | last {}: reward {:.2f}, intrusions {:.2f}, drift {:.1f} deg | {} "
-      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%{}{} | {}",
+      "updates, {:.1f}/s | alpha {:.3g} | policy lag {:.1f} | waiting {:.0f}%{}{}{} | {}",
       final ? "done: " : "", loop_->episodes(), config_.run().episodes(), w, r, in, d,
       loop_->updates(), static_cast<double>(loop_->updates() - updates_at_start_) / elapsed,
       status_.alpha(), status_.policy_lag(), 100 * status_.wait_fraction(), Verdict(),
       lost_reports_ > 0 ? fmt::format(" | {} episode reports lost", lost_reports_) : "",
+      config_.actor().shield_horizon_s() > 0 && shield_steps_ > 0
+          ? fmt::format(" | shield {:.1f}% of aircraft-steps",
+                        100 * shield_overrides_ / shield_steps_)
+          : "",
       final ? "elapsed " + FormatDuration(elapsed)
             : "ETA " + FormatDuration(done > 0 ? elapsed / static_cast<double>(done) *
                                                      static_cast<double>(todo)

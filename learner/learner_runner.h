@@ -80,6 +80,7 @@ class LearnerRunner {
   std::set<std::string> lost_said_;    // senders whose lost reports were said
   std::set<std::string> silent_said_;  // actors said to be silent, until heard again
   int64_t lost_reports_ = 0;
+  double shield_overrides_ = 0, shield_steps_ = 0;  // aircraft-steps, reports received
 };
 
 }  // namespace skysep::learner

@@ -116,6 +116,11 @@ void RunTensorboard::OnEpisode(int64_t episode, const pb::EpisodeReport& r) {
     Put("skysep/episode/los_per_aircraft_hour", episode,
         static_cast<double>(r.los_events()) / r.aircraft_hours(), wall);
     Put("skysep/episode/min_separation_frac", episode, r.min_separation_frac(), wall);
+    if (shield_dt_s_ > 0) {
+      Put("skysep/episode/shield_share", episode,
+          static_cast<double>(r.shield_overrides()) * shield_dt_s_ / (r.aircraft_hours() * 3600.0),
+          wall);
+    }
   }
   writer_->Flush();
 }

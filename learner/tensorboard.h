@@ -42,6 +42,8 @@ class RunTensorboard {
   // The episodes before a resume, oldest first, so the first means after it cover 100 episodes.
   void Prime(double reward, double intrusions, double drift_deg);
   void OnEpisode(int64_t episode, const pb::EpisodeReport& r);
+  // Also writes each episode's shield share (overrides per aircraft-step of dt_s seconds).
+  void set_shielded(double dt_s) { shield_dt_s_ = dt_s; }
   // `updates_per_s` over the interval since the previous call.
   void OnUpdates(int64_t updates, const UpdateMetrics& m, double updates_per_s, bool bf16,
                  double policy_lag, double wait_fraction);
@@ -49,6 +51,7 @@ class RunTensorboard {
 
  private:
   std::unique_ptr<tfevents::EventWriter> writer_;
+  double shield_dt_s_ = 0;  // 0 = no shield
   struct Three {
     double reward, intrusions, drift_deg;
   };

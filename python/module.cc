@@ -369,6 +369,11 @@ PYBIND11_MODULE(_core, m) {
   py::class_<ReferenceBatchPolicy, BatchPolicy>(m, "ReferencePolicy")
       .def(py::init<const std::string&, uint64_t>(), py::arg("name"), py::arg("seed") = 0)
       .def_property_readonly("name", &ReferenceBatchPolicy::name);
+  py::class_<ShieldBatchPolicy, BatchPolicy>(m, "ShieldPolicy")
+      .def(py::init<BatchPolicy*, const std::string&, double>(), py::arg("inner"), py::arg("mvp"),
+           py::arg("horizon_s"), py::keep_alive<1, 2>())
+      .def_property_readonly("overridden", &ShieldBatchPolicy::overridden)
+      .def_property_readonly("decisions", &ShieldBatchPolicy::decisions);
   m.def(
       "load_trained",
       [](const std::string& path, bool deterministic, uint64_t seed) {

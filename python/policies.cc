@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <optional>
+
+#include <fmt/format.h>
+
 #include "common/error.h"
 #include "common/sim/reference_policies.h"
 
@@ -49,6 +53,56 @@ ReferenceBatchPolicy::ReferenceBatchPolicy(const std::string& name, uint64_t see
 std::unique_ptr<sim::Policy> ReferenceBatchPolicy::Make(const VectorEngine& engine, int e) {
   return sim::MakeReferencePolicy(name_, sim::EnvSeed(seed_, 0, static_cast<uint64_t>(e)),
                                   engine.params());
+}
+
+ShieldBatchPolicy::ShieldBatchPolicy(BatchPolicy* inner, const std::string& mvp, double horizon_s)
+    : inner_(inner), mvp_name_(mvp), horizon_s_(horizon_s) {
+  if (!(horizon_s > 0) || horizon_s > 3600) {
+    throw Error(ErrorCode::kInvalidArgument,
+                fmt::format("Shield(horizon_s = {}): must be in (0, 3600] seconds", horizon_s));
+  }
+  const auto options = mvp.rfind("mvp:bluesky", 0) == 0 ? std::nullopt : sim::ParseMvpName(mvp);
+  if (!options) {
+    throw Error(ErrorCode::kInvalidArgument,
+                "Shield(mvp = '" + mvp + "'): must be mvp, mvp:SECONDS or mvp:SECONDS:MARGIN");
+  }
+  mvp_ = *options;
+}
+
+void ShieldBatchPolicy::Act(VectorEngine& engine, double* actions) {
+  inner_->Act(engine, actions);
+  if (bound_ != engine.id()) {
+    overridden_before_ = overridden();
+    decisions_before_ = decisions();
+    per_env_.clear();
+    for (int e = 0; e < engine.num_envs(); ++e)
+      per_env_.emplace_back(engine.params(), mvp_, horizon_s_);
+    seen_.assign(static_cast<size_t>(engine.num_envs()), 0);
+    bound_ = engine.id();
+  }
+  const int m = engine.max_aircraft();
+  engine.pool().For(engine.num_envs(), [&](int e) {
+    const sim::Env& env = engine.env(e);
+    if (seen_[e] != engine.episode_index(e)) {
+      per_env_[e].BeginEpisode(env.scene());
+      seen_[e] = engine.episode_index(e);
+    }
+    double* a = actions + static_cast<size_t>(e) * m * 2;
+    per_env_[e].Apply(env.scene(), env.kinematics(),
+                      std::span<double>(a, static_cast<size_t>(2 * env.num_aircraft())));
+  });
+}
+
+int64_t ShieldBatchPolicy::overridden() const {
+  int64_t sum = overridden_before_;
+  for (const auto& s : per_env_) sum += s.overridden();
+  return sum;
+}
+
+int64_t ShieldBatchPolicy::decisions() const {
+  int64_t sum = decisions_before_;
+  for (const auto& s : per_env_) sum += s.decisions();
+  return sum;
 }
 
 }  // namespace skysep::python

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/sim/policy.h"
+#include "common/sim/shield.h"
 #include "python/engine.h"
 
 namespace skysep::python {
@@ -51,6 +52,31 @@ class ReferenceBatchPolicy : public PerEnvBatchPolicy {
  private:
   std::string name_;
   uint64_t seed_;
+};
+
+// `inner`'s actions, then, per env, MVP's resolution for the aircraft that sim::Shield finds
+// heading for a loss of separation within horizon_s (`eval --policy shield:POLICY:T`). `inner`
+// outlives it (the binding keeps it alive). Throws Error(kInvalidArgument) for a horizon
+// outside (0, 3600] s or a name that is not an MVP's (mvp, mvp:SECONDS[:MARGIN]).
+class ShieldBatchPolicy : public BatchPolicy {
+ public:
+  ShieldBatchPolicy(BatchPolicy* inner, const std::string& mvp, double horizon_s);
+  void Act(VectorEngine& engine, double* actions) override;
+  // Aircraft-steps overridden and decided since construction, all envs.
+  int64_t overridden() const;
+  int64_t decisions() const;
+  double horizon_s() const { return horizon_s_; }
+  const std::string& mvp() const { return mvp_name_; }
+
+ private:
+  BatchPolicy* inner_;
+  std::string mvp_name_;
+  sim::MvpOptions mvp_;
+  double horizon_s_;
+  uint64_t bound_ = 0;  // VectorEngine::id()
+  std::vector<sim::Shield> per_env_;
+  std::vector<uint64_t> seen_;
+  int64_t overridden_before_ = 0, decisions_before_ = 0;  // of shields of earlier engines
 };
 
 // A trained checkpoint's actor (trained_policy.cc; LibTorch). Actions for all envs come from

@@ -4,20 +4,15 @@
 
 namespace skysep::sim {
 
-ShieldPolicy::ShieldPolicy(const EnvParams& params, Policy* learned, MvpPolicy* mvp,
-                           double horizon_s, double margin)
-    : params_(params), learned_(learned), mvp_(mvp), horizon_s_(horizon_s), margin_(margin) {}
+Shield::Shield(const EnvParams& params, const MvpOptions& mvp, double horizon_s)
+    : params_(params), mvp_(params, mvp), horizon_s_(horizon_s), margin_(mvp.margin) {}
 
-void ShieldPolicy::BeginEpisode(const Scene& scene) {
-  learned_->BeginEpisode(scene);
-  mvp_->BeginEpisode(scene);
-}
+void Shield::BeginEpisode(const Scene& scene) { mvp_.BeginEpisode(scene); }
 
-void ShieldPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double> actions) {
+void Shield::Apply(const Scene& scene, const Kinematics& kin, std::span<double> actions) {
   const int n = scene.num_aircraft();
-  learned_->Act(scene, kin, actions);
   mvp_actions_.assign(actions.size(), 0.0);
-  mvp_->Act(scene, kin, mvp_actions_);
+  mvp_.Act(scene, kin, mvp_actions_);
   const double s = params_.separation_m * margin_;
   // No pair farther apart than this can come within s in horizon_s at the fastest closure.
   kin.near.PairsWithin(s + 2 * params_.max_speed_mps * horizon_s_, &pairs_);
@@ -42,11 +37,26 @@ void ShieldPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<doub
   for (int i = 0; i < n; ++i) {
     if (!flag_[static_cast<size_t>(i)]) continue;
     last_.push_back(i);
-    actions[static_cast<size_t>(2 * i)] = mvp_actions_[static_cast<size_t>(2 * i)];
-    actions[static_cast<size_t>(2 * i + 1)] = mvp_actions_[static_cast<size_t>(2 * i + 1)];
+    for (const size_t c : {static_cast<size_t>(2 * i), static_cast<size_t>(2 * i + 1)}) {
+      actions[c] = std::clamp(mvp_actions_[c], -1.0, 1.0);
+    }
   }
   overridden_ += static_cast<int64_t>(last_.size());
   decisions_ += n;
+}
+
+ShieldPolicy::ShieldPolicy(const EnvParams& params, Policy* learned, const MvpOptions& mvp,
+                           double horizon_s)
+    : learned_(learned), shield_(params, mvp, horizon_s) {}
+
+void ShieldPolicy::BeginEpisode(const Scene& scene) {
+  learned_->BeginEpisode(scene);
+  shield_.BeginEpisode(scene);
+}
+
+void ShieldPolicy::Act(const Scene& scene, const Kinematics& kin, std::span<double> actions) {
+  learned_->Act(scene, kin, actions);
+  shield_.Apply(scene, kin, actions);
 }
 
 }  // namespace skysep::sim

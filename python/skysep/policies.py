@@ -78,6 +78,28 @@ class Random(_Policy):
         return f"Random(seed={self.seed})"
 
 
+class Shield(_Policy):
+    """A safety shield around `policy` (`skysep eval --policy shield:POLICY:T`): every aircraft
+    flies `policy`'s action, except those that `mvp`'s detection finds heading for a loss of
+    separation within `horizon_s` seconds, which fly that MVP's resolution for the step.
+    `override_share` is the share of aircraft-steps overridden so far."""
+
+    def __init__(self, policy, horizon_s=120.0, mvp="mvp:3600:1.15"):
+        if not isinstance(policy, _Policy):
+            raise _core.Error(f"Shield(policy = {policy!r}): must be a skysep policy "
+                              "(MVP, NoDrift, Random, load_policy(...), Shield)")
+        self.policy, self.horizon_s, self.mvp = policy, float(horizon_s), str(mvp)
+        super().__init__(_core.ShieldPolicy(policy._policy, self.mvp, self.horizon_s))
+
+    @property
+    def override_share(self):
+        d = self._policy.decisions
+        return self._policy.overridden / d if d else 0.0
+
+    def __repr__(self):
+        return f"Shield({self.policy!r}, horizon_s={self.horizon_s:g}, mvp={self.mvp!r})"
+
+
 class TrainedPolicy(_Policy):
     """A checkpoint's actor, inferring in C++ with LibTorch (batched over a VectorEnv's envs).
 

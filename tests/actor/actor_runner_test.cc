@@ -11,6 +11,8 @@
 #include "common/nets/featurize.h"
 #include "common/nets/weights.h"
 #include "common/sim/normalization.h"
+#include "common/sim/reference_policies.h"
+#include "common/sim/shield.h"
 #include "common/torch_runtime.h"
 #include "common/wire_checks.h"
 #include "tests/testing/fakes.h"
@@ -187,6 +189,54 @@ TEST(ActorRunnerTest, RejectedWeightsLeaveTheOnesInUse) {
   ASSERT_TRUE(f.runner.Step(0ms));
   EXPECT_EQ(f.runner.loop().policy_version(), 5u);
   EXPECT_EQ(f.steps.messages.back().records(0).policy_version(), 5u);
+}
+
+// With actor.shield_horizon_s, the records hold the actions flown: replaying them in a fresh env
+// of the same seed, a shield of the same settings overrides nothing that the records do not
+// already hold, and each episode report counts the overrides that shield counts.
+TEST(ActorRunnerTest, AShieldedActorRecordsTheActionFlownAndCountsItsOverrides) {
+  SetTorchThreads(1);
+  pb::Config c = SmallConfig();
+  c.mutable_env()->set_num_aircraft(10);
+  c.mutable_env()->set_episode_steps(12);
+  c.mutable_actor()->set_shield_horizon_s(600);
+  Fixture f(c);
+  f.permit.Push(Permit(true), "replay");
+  f.weights.Push(WeightsFor(c, 1), "learner");
+  for (int k = 0; k < 12; ++k) ASSERT_TRUE(f.runner.Step(0ms));
+  ASSERT_EQ(f.episodes.messages.size(), 2u);
+  const sim::EnvParams params = sim::ResolveEnvParams(c.env());
+  const auto mvp = sim::ParseMvpName(c.actor().shield_mvp());
+  ASSERT_TRUE(mvp.has_value());
+  const wire::RunLimits limits = wire::RunLimitsFor(c);
+  for (uint32_t e = 0; e < 2; ++e) {
+    sim::Env env(params, sim::EnvSeed(c.run().seed(), 3, e));
+    env.Reset();
+    sim::Shield shield(params, *mvp, 600);
+    shield.BeginEpisode(env.scene());
+    int64_t changed = 0;
+    for (const pb::StepBatch& b : f.steps.messages) {
+      for (const pb::StepRecord& r : b.records()) {
+        if (r.env_id() != e || r.action_size() == 0) continue;
+        std::vector<double> flown(r.action().begin(), r.action().end());
+        std::vector<double> again = flown;
+        shield.Apply(env.scene(), env.kinematics(), again);
+        for (const int i : shield.last_overridden()) {
+          for (const int col : {2 * i, 2 * i + 1}) {
+            EXPECT_NEAR(flown[col], again[col], 1e-6) << "env " << e << " step " << r.step_index();
+          }
+        }
+        changed += static_cast<int64_t>(shield.last_overridden().size());
+        env.Step(flown);
+      }
+    }
+    const pb::EpisodeReport& rep = f.episodes.messages[e];
+    ASSERT_EQ(rep.env_id(), e);
+    EXPECT_GT(changed, 0) << "a 600 s horizon with 10 aircraft overrides some";
+    EXPECT_EQ(rep.shield_overrides(), changed);
+    EXPECT_EQ(wire::CheckEpisodeReport(rep, "actor-3", limits), "");
+  }
+  EXPECT_GT(f.runner.loop().shield_decisions(), f.runner.loop().shield_overrides());
 }
 
 TEST(ActorRunnerTest, RunStopsOnTheControlTopicWithALedger) {

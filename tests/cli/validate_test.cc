@@ -118,6 +118,26 @@ TEST(ValidateConfigTest, KeptActorsAreOffOrAPositiveInterval) {
 }
 
 // The data-parallel learner's and the value SAC's fields, each refused by name.
+TEST(ValidateConfigTest, TheTrainingShieldNeedsAHorizonAndAnMvp) {
+  pb::Config c = DefaultConfig();
+  c.mutable_actor()->set_shield_horizon_s(120);
+  EXPECT_EQ(ValidationError(c), "");
+  c.mutable_actor()->set_shield_horizon_s(4000);
+  EXPECT_NE(ValidationError(c).find("actor.shield_horizon_s = 4000: must be in [0, 3600] seconds"),
+            std::string::npos);
+  c.mutable_actor()->set_shield_horizon_s(-1);
+  EXPECT_NE(ValidationError(c).find("actor.shield_horizon_s = -1"), std::string::npos);
+  c.mutable_actor()->set_shield_horizon_s(120);
+  for (const char* bad : {"no-drift", "mvp:bluesky", "mvp:-5"}) {
+    c.mutable_actor()->set_shield_mvp(bad);
+    EXPECT_NE(ValidationError(c).find(std::string("actor.shield_mvp = '") + bad + "'"),
+              std::string::npos)
+        << bad;
+  }
+  c.mutable_actor()->set_shield_mvp("mvp:600:1.2");
+  EXPECT_EQ(ValidationError(c), "");
+}
+
 TEST(ValidateConfigTest, LearnerGroupFieldsNameFieldValueAndLimit) {
   const auto refused = [](const std::string& text, const std::string& expected) {
     const std::string msg = ValidationError(ParseConfigText(text, "x.txtpb"));

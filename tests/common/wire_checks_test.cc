@@ -289,6 +289,15 @@ TEST(WireChecksTest, EpisodeSafetyMeasuresAreBounded) {
   EXPECT_NE(
       with([](pb::EpisodeReport* r) { r->set_aircraft_hours(INFINITY); }).find("must be finite"),
       std::string::npos);
+  // 6 aircraft x 60 steps.
+  EXPECT_EQ(with([](pb::EpisodeReport* r) { r->set_shield_overrides(360); }), "");
+  EXPECT_NE(with([](pb::EpisodeReport* r) {
+              r->set_shield_overrides(361);
+            }).find("shield_overrides = 361: must be in [0, 360]"),
+            std::string::npos);
+  EXPECT_NE(
+      with([](pb::EpisodeReport* r) { r->set_shield_overrides(-1); }).find("shield_overrides"),
+      std::string::npos);
 }
 
 // Statuses report rates and fractions in range: a forged negative or absurd rate is refused.

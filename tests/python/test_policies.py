@@ -109,6 +109,28 @@ def test_damaged_and_missing_checkpoints_raise(trained, tmp_path):
     assert skysep.load_policy(copy / "checkpoint.skyckpt").info["architecture"] == "rel-fnn"
 
 
+def test_a_shielded_policy_scores_as_eval_and_reports_its_overrides(trained):
+    run = trained("rel-fnn")
+    shield = skysep.policies.Shield(skysep.load_policy(run), horizon_s=3600)
+    assert repr(shield).startswith("Shield(TrainedPolicy(") and shield.override_share == 0
+    cli = eval_json("--policy", f"shield:checkpoint:{run}:3600", "--deterministic", "--episodes",
+                    "6", "--seed", "13")
+    env = skysep.parallel_env(observation="rel-fnn", num_aircraft=4, max_cycles=10)
+    for k, row in enumerate(cli["per_episode"]):
+        env.reset(seed=13 if k == 0 else None)
+        while env.agents:
+            env.step(shield(env))
+        assert_same_episode(env.episode_metrics(), row, ("shield", k))
+    assert 0 < shield.override_share <= 1
+    assert shield.override_share == pytest.approx(cli["shield_override_share"], abs=1e-9)
+    with pytest.raises(skysep.Error, match="horizon_s = 0"):
+        skysep.policies.Shield(skysep.policies.NoDrift(), horizon_s=0)
+    with pytest.raises(skysep.Error, match="mvp = 'mvp:bluesky'"):
+        skysep.policies.Shield(skysep.policies.NoDrift(), mvp="mvp:bluesky")
+    with pytest.raises(skysep.Error, match="must be a skysep policy"):
+        skysep.policies.Shield(lambda env: None)
+
+
 def test_reference_policies():
     env = skysep.parallel_env(num_aircraft=5)
     env.reset(seed=3)

@@ -27,10 +27,10 @@ TEST(ShieldTest, OnlyAircraftHeadingForALossWithinTheHorizonFlyMvp) {
   std::vector<double> a(6), alone(6);
   for (const double horizon : {120.0, 200.0}) {
     Constant learned;
-    MvpPolicy mvp(p, MvpOptions{3600, 1.15, 1.15});
-    ShieldPolicy shield(p, &learned, &mvp, horizon, 1.15);
-    shield.BeginEpisode(s);
-    shield.Act(s, k, a);
+    ShieldPolicy policy(p, &learned, MvpOptions{3600, 1.15, 1.15}, horizon);
+    const Shield& shield = policy.shield();
+    policy.BeginEpisode(s);
+    policy.Act(s, k, a);
     MvpPolicy reference(p, MvpOptions{3600, 1.15, 1.15});
     reference.BeginEpisode(s);
     reference.Act(s, k, alone);
@@ -43,7 +43,7 @@ TEST(ShieldTest, OnlyAircraftHeadingForALossWithinTheHorizonFlyMvp) {
     } else {
       EXPECT_EQ(shield.last_overridden(), (std::vector<int>{0, 1}));
       EXPECT_EQ(shield.overridden(), 2);
-      for (int c = 0; c < 4; ++c) EXPECT_EQ(a[c], alone[c]) << c;  // MVP's own actions
+      for (int c = 0; c < 4; ++c) EXPECT_EQ(a[c], std::clamp(alone[c], -1.0, 1.0)) << c;  // MVP's
       EXPECT_NE(a[0], 0.5);
     }
   }
@@ -51,12 +51,12 @@ TEST(ShieldTest, OnlyAircraftHeadingForALossWithinTheHorizonFlyMvp) {
   const Scene near = testing::MakeScene({{0, 0, 0, 200, 0, 1e6}, {9000, 0, 0, 200, 9000, 1e6}});
   ComputeKinematics(near, &k);
   Constant learned;
-  MvpPolicy mvp(p, MvpOptions{3600, 1.15, 1.15});
-  ShieldPolicy shield(p, &learned, &mvp, 1, 1.15);
+  ShieldPolicy policy(p, &learned, MvpOptions{3600, 1.15, 1.15}, 1);
   std::vector<double> b(4);
-  shield.BeginEpisode(near);
-  shield.Act(near, k, b);
-  EXPECT_EQ(shield.last_overridden().size(), 2u);  // 9 km < 1.15 x 9,260 m, parallel tracks
+  policy.BeginEpisode(near);
+  policy.Act(near, k, b);
+  EXPECT_EQ(policy.shield().last_overridden().size(),
+            2u);  // 9 km < 1.15 x 9,260 m, parallel tracks
 }
 
 }  // namespace
