@@ -1,6 +1,7 @@
 // `train --transport dds` and `experiment` over DDS: the run directory and each process's
 // command line; runtime/supervisor.h starts and watches the processes.
 #include <filesystem>
+#include <optional>
 
 #include "cli/commands.h"
 #include "common/config.h"
@@ -23,10 +24,13 @@ int TrainOverDds(const pb::Config& config, const CommonOptions& common, int acto
   // An auto domain: DomainId's, or the next one in 1..99 that no process on this machine holds,
   // so two runs started here never share one (docs/security.md); written into the config the
   // run's processes, and its monitor, read.
+  // The claim is held until the run ends.
   pb::Config resolved = config;
   const int hashed = DomainId(config.transport(), config.run().run_id());
+  std::optional<dds::DomainClaim> claim;
   if (config.transport().domain_id() < 0 && hashed > 0) {
-    resolved.mutable_transport()->set_domain_id(dds::FirstFreeDomain(hashed, 1, 99));
+    claim.emplace(dds::FirstFreeDomain(hashed, 1, 99));
+    resolved.mutable_transport()->set_domain_id(claim->domain_id());
   }
   const std::string cfg = run.File("config.txtpb");
   SaveConfig(resolved, cfg);

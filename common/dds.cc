@@ -13,7 +13,9 @@
 #include <sstream>
 #include <thread>
 
+#include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -73,13 +75,27 @@ std::string DomainPortsTaken(int domain_id, int max_participant_index) {
       first, first + 2 * taken - 1, taken - 1, domain_id);
 }
 
-int FirstFreeDomain(int start, int lo, int hi) {
+DomainClaim::~DomainClaim() {
+  if (fd_ >= 0) close(fd_);
+}
+
+DomainClaim FirstFreeDomain(int start, int lo, int hi) {
   const int n = hi - lo + 1;
   for (int k = 0; k < n; ++k) {
     const int d = lo + (start - lo + k) % n;
-    if (DomainPortsTaken(d, 0).empty()) return d;
+    const std::string path = fmt::format("/tmp/skysep-domain-{}.lock", d);
+    // Read-only (flock needs no more), so another user's runs can claim a file this one made;
+    // one that cannot be opened counts as claimed.
+    const int fd = open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) continue;
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      close(fd);
+      continue;
+    }
+    if (DomainPortsTaken(d, 0).empty()) return DomainClaim(d, fd);
+    close(fd);
   }
-  return start;
+  return DomainClaim(start, -1);
 }
 
 namespace {

@@ -35,9 +35,26 @@ inline constexpr int kLoopbackMaxParticipantIndex = 64;
 // Empty, or which of domain `domain_id`'s participant ports other processes hold, from index 0
 // up to the first free one: the reason Cyclone gives only as "no free participant index".
 std::string DomainPortsTaken(int domain_id, int max_participant_index);
-// The first domain from `start` on, wrapping within [lo, hi], whose first participant's ports
-// no process holds (DomainPortsTaken(d, 0) empty); `start` when every one is taken.
-int FirstFreeDomain(int start, int lo, int hi);
+// A domain this process has claimed on this machine: an flock on /tmp/skysep-domain-<id>.lock,
+// held until the claim is destroyed, so that runs started at the same moment (before either's
+// processes bind its ports) never take the same one.
+class DomainClaim {
+ public:
+  DomainClaim(int domain_id, int fd) : domain_id_(domain_id), fd_(fd) {}
+  DomainClaim(DomainClaim&& o) noexcept : domain_id_(o.domain_id_), fd_(o.fd_) { o.fd_ = -1; }
+  DomainClaim& operator=(DomainClaim&&) = delete;
+  ~DomainClaim();
+  int domain_id() const { return domain_id_; }
+
+ private:
+  int domain_id_;
+  int fd_;  // -1: not claimed (every domain was taken)
+};
+
+// The first domain from `start` on, wrapping within [lo, hi], that no other skysep process has
+// claimed and whose first participant's ports no process holds (DomainPortsTaken(d, 0)
+// empty), claimed; `start`, unclaimed, when every one is taken.
+DomainClaim FirstFreeDomain(int start, int lo, int hi);
 
 // Kinds of topic; each maps to one QoS (see TopicQosDescription).
 enum class TopicKind {

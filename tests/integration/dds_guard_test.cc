@@ -1,6 +1,7 @@
 // What the DDS adapter refuses at start-up: a domain whose ports other processes hold (named as
 // such, not as a bare "Error"), and a secured participant on which access control is not in
 // force (the probe must tell a secured participant from a plain one).
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -46,19 +47,30 @@ TEST(DdsGuardTest, ADomainWhosePortsAreTakenIsNamedAsSuch) {
   Participant p(domain, "");  // free again: it works
 }
 
-// An auto domain skips one that another process holds (a run already on it), and wraps.
-TEST(DdsGuardTest, TheFirstFreeDomainSkipsOneThatIsHeld) {
+// An auto domain skips one that another process holds (a run already on it) or that another
+// start has just claimed (its processes not up yet), and wraps.
+TEST(DdsGuardTest, TheFirstFreeDomainSkipsOneThatIsHeldOrClaimed) {
   const int held = testing::kDomainDomainChoiceHeld, next = testing::kDomainDomainChoiceFree;
   ASSERT_EQ(next, held + 1);
-  EXPECT_EQ(FirstFreeDomain(held, held, next), held);
+  EXPECT_EQ(FirstFreeDomain(held, held, next).domain_id(), held);
   {
     Participant other(held, "");  // a run on `held`
-    EXPECT_EQ(FirstFreeDomain(held, held, next), next);
-    EXPECT_EQ(FirstFreeDomain(next, held, next), next);
+    EXPECT_EQ(FirstFreeDomain(held, held, next).domain_id(), next);
+    EXPECT_EQ(FirstFreeDomain(next, held, next).domain_id(), next);
     Participant third(next, "");
-    EXPECT_EQ(FirstFreeDomain(held, held, next), held) << "all taken: the start";
+    EXPECT_EQ(FirstFreeDomain(held, held, next).domain_id(), held) << "all taken: the start";
   }
-  EXPECT_EQ(FirstFreeDomain(held, held, next), held);
+  {
+    const DomainClaim first = FirstFreeDomain(held, held, next);
+    EXPECT_EQ(first.domain_id(), held);
+    // Another process starting at the same moment, before any participant is up.
+    const pid_t pid = fork();
+    if (pid == 0) std::_Exit(FirstFreeDomain(held, held, next).domain_id() == next ? 0 : 1);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the claimed domain was taken";
+  }
+  EXPECT_EQ(FirstFreeDomain(held, held, next).domain_id(), held) << "released";
 }
 
 TEST(DdsGuardTest, TheAccessControlProbeTellsASecuredParticipantFromAPlainOne) {
